@@ -1,0 +1,34 @@
+# gcs-planner: make test / make demo work on a fresh machine (they build .venv themselves).
+PYTHON ?= python3
+VENV   ?= .venv
+PY     := $(VENV)/bin/python
+GCS    := $(VENV)/bin/gcs-planner
+STAMP  := $(VENV)/.installed
+DEMO_SITE ?= configs/sites/line-220kv.yaml
+DEMO_OUT  ?= out/demo
+
+.PHONY: venv test demo missions bench clean
+
+venv: $(STAMP)
+
+$(STAMP): pyproject.toml
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -e '.[dev]'
+	touch $(STAMP)
+
+test: $(STAMP)
+	$(PY) -m pytest -q
+
+demo: $(STAMP)
+	$(GCS) validate $(DEMO_SITE)
+	$(GCS) fly $(DEMO_SITE) --sim --speedup 20 -o $(DEMO_OUT)
+
+missions: $(STAMP)
+	$(PY) tools/make_missions.py
+
+bench: $(STAMP)
+	for b in tools/bench_*.py; do $(PY) $$b || exit 1; done
+
+clean:
+	rm -rf $(VENV) out .pytest_cache

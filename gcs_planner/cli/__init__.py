@@ -1,0 +1,82 @@
+"""The ``gcs-planner`` command: a thin click layer over the library.
+
+Each sub-command lives in its own module under :mod:`gcs_planner.cli` and is imported
+only when used, so ``gcs-planner validate`` does not pay for pymavlink or matplotlib.
+Library errors become one line on stderr and the error class's exit code.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+
+import click
+
+from gcs_planner import __version__
+from gcs_planner.errors import GcsPlannerError
+
+#: command name -> "module:function" (module relative to gcs_planner.cli)
+COMMANDS: dict[str, str] = {
+    "validate": "site:validate",
+    "towers": "site:towers",
+    "scene": "site:scene",
+    "path": "path:path",
+    "plan": "plan:plan",
+    "sim": "sim:sim",
+    "fly": "fly:fly",
+    "upload": "transfer:upload",
+    "download": "transfer:download",
+    "clear": "transfer:clear",
+    "track": "fly:track",
+    "batch": "batch:batch",
+    "report": "report:report",
+}
+
+
+class LazyGroup(click.Group):
+    """A group whose sub-commands are imported on first use."""
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return sorted(name for name in COMMANDS if self._load(name) is not None)
+
+    def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
+        return self._load(cmd_name)
+
+    @staticmethod
+    def _load(name: str) -> click.Command | None:
+        target = COMMANDS.get(name)
+        if target is None:
+            return None
+        module_name, attr = target.split(":")
+        full = f"gcs_planner.cli.{module_name}"
+        try:
+            module = importlib.import_module(full)
+        except ModuleNotFoundError as exc:
+            if exc.name == full:  # the command's module is not written yet
+                return None
+            raise
+        return getattr(module, attr)
+
+
+@click.group(cls=LazyGroup)
+@click.version_option(__version__, prog_name="gcs-planner")
+def cli() -> None:
+    """Plan, upload and fly UAV inspection missions around transmission towers."""
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Console entry point: run the CLI, turning library errors into exit codes."""
+    try:
+        cli.main(args=argv, prog_name="gcs-planner", standalone_mode=False)
+    except GcsPlannerError as exc:
+        click.echo(f"error: {exc}", err=True)
+        sys.exit(exc.exit_code)
+    except click.exceptions.Abort:
+        click.echo("aborted", err=True)
+        sys.exit(130)
+    except click.ClickException as exc:
+        exc.show()
+        sys.exit(exc.exit_code)
+    except click.exceptions.Exit as exc:
+        sys.exit(exc.exit_code)
+    sys.exit(0)

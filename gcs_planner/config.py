@@ -1,0 +1,207 @@
+"""Site and scenario YAML -> validated, frozen dataclasses.
+
+CONTRACT (shared by every module; fields may be added, not renamed): the dataclasses
+below are what the rest of the package consumes. Loading and validation
+(:func:`load_site`, :func:`load_scenario`) raise :class:`~gcs_planner.errors.ConfigError`
+naming the file, the key path (``towers[3].type``) and what was expected.
+
+Units: metres, seconds, degrees at this edge (headings clockwise from north).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from gcs_planner.geo import GeoPoint
+
+
+@dataclass(frozen=True)
+class AttachmentSpec:
+    """A user-given attachment point of a custom (mesh) tower, tower frame metres.
+
+    Tower frame: origin at the centre of the base on the ground, x along the line
+    (the tower's heading), y to the left of the line direction, z up.
+    """
+
+    name: str  #: phase or wire name shared by consecutive towers: "A", "B", "C", "GW1"...
+    position: tuple[float, float, float]
+    kind: str = "conductor"  #: "conductor" or "ground_wire"
+    side: str = "both"  #: "back" (small-number side), "ahead" (large-number side), "both"
+
+
+@dataclass(frozen=True)
+class TowerSpec:
+    """One tower of a site as the user wrote it."""
+
+    id: str
+    type: str  #: a name from the tower library (gcs_planner.towers)
+    height: float  #: m, ground to top
+    lat: float  #: deg
+    lon: float  #: deg
+    ground_alt: float  #: m AMSL at the tower's base
+    heading: float  #: deg clockwise from north: the line direction through the tower
+    mesh: str | None = None  #: STL/OBJ/PLY path (resolved, absolute) for a custom tower
+    attachments: tuple[AttachmentSpec, ...] = ()
+
+
+@dataclass(frozen=True)
+class LineSpec:
+    """A transmission line: the ordered towers its conductors run between."""
+
+    id: str
+    towers: tuple[str, ...]  #: tower ids in line order (small number -> large number)
+    voltage_kv: float
+    sag: float | None = None  #: m, mid-span sag of the conductors (None: from tension)
+    tension: float | None = None  #: N, horizontal conductor tension (None: from sag)
+    conductor_weight: float = 15.0  #: N/m, weight per unit length (LGJ-400/35: ~13.2)
+    conductor_diameter: float = 0.0268  #: m (LGJ-400/35)
+    ground_wire_sag: float | None = None  #: m, defaults to 0.8 * conductor sag
+
+
+@dataclass(frozen=True)
+class UavSpec:
+    """The vehicle: size, speeds and the article's heading-angle limit."""
+
+    size: tuple[float, float, float] = (0.6, 0.6, 0.3)  #: m, length, width, height
+    cruise_speed: float = 5.0  #: m/s
+    max_speed: float = 10.0  #: m/s
+    max_heading_angle: float = 90.0  #: deg, phi: a turn may be at most phi / 2
+
+    @property
+    def radius(self) -> float:
+        """Half the largest dimension: the article's sweep cylinder radius (m)."""
+        return max(self.size) / 2.0
+
+
+#: Minimum approach distance to live conductors by voltage class (kV -> m), from the
+#: live-line work distances utilities apply to UAV inspection (DL/T 1482 style).
+DEFAULT_CONDUCTOR_CLEARANCE: tuple[tuple[float, float], ...] = (
+    (35.0, 3.0),
+    (110.0, 4.0),
+    (220.0, 5.0),
+    (330.0, 6.0),
+    (500.0, 7.0),
+    (750.0, 8.0),
+    (1000.0, 9.0),
+)
+
+
+@dataclass(frozen=True)
+class SafetySpec:
+    """Clearances and limits. Every clearance gets ``positioning_uncertainty`` added."""
+
+    tower_clearance: float = 3.0  #: m, to tower steel
+    conductor_clearance: tuple[tuple[float, float], ...] = DEFAULT_CONDUCTOR_CLEARANCE
+    positioning_uncertainty: float = 2.0  #: m: 2 for plain GNSS, 0.1 for RTK
+    ground_clearance: float = 2.0  #: m, minimum height above ground away from take-off
+    max_altitude_agl: float = 120.0  #: m
+    geofence_margin: float = 30.0  #: m around the corridor
+
+    def conductor_clearance_for(self, voltage_kv: float) -> float:
+        """Clearance to a live conductor of this voltage, uncertainty included (m)."""
+        table = sorted(self.conductor_clearance)
+        for kv, metres in table:
+            if voltage_kv <= kv + 1e-9:
+                return metres + self.positioning_uncertainty
+        return table[-1][1] + self.positioning_uncertainty
+
+    @property
+    def tower_margin(self) -> float:
+        """Clearance to tower steel, uncertainty included (m)."""
+        return self.tower_clearance + self.positioning_uncertainty
+
+
+@dataclass(frozen=True)
+class PlannerParams:
+    """Planner parameters; defaults are the article's Table 3.
+
+    The planning package owns their meaning and may add fields; the YAML loader parses
+    every field of this dataclass by its type, so a new field is configurable at once.
+    """
+
+    planner: str = "layered"  #: name in gcs_planner.planning's registry
+    max_heading_angle: float = 90.0  #: deg, phi
+    step: float = 0.3  #: m, steer step
+    dh: float = 0.3  #: m, layer step
+    alpha: int = 40  #: added-node threshold
+    beta: int = 80  #: failed-node threshold
+    r: float = 3.0  #: gamma = r * beta
+    goal_tolerance: float = 0.3  #: m
+    goal_bias: float = 0.0  #: probability of sampling the goal (article: none)
+    connect_goal: bool = False  #: try a straight connection to the goal (article: no)
+    count_heading_failures: bool = True  #: heading rejections count in n - m
+    max_iterations: int = 200_000
+    time_budget: float = 10.0  #: s
+    seed: int = 0
+
+    @property
+    def gamma(self) -> float:
+        """The stuck threshold r * beta."""
+        return self.r * self.beta
+
+    @property
+    def max_turn_rad(self) -> float:
+        """The largest turn allowed between consecutive segments: phi / 2 (rad)."""
+        return math.radians(self.max_heading_angle) / 2.0
+
+
+@dataclass(frozen=True)
+class InspectionParams:
+    """Which photo points to fly and how."""
+
+    standoff: float = 5.0  #: m from the target, along the view ray
+    targets: tuple[str, ...] = ()  #: target kinds to inspect; empty: every target
+    hold_time: float = 2.0  #: s at each viewpoint
+    transit_clearance: float = 10.0  #: m above the conductors' highest point between towers
+
+
+@dataclass(frozen=True)
+class Site:
+    """A validated site: everything needed to build the scene and the mission."""
+
+    name: str
+    source: str  #: the file it was read from
+    home: GeoPoint
+    towers: tuple[TowerSpec, ...]
+    lines: tuple[LineSpec, ...] = ()
+    uav: UavSpec = field(default_factory=UavSpec)
+    safety: SafetySpec = field(default_factory=SafetySpec)
+    planner: PlannerParams = field(default_factory=PlannerParams)
+    inspection: InspectionParams = field(default_factory=InspectionParams)
+
+    def tower(self, tower_id: str) -> TowerSpec:
+        """The tower with this id (KeyError if none)."""
+        for t in self.towers:
+            if t.id == tower_id:
+                return t
+        raise KeyError(tower_id)
+
+
+@dataclass(frozen=True)
+class ScenarioTower:
+    """A tower placed directly in a local scenario's ENU frame."""
+
+    type: str
+    height: float
+    x: float
+    y: float
+    heading: float = 0.0  #: deg clockwise from north
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A local planning problem in plain ENU metres (the article's experiments)."""
+
+    name: str
+    source: str
+    bounds_min: tuple[float, float, float]
+    bounds_max: tuple[float, float, float]
+    start: tuple[float, float, float]
+    goal: tuple[float, float, float] | None  #: None: free growth, stop at max_nodes
+    towers: tuple[ScenarioTower, ...] = ()
+    boxes: tuple[tuple[tuple[float, float, float], tuple[float, float, float]], ...] = ()
+    max_nodes: int | None = None  #: stop after this many tree nodes (free growth)
+    uav: UavSpec = field(default_factory=UavSpec)
+    tower_clearance: float = 0.0  #: m, obstacle inflation (the article: none)
+    planner: PlannerParams = field(default_factory=PlannerParams)

@@ -1,0 +1,56 @@
+"""One exception family for the whole package.
+
+The CLI maps each class to an exit code and prints its message on one line, so every
+message must say what was wrong and what was expected.
+"""
+
+from __future__ import annotations
+
+
+class GcsPlannerError(Exception):
+    """Base class of every error this package raises on purpose."""
+
+    exit_code: int = 1
+
+
+class ConfigError(GcsPlannerError):
+    """Bad input file: names the file, the key path and what was expected (exit 2)."""
+
+    exit_code = 2
+
+    def __init__(self, file: str | None, key: str | None, message: str) -> None:
+        self.file = file
+        self.key = key
+        self.detail = message
+        where = ": ".join(part for part in (file, key) if part)
+        super().__init__(f"{where}: {message}" if where else message)
+
+
+class PlanningError(GcsPlannerError):
+    """A route or path could not be planned or failed its re-check (exit 3)."""
+
+    exit_code = 3
+
+
+class MissionError(GcsPlannerError):
+    """A mission cannot be encoded or a mission file cannot be read (exit 4)."""
+
+    exit_code = 4
+
+
+class LinkError(GcsPlannerError):
+    """The MAVLink link or the vehicle failed or refused a request (exit 5)."""
+
+    exit_code = 5
+
+
+class FlightError(LinkError):
+    """A flight was aborted, failed safe, or did not finish (exit 6)."""
+
+    exit_code = 6
+
+
+class SimError(GcsPlannerError):
+    """The built-in simulated vehicle could not start or run (exit 7)."""
+
+    exit_code = 7

@@ -1,0 +1,1 @@
+"""The tower-type library: parametric lattice models scaled by height."""
