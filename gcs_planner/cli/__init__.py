@@ -18,8 +18,8 @@ from gcs_planner.errors import GcsPlannerError
 #: command name -> "module:function" (module relative to gcs_planner.cli)
 COMMANDS: dict[str, str] = {
     "validate": "site:validate",
-    "towers": "site:towers",
-    "scene": "site:scene",
+    "towers": "towers:towers",
+    "scene": "scene:scene",
     "path": "path:path",
     "plan": "plan:plan",
     "sim": "sim:sim",
