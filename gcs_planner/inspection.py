@@ -1,0 +1,204 @@
+"""Viewpoints per tower: where the camera goes for each inspection target.
+
+For every target of a tower model (filtered by ``site.inspection.targets``, a list of
+target kinds; empty means every target) and every one of its view directions, the
+camera is put at ``point + standoff * view_dir`` (tower frame) and transformed to the
+site's ENU frame. The camera looks at the target: heading in degrees clockwise from
+north, gimbal pitch negative when looking down.
+
+Standoff: ``site.inspection.standoff`` (default 5 m) for every target except the
+``"whole"`` target, whose camera must see the whole tower: it stands back far enough
+for the target's extent (the tower height) to fit a vertical field of view of
+:data:`WHOLE_TOWER_VFOV_DEG` (70 degrees, a typical inspection camera at 1x zoom) with
+:data:`WHOLE_TOWER_FRAMING` (10 %) of margin: ``d = 1.1 * (extent / 2) / tan(35 deg)``.
+
+A camera position that is inside an inflated obstacle (``checker.point_free`` false
+for the UAV radius) or lower than ``ground_z + safety.ground_clearance`` is moved
+outward along its view ray in :data:`RELOCATE_STEP` (0.25 m) steps up to three times
+the standoff; when no such point is free the viewpoint is dropped with a warning that
+names it ("T3/insulator_A_ahead: no free point within 15 m").
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable, Iterable, Sequence
+
+import numpy as np
+
+from gcs_planner.config import InspectionParams
+from gcs_planner.geo import bearing_deg
+from gcs_planner.route import Viewpoint
+from gcs_planner.towers.model import Target, TowerModel
+from gcs_planner.types import CollisionChecker, Points, Vec3
+
+#: deg, the vertical field of view the "whole" target must fit into.
+WHOLE_TOWER_VFOV_DEG = 70.0
+#: framing margin on the whole-tower standoff (1.1: 10 % around the tower).
+WHOLE_TOWER_FRAMING = 1.1
+#: m, step along the view ray when a viewpoint must be moved out of an obstacle.
+RELOCATE_STEP = 0.25
+#: the farthest a viewpoint may be moved, in multiples of its standoff.
+RELOCATE_MAX_FACTOR = 3.0
+
+GroundZ = Callable[[float, float], float]
+ToWorld = Callable[[Points], Points]
+
+
+@dataclass(frozen=True)
+class PlacementRules:
+    """Where a camera may be: the checker, the UAV size and the lowest allowed height."""
+
+    checker: CollisionChecker
+    uav_radius: float  #: m, sphere radius used with ``checker.point_free``
+    ground_z: GroundZ  #: ENU z of the ground at (x, y)
+    ground_clearance: float  #: m, minimum height above the ground
+
+    def allowed(self, p: Vec3) -> bool:
+        """True if a camera at ``p`` is free and high enough."""
+        if p[2] < self.ground_z(float(p[0]), float(p[1])) + self.ground_clearance:
+            return False
+        return bool(self.checker.point_free(p, self.uav_radius))
+
+
+@dataclass(frozen=True)
+class TowerViewpoints:
+    """The viewpoints of one tower, and the ones that had to be dropped (with why)."""
+
+    tower_id: str
+    viewpoints: tuple[Viewpoint, ...]
+    dropped: tuple[str, ...]  #: "T3/insulator_A_ahead: no free point within 15 m"
+    moved: tuple[str, ...] = ()  #: "T3/head_back: moved 1.5 m out of an obstacle"
+
+
+def standoff_for(target: Target, params: InspectionParams) -> float:
+    """Camera distance from ``target`` (m): the configured standoff, or whole-tower framing."""
+    if target.kind != "whole":
+        return params.standoff
+    half_fov = math.radians(WHOLE_TOWER_VFOV_DEG) / 2.0
+    framing = WHOLE_TOWER_FRAMING * (target.extent / 2.0) / math.tan(half_fov)
+    return max(params.standoff, framing)
+
+
+def select_targets(model: TowerModel, kinds: Sequence[str]) -> tuple[Target, ...]:
+    """The model's targets whose kind is in ``kinds`` (all of them when empty)."""
+    if not kinds:
+        return tuple(model.targets)
+    wanted = set(kinds)
+    return tuple(t for t in model.targets if t.kind in wanted)
+
+
+def camera_angles(camera: Vec3, target: Vec3, fallback_heading: float) -> tuple[float, float]:
+    """Heading (deg cw from north) and gimbal pitch (deg, negative down) from camera to target.
+
+    A camera straight above or below its target has no horizontal direction: it keeps
+    ``fallback_heading`` (the tower's line heading).
+    """
+    d = np.asarray(target, float) - np.asarray(camera, float)
+    horizontal = math.hypot(d[0], d[1])
+    heading = fallback_heading if horizontal < 1e-6 else bearing_deg(camera, target)
+    pitch = math.degrees(math.atan2(d[2], horizontal))
+    return round(heading, 6) % 360.0, round(pitch, 6)
+
+
+def relocate(
+    start: Vec3, direction: Vec3, standoff: float, rules: PlacementRules
+) -> Vec3 | None:
+    """The first allowed point from ``start`` outward along ``direction``, or None.
+
+    Searches ``start + k * RELOCATE_STEP * direction`` for k = 0, 1, ... up to a
+    distance of ``RELOCATE_MAX_FACTOR * standoff`` from the target.
+    """
+    extra = (RELOCATE_MAX_FACTOR - 1.0) * standoff
+    steps = int(math.floor(extra / RELOCATE_STEP + 1e-9))
+    for k in range(steps + 1):
+        p = start + k * RELOCATE_STEP * direction
+        if rules.allowed(p):
+            return p
+    return None
+
+
+def _world_dirs(to_world: ToWorld, point: np.ndarray, dirs: np.ndarray) -> np.ndarray:
+    """Rotate tower-frame unit vectors to ENU through ``to_world`` (differences of points)."""
+    base = to_world(point[None, :])[0]
+    tips = to_world(point[None, :] + dirs)
+    out = tips - base
+    return out / np.linalg.norm(out, axis=1, keepdims=True)
+
+
+def _view_label(target: Target, index: int) -> str:
+    """Target name, with a suffix when a target has several view directions."""
+    return target.name if len(target.view_dirs) == 1 else f"{target.name}#{index + 1}"
+
+
+def tower_viewpoints(
+    tower_id: str,
+    model: TowerModel,
+    to_world: ToWorld,
+    tower_heading: float,
+    params: InspectionParams,
+    rules: PlacementRules,
+) -> TowerViewpoints:
+    """All viewpoints of one placed tower (ENU), moved out of obstacles or dropped.
+
+    Parameters
+    ----------
+    tower_id : the tower's id, used in labels ("T3/head").
+    model : the tower's model (tower frame).
+    to_world : maps (N, 3) tower-frame points to ENU.
+    tower_heading : deg cw from north, fallback camera heading for vertical views.
+    params : the site's inspection parameters (standoff, kinds, hold time).
+    rules : where a camera may be.
+    """
+    kept: list[Viewpoint] = []
+    dropped: list[str] = []
+    moved: list[str] = []
+    for target in select_targets(model, params.targets):
+        point_t = np.asarray(target.point, float)
+        point_w = to_world(point_t[None, :])[0]
+        dirs_w = _world_dirs(to_world, point_t, np.asarray(target.view_dirs, float))
+        standoff = standoff_for(target, params)
+        for i, direction in enumerate(dirs_w):
+            label = f"{tower_id}/{_view_label(target, i)}"
+            wanted = point_w + standoff * direction
+            cam = relocate(wanted, direction, standoff, rules)
+            if cam is None:
+                far = RELOCATE_MAX_FACTOR * standoff
+                dropped.append(f"{label}: no free point within {far:g} m")
+                continue
+            shift = float(np.linalg.norm(cam - wanted))
+            if shift > 0:
+                moved.append(f"{label}: moved {shift:g} m out along its view ray")
+            kept.append(_viewpoint(tower_id, target, i, cam, point_w, tower_heading, params))
+    return TowerViewpoints(tower_id, tuple(kept), tuple(dropped), tuple(moved))
+
+
+def _viewpoint(
+    tower_id: str,
+    target: Target,
+    index: int,
+    cam: Vec3,
+    point_w: Vec3,
+    tower_heading: float,
+    params: InspectionParams,
+) -> Viewpoint:
+    heading, pitch = camera_angles(cam, point_w, tower_heading)
+    return Viewpoint(
+        tower_id=tower_id,
+        target=_view_label(target, index),
+        kind=target.kind,
+        position=_rounded(cam),
+        target_point=_rounded(point_w),
+        heading_deg=heading,
+        gimbal_pitch_deg=pitch,
+        standoff=round(float(np.linalg.norm(cam - point_w)), 6),
+        hold_s=params.hold_time,
+        photo=True,
+    )
+
+
+def _rounded(p: Iterable[float]) -> tuple[float, float, float]:
+    """Round to the micrometre so golden files do not flicker in the last bits."""
+    x, y, z = (round(float(v), 6) for v in p)
+    return (x, y, z)
