@@ -205,3 +205,34 @@ class Scenario:
     uav: UavSpec = field(default_factory=UavSpec)
     tower_clearance: float = 0.0  #: m, obstacle inflation (the article: none)
     planner: PlannerParams = field(default_factory=PlannerParams)
+
+
+# The loaders live in config_load, which imports the dataclasses above; they are
+# re-exported lazily (PEP 562) so importing either module first works.
+_LOADERS = ("is_scenario_file", "load_config", "load_scenario", "load_site")
+
+
+def __getattr__(name: str):  # noqa: ANN202 - module-level attribute hook
+    if name in _LOADERS:
+        from gcs_planner import config_load
+
+        return getattr(config_load, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+__all__ = [
+    "DEFAULT_CONDUCTOR_CLEARANCE",
+    "AttachmentSpec",
+    "InspectionParams",
+    "LineSpec",
+    "PlannerParams",
+    "SafetySpec",
+    "Scenario",
+    "ScenarioTower",
+    "Site",
+    "TowerSpec",
+    "UavSpec",
+    "is_scenario_file",
+    "load_config",
+    "load_scenario",
+    "load_site",
+]

@@ -1,0 +1,4 @@
+towers:
+  - {id: T1, type: JG3, height: 36, lat: 28.2012, lon: 112.9386, ground_alt: 86, heading: 60}
+  - {id: T2, type: ZM, height: 39, lat: 28.2029144, lon: 112.9419520, ground_alt: 92.5, heading: 60}
+  - {id: T3, type: ZB, height: 42, lat: 128.2048, lon: 112.9456, ground_alt: 104, heading: 60}

@@ -1,0 +1,2 @@
+towers:
+  - {id: T1, type: custom, mesh: meshes/nowhere.stl, height: 36, lat: 28.2012, lon: 112.9386, ground_alt: 86, heading: 60}

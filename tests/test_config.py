@@ -1,0 +1,191 @@
+"""Site and scenario YAML loading: the example configs, the typed parser, bad input."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+import pytest
+
+from gcs_planner.config import (
+    DEFAULT_CONDUCTOR_CLEARANCE,
+    PlannerParams,
+    SafetySpec,
+    Site,
+    load_config,
+    load_scenario,
+    load_site,
+)
+from gcs_planner.config_load import known_tower_types
+from gcs_planner.errors import ConfigError
+from gcs_planner.geo import LocalFrame, bearing_deg
+
+CONFIG = Path(__file__).resolve().parent / "data" / "config"
+SITES = Path(__file__).resolve().parents[1] / "configs" / "sites"
+
+
+def _local_xy(site: Site) -> dict[str, tuple[float, float]]:
+    frame = LocalFrame(site.home)
+    return {t.id: tuple(frame.to_enu(t.lat, t.lon, t.ground_alt)[:2]) for t in site.towers}
+
+
+# --- the example sites -------------------------------------------------------------
+
+
+def test_line_220kv_is_a_realistic_line() -> None:
+    site = load_site(SITES / "line-220kv.yaml")
+    assert len(site.towers) >= 6
+    assert {"JG3", "ZM", "ZB"} <= {t.type for t in site.towers}
+    assert site.towers[0].type == site.towers[-1].type == "JG3"
+    (line,) = site.lines
+    assert line.voltage_kv == 220.0 and 8.0 <= line.sag <= 12.0
+    xy = _local_xy(site)
+    ids = line.towers
+    spans = [math.dist(xy[a], xy[b]) for a, b in zip(ids, ids[1:])]
+    assert all(300.0 <= s <= 450.0 for s in spans), spans
+    bearings = [bearing_deg((*xy[a], 0), (*xy[b], 0)) for a, b in zip(ids, ids[1:])]
+    turns = [((b2 - b1 + 180) % 360) - 180 for b1, b2 in zip(bearings, bearings[1:])]
+    bends = [i for i, t in enumerate(turns) if abs(t) > 5]
+    assert len(bends) == 1 and 20 <= abs(turns[bends[0]]) <= 30
+    bend_tower = site.tower(ids[bends[0] + 1])
+    assert bend_tower.type == "JG3"
+    assert 30.0 <= min(t.height for t in site.towers) <= max(t.height for t in site.towers) <= 45.0
+    alts = [t.ground_alt for t in site.towers]
+    assert max(alts) - min(alts) >= 20.0 and 80 <= min(alts) and max(alts) <= 130
+
+
+def test_line_220kv_headings_follow_the_line() -> None:
+    site = load_site(SITES / "line-220kv.yaml")
+    xy = _local_xy(site)
+    ids = site.lines[0].towers
+    for k, tid in enumerate(ids):
+        dirs = []
+        if k > 0:
+            dirs.append(bearing_deg((*xy[ids[k - 1]], 0), (*xy[tid], 0)))
+        if k + 1 < len(ids):
+            dirs.append(bearing_deg((*xy[tid], 0), (*xy[ids[k + 1]], 0)))
+        expected = math.degrees(math.atan2(*map(sum, zip(*[(math.sin(math.radians(d)), math.cos(math.radians(d))) for d in dirs]))))
+        diff = ((site.tower(tid).heading - expected + 180) % 360) - 180
+        assert abs(diff) < 0.5, (tid, site.tower(tid).heading, expected)
+
+
+def test_single_tower_site_defaults_home_to_the_tower_base() -> None:
+    site = load_site(SITES / "single-tower.yaml")
+    (tower,) = site.towers
+    assert tower.type == "JG3"
+    assert (site.home.lat, site.home.lon, site.home.alt) == (tower.lat, tower.lon, tower.ground_alt)
+    assert site.planner == PlannerParams() and site.safety == SafetySpec()
+    assert Path(site.source).is_absolute()
+
+
+# --- the typed parser ----------------------------------------------------------------
+
+
+def test_units_aliases_and_overrides() -> None:
+    site = load_site(CONFIG / "units.yaml")
+    tower = site.tower("T1")
+    assert tower.height == pytest.approx(36.0)
+    assert tower.ground_alt == pytest.approx(86.0)
+    assert tower.heading == pytest.approx(330.0)  # -30 normalised into [0, 360)
+    assert site.uav.cruise_speed == pytest.approx(5.0)
+    table = dict(site.safety.conductor_clearance)
+    assert table[220.0] == 6.5 and table[1100.0] == 10.0
+    assert table[110.0] == dict(DEFAULT_CONDUCTOR_CLEARANCE)[110.0]  # merged, not replaced
+    assert site.safety.conductor_clearance_for(220) == pytest.approx(6.5 + 2.0)
+    assert site.planner.alpha == 50 and site.planner.connect_goal is True
+    assert site.planner.beta == PlannerParams().beta
+
+
+def test_a_new_planner_field_is_configurable_without_code(tmp_path: Path) -> None:
+    @dataclasses.dataclass(frozen=True)
+    class Extended(PlannerParams):
+        rewire_radius: float = 1.0
+
+    from gcs_planner.config_schema import Where, parse_dataclass
+
+    got = parse_dataclass(Extended, {"rewire_radius": 2.5, "dh": 0.5}, Where("x.yaml", "planner"))
+    assert got.rewire_radius == 2.5 and got.dh == 0.5
+    with pytest.raises(ConfigError, match=r"planner.rewire_radius: expected a number"):
+        parse_dataclass(Extended, {"rewire_radius": "far"}, Where("x.yaml", "planner"))
+
+
+def test_mesh_tower_resolves_relative_to_the_yaml_file() -> None:
+    site = load_site(CONFIG / "mesh_ok.yaml")
+    tower = site.tower("T1")
+    assert tower.mesh == str((CONFIG / "meshes" / "box_tower.stl").resolve())
+    assert [a.name for a in tower.attachments] == ["A", "B", "GW1"]
+    assert tower.attachments[2].kind == "ground_wire"
+
+
+def test_load_config_tells_sites_from_scenarios(tmp_path: Path) -> None:
+    path = tmp_path / "sc.yaml"
+    path.write_text(
+        "scenario: tiny\nbounds: {min: [0, 0, 0], max: [36, 36, 24]}\n"
+        "start: [22, 2, 0.2]\ngoal: [20, 18, 14]\n"
+        "towers:\n  - {type: JG3, height: 20, x: 12, y: 18}\n"
+        "planner: {dh: 0.5}\n"
+    )
+    sc = load_config(path)
+    assert sc.name == "tiny" and sc.bounds_max == (36.0, 36.0, 24.0)
+    assert sc.towers[0].x == 12.0 and sc.planner.dh == 0.5
+    assert isinstance(load_config(SITES / "single-tower.yaml"), Site)
+
+
+# --- bad input -------------------------------------------------------------------------
+
+BAD = [
+    ("malformed.yaml", r"malformed YAML at line 4, column 5"),
+    ("unknown_type.yaml", r"towers\[1\]\.type: unknown tower type 'XYZ9', expected one of: GG, JG3, ZB, ZM"),
+    ("missing_key.yaml", r"towers\[1\]\.height: missing required key 'height'"),
+    ("wrong_type.yaml", r"towers\[0\]\.height: expected a number in m, got 'tall'"),
+    ("wrong_unit.yaml", r"towers\[0\]\.height: unit 'ft' not accepted"),
+    ("negative_height.yaml", r"towers\[0\]\.height: got -36, expected a value > 0"),
+    ("lat_out_of_range.yaml", r"towers\[2\]\.lat: got 128\.205, expected a value in \[-90, 90\]"),
+    ("lon_out_of_range.yaml", r"home\.lon: got 212\.9, expected a value in \[-180, 180\]"),
+    ("too_close.yaml", r"towers\[1\]: tower 'T2' is 1\.9\d m from tower 'T1', expected at least"),
+    ("line_unknown_tower.yaml", r"lines\[0\]\.towers\[2\]: unknown tower 'T9', expected one of"),
+    ("mesh_missing.yaml", r"towers\[0\]\.mesh: mesh file .*nowhere\.stl' not found"),
+    ("mesh_not_mesh.yaml", r"towers\[0\]\.mesh: not_a_mesh\.stl is not a readable triangle mesh"),
+    ("unknown_key.yaml", r"towers\[0\]\.hieght: unknown key \(did you mean 'height'\?\)"),
+    ("duplicate_id.yaml", r"towers\[1\]\.id: duplicate tower id 'T1'"),
+    ("duplicate_key.yaml", r": name: duplicate key \(line 4\)"),
+]
+
+
+@pytest.mark.parametrize(("name", "pattern"), BAD, ids=[b[0] for b in BAD])
+def test_bad_site_is_one_clear_config_error(name: str, pattern: str) -> None:
+    path = CONFIG / name
+    with pytest.raises(ConfigError, match=pattern) as info:
+        load_site(path)
+    message = str(info.value)
+    assert message.startswith(str(path) + ": ")
+    assert "\n" not in message
+
+
+def test_unknown_type_lists_the_library() -> None:
+    with pytest.raises(ConfigError) as info:
+        load_site(CONFIG / "unknown_type.yaml")
+    for name in known_tower_types():
+        assert name in str(info.value)
+
+
+@pytest.mark.parametrize(
+    ("text", "pattern"),
+    [
+        ("start: [50, 2, 0.2]\ngoal: [20, 18, 14]\n", r"start: point .* outside the bounds"),
+        ("start: [2, 2, 0.2]\ngoal: null\n", r"goal: goal is null, expected max_nodes"),
+        ("start: [2, 2]\ngoal: [20, 18, 14]\n", r"start: expected 3 items"),
+        ("start: [2, 2, 1]\ngoal: [20, 18, 14]\nmax_nodes: yes\n", r"max_nodes: expected an integer"),
+    ],
+)
+def test_bad_scenario(tmp_path: Path, text: str, pattern: str) -> None:
+    path = tmp_path / "bad.yaml"
+    path.write_text("bounds: [[0, 0, 0], [36, 36, 24]]\n" + text)
+    with pytest.raises(ConfigError, match=pattern):
+        load_scenario(path)
+
+
+def test_missing_file_is_a_config_error(tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match=r"nope\.yaml: file not found"):
+        load_site(tmp_path / "nope.yaml")
