@@ -1,0 +1,144 @@
+"""One leg between two consecutive stops: direct when free, else planned in a local box.
+
+A leg whose straight segment is free (``checker.segment_free`` with the UAV radius)
+needs no search. A blocked leg is planned with the chosen planner inside a box around
+its two endpoints (``margin`` on every side, clipped to the scene bounds and kept above
+the ground clearance), with the steer step and the layer step scaled to the box:
+``step = clamp(extent / STEP_DIVISOR, MIN_STEP, MAX_STEP)``. The article's 0.3 m step
+suits its 36 m workspace; a 400 m span would need ~10^6 steps at that size. A failed
+attempt is retried once with twice the margin, a fresh seed and twice the budget.
+The found path is simplified under the heading limit (:mod:`gcs_planner.planning`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from gcs_planner.config import PlannerParams
+from gcs_planner.errors import PlanningError
+from gcs_planner.planning.base import Budget, Planner, PlanningProblem, PlanResult, PlanStats
+from gcs_planner.types import CollisionChecker, Points, Vec3
+
+#: extent / STEP_DIVISOR is the steer step of a leg's local search.
+STEP_DIVISOR = 100.0
+MIN_STEP = 0.3  #: m, the article's step: the finest we go
+MAX_STEP = 5.0  #: m
+MIN_MARGIN = 10.0  #: m, smallest box margin around a blocked leg's endpoints
+MARGIN_FACTOR = 0.25  #: margin grows with the leg's length
+
+Simplifier = Callable[[Points, CollisionChecker, float, float], Points]
+
+
+@dataclass(frozen=True)
+class LegSpace:
+    """What every leg shares: the world, the vehicle, the planner and its budget."""
+
+    checker: CollisionChecker
+    uav_radius: float
+    bounds_min: Vec3
+    bounds_max: Vec3
+    floor_z: float  #: lowest z any planned point may have (ground + clearance)
+    planner: Planner
+    params: PlannerParams
+    simplify: Simplifier | None = None  #: (path, checker, radius, max_turn_rad) -> path
+
+
+@dataclass(frozen=True)
+class PlannedLeg:
+    """A leg's path and how it was found."""
+
+    path: Points  #: (K, 3), from the start stop to the end stop
+    planner: str  #: "direct" or the planner's name
+    stats: PlanStats
+    step: float  #: m, the steer step used (0 for direct legs)
+    attempts: int
+    time_s: float
+
+
+def scaled_step(extent: float) -> float:
+    """Steer and layer step (m) for a search box whose largest side is ``extent``."""
+    return float(np.clip(extent / STEP_DIVISOR, MIN_STEP, MAX_STEP))
+
+
+def local_box(a: Vec3, b: Vec3, margin: float, space: LegSpace) -> tuple[Vec3, Vec3]:
+    """The search box around ``a`` and ``b`` with ``margin``, clipped to the scene."""
+    lo = np.minimum(a, b) - margin
+    hi = np.maximum(a, b) + margin
+    lo = np.maximum(lo, space.bounds_min)
+    hi = np.minimum(hi, space.bounds_max)
+    lo[2] = max(lo[2], min(space.floor_z, a[2], b[2]))
+    return lo, hi
+
+
+def plan_leg(a: Vec3, b: Vec3, seed: int, space: LegSpace, label: str) -> PlannedLeg:
+    """Plan one leg from ``a`` to ``b`` (see the module docstring); PlanningError if none."""
+    t0 = time.perf_counter()
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    if space.checker.segment_free(a, b, space.uav_radius):
+        return PlannedLeg(np.vstack([a, b]), "direct", PlanStats(), 0.0, 0, time.perf_counter() - t0)
+    margin = max(MIN_MARGIN, MARGIN_FACTOR * float(np.linalg.norm(b - a)))
+    result: PlanResult | None = None
+    for attempt in (1, 2):
+        result, step = _search(a, b, margin * attempt, seed + 7919 * (attempt - 1), attempt, space)
+        if result.success:
+            path = _finish(result.path, a, b, space)
+            return PlannedLeg(
+                path, result.planner or space.planner.name, result.stats, step, attempt,
+                time.perf_counter() - t0,
+            )
+    status = result.status.value if result is not None else "not run"
+    raise PlanningError(
+        f"{label}: planner {space.planner.name!r} found no path within its budget "
+        f"({status}, {space.params.time_budget * 2:g} s, 2 attempts)"
+    )
+
+
+def _search(
+    a: Vec3, b: Vec3, margin: float, seed: int, attempt: int, space: LegSpace
+) -> tuple[PlanResult, float]:
+    lo, hi = local_box(a, b, margin, space)
+    step = scaled_step(float(np.max(hi - lo)))
+    params = dataclasses.replace(
+        space.params,
+        step=step,
+        dh=step,
+        goal_tolerance=max(space.params.goal_tolerance, step),
+        seed=seed,
+        time_budget=space.params.time_budget * attempt,
+    )
+    problem = PlanningProblem(
+        start=a, goal=b, bounds_min=lo, bounds_max=hi, checker=space.checker,
+        uav_radius=space.uav_radius, goal_tolerance=params.goal_tolerance, params=params,
+    )
+    budget = Budget(time_s=params.time_budget, iterations=params.max_iterations * attempt)
+    return space.planner.solve(problem, budget, np.random.default_rng(seed)), step
+
+
+def _finish(path: Points, a: Vec3, b: Vec3, space: LegSpace) -> Points:
+    """Pin the path's ends to the stops exactly, then simplify it."""
+    pts = np.asarray(path, float)
+    pts = np.vstack([a, pts[1:]]) if np.allclose(pts[0], a, atol=1e-9) else np.vstack([a, pts])
+    if not np.allclose(pts[-1], b, atol=1e-9):
+        if space.checker.segment_free(pts[-1], b, space.uav_radius):
+            pts = np.vstack([pts, b])
+        else:  # goal reached only within tolerance and the last bit is blocked
+            raise PlanningError("planned path ends short of its goal and cannot connect")
+    if space.simplify is not None:
+        pts = np.asarray(
+            space.simplify(pts, space.checker, space.uav_radius, space.params.max_turn_rad), float
+        )
+    return dedupe(pts)
+
+
+def dedupe(path: Points, tol: float = 1e-6) -> Points:
+    """Drop consecutive duplicate vertices."""
+    pts = np.asarray(path, float)
+    if len(pts) < 2:
+        return pts
+    keep = np.concatenate([[True], np.linalg.norm(np.diff(pts, axis=0), axis=1) > tol])
+    return pts[keep]
