@@ -1,0 +1,39 @@
+"""``gcs-planner validate``: check a site or scenario file and summarise it."""
+
+from __future__ import annotations
+
+import importlib.util
+
+import click
+
+from gcs_planner.config import Site, load_config
+from gcs_planner.site_summary import format_scenario_summary, format_site_summary, summarize_site
+
+
+@click.command()
+@click.argument("path", metavar="SITE")
+@click.option("--no-scene", is_flag=True, help="Check the file only; do not build the 3-D scene.")
+def validate(path: str, no_scene: bool) -> None:
+    """Check a site (or local scenario) YAML file and print a one-screen summary.
+
+    A file with a top-level `scenario:` or `bounds:` key is a local ENU scenario;
+    anything else is a site. Exit code 0 if valid, 2 on any error in the file.
+    """
+    config = load_config(path)
+    if not isinstance(config, Site):
+        click.echo(format_scenario_summary(config))
+        click.echo("valid")
+        return
+    scene = None if no_scene else _build_scene(config)
+    click.echo(format_site_summary(summarize_site(config, scene)))
+    if scene is None and not no_scene:
+        click.echo("note: scene not built (gcs_planner.scene is not installed)")
+    click.echo("valid")
+
+
+def _build_scene(site: Site):  # noqa: ANN202 - Scene type lives in an optional module
+    if importlib.util.find_spec("gcs_planner.scene") is None:
+        return None
+    from gcs_planner.scene import build_scene
+
+    return build_scene(site)

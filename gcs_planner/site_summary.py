@@ -1,0 +1,221 @@
+"""What ``gcs-planner validate`` reports about a site: towers, spans, clearances.
+
+Pure functions from a validated :class:`~gcs_planner.config.Site` (and optionally its
+scene) to a :class:`SiteSummary`, and a plain-text rendering of it that fits one
+screen for a line of a dozen towers.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from gcs_planner.config import Scenario, Site
+from gcs_planner.geo import LocalFrame, bearing_deg
+
+#: A tower heading further than this from its line direction is flagged (deg).
+HEADING_WARN_DEG = 10.0
+
+
+@dataclass(frozen=True)
+class TowerRow:
+    """One tower in the local frame."""
+
+    id: str
+    type: str
+    height: float  #: m
+    ground_alt: float  #: m AMSL
+    east: float  #: m, local frame
+    north: float  #: m, local frame
+    heading: float  #: deg, as given
+    line_heading: float | None  #: deg, the line direction here (bisector at a bend)
+    turn: float | None  #: deg, signed turn of the line at this tower (+ right)
+
+
+@dataclass(frozen=True)
+class SpanRow:
+    """One span between consecutive towers of a line."""
+
+    line: str
+    back: str  #: tower id on the small-number side
+    ahead: str
+    length: float  #: m, horizontal
+    bearing: float  #: deg clockwise from north
+    lowest_clearance: float | None  #: m, lowest conductor point above ground (scene)
+
+
+@dataclass(frozen=True)
+class SiteSummary:
+    """Everything ``validate`` prints about a site."""
+
+    name: str
+    source: str
+    home: tuple[float, float, float]  #: lat, lon, alt AMSL
+    towers: tuple[TowerRow, ...]
+    spans: tuple[SpanRow, ...]
+    bounds: tuple[tuple[float, float, float], tuple[float, float, float]] | None
+    margins: tuple[tuple[str, float], ...]  #: name -> m, uncertainty included
+    warnings: tuple[str, ...] = ()
+
+
+def signed_turn(bearing_in: float, bearing_out: float) -> float:
+    """The turn from one bearing to the next in (-180, 180] deg, positive to the right."""
+    d = (bearing_out - bearing_in) % 360.0
+    return d - 360.0 if d > 180.0 else d
+
+
+def mean_heading(bearings: list[float]) -> float:
+    """The circular mean of headings in degrees, in [0, 360)."""
+    s = sum(math.sin(math.radians(b)) for b in bearings)
+    c = sum(math.cos(math.radians(b)) for b in bearings)
+    return math.degrees(math.atan2(s, c)) % 360.0
+
+
+def summarize_site(site: Site, scene: Any | None = None) -> SiteSummary:
+    """Summarise a site; ``scene`` (a gcs_planner.scene.Scene) adds clearances and bounds."""
+    frame = LocalFrame(site.home)
+    enu = {t.id: frame.to_enu(t.lat, t.lon, t.ground_alt) for t in site.towers}
+    directions, turns = _line_geometry(site, enu)
+    rows, warnings = [], []
+    for t in site.towers:
+        line_heading = mean_heading(directions[t.id]) if directions.get(t.id) else None
+        if line_heading is not None and abs(signed_turn(line_heading, t.heading)) > HEADING_WARN_DEG:
+            warnings.append(
+                f"tower {t.id}: heading {t.heading:.1f} deg is off the line direction"
+                f" {line_heading:.1f} deg"
+            )
+        e, n, _ = enu[t.id]
+        rows.append(
+            TowerRow(t.id, t.type, t.height, t.ground_alt, float(e), float(n), t.heading,
+                     line_heading, turns.get(t.id))
+        )
+    spans = tuple(_spans(site, enu, scene))
+    return SiteSummary(
+        name=site.name,
+        source=site.source,
+        home=(site.home.lat, site.home.lon, site.home.alt),
+        towers=tuple(rows),
+        spans=spans,
+        bounds=_scene_bounds(scene),
+        margins=_margins(site),
+        warnings=tuple(warnings),
+    )
+
+
+def _line_geometry(site: Site, enu: dict) -> tuple[dict[str, list[float]], dict[str, float]]:
+    """Per tower: the bearings of its spans, and the line's turn where it has two."""
+    directions: dict[str, list[float]] = {}
+    turns: dict[str, float] = {}
+    for line in site.lines:
+        ids = line.towers
+        bearings = [bearing_deg(enu[a], enu[b]) for a, b in zip(ids, ids[1:])]
+        for k, tid in enumerate(ids):
+            around = bearings[max(k - 1, 0) : k + 1]
+            directions.setdefault(tid, []).extend(around)
+            if 0 < k < len(ids) - 1:
+                # round first so a straight line shows +0.0, not -0.0
+                turns[tid] = round(signed_turn(bearings[k - 1], bearings[k]), 3) + 0.0
+    return directions, turns
+
+
+def _spans(site: Site, enu: dict, scene: Any | None) -> list[SpanRow]:
+    out = []
+    for line in site.lines:
+        for k, (a, b) in enumerate(zip(line.towers, line.towers[1:])):
+            length = float(np.hypot(*(enu[b][:2] - enu[a][:2])))
+            clearance = span_clearance(scene, line.id, k) if scene is not None else None
+            out.append(SpanRow(line.id, a, b, length, bearing_deg(enu[a], enu[b]), clearance))
+    return out
+
+
+def span_clearance(scene: Any, line_id: str, span_index: int) -> float | None:
+    """Lowest conductor point above ground in one span, from the scene's conductors.
+
+    Uses ``scene.conductors`` (objects with ``line``, ``span`` and ``points`` (N, 3))
+    and ``scene.ground_z(x, y)`` (or a constant ``ground_z``); None if the scene does
+    not expose them.
+    """
+    wires = [
+        w for w in getattr(scene, "conductors", ())
+        if getattr(w, "line", None) == line_id and getattr(w, "span", None) == span_index
+        and getattr(w, "kind", "conductor") == "conductor"
+    ]
+    if not wires:
+        return None
+    ground = getattr(scene, "ground_z", 0.0)
+    lowest = math.inf
+    for w in wires:
+        pts = np.asarray(w.points, dtype=float)
+        gz = np.array([ground(x, y) for x, y in pts[:, :2]]) if callable(ground) else float(ground)
+        lowest = min(lowest, float(np.min(pts[:, 2] - gz)))
+    return lowest
+
+
+def _scene_bounds(scene: Any | None) -> tuple[tuple[float, ...], tuple[float, ...]] | None:
+    bounds = getattr(scene, "bounds", None)
+    if bounds is None:
+        return None
+    lo, hi = (tuple(float(v) for v in np.asarray(b).ravel()) for b in bounds)
+    return lo, hi
+
+
+def _margins(site: Site) -> tuple[tuple[str, float], ...]:
+    s = site.safety
+    out = [("tower steel", s.tower_margin)]
+    for kv in sorted({line.voltage_kv for line in site.lines}):
+        out.append((f"{kv:g} kV conductors", s.conductor_clearance_for(kv)))
+    out += [
+        ("positioning uncertainty (included)", s.positioning_uncertainty),
+        ("ground", s.ground_clearance),
+        ("max altitude AGL", s.max_altitude_agl),
+        ("geofence margin", s.geofence_margin),
+    ]
+    return tuple(out)
+
+
+def format_site_summary(s: SiteSummary) -> str:
+    """The summary as plain text, one screen for a dozen towers."""
+    lat, lon, alt = s.home
+    out = [f"site {s.name}  ({s.source})", f"home {lat:.7f}, {lon:.7f}, {alt:.1f} m AMSL", ""]
+    out.append(f"{'tower':<8}{'type':<8}{'height':>7}{'ground':>8}{'east':>10}{'north':>10}"
+               f"{'heading':>9}{'line':>7}{'turn':>7}")
+    for t in s.towers:
+        line = f"{t.line_heading:7.1f}" if t.line_heading is not None else f"{'-':>7}"
+        turn = f"{t.turn:+7.1f}" if t.turn is not None else f"{'-':>7}"
+        out.append(f"{t.id:<8}{t.type:<8}{t.height:7.1f}{t.ground_alt:8.1f}{t.east:10.1f}"
+                   f"{t.north:10.1f}{t.heading:9.1f}{line}{turn}")
+    if s.spans:
+        out += ["", f"{'span':<16}{'length':>8}{'bearing':>9}{'lowest conductor AGL':>22}"]
+        for sp in s.spans:
+            clr = f"{sp.lowest_clearance:.1f} m" if sp.lowest_clearance is not None else "n/a"
+            out.append(f"{sp.line + ' ' + sp.back + '-' + sp.ahead:<16}{sp.length:8.1f}"
+                       f"{sp.bearing:9.1f}{clr:>22}")
+    out.append("")
+    if s.bounds is not None:
+        lo, hi = s.bounds
+        out.append("scene bounds " + " .. ".join("(" + ", ".join(f"{v:.1f}" for v in b) + ")"
+                                                 for b in (lo, hi)) + " m ENU")
+    out.append("margins (m): " + "; ".join(f"{name} {v:g}" for name, v in s.margins))
+    out += [f"warning: {w}" for w in s.warnings]
+    return "\n".join(out)
+
+
+def format_scenario_summary(sc: Scenario) -> str:
+    """A short plain-text summary of a local scenario."""
+    def pt(p: Any) -> str:
+        return "none" if p is None else "(" + ", ".join(f"{v:g}" for v in p) + ")"
+
+    out = [f"scenario {sc.name}  ({sc.source})",
+           f"bounds {pt(sc.bounds_min)} .. {pt(sc.bounds_max)} m", f"start {pt(sc.start)}  goal {pt(sc.goal)}"]
+    for i, t in enumerate(sc.towers):
+        out.append(f"tower #{i} {t.type} height {t.height:g} m at ({t.x:g}, {t.y:g}) heading {t.heading:g}")
+    out.append(f"boxes {len(sc.boxes)}  uav radius {sc.uav.radius:g} m  tower clearance {sc.tower_clearance:g} m")
+    p = sc.planner
+    out.append(f"planner {p.planner}: step {p.step:g} m, dh {p.dh:g} m, alpha {p.alpha}, beta {p.beta},"
+               f" r {p.r:g}, phi {p.max_heading_angle:g} deg, seed {p.seed}")
+    if sc.max_nodes is not None:
+        out.append(f"max nodes {sc.max_nodes}")
+    return "\n".join(out)

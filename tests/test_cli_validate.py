@@ -1,0 +1,65 @@
+"""``gcs-planner validate``: the summary on good files, one line and exit 2 on bad ones."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from gcs_planner.cli import cli, main
+
+REPO = Path(__file__).resolve().parents[1]
+CONFIG = REPO / "tests" / "data" / "config"
+
+
+def _run_main(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
+    """Run the real console entry point in-process: exit code, stdout, stderr."""
+    with pytest.raises(SystemExit) as info:
+        main(argv)
+    out, err = capsys.readouterr()
+    return int(info.value.code), out, err
+
+
+def test_validate_line_prints_towers_spans_and_margins() -> None:
+    result = CliRunner().invoke(cli, ["validate", str(REPO / "configs/sites/line-220kv.yaml")])
+    assert result.exit_code == 0, result.output
+    out = result.output
+    for tid in ("N1", "N4", "N7"):
+        assert f"\n{tid} " in out
+    assert "L1 N3-N4" in out and "+25.0" in out  # the bend's turn angle
+    assert "220 kV conductors" in out and out.rstrip().endswith("valid")
+    assert len(out.splitlines()) <= 40  # one screen
+
+
+def test_validate_accepts_a_scenario(tmp_path: Path) -> None:
+    path = tmp_path / "sc.yaml"
+    path.write_text("bounds: {min: [0, 0, 0], max: [36, 36, 24]}\nstart: [22, 2, 0.2]\ngoal: [20, 18, 14]\n")
+    result = CliRunner().invoke(cli, ["validate", str(path)])
+    assert result.exit_code == 0, result.output
+    assert "scenario sc" in result.output and "goal (20, 18, 14)" in result.output
+
+
+@pytest.mark.parametrize(
+    ("name", "needle"),
+    [
+        ("malformed.yaml", "malformed YAML at line 4, column 5"),
+        ("unknown_type.yaml", "towers[1].type: unknown tower type 'XYZ9', expected one of: GG, JG3"),
+        ("missing_key.yaml", "towers[1].height: missing required key 'height'"),
+        ("negative_height.yaml", "towers[0].height: got -36, expected a value > 0"),
+        ("mesh_not_mesh.yaml", "towers[0].mesh: not_a_mesh.stl is not a readable triangle mesh"),
+        ("line_unknown_tower.yaml", "lines[0].towers[2]: unknown tower 'T9'"),
+    ],
+)
+def test_bad_file_is_one_line_and_exit_2(name: str, needle: str, capsys: pytest.CaptureFixture[str]) -> None:
+    path = CONFIG / name
+    code, out, err = _run_main(["validate", str(path)], capsys)
+    assert code == 2
+    assert out == ""
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert err.startswith(f"error: {path}: ") and needle in err
+
+
+def test_missing_file_exits_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    code, _, err = _run_main(["validate", str(tmp_path / "none.yaml")], capsys)
+    assert code == 2 and "file not found" in err
