@@ -1,0 +1,368 @@
+"""MAVLink connections: URL parsing, heartbeat, autopilot detection, signing, tlog.
+
+A :class:`VehicleLink` owns one pymavlink connection and two threads: a receiver that
+records every message to the ``.tlog`` and hands it to whoever waits for it
+(:meth:`VehicleLink.subscribe`), and a 1 Hz GCS heartbeat. Sending is serialised by a
+lock, so the mission client, the flight controller and the telemetry recorder can share
+one link.
+
+URLs (pymavlink's device strings, with one change)::
+
+    udp:HOST:PORT      the vehicle LISTENS on HOST:PORT; we send to it (= udpout).
+                       This is how the built-in sim and most companion routers are
+                       reached. pymavlink would bind here instead; use udpin: for that.
+    udpin:HOST:PORT    we listen on HOST:PORT (PX4 SITL sends to 14540, MAVProxy to 14550)
+    udpout:HOST:PORT   we send to HOST:PORT
+    tcp:HOST:PORT      TCP client (ArduPilot SITL serves tcp:127.0.0.1:5760)
+    serial:DEVICE:BAUD serial port, e.g. serial:/dev/ttyACM0:57600
+"""
+
+from __future__ import annotations
+
+import enum
+import os
+import queue
+import struct
+import threading
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+os.environ.setdefault("MAVLINK20", "1")  # MAVLink 2 framing (needed for signing, mission_type)
+
+from pymavlink import mavutil  # noqa: E402
+
+from gcs_planner.errors import LinkError  # noqa: E402
+
+mavlink = mavutil.mavlink
+
+GCS_SYSTEM_ID = 255
+GCS_COMPONENT_ID = mavlink.MAV_COMP_ID_MISSIONPLANNER
+#: heartbeat types that are not vehicles (ignored when looking for the vehicle)
+NON_VEHICLE_TYPES = frozenset(
+    {
+        mavlink.MAV_TYPE_GCS,
+        mavlink.MAV_TYPE_GIMBAL,
+        mavlink.MAV_TYPE_ADSB,
+        mavlink.MAV_TYPE_ONBOARD_CONTROLLER,
+        mavlink.MAV_TYPE_CAMERA,
+    }
+)
+
+
+class Autopilot(str, enum.Enum):
+    """Which firmware family the vehicle runs; decides the mission flavour."""
+
+    ARDUPILOT = "ardupilot"
+    PX4 = "px4"
+    GENERIC = "generic"
+
+    @classmethod
+    def from_heartbeat(cls, autopilot: int) -> "Autopilot":
+        """Map HEARTBEAT.autopilot (MAV_AUTOPILOT) to a flavour."""
+        if autopilot == mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA:
+            return cls.ARDUPILOT
+        if autopilot == mavlink.MAV_AUTOPILOT_PX4:
+            return cls.PX4
+        return cls.GENERIC
+
+
+def device_string(url: str) -> tuple[str, int]:
+    """Turn one of our URLs into a pymavlink device string and baud rate.
+
+    >>> device_string("udp:127.0.0.1:14551")
+    ('udpout:127.0.0.1:14551', 115200)
+    """
+    scheme, _, rest = url.partition(":")
+    if not rest:
+        raise LinkError(f"connection URL {url!r}: expected SCHEME:ADDRESS, e.g. udp:127.0.0.1:14550")
+    if scheme == "udp":
+        return f"udpout:{rest}", 115200
+    if scheme in ("udpin", "udpout", "tcp", "tcpin"):
+        host, _, port = rest.rpartition(":")
+        if not host or not port.isdigit():
+            raise LinkError(f"connection URL {url!r}: expected {scheme}:HOST:PORT")
+        return url, 115200
+    if scheme == "serial":
+        device, _, baud = rest.rpartition(":")
+        if not device or not baud.isdigit():
+            raise LinkError(f"connection URL {url!r}: expected serial:DEVICE:BAUD")
+        return device, int(baud)
+    raise LinkError(f"connection URL {url!r}: unknown scheme {scheme!r} (udp, udpin, udpout, tcp, serial)")
+
+
+def load_signing_key(path: str | os.PathLike[str]) -> bytes:
+    """Read a MAVLink 2 signing key: 32 raw bytes, or 64 hex digits (whitespace ignored)."""
+    try:
+        raw = Path(path).read_bytes()
+    except OSError as exc:
+        raise LinkError(f"{path}: cannot read signing key ({exc.strerror})") from exc
+    if len(raw) == 32:
+        return raw
+    text = raw.decode("ascii", errors="replace").strip()
+    if len(text) == 64:
+        try:
+            return bytes.fromhex(text)
+        except ValueError:
+            pass
+    raise LinkError(f"{path}: signing key must be 32 raw bytes or 64 hex digits, got {len(raw)} bytes")
+
+
+@dataclass(frozen=True)
+class LinkOptions:
+    """How to open a link (all optional)."""
+
+    signing_key: bytes | None = None
+    link_id: int = 0  #: MAVLink 2 signing link id (0-255), one per physical link
+    heartbeat_timeout: float = 10.0  #: s to wait for the vehicle's first HEARTBEAT
+    tlog: Path | None = None  #: record every message here (pymavlink tlog format)
+    autopilot: Autopilot | None = None  #: override the detected flavour
+    source_system: int = GCS_SYSTEM_ID
+    source_component: int = GCS_COMPONENT_ID
+    heartbeat_hz: float = 1.0
+
+
+class Subscription:
+    """A queue of received messages of some types; use as a context manager.
+
+    With a ``callback``, each message is first offered to it on the receive thread
+    (for replies that must go out at once); it returns True to consume the message,
+    False to queue it as usual.
+    """
+
+    def __init__(
+        self, link: "VehicleLink", types: frozenset[str], callback: Callable[[Any], bool] | None = None
+    ) -> None:
+        self.types = types
+        self.queue: queue.Queue[Any] = queue.Queue()
+        self.callback = callback
+        self._link = link
+
+    def offer(self, msg: Any) -> None:
+        """Called by the receive thread for each matching message."""
+        if self.callback is None or not self.callback(msg):
+            self.queue.put(msg)
+
+    def get(self, timeout: float) -> Any | None:
+        """The next message, or None after ``timeout`` seconds."""
+        try:
+            return self.queue.get(timeout=max(timeout, 0.0))
+        except queue.Empty:
+            return None
+
+    def close(self) -> None:
+        self._link._unsubscribe(self)
+
+    def __enter__(self) -> "Subscription":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+class TlogWriter:
+    """Append messages as pymavlink's .tlog does: 8-byte big-endian usec + raw bytes."""
+
+    def __init__(self, path: Path) -> None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        self.path = path
+        self._fh = open(path, "ab", buffering=0)  # unbuffered: a crash keeps all so far
+        self._lock = threading.Lock()
+
+    def write(self, raw: bytes, when: float | None = None) -> None:
+        usec = int((time.time() if when is None else when) * 1e6)
+        with self._lock:
+            if not self._fh.closed:
+                self._fh.write(struct.pack(">Q", usec) + raw)
+
+    def close(self) -> None:
+        with self._lock:
+            self._fh.close()
+
+
+class VehicleLink:
+    """One MAVLink link to one vehicle. Open with :func:`connect`."""
+
+    def __init__(self, url: str, options: LinkOptions) -> None:
+        self.url = url
+        self.options = options
+        device, baud = device_string(url)
+        try:
+            self._conn = mavutil.mavlink_connection(
+                device,
+                baud=baud,
+                source_system=options.source_system,
+                source_component=options.source_component,
+                autoreconnect=True,
+            )
+        except (OSError, ValueError) as exc:
+            raise LinkError(f"cannot open {url}: {exc}") from exc
+        self.mav = self._conn.mav
+        self._conn.WIRE_PROTOCOL_VERSION = "2.0"
+        self.mav.WIRE_PROTOCOL_VERSION = "2.0"
+        self._send_lock = threading.Lock()
+        self._subs: list[Subscription] = []
+        self._subs_lock = threading.Lock()
+        self._latest: dict[str, Any] = {}
+        self._stop = threading.Event()
+        self.tlog = TlogWriter(options.tlog) if options.tlog else None
+        self.target_system = 0
+        self.target_component = 0
+        self.autopilot = Autopilot.GENERIC
+        self.vehicle_type = 0
+        self.bad_signatures = 0
+        self.signed_seen = False
+        self.last_heartbeat = 0.0
+        self.received = 0
+        if options.signing_key is not None:
+            self._conn.setup_signing(options.signing_key, sign_outgoing=True, link_id=options.link_id)
+        self._rx = threading.Thread(target=self._receive_loop, name="mavlink-rx", daemon=True)
+        self._hb = threading.Thread(target=self._heartbeat_loop, name="mavlink-hb", daemon=True)
+        self._rx.start()
+        self._hb.start()
+
+    # ----------------------------------------------------------------- threads
+    def _receive_loop(self) -> None:
+        while not self._stop.is_set():
+            try:
+                with self._send_lock:
+                    msg = self._conn.recv_msg()
+            except (OSError, ValueError):
+                msg = None
+                time.sleep(0.05)
+            if msg is None:
+                try:
+                    self._conn.select(0.02)
+                except (OSError, ValueError):
+                    time.sleep(0.02)
+                continue
+            self._dispatch(msg)
+
+    def _dispatch(self, msg: Any) -> None:
+        mtype = msg.get_type()
+        if mtype == "BAD_DATA":
+            if "signature" in str(getattr(msg, "reason", "")).lower():
+                self.bad_signatures += 1
+            return
+        self.received += 1
+        if self.tlog is not None:
+            self.tlog.write(msg.get_msgbuf())
+        if getattr(msg, "_signed", False):
+            self.signed_seen = True
+        if mtype == "HEARTBEAT":
+            self._on_heartbeat(msg)
+        elif self.target_system and msg.get_srcSystem() != self.target_system:
+            return  # another system on a shared bus
+        self._latest[mtype] = msg
+        with self._subs_lock:
+            subs = [s for s in self._subs if mtype in s.types]
+        for sub in subs:
+            sub.offer(msg)
+
+    def _on_heartbeat(self, msg: Any) -> None:
+        if msg.type in NON_VEHICLE_TYPES or msg.autopilot == mavlink.MAV_AUTOPILOT_INVALID:
+            return
+        if not self.target_system:
+            self.target_system = msg.get_srcSystem()
+            self.target_component = msg.get_srcComponent()
+            self.autopilot = self.options.autopilot or Autopilot.from_heartbeat(msg.autopilot)
+            self.vehicle_type = msg.type
+        if msg.get_srcSystem() == self.target_system:
+            self.last_heartbeat = time.monotonic()
+
+    def _heartbeat_loop(self) -> None:
+        period = 1.0 / self.options.heartbeat_hz
+        while True:  # the first one at once: a listening vehicle learns our address
+            self.send(
+                self.mav.heartbeat_encode(
+                    mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, mavlink.MAV_STATE_ACTIVE
+                )
+            )
+            if self._stop.wait(period):
+                return
+
+    # ------------------------------------------------------------------ public
+    def send(self, msg: Any) -> None:
+        """Send one message (built with ``link.mav.<name>_encode``), signed if a key is set."""
+        with self._send_lock:
+            try:
+                self.mav.send(msg)
+            except OSError:
+                return  # a dead socket shows up as silence; callers time out
+        if self.tlog is not None:
+            self.tlog.write(msg.get_msgbuf())
+
+    def subscribe(self, types: Iterable[str], callback: Callable[[Any], bool] | None = None) -> Subscription:
+        """Start queueing received messages of ``types`` (names such as "MISSION_ACK")."""
+        sub = Subscription(self, frozenset(types), callback)
+        with self._subs_lock:
+            self._subs.append(sub)
+        return sub
+
+    def _unsubscribe(self, sub: Subscription) -> None:
+        with self._subs_lock:
+            if sub in self._subs:
+                self._subs.remove(sub)
+
+    def latest(self, mtype: str) -> Any | None:
+        """The last message of a type received from the vehicle, or None."""
+        return self._latest.get(mtype)
+
+    def heartbeat_age(self) -> float:
+        """Seconds since the vehicle's last HEARTBEAT (inf before the first)."""
+        return time.monotonic() - self.last_heartbeat if self.last_heartbeat else float("inf")
+
+    def wait_heartbeat(self, timeout: float) -> None:
+        """Block until the vehicle's first HEARTBEAT; raise LinkError after ``timeout`` s."""
+        deadline = time.monotonic() + timeout
+        while not self.target_system:
+            if time.monotonic() > deadline:
+                raise LinkError(self._no_heartbeat_message(timeout))
+            time.sleep(0.01)
+
+    def _no_heartbeat_message(self, timeout: float) -> str:
+        if self.bad_signatures:
+            return (
+                f"{self.url}: the vehicle does not answer signed traffic: {self.bad_signatures} "
+                "packets failed the signature check (wrong --signing-key?)"
+            )
+        return f"{self.url}: no HEARTBEAT from a vehicle within {timeout:g} s (is it running, right port?)"
+
+    def close(self) -> None:
+        """Stop the threads and close the socket and the tlog. Idempotent."""
+        if self._stop.is_set():
+            return
+        self._stop.set()
+        for thread in (self._rx, self._hb):
+            if thread.is_alive():
+                thread.join(timeout=2.0)
+        self._conn.close()
+        if self.tlog is not None:
+            self.tlog.close()
+
+    def __enter__(self) -> "VehicleLink":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def connect(url: str, options: LinkOptions | None = None) -> VehicleLink:
+    """Open ``url``, wait for the vehicle's HEARTBEAT and detect its autopilot.
+
+    Raises
+    ------
+    LinkError
+        The URL is malformed, the port cannot be opened, or no vehicle heartbeat came
+        within ``options.heartbeat_timeout`` (the message says if signing is the cause).
+    """
+    options = options or LinkOptions()
+    link = VehicleLink(url, options)
+    try:
+        link.wait_heartbeat(options.heartbeat_timeout)
+    except BaseException:
+        link.close()
+        raise
+    return link

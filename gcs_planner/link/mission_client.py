@@ -1,0 +1,323 @@
+"""The MAVLink mission protocol, ground side: upload, download, clear, set current.
+
+Follows https://mavlink.io/en/services/mission.html for all three lists (mission, fence,
+rally). Upload is driven by the vehicle: we answer every MISSION_REQUEST_INT *and* the
+legacy MISSION_REQUEST (ArduPilot only sends the latter) with the MISSION_ITEM_INT it
+names, so out-of-order and duplicate requests are simply answered again. When the
+vehicle falls silent we re-send our last message (COUNT, or the last item) after the
+spec's timeout (1.5 s before the transfer starts, 0.25 s per item once underway), at
+most ``retries`` times in a row, then fail with a :class:`LinkError` that says what the
+vehicle now holds. Nothing partial is ever reported as success.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections import Counter
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from gcs_planner.errors import LinkError
+from gcs_planner.link.connection import Autopilot, VehicleLink, mavlink
+from gcs_planner.link.results import MissionResult, TransferReport, describe_result
+from gcs_planner.mission.items import MissionItem, MissionType
+
+GLOBAL_FRAMES = frozenset({0, 3, 5, 6, 10, 11})
+
+
+@dataclass(frozen=True)
+class TransferTimeouts:
+    """Protocol timeouts in seconds and the retry limit (spec defaults)."""
+
+    first: float = 1.5  #: COUNT -> first request, REQUEST_LIST -> COUNT, CLEAR -> ACK
+    item: float = 0.25  #: per item once a transfer is underway
+    retries: int = 5  #: re-sends of one message before giving up
+
+
+def _type_name(mission_type: int) -> str:
+    return MissionType(mission_type).name.lower()
+
+
+def item_to_msg(link: VehicleLink, item: MissionItem, seq: int) -> Any:
+    """Encode ``item`` as MISSION_ITEM_INT addressed to the link's vehicle."""
+    return link.mav.mission_item_int_encode(
+        link.target_system, link.target_component, seq, item.frame, item.command,
+        item.current, item.autocontinue, item.param1, item.param2, item.param3,
+        item.param4, int(item.x), int(item.y), float(item.z), item.mission_type,
+    )
+
+
+def msg_to_item(msg: Any) -> MissionItem:
+    """Decode MISSION_ITEM_INT, or legacy MISSION_ITEM (float lat/lon), into a MissionItem."""
+    x, y = msg.x, msg.y
+    if msg.get_type() == "MISSION_ITEM" and msg.frame in GLOBAL_FRAMES:
+        x, y = round(x * 1e7), round(y * 1e7)
+    return MissionItem(
+        seq=msg.seq, frame=msg.frame, command=msg.command, current=msg.current,
+        autocontinue=msg.autocontinue, param1=msg.param1, param2=msg.param2,
+        param3=msg.param3, param4=msg.param4, x=int(x), y=int(y), z=msg.z,
+        mission_type=getattr(msg, "mission_type", 0),
+    )
+
+
+def vehicle_holds(autopilot: Autopilot, stored: int, count: int) -> str:
+    """What the vehicle holds after an upload broke off having stored ``stored`` items."""
+    if autopilot is Autopilot.ARDUPILOT:
+        return (
+            f"the vehicle now holds a PARTIAL mission ({stored} of {count} items: ArduPilot "
+            "truncates at MISSION_COUNT and stores items as they arrive); upload again or clear it"
+        )
+    if autopilot is Autopilot.PX4:
+        return "PX4 keeps its previous mission until an upload completes; the new one was not stored"
+    return f"the vehicle may hold a partial mission (it had asked for {stored} of {count} items)"
+
+
+class _Upload:
+    """State of one upload; :meth:`run` drives it to ACCEPTED or raises.
+
+    Requests are answered on the link's receive thread (:meth:`_on_message`), so an
+    item goes out as soon as it is asked for; this thread only waits for the final
+    ACK and re-sends after silence.
+    """
+
+    def __init__(self, client: "MissionClient", items: Sequence[MissionItem], mission_type: int) -> None:
+        self.client, self.link, self.t = client, client.link, client.timeouts
+        self.items, self.mission_type = list(items), mission_type
+        self.sent: Counter[int] = Counter()
+        self.retries = 0
+        self.highest = -1  # highest seq the vehicle asked for
+        self.notes: list[str] = []
+        self._lock = threading.Lock()
+        self._last: Any = None  # the message to re-send after silence
+        self._activity = time.monotonic()
+        self._in_row = 0
+
+    def _on_message(self, msg: Any) -> bool:
+        """Receive thread: answer a request at once; queue ACKs and errors."""
+        if not self.client._for_us(msg, self.mission_type) or msg.get_type() == "MISSION_ACK":
+            return not self.client._for_us(msg, self.mission_type)
+        with self._lock:
+            try:
+                self._last = self._answer(msg.seq)
+            except LinkError as exc:
+                return not self._fail(exc)
+            self._activity, self._in_row = time.monotonic(), 0
+        return True
+
+    def _fail(self, exc: LinkError) -> bool:
+        self._error = exc
+        return False  # queue the request so the waiting thread wakes and raises
+
+    def run(self) -> TransferReport:
+        start = time.monotonic()
+        self._error: LinkError | None = None
+        types = ("MISSION_REQUEST", "MISSION_REQUEST_INT", "MISSION_ACK")
+        with self.link.subscribe(types, self._on_message) as sub:
+            with self._lock:
+                self._last = self._count_msg()
+                self.link.send(self._last)
+                self._activity = time.monotonic()
+            while True:
+                if self._error is not None:
+                    raise self._error
+                with self._lock:
+                    timeout = self.t.first if self.highest < 0 else self.t.item
+                    wait = self._activity + timeout - time.monotonic()
+                msg = sub.get(wait) if wait > 0 else None
+                if msg is not None:
+                    if msg.get_type() == "MISSION_ACK" and self._on_ack(msg):
+                        return self._report(start, final_ack_missing=False)
+                    continue
+                if wait > 0 and time.monotonic() - self._activity < timeout:
+                    continue  # the receive thread answered something meanwhile
+                with self._lock:
+                    if self._in_row >= self.t.retries:
+                        return self._no_answer(start)
+                    self._resend()
+
+    def _resend(self) -> None:
+        self.link.send(self._last)
+        self.retries, self._in_row = self.retries + 1, self._in_row + 1
+        if self._last.get_type() == "MISSION_ITEM_INT":
+            self.sent[self._last.seq] += 1
+        self._activity = time.monotonic()
+
+    def _count_msg(self) -> Any:
+        return self.link.mav.mission_count_encode(
+            self.link.target_system, self.link.target_component, len(self.items), self.mission_type
+        )
+
+    def _answer(self, seq: int) -> Any:
+        if not 0 <= seq < len(self.items):
+            self.link.send(self.client._ack(MissionResult.INVALID_SEQUENCE, self.mission_type))
+            raise LinkError(
+                f"{_type_name(self.mission_type)} upload: the vehicle asked for item {seq} of a "
+                f"{len(self.items)}-item list (protocol error); "
+                + vehicle_holds(self.link.autopilot, max(self.highest, 0), len(self.items))
+            )
+        self.highest = max(self.highest, seq)
+        msg = item_to_msg(self.link, self.items[seq], seq)
+        self.link.send(msg)
+        self.sent[seq] += 1
+        return msg
+
+    def _on_ack(self, msg: Any) -> bool:
+        """True when the upload is complete; raise on a refusal."""
+        if msg.type == MissionResult.INVALID_SEQUENCE:
+            # ArduPilot answers a duplicated or late item this way without ending the
+            # transfer; if it did end, the silence that follows makes us fail.
+            self.notes.append("vehicle answered a duplicate item with INVALID_SEQUENCE")
+            return False
+        if msg.type != MissionResult.ACCEPTED:
+            stored = max(self.highest, 0)
+            raise LinkError(
+                f"{_type_name(self.mission_type)} upload refused at item {self.highest}: "
+                f"{describe_result(msg.type)}; "
+                + vehicle_holds(self.link.autopilot, stored, len(self.items))
+            )
+        if self.highest < len(self.items) - 1:
+            raise LinkError(
+                f"{_type_name(self.mission_type)} upload: the vehicle ACCEPTED after asking for only "
+                f"{self.highest + 1} of {len(self.items)} items (protocol error); "
+                + vehicle_holds(self.link.autopilot, self.highest + 1, len(self.items))
+            )
+        return True
+
+    def _no_answer(self, start: float) -> TransferReport:
+        count = len(self.items)
+        name = _type_name(self.mission_type)
+        if self.highest < 0:
+            raise LinkError(
+                f"{name} upload: no answer to MISSION_COUNT after {self.t.retries} retries "
+                f"({self.t.first:g} s each); the vehicle's {name} list is unchanged or empty"
+            )
+        if self.highest < count - 1:
+            raise LinkError(
+                f"{name} upload: the vehicle stopped asking after item {self.highest} "
+                f"({self.t.retries} retries); " + vehicle_holds(self.link.autopilot, self.highest, count)
+            )
+        # every item went out but no final ACK came: accept only if the read-back matches
+        self.notes.append("no final MISSION_ACK; accepted only after the read-back matched")
+        return self._report(start, final_ack_missing=True)
+
+    def _report(self, start: float, final_ack_missing: bool) -> TransferReport:
+        return TransferReport(
+            operation="upload", mission_type=self.mission_type, items=len(self.items),
+            seconds=time.monotonic() - start, retries=self.retries,
+            resent_items=tuple(sorted(s for s, n in self.sent.items() if n > 1)),
+            final_ack_missing=final_ack_missing, notes=tuple(self.notes),
+        )
+
+
+class MissionClient:
+    """Mission protocol client over a :class:`VehicleLink`."""
+
+    def __init__(self, link: VehicleLink, timeouts: TransferTimeouts | None = None) -> None:
+        self.link = link
+        self.timeouts = timeouts or TransferTimeouts()
+
+    # ----------------------------------------------------------------- helpers
+    def _for_us(self, msg: Any, mission_type: int) -> bool:
+        """Drop messages of another list, or addressed to another GCS."""
+        if getattr(msg, "mission_type", 0) != mission_type:
+            return False
+        target = getattr(msg, "target_system", 0)
+        return target in (0, self.link.options.source_system)
+
+    def _ack(self, result: MissionResult, mission_type: int) -> Any:
+        return self.link.mav.mission_ack_encode(
+            self.link.target_system, self.link.target_component, int(result), mission_type
+        )
+
+    def _exchange(self, request: Any, types: tuple[str, ...], match: Any, timeout: float, what: str) -> Any:
+        """Send ``request`` until a matching reply comes; return it or raise after the retries."""
+        retries = 0
+        with self.link.subscribe(types) as sub:
+            self.link.send(request)
+            deadline = time.monotonic() + timeout
+            while True:
+                msg = sub.get(deadline - time.monotonic())
+                if msg is None:
+                    if retries >= self.timeouts.retries:
+                        raise LinkError(f"{what}: no answer after {retries} retries ({timeout:g} s each)")
+                    retries += 1
+                    self._retries += 1
+                    self.link.send(request)
+                    deadline = time.monotonic() + timeout
+                elif match(msg):
+                    return msg
+
+    # ------------------------------------------------------------------ public
+    def upload(self, items: Sequence[MissionItem], mission_type: int = MissionType.MISSION) -> TransferReport:
+        """Send ``items`` (seq 0..n-1 in order); raise LinkError on any failure.
+
+        The report's ``final_ack_missing`` means the caller MUST verify by read-back
+        (:func:`gcs_planner.link.verify.upload_verified` does).
+        """
+        return _Upload(self, items, int(mission_type)).run()
+
+    def download(self, mission_type: int = MissionType.MISSION) -> tuple[list[MissionItem], TransferReport]:
+        """Read the vehicle's list with MISSION_REQUEST_LIST / MISSION_REQUEST_INT."""
+        mission_type = int(mission_type)
+        name = _type_name(mission_type)
+        start, self._retries = time.monotonic(), 0
+        tgt = (self.link.target_system, self.link.target_component)
+        count_msg = self._exchange(
+            self.link.mav.mission_request_list_encode(*tgt, mission_type),
+            ("MISSION_COUNT", "MISSION_ACK"),
+            lambda m: self._for_us(m, mission_type),
+            self.timeouts.first, f"{name} download (MISSION_REQUEST_LIST)",
+        )
+        self._raise_on_ack(count_msg, f"{name} download")
+        items = [self._download_item(seq, mission_type) for seq in range(count_msg.count)]
+        self.link.send(self._ack(MissionResult.ACCEPTED, mission_type))
+        report = TransferReport(
+            operation="download", mission_type=mission_type, items=len(items),
+            seconds=time.monotonic() - start, retries=self._retries,
+        )
+        return items, report
+
+    def _download_item(self, seq: int, mission_type: int) -> MissionItem:
+        tgt = (self.link.target_system, self.link.target_component)
+        msg = self._exchange(
+            self.link.mav.mission_request_int_encode(*tgt, seq, mission_type),
+            ("MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_ACK"),
+            lambda m: self._for_us(m, mission_type) and (m.get_type() == "MISSION_ACK" or m.seq == seq),
+            self.timeouts.item, f"{_type_name(mission_type)} download of item {seq}",
+        )
+        self._raise_on_ack(msg, f"{_type_name(mission_type)} download of item {seq}")
+        return msg_to_item(msg)
+
+    @staticmethod
+    def _raise_on_ack(msg: Any, what: str) -> None:
+        if msg.get_type() == "MISSION_ACK":
+            raise LinkError(f"{what}: {describe_result(msg.type)}")
+
+    def clear(self, mission_type: int = MissionType.MISSION) -> TransferReport:
+        """Delete the vehicle's list with MISSION_CLEAR_ALL; raise unless ACCEPTED."""
+        mission_type = int(mission_type)
+        start, self._retries = time.monotonic(), 0
+        ack = self._exchange(
+            self.link.mav.mission_clear_all_encode(self.link.target_system, self.link.target_component, mission_type),
+            ("MISSION_ACK",),
+            lambda m: self._for_us(m, mission_type),
+            self.timeouts.first, f"{_type_name(mission_type)} clear",
+        )
+        if ack.type != MissionResult.ACCEPTED:
+            raise LinkError(f"{_type_name(mission_type)} clear refused: {describe_result(ack.type)}")
+        return TransferReport(
+            operation="clear", mission_type=mission_type, items=0,
+            seconds=time.monotonic() - start, retries=self._retries,
+        )
+
+    def set_current(self, seq: int) -> None:
+        """Make mission item ``seq`` the current one; wait until MISSION_CURRENT says so."""
+        self._retries = 0
+        self._exchange(
+            self.link.mav.mission_set_current_encode(self.link.target_system, self.link.target_component, seq),
+            ("MISSION_CURRENT",),
+            lambda m: m.seq == seq,
+            self.timeouts.first, f"set current mission item {seq}",
+        )

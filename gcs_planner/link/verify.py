@@ -1,0 +1,155 @@
+"""Verify an upload by reading the list back and comparing it item by item.
+
+An autopilot does not store items verbatim, so the comparison allows exactly the
+changes each one is known to make, and nothing else:
+
+=========================  ==========================================================
+tolerance                  why
+=========================  ==========================================================
+params as float32          the wire format is float32 (PX4 stores it as is)
+ArduPilot: params +-0.01   ArduPilot packs many params into cm / centi-degree integers
+ArduPilot: z +-0.01 m      altitudes are stored in centimetres (int32)
+x, y +-1 (1e-7 deg)        only when a read-back came as legacy float MISSION_ITEM
+frame 0~5, 3~6, 10~11      ArduPilot reports the non-INT frame of the same altitude kind
+ArduPilot: seq 0 skipped   seq 0 is home: replaced by the vehicle's home on download
+ArduPilot NAV_WAYPOINT     only param1 (hold, whole seconds) is kept: param2 (acceptance
+                           radius, WPNAV_RADIUS is used), param3, param4 read back 0
+ArduPilot NAV_TAKEOFF      lat/lon are ignored (it climbs vertically)
+ArduPilot non-NAV items    frame and x/y/z are not stored for commands without a position
+current, autocontinue      ArduPilot ignores both (current is the vehicle's own state)
+=========================  ==========================================================
+
+Anything else (a missing item, another command, a moved waypoint) fails verification.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import replace
+from typing import Protocol
+
+import numpy as np
+
+from gcs_planner.errors import LinkError
+from gcs_planner.link.connection import Autopilot
+from gcs_planner.link.results import TransferReport
+from gcs_planner.mission.items import MissionItem, MissionType
+
+#: commands whose x/y/z are a position
+POSITIONAL = frozenset({16, 17, 18, 19, 21, 22, 31, 82, 84, 85, 195, 201})
+FRAME_CLASS = {0: 0, 5: 0, 3: 3, 6: 3, 10: 10, 11: 10, 2: 2, 1: 1, 7: 7}
+NAV_WAYPOINT, NAV_TAKEOFF = 16, 22
+
+
+class MissionTransport(Protocol):
+    """What both backends (native pymavlink client, MAVSDK MissionRaw) provide."""
+
+    def upload(self, items: Sequence[MissionItem], mission_type: int = ...) -> TransferReport: ...
+
+    def download(self, mission_type: int = ...) -> tuple[list[MissionItem], TransferReport]: ...
+
+    def clear(self, mission_type: int = ...) -> TransferReport: ...
+
+
+def _same_float(a: float, b: float, tol: float) -> bool:
+    if math.isnan(a) or math.isnan(b):
+        return math.isnan(a) and math.isnan(b)
+    fa, fb = float(np.float32(a)), float(np.float32(b))
+    return abs(fa - fb) <= tol + 1e-6 * max(abs(fa), 1.0)
+
+
+def _ignored_params(item: MissionItem, autopilot: Autopilot) -> frozenset[int]:
+    if autopilot is Autopilot.ARDUPILOT and item.command == NAV_WAYPOINT:
+        return frozenset({2, 3, 4})
+    return frozenset()
+
+
+def compare_item(sent: MissionItem, got: MissionItem, autopilot: Autopilot) -> list[str]:
+    """Differences between a sent item and its read-back, beyond the allowed rounding."""
+    where = f"item {sent.seq}"
+    if sent.command != got.command:
+        return [f"{where}: command {sent.command} was read back as {got.command}"]
+    ardu = autopilot is Autopilot.ARDUPILOT
+    tol = 0.01 if ardu else 0.0
+    diffs = []
+    for k in (1, 2, 3, 4):
+        if k == 1 and ardu and sent.command == NAV_WAYPOINT:
+            if math.floor(sent.param1) != math.floor(got.param1):
+                diffs.append(f"{where}: hold param1 {sent.param1} read back as {got.param1}")
+            continue
+        a, b = getattr(sent, f"param{k}"), getattr(got, f"param{k}")
+        if k not in _ignored_params(sent, autopilot) and not _same_float(a, b, tol):
+            diffs.append(f"{where}: param{k} {a} read back as {b}")
+    positional = sent.command in POSITIONAL
+    if ardu and not positional:
+        return diffs
+    if FRAME_CLASS.get(sent.frame, sent.frame) != FRAME_CLASS.get(got.frame, got.frame):
+        diffs.append(f"{where}: frame {sent.frame} read back as {got.frame}")
+    if not (ardu and sent.command == NAV_TAKEOFF):
+        for axis in ("x", "y"):
+            a, b = int(getattr(sent, axis)), int(getattr(got, axis))
+            if abs(a - b) > (1 if ardu or not positional else 0):
+                diffs.append(f"{where}: {axis} {a} read back as {b}")
+    if not _same_float(sent.z, got.z, tol):
+        diffs.append(f"{where}: z {sent.z} read back as {got.z}")
+    if not ardu and sent.autocontinue != got.autocontinue:
+        diffs.append(f"{where}: autocontinue {sent.autocontinue} read back as {got.autocontinue}")
+    return diffs
+
+
+def compare_missions(
+    sent: Sequence[MissionItem], got: Sequence[MissionItem], autopilot: Autopilot, mission_type: int
+) -> list[str]:
+    """All differences between two lists; an empty list means verified."""
+    if len(sent) != len(got):
+        return [f"the vehicle holds {len(got)} items, {len(sent)} were sent"]
+    skip_home = autopilot is Autopilot.ARDUPILOT and mission_type == MissionType.MISSION
+    diffs: list[str] = []
+    for i, (a, b) in enumerate(zip(sent, got)):
+        if i == 0 and skip_home:
+            continue
+        diffs.extend(compare_item(a.with_seq(i), b, autopilot))
+    return diffs
+
+
+def upload_verified(
+    transport: MissionTransport,
+    items: Sequence[MissionItem],
+    autopilot: Autopilot,
+    mission_type: int = MissionType.MISSION,
+    clear_on_failure: bool = False,
+) -> TransferReport:
+    """Upload, read back and compare; return the report with ``verified=True`` or raise.
+
+    Raises
+    ------
+    LinkError
+        The upload failed (the message says what the vehicle holds; with
+        ``clear_on_failure`` the list was then cleared and the message says so), the
+        read-back failed, or the read-back differs from what was sent.
+    """
+    try:
+        report = transport.upload(items, mission_type)
+    except LinkError as exc:
+        raise LinkError(_after_failure(transport, str(exc), mission_type, clear_on_failure)) from exc
+    try:
+        got, _ = transport.download(mission_type)
+    except LinkError as exc:
+        raise LinkError(f"upload done but the read-back failed ({exc}); the mission is NOT verified") from exc
+    diffs = compare_missions(items, got, autopilot, mission_type)
+    if diffs:
+        shown = "; ".join(diffs[:3]) + (f"; and {len(diffs) - 3} more" if len(diffs) > 3 else "")
+        message = f"verification failed, the vehicle holds a different list: {shown}"
+        raise LinkError(_after_failure(transport, message, mission_type, clear_on_failure))
+    return replace(report, verified=True)
+
+
+def _after_failure(transport: MissionTransport, message: str, mission_type: int, clear: bool) -> str:
+    if not clear:
+        return message
+    try:
+        transport.clear(mission_type)
+    except LinkError as exc:
+        return f"{message}; clearing it failed too ({exc})"
+    return f"{message}; the list has been cleared"
