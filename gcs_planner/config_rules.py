@@ -149,6 +149,11 @@ HEADINGS: frozenset[str] = frozenset({"TowerSpec.heading", "ScenarioTower.headin
 CHOICES: dict[str, tuple[str, ...]] = {
     "AttachmentSpec.kind": ("conductor", "ground_wire"),
     "AttachmentSpec.side": ("back", "ahead", "both"),
+    # the kinds of gcs_planner.towers.model.Target
+    "InspectionParams.targets": (
+        "whole", "head", "body", "plate", "base", "insulator",
+        "hanger_tower", "hanger_conductor", "ground_wire",
+    ),
 }
 
 #: Accepted alternative YAML key -> field name, per class. Documented in site-format.md.

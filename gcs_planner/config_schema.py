@@ -161,9 +161,8 @@ def parse_fields(
     ``skip`` names fields the caller fills in itself (not accepted as keys);
     ``optional`` names required fields the caller gives a default when absent.
     """
-    data = expect_mapping(value, where, cls)
-    data = _resolve_aliases(cls, data, where)
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init and f.name not in skip}
+    data = _resolve_aliases(cls, expect_mapping(value, where, list(fields)), where)
     allowed = list(fields)
     for key in data:
         if key not in allowed:
@@ -183,12 +182,14 @@ def parse_fields(
     return out
 
 
-def expect_mapping(value: Any, where: Where, cls: type | None = None) -> dict:
-    """``value`` itself if it is a mapping, else a ConfigError."""
+def expect_mapping(value: Any, where: Where, keys: list[str] | None = None) -> dict:
+    """``value`` itself if it is a mapping, else a ConfigError listing ``keys``."""
     if isinstance(value, dict):
         return value
-    keys = f" with keys {', '.join(field_names(cls))}" if cls is not None else ""
-    return _fail(where, f"expected a mapping{keys}, got {show(value)}")
+    if value is None and not where.path:
+        return _fail(where, "the file is empty, expected a YAML mapping")
+    listed = f" with keys {', '.join(keys)}" if keys else ""
+    return _fail(where, f"expected a mapping{listed}, got {show(value)}")
 
 
 def _resolve_aliases(cls: type, data: dict, where: Where) -> dict:

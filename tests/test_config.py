@@ -189,3 +189,29 @@ def test_bad_scenario(tmp_path: Path, text: str, pattern: str) -> None:
 def test_missing_file_is_a_config_error(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match=r"nope\.yaml: file not found"):
         load_site(tmp_path / "nope.yaml")
+
+
+def test_every_rule_names_a_real_field() -> None:
+    import gcs_planner.config as config
+    from gcs_planner import config_rules
+    from gcs_planner.geo import GeoPoint
+
+    classes = {c.__name__: c for c in vars(config).values() if dataclasses.is_dataclass(c)}
+    classes["GeoPoint"] = GeoPoint
+    tables = [config_rules.UNITS, config_rules.RANGES, config_rules.CHOICES, dict.fromkeys(config_rules.HEADINGS)]
+    for table in tables:
+        for rule in table:
+            cls_name, field = rule.split(".")
+            assert field in {f.name for f in dataclasses.fields(classes[cls_name])}, rule
+    for dims in config_rules.UNITS.values():
+        assert dims in config_rules.UNIT_FACTORS
+
+
+def test_inspection_targets_are_checked_against_target_kinds(tmp_path: Path) -> None:
+    path = tmp_path / "s.yaml"
+    body = (SITES / "single-tower.yaml").read_text()
+    path.write_text(body + "inspection:\n  targets: [insulator, base]\n")
+    assert load_site(path).inspection.targets == ("insulator", "base")
+    path.write_text(body + "inspection:\n  targets: [insulator, nest]\n")
+    with pytest.raises(ConfigError, match=r"inspection\.targets\[1\]: got 'nest', expected one of: whole"):
+        load_site(path)
