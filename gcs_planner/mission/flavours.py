@@ -1,0 +1,238 @@
+"""Route -> Mission for ArduPilot and PX4.
+
+Ordering at a viewpoint V (why: ArduPilot starts the DO items that follow a NAV item
+when that NAV item completes; the first of them starts before the next NAV item, the
+rest on the following updates while the vehicle flies that NAV item; PX4 runs DO items
+in order when it reaches them, between two NAV items; see docs/mission-format.md):
+
+ArduPilot (heading "roi"):  DO_SET_ROI_LOCATION(target), DO_MOUNT_CONTROL(pitch),
+    NAV_WAYPOINT(V, hold), DO_DIGICAM_CONTROL, [DO_SET_ROI_NONE when the next stop is
+    not a viewpoint]
+ArduPilot (heading "yaw"):  DO_MOUNT_CONTROL(pitch), CONDITION_YAW(heading),
+    NAV_WAYPOINT(V, hold), DO_DIGICAM_CONTROL
+PX4:  DO_GIMBAL_MANAGER_PITCHYAW(pitch), NAV_WAYPOINT(V, hold, yaw=heading),
+    IMAGE_START_CAPTURE(interval 0, count 1)
+
+The heading and gimbal items come before V so that they act during the approach and
+the hold; the camera item comes right after V, so it fires when the hold is over, with
+the vehicle still at V and settled. CONDITION_YAW is never the first DO item after a
+NAV item, because ArduCopter resets the yaw mode when it starts the next waypoint.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from gcs_planner.geo import LocalFrame
+from gcs_planner.mission import builders as b
+from gcs_planner.mission.items import MissionItem
+from gcs_planner.mission.model import Flavour, Mission, PhotoPoint, number_items
+from gcs_planner.mission.validate import validate_mission
+from gcs_planner.route import Route, Viewpoint
+
+
+class AltitudeMode(str, enum.Enum):
+    """How altitudes are encoded: relative to home, AMSL, or chosen from the site."""
+
+    AUTO = "auto"
+    RELATIVE = "relative"
+    AMSL = "amsl"
+
+
+class HeadingMode(str, enum.Enum):
+    """ArduPilot only: how the camera heading is set at a viewpoint."""
+
+    ROI = "roi"  #: DO_SET_ROI_LOCATION at the target (also aims a configured mount)
+    YAW = "yaw"  #: CONDITION_YAW to the viewpoint's absolute heading
+
+
+@dataclass(frozen=True)
+class Placer:
+    """Turns route ENU positions into (lat, lon, alt) in the mission's altitude frame."""
+
+    frame: LocalFrame
+    item_frame: int  #: b.RELATIVE_FRAME or b.AMSL_FRAME
+
+    def place(self, enu: tuple[float, float, float]) -> tuple[float, float, float]:
+        """Latitude, longitude (deg) and altitude (m, in ``item_frame``) of an ENU point."""
+        g = self.frame.to_geodetic(enu)
+        return g.lat, g.lon, self.alt(g.alt - self.frame.origin.alt)
+
+    def alt(self, above_home: float) -> float:
+        """An altitude above home expressed in ``item_frame``."""
+        if self.item_frame == b.AMSL_FRAME:
+            return self.frame.origin.alt + above_home
+        return above_home
+
+
+class ArduPilotEncoder:
+    """Item choices for ArduPilot (Copter)."""
+
+    flavour = Flavour.ARDUPILOT
+
+    def __init__(self, heading: HeadingMode) -> None:
+        self.heading = heading
+
+    def preamble(self, placer: Placer, route: Route) -> list[MissionItem]:
+        """Home at seq 0, take-off, cruise speed."""
+        home = placer.frame.origin
+        return [b.home_item(home.lat, home.lon, home.alt),
+                b.nav_takeoff(placer.alt(route.takeoff_alt), placer.item_frame,
+                              home.lat, home.lon, yaw_deg=0.0),
+                b.do_change_speed(route.cruise_speed)]
+
+    def approach(self, vp: Viewpoint, placer: Placer) -> list[MissionItem]:
+        """Heading and gimbal items that act while flying to ``vp``."""
+        mount = b.do_mount_control(vp.gimbal_pitch_deg)
+        if self.heading is HeadingMode.ROI:
+            lat, lon, alt = placer.place(vp.target_point)
+            return [b.do_set_roi_location(lat, lon, alt, placer.item_frame), mount]
+        return [mount, b.condition_yaw(vp.heading_deg)]
+
+    def arrive(self, vp: Viewpoint, lat: float, lon: float, alt: float,
+               frame: int) -> MissionItem:
+        """The NAV_WAYPOINT at the viewpoint (ArduCopter ignores its yaw, so 0)."""
+        return b.nav_waypoint(lat, lon, alt, vp.hold_s, 0.0, frame)
+
+    def transit(self, lat: float, lon: float, alt: float, frame: int) -> MissionItem:
+        """A NAV_WAYPOINT between viewpoints."""
+        return b.nav_waypoint(lat, lon, alt, 0.0, 0.0, frame)
+
+    def photo(self) -> MissionItem:
+        """The camera item that follows the viewpoint's NAV_WAYPOINT."""
+        return b.do_digicam_control(1)
+
+    def depart(self, next_is_viewpoint: bool) -> list[MissionItem]:
+        """Items after the photo: end the ROI unless the next viewpoint replaces it."""
+        if self.heading is HeadingMode.ROI and not next_is_viewpoint:
+            return [b.do_set_roi_none()]
+        return []
+
+
+class Px4Encoder:
+    """Item choices for PX4 (multicopter)."""
+
+    flavour = Flavour.PX4
+
+    def preamble(self, placer: Placer, route: Route) -> list[MissionItem]:
+        """Take-off at home (seq 0, no home item), cruise speed."""
+        home = placer.frame.origin
+        return [b.nav_takeoff(placer.alt(route.takeoff_alt), placer.item_frame,
+                              home.lat, home.lon),
+                b.do_change_speed(route.cruise_speed)]
+
+    def approach(self, vp: Viewpoint, placer: Placer) -> list[MissionItem]:
+        """Gimbal pitch (yaw 0 = ahead: the vehicle itself turns to the heading)."""
+        return [b.do_gimbal_manager_pitchyaw(vp.gimbal_pitch_deg, 0.0)]
+
+    def arrive(self, vp: Viewpoint, lat: float, lon: float, alt: float,
+               frame: int) -> MissionItem:
+        """NAV_WAYPOINT with the camera heading as yaw (param4)."""
+        return b.nav_waypoint(lat, lon, alt, vp.hold_s, vp.heading_deg % 360.0, frame)
+
+    def transit(self, lat: float, lon: float, alt: float, frame: int) -> MissionItem:
+        """NAV_WAYPOINT with yaw NaN: PX4 keeps facing the next waypoint."""
+        return b.nav_waypoint(lat, lon, alt, 0.0, math.nan, frame)
+
+    def photo(self) -> MissionItem:
+        """One picture through the MAVLink camera protocol."""
+        return b.image_start_capture(0.0, 1)
+
+    def depart(self, next_is_viewpoint: bool) -> list[MissionItem]:
+        """Nothing to undo on PX4."""
+        return []
+
+
+def choose_frame(route: Route, altitude_frame: str, amsl_threshold_m: float) -> int:
+    """MAV_FRAME for positions: AMSL when asked, or in "auto" when the ground differs."""
+    mode = AltitudeMode(altitude_frame)
+    if mode is AltitudeMode.AMSL or (
+            mode is AltitudeMode.AUTO and route.ground_alt_spread > amsl_threshold_m):
+        return b.AMSL_FRAME
+    return b.RELATIVE_FRAME
+
+
+def _encoder(autopilot: str, heading: str) -> ArduPilotEncoder | Px4Encoder:
+    flavour = Flavour(autopilot)
+    if flavour is Flavour.ARDUPILOT:
+        return ArduPilotEncoder(HeadingMode(heading))
+    return Px4Encoder()
+
+
+def _route_items(route: Route, enc: ArduPilotEncoder | Px4Encoder, placer: Placer,
+                 items: list[MissionItem]) -> list[PhotoPoint]:
+    """Append the items for every route vertex; return the photo points found."""
+    points: list[PhotoPoint] = []
+    waypoints = route.waypoints
+    for i, wp in enumerate(waypoints):
+        lat, lon, alt = placer.place(wp.position)
+        vp = wp.viewpoint
+        if vp is None:
+            items.append(enc.transit(lat, lon, alt, placer.item_frame))
+            continue
+        items.extend(enc.approach(vp, placer))
+        nav_seq = len(items)
+        items.append(enc.arrive(vp, lat, lon, alt, placer.item_frame))
+        photo_seq = None
+        if vp.photo:
+            photo_seq = len(items)
+            items.append(enc.photo())
+        next_is_vp = i + 1 < len(waypoints) and waypoints[i + 1].viewpoint is not None
+        items.extend(enc.depart(next_is_vp))
+        points.append(PhotoPoint(vp.label, nav_seq, photo_seq, vp.heading_deg % 360.0,
+                                 vp.gimbal_pitch_deg, vp.hold_s))
+    return points
+
+
+def _fence_and_rally(route: Route, placer: Placer) -> tuple[tuple[MissionItem, ...],
+                                                            tuple[MissionItem, ...]]:
+    fence: tuple[MissionItem, ...] = ()
+    if len(route.fence) >= 3:
+        corners = [placer.frame.to_geodetic((x, y, 0.0)) for x, y in route.fence]
+        fence = number_items(b.fence_polygon([(g.lat, g.lon) for g in corners]))
+    rally = []
+    for p in route.rally:
+        g = placer.frame.to_geodetic(p)
+        rally.append(b.rally_point(g.lat, g.lon, g.alt - placer.frame.origin.alt))
+    return fence, number_items(rally)
+
+
+def build_mission(route: Route, autopilot: str = "ardupilot", altitude_frame: str = "auto",
+                  amsl_threshold_m: float = 10.0, rtl: bool = True,
+                  heading: str = "roi") -> Mission:
+    """Encode a route as a mission for ``autopilot`` ("ardupilot" or "px4").
+
+    Parameters
+    ----------
+    route : the stitched inspection route (positions ENU m in ``route.frame``).
+    altitude_frame : "relative" (GLOBAL_RELATIVE_ALT_INT), "amsl" (GLOBAL_INT), or "auto":
+        AMSL when ``route.ground_alt_spread > amsl_threshold_m`` (m).
+    rtl : end with RETURN_TO_LAUNCH (True) or with NAV_LAND at home (False).
+    heading : ArduPilot only: "roi" (DO_SET_ROI_LOCATION) or "yaw" (CONDITION_YAW).
+
+    Raises
+    ------
+    MissionError when an item would be refused by the autopilot (e.g. a NaN parameter).
+    """
+    enc = _encoder(autopilot, heading)
+    placer = Placer(route.frame, choose_frame(route, altitude_frame, amsl_threshold_m))
+    items = enc.preamble(placer, route)
+    points = _route_items(route, enc, placer, items)
+    home = route.frame.origin
+    if rtl:
+        items.append(b.nav_return_to_launch())
+    else:
+        items.append(b.nav_land(home.lat, home.lon, placer.alt(0.0), placer.item_frame))
+    fence, rally = _fence_and_rally(route, placer)
+    first = 1 if enc.flavour.has_home_item else 0
+    mission = Mission(
+        flavour=enc.flavour, home=home, items=number_items(items, first), fence=fence,
+        rally=rally, cruise_speed=route.cruise_speed, hover_speed=route.cruise_speed,
+        vehicle_type=mavlink.MAV_TYPE_QUADROTOR, altitude_frame=placer.item_frame,
+        fence_max_alt=route.fence_max_alt, photo_points=tuple(points))
+    validate_mission(mission)
+    return mission

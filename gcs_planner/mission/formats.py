@@ -1,0 +1,57 @@
+"""Mission files: QGroundControl ``.plan``, ``QGC WPL 110`` ``.waypoints``, GeoJSON.
+
+One entry point for callers; each format lives in its own module
+(:mod:`plan_file`, :mod:`wpl_file`, :mod:`geojson_file`). Every write is atomic.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterable
+
+from gcs_planner.errors import MissionError
+from gcs_planner.mission.geojson_file import (Feature, line_feature, mission_geojson,
+                                              point_feature, write_geojson)
+from gcs_planner.mission.model import Mission
+from gcs_planner.mission.plan_file import plan_dict, plan_from_dict, read_plan, write_plan
+from gcs_planner.mission.validate import validate_mission
+from gcs_planner.mission.wpl_file import read_waypoints, waypoints_text, write_waypoints
+from gcs_planner.route import Route
+
+__all__ = [
+    "Feature", "MissionFiles", "line_feature", "mission_geojson", "plan_dict", "plan_from_dict",
+    "point_feature", "read_plan", "read_waypoints", "waypoints_text", "write_geojson",
+    "write_mission_files", "write_plan", "write_waypoints",
+]
+
+
+@dataclass(frozen=True)
+class MissionFiles:
+    """Where :func:`write_mission_files` put each file."""
+
+    plan: Path
+    waypoints: Path
+    geojson: Path
+
+
+def write_mission_files(mission: Mission, out_dir: str | os.PathLike[str],
+                        route: Route | None = None,
+                        extra_features: Iterable[Feature] = ()) -> MissionFiles:
+    """Validate ``mission``, then write mission.plan, mission.waypoints, mission.geojson.
+
+    The folder is created if needed. Raises MissionError (nothing written) when the
+    mission would be refused by an autopilot or the folder cannot be written.
+    """
+    validate_mission(mission)
+    out = Path(out_dir)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise MissionError(f"{out}: cannot create folder: {exc.strerror or exc}") from exc
+    return MissionFiles(
+        plan=write_plan(mission, out / "mission.plan"),
+        waypoints=write_waypoints(mission, out / "mission.waypoints"),
+        geojson=write_geojson(mission, out / "mission.geojson", route, extra_features),
+    )

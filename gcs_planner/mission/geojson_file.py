@@ -1,0 +1,124 @@
+"""GeoJSON (RFC 7946) view of a mission: route, viewpoints, fence, rally, home, extras.
+
+Coordinates are ``[lon, lat, alt]`` with altitude in metres AMSL (relative items are
+shifted by the home altitude). Towers and conductors are not part of a Mission or a
+Route, so the caller passes them as ``extra_features`` built with :func:`point_feature`
+and :func:`line_feature`.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any, Iterable, Sequence
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from gcs_planner.mission import builders as b
+from gcs_planner.mission.atomic import write_text_atomic
+from gcs_planner.mission.items import MissionItem
+from gcs_planner.mission.model import GLOBAL_FRAMES, NAV_COMMANDS, Mission
+from gcs_planner.route import Route
+
+Feature = dict[str, Any]
+_RELATIVE = {mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT, b.RELATIVE_FRAME}
+
+
+def _coord(lat: float, lon: float, alt: float | None) -> list[float]:
+    return [round(lon, 8), round(lat, 8)] + ([] if alt is None else [round(alt, 3)])
+
+
+def point_feature(lat: float, lon: float, alt: float | None = None, **props: Any) -> Feature:
+    """A GeoJSON Point feature (alt m AMSL, optional) with ``props`` as properties."""
+    return {"type": "Feature", "geometry": {"type": "Point", "coordinates": _coord(lat, lon, alt)},
+            "properties": props}
+
+
+def line_feature(points: Iterable[Sequence[float]], **props: Any) -> Feature:
+    """A GeoJSON LineString from (lat, lon) or (lat, lon, alt AMSL) tuples."""
+    coords = [_coord(p[0], p[1], p[2] if len(p) > 2 else None) for p in points]
+    return {"type": "Feature", "geometry": {"type": "LineString", "coordinates": coords},
+            "properties": props}
+
+
+def _amsl(mission: Mission, item: MissionItem) -> float:
+    return mission.home.alt + item.z if item.frame in _RELATIVE else item.z
+
+
+def _route_feature(mission: Mission) -> Feature:
+    start = 1 if mission.flavour.has_home_item else 0
+    h = mission.home
+    pts = [(h.lat, h.lon, h.alt)]
+    for item in mission.items[start:]:
+        if item.command in NAV_COMMANDS and item.frame in GLOBAL_FRAMES and (item.x or item.y):
+            pts.append((item.lat, item.lon, _amsl(mission, item)))
+    if mission.items[-1].command == mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH:
+        pts.append((h.lat, h.lon, h.alt))
+    return line_feature(pts, kind="route", altitude="amsl", flavour=mission.flavour.value)
+
+
+def _viewpoint_features(mission: Mission, route: Route | None) -> list[Feature]:
+    by_label = {p.label: p for p in mission.photo_points}
+    out: list[Feature] = []
+    if route is not None:
+        for vp in route.viewpoints:
+            g, t = route.frame.to_geodetic(vp.position), route.frame.to_geodetic(vp.target_point)
+            point = by_label.get(vp.label)
+            out.append(point_feature(
+                g.lat, g.lon, g.alt, kind="viewpoint", label=vp.label, tower=vp.tower_id,
+                target=vp.target, target_kind=vp.kind, heading_deg=vp.heading_deg,
+                gimbal_pitch_deg=vp.gimbal_pitch_deg, hold_s=vp.hold_s, photo=vp.photo,
+                standoff_m=vp.standoff, target_point=_coord(t.lat, t.lon, t.alt),
+                nav_seq=point.nav_seq if point else None))
+        return out
+    for p in mission.photo_points:
+        item = mission.items[p.nav_seq]
+        out.append(point_feature(item.lat, item.lon, _amsl(mission, item), kind="viewpoint",
+                                 label=p.label, heading_deg=p.heading_deg,
+                                 gimbal_pitch_deg=p.gimbal_pitch_deg, hold_s=p.hold_s,
+                                 photo=p.photo_seq is not None, nav_seq=p.nav_seq))
+    return out
+
+
+def _fence_features(mission: Mission) -> list[Feature]:
+    out: list[Feature] = []
+    i, fence = 0, mission.fence
+    while i < len(fence):
+        item = fence[i]
+        if item.command in (mavlink.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION,
+                            mavlink.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION):
+            out.append(point_feature(item.lat, item.lon, kind="fence_circle",
+                                     radius_m=item.param1, inclusion=item.command ==
+                                     mavlink.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION))
+            i += 1
+            continue
+        count = max(int(item.param1), 1)
+        ring = [_coord(v.lat, v.lon, None) for v in fence[i:i + count]]
+        out.append({"type": "Feature", "geometry": {"type": "Polygon", "coordinates":
+                                                    [ring + ring[:1]]},
+                    "properties": {"kind": "fence", "max_alt_m": mission.fence_max_alt,
+                                   "inclusion": item.command ==
+                                   mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION}})
+        i += count
+    return out
+
+
+def mission_geojson(mission: Mission, route: Route | None = None,
+                    extra_features: Iterable[Feature] = ()) -> dict[str, Any]:
+    """A FeatureCollection: home, route line, viewpoints, fence, rally, then extras."""
+    h = mission.home
+    features = [point_feature(h.lat, h.lon, h.alt, kind="home"), _route_feature(mission)]
+    features += _viewpoint_features(mission, route)
+    features += _fence_features(mission)
+    features += [point_feature(r.lat, r.lon, h.alt + r.z, kind="rally", seq=r.seq)
+                 for r in mission.rally]
+    features += list(extra_features)
+    return {"type": "FeatureCollection", "features": features}
+
+
+def write_geojson(mission: Mission, path: str | os.PathLike[str], route: Route | None = None,
+                  extra_features: Iterable[Feature] = ()) -> Path:
+    """Write :func:`mission_geojson` to ``path``, atomically."""
+    doc = mission_geojson(mission, route, extra_features)
+    return write_text_atomic(path, json.dumps(doc, indent=1, allow_nan=False) + "\n")

@@ -1,0 +1,120 @@
+"""The whole mission as one frozen value: items, fence, rally and what each item is for."""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field, replace
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from gcs_planner.errors import MissionError
+from gcs_planner.geo import GeoPoint
+from gcs_planner.mission.items import MissionItem
+
+#: frames whose x/y are latitude/longitude * 1e7 (everything else keeps x/y raw)
+GLOBAL_FRAMES = frozenset({
+    mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT,
+    mavlink.MAV_FRAME_GLOBAL_INT, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+    mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT, mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT,
+})
+#: NAV commands: the ones the vehicle flies to (DO/CONDITION items run alongside them)
+NAV_COMMANDS = frozenset({
+    mavlink.MAV_CMD_NAV_WAYPOINT, mavlink.MAV_CMD_NAV_TAKEOFF, mavlink.MAV_CMD_NAV_LAND,
+    mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH, mavlink.MAV_CMD_NAV_LOITER_TIME,
+    mavlink.MAV_CMD_NAV_LOITER_UNLIM, mavlink.MAV_CMD_NAV_SPLINE_WAYPOINT,
+})
+#: ArduPilot accepts NaN only in param4 of these (see shared/ARDUPILOT.md)
+NAN_PARAM4_OK = frozenset({
+    mavlink.MAV_CMD_NAV_WAYPOINT, mavlink.MAV_CMD_NAV_LOITER_UNLIM,
+    mavlink.MAV_CMD_NAV_LAND, mavlink.MAV_CMD_NAV_TAKEOFF,
+})
+
+
+class Flavour(str, enum.Enum):
+    """Which autopilot a mission is encoded for."""
+
+    ARDUPILOT = "ardupilot"
+    PX4 = "px4"
+
+    @property
+    def firmware_type(self) -> int:
+        """MAV_AUTOPILOT value QGroundControl stores as ``firmwareType``."""
+        if self is Flavour.ARDUPILOT:
+            return mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA
+        return mavlink.MAV_AUTOPILOT_PX4
+
+    @property
+    def has_home_item(self) -> bool:
+        """ArduPilot keeps home at seq 0 of the mission list; PX4 does not."""
+        return self is Flavour.ARDUPILOT
+
+    @classmethod
+    def from_firmware_type(cls, firmware_type: int) -> "Flavour":
+        """The flavour for a MAV_AUTOPILOT value; raises ValueError for others."""
+        for flavour in cls:
+            if flavour.firmware_type == firmware_type:
+                return flavour
+        raise ValueError(f"firmwareType {mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA} (ArduPilot) or "
+                         f"{mavlink.MAV_AUTOPILOT_PX4} (PX4) expected, got {firmware_type}")
+
+
+@dataclass(frozen=True)
+class PhotoPoint:
+    """Which items serve one viewpoint, for tracking a flight against its plan."""
+
+    label: str  #: viewpoint label, e.g. "T3/insulator_A_ahead"
+    nav_seq: int  #: seq of the NAV_WAYPOINT at the viewpoint
+    photo_seq: int | None  #: seq of the camera item, None when no photo is taken
+    heading_deg: float
+    gimbal_pitch_deg: float
+    hold_s: float
+
+
+@dataclass(frozen=True)
+class Mission:
+    """A mission ready to write or upload: three item lists plus what a GCS file stores."""
+
+    flavour: Flavour
+    home: GeoPoint  #: planned home, altitude AMSL
+    items: tuple[MissionItem, ...]  #: mission list, seq 0.. (ArduPilot: seq 0 is home)
+    fence: tuple[MissionItem, ...] = ()  #: mission_type FENCE
+    rally: tuple[MissionItem, ...] = ()  #: mission_type RALLY
+    cruise_speed: float = 5.0  #: m/s
+    hover_speed: float = 5.0  #: m/s
+    vehicle_type: int = mavlink.MAV_TYPE_QUADROTOR
+    altitude_frame: int = mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
+    fence_max_alt: float | None = None  #: m above home (ArduPilot FENCE_ALT_MAX: a param)
+    photo_points: tuple[PhotoPoint, ...] = field(default=())
+
+    def viewpoint_items(self) -> dict[int, PhotoPoint]:
+        """Photo points keyed by the seq of their NAV_WAYPOINT."""
+        return {p.nav_seq: p for p in self.photo_points}
+
+    def nav_items(self) -> tuple[MissionItem, ...]:
+        """The items the vehicle flies to, in order."""
+        return tuple(i for i in self.items if i.command in NAV_COMMANDS)
+
+    def label_of(self, seq: int) -> str:
+        """A human name for mission item ``seq`` (viewpoint label, "home", or the command)."""
+        if self.flavour.has_home_item and seq == 0:
+            return "home"
+        for point in self.photo_points:
+            if seq in (point.nav_seq, point.photo_seq):
+                return point.label
+        if 0 <= seq < len(self.items):
+            return command_name(self.items[seq].command)
+        return f"#{seq}"
+
+
+def command_name(command: int) -> str:
+    """``MAV_CMD_NAV_WAYPOINT`` -> ``NAV_WAYPOINT``; unknown numbers as ``CMD_<n>``."""
+    entry = mavlink.enums["MAV_CMD"].get(command)
+    return entry.name.removeprefix("MAV_CMD_") if entry is not None else f"CMD_{command}"
+
+
+def number_items(items: list[MissionItem] | tuple[MissionItem, ...],
+                 first_current: int = 0) -> tuple[MissionItem, ...]:
+    """Renumber seq 0.. and mark item ``first_current`` current (as MAVSDK's import does)."""
+    return tuple(replace(item, seq=i, current=int(i == first_current))
+                 for i, item in enumerate(items))
