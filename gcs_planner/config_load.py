@@ -21,6 +21,7 @@ from gcs_planner.config import (
     LineSpec,
     SafetySpec,
     Scenario,
+    ScenarioTower,
     Site,
     TowerSpec,
     UavSpec,
@@ -192,7 +193,8 @@ def _check_site(site: Site, data: dict, root: Where) -> None:
     frame = LocalFrame(site.home)
     xy = np.array([frame.to_enu(t.lat, t.lon, t.ground_alt)[:2] for t in site.towers])
     _check_home_distance(site, xy, data, root)
-    radii = [footprint_radius(t) for t in site.towers]
+    radii = [_footprint_at(t, _tower_where(root, data, i), data["towers"][i])
+             for i, t in enumerate(site.towers)]
     _check_footprints([t.id for t in site.towers], xy, radii, data, root)
 
 
@@ -279,11 +281,26 @@ def known_tower_types() -> tuple[str, ...]:
     return tuple(sorted(towers.tower_types()))
 
 
-def footprint_radius(tower: TowerSpec) -> float:
-    """Radius (m) of a circle containing the tower's base."""
-    if tower.mesh is not None:
+def footprint_radius(tower: TowerSpec | ScenarioTower) -> float:
+    """Radius (m) of a circle containing the tower's base, from the tower library.
+
+    Raises
+    ------
+    ValueError
+        From the library: e.g. a height outside the type's range.
+    """
+    if getattr(tower, "mesh", None) is not None:
         return _mesh_footprint(tower.mesh, tower.height, tower.attachments)
     return _library_footprint(tower.type, tower.height)
+
+
+def _footprint_at(tower: TowerSpec | ScenarioTower, where: Where, raw: dict) -> float:
+    """:func:`footprint_radius`, with the library's objection as a ConfigError."""
+    try:
+        return footprint_radius(tower)
+    except ValueError as exc:
+        key = "mesh" if getattr(tower, "mesh", None) is not None else "height"
+        raise where.key(key, raw).error(str(exc)) from None
 
 
 @functools.lru_cache(maxsize=256)
@@ -362,7 +379,8 @@ def _check_scenario(sc: Scenario, data: dict, root: Where) -> None:
                 "expected [[xmin, ymin, zmin], [xmax, ymax, zmax]] with min < max"
             )
     xy = np.array([[t.x, t.y] for t in sc.towers]).reshape(-1, 2)
-    radii = [_library_footprint(t.type, t.height) for t in sc.towers]
+    radii = [_footprint_at(t, _tower_where(root, data, i), data["towers"][i])
+             for i, t in enumerate(sc.towers)]
     _check_footprints([f"#{i}" for i in range(len(sc.towers))], xy, radii, data, root)
 
 

@@ -215,3 +215,26 @@ def test_inspection_targets_are_checked_against_target_kinds(tmp_path: Path) -> 
     path.write_text(body + "inspection:\n  targets: [insulator, nest]\n")
     with pytest.raises(ConfigError, match=r"inspection\.targets\[1\]: got 'nest', expected one of: whole"):
         load_site(path)
+
+
+def test_height_outside_the_types_range() -> None:
+    from gcs_planner.towers import get_tower_type
+
+    lo, hi = get_tower_type("JG3").height_range
+    assert not lo <= 60 <= hi  # the fixture's height
+    with pytest.raises(ConfigError, match=r"towers\[0\]\.height: .*JG3") as info:
+        load_site(CONFIG / "height_out_of_range.yaml")
+    assert f"{lo:g}" in str(info.value) and f"{hi:g}" in str(info.value)
+
+
+def test_footprints_come_from_the_tower_library() -> None:
+    from gcs_planner.config_load import footprint_radius
+    from gcs_planner.towers import build_tower
+
+    site = load_site(SITES / "line-220kv.yaml")
+    for t in site.towers:
+        assert footprint_radius(t) == build_tower(t.type, t.height).footprint_radius
+    with pytest.raises(ConfigError) as info:
+        load_site(CONFIG / "too_close.yaml")
+    need = sum(build_tower(t, h).footprint_radius for t, h in (("JG3", 36.0), ("ZM", 39.0)))
+    assert f"expected at least {need:.2f} m" in str(info.value)
