@@ -73,6 +73,10 @@ class TowerModel:
     meshes: tuple[MeshPart, ...] = ()
     footprint_radius: float = 5.0  #: m, radius of a circle that contains the base
     dimensions: tuple[tuple[str, float], ...] = ()  #: main dimensions for listings
+    #: tension towers: phase -> a point the jumper (back clamp -> ahead clamp) passes
+    #: through (a jumper support), when a straight jumper would cross the steel
+    jumper_via: tuple[tuple[str, tuple[float, float, float]], ...] = ()
+    kind: str = "suspension"  #: "tension" (back/ahead attachments) or "suspension"
 
     def attachment(self, name: str, side: str = "both") -> Attachment:
         """The attachment ``name`` on ``side`` (falls back to a "both" attachment)."""
