@@ -225,11 +225,19 @@ class FakeVehicle:
     def _on_request_list(self, msg: Any) -> None:
         if self.config.fault is Fault.REQUEST_LIST_NO_RESPONSE:
             return
-        self.send(self.conn.mav.mission_count_encode(*self.gcs, len(self.lists[msg.mission_type]), msg.mission_type))
+        self.send(self.conn.mav.mission_count_encode(*self.gcs, len(self._readable(msg.mission_type)), msg.mission_type))
+
+    def _readable(self, mission_type: int) -> list[Any]:
+        """What a download sees: ArduPilot always reports its home as item 0."""
+        items = self.lists[mission_type]
+        if self.config.autopilot == "ardupilot" and mission_type == 0 and not items:
+            home = self.config.home
+            return [self.conn.mav.mission_item_int_encode(*self.gcs, 0, 0, 16, 0, 1, 0, 0, 0, 0, home[0], home[1], home[2], 0)]
+        return items
 
     def _on_request(self, msg: Any) -> None:
         fault, seq = self.config.fault, msg.seq
-        items = self.lists[msg.mission_type]
+        items = self._readable(msg.mission_type)
         if (fault is Fault.READ_ITEM0_NO_RESPONSE and seq == 0) or (fault is Fault.READ_ITEM1_NO_RESPONSE and seq == 1):
             return
         if (fault is Fault.READ_ITEM0_ERROR_ACK and seq == 0) or (fault is Fault.READ_ITEM1_ERROR_ACK and seq == 1):

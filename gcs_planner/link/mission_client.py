@@ -62,6 +62,14 @@ def msg_to_item(msg: Any) -> MissionItem:
     )
 
 
+def _stale_ack(msg: Any) -> bool:
+    """An ACK that cannot end a download: ACCEPTED (a late or duplicated upload ACK) or
+    INVALID_SEQUENCE (the answer to a duplicated request); the retries cover both."""
+    return msg.get_type() == "MISSION_ACK" and msg.type in (
+        MissionResult.ACCEPTED, MissionResult.INVALID_SEQUENCE
+    )
+
+
 def vehicle_holds(autopilot: Autopilot, stored: int, count: int) -> str:
     """What the vehicle holds after an upload broke off having stored ``stored`` items."""
     if autopilot is Autopilot.ARDUPILOT:
@@ -172,8 +180,9 @@ class _Upload:
             return False
         if msg.type != MissionResult.ACCEPTED:
             stored = max(self.highest, 0)
+            at = "before any item" if self.highest < 0 else f"after item {self.highest}"
             raise LinkError(
-                f"{_type_name(self.mission_type)} upload refused at item {self.highest}: "
+                f"{_type_name(self.mission_type)} upload refused {at}: "
                 f"{describe_result(msg.type)}; "
                 + vehicle_holds(self.link.autopilot, stored, len(self.items))
             )
@@ -217,6 +226,11 @@ class MissionClient:
     def __init__(self, link: VehicleLink, timeouts: TransferTimeouts | None = None) -> None:
         self.link = link
         self.timeouts = timeouts or TransferTimeouts()
+
+    @property
+    def autopilot(self) -> Autopilot:
+        """The vehicle's firmware family (decides the verify tolerances)."""
+        return self.link.autopilot
 
     # ----------------------------------------------------------------- helpers
     def _for_us(self, msg: Any, mission_type: int) -> bool:
@@ -267,7 +281,7 @@ class MissionClient:
         count_msg = self._exchange(
             self.link.mav.mission_request_list_encode(*tgt, mission_type),
             ("MISSION_COUNT", "MISSION_ACK"),
-            lambda m: self._for_us(m, mission_type),
+            lambda m: self._for_us(m, mission_type) and not _stale_ack(m),
             self.timeouts.first, f"{name} download (MISSION_REQUEST_LIST)",
         )
         self._raise_on_ack(count_msg, f"{name} download")
@@ -284,7 +298,7 @@ class MissionClient:
         msg = self._exchange(
             self.link.mav.mission_request_int_encode(*tgt, seq, mission_type),
             ("MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_ACK"),
-            lambda m: self._for_us(m, mission_type) and (m.get_type() == "MISSION_ACK" or m.seq == seq),
+            lambda m: self._for_us(m, mission_type) and not _stale_ack(m) and (m.get_type() == "MISSION_ACK" or m.seq == seq),
             self.timeouts.item, f"{_type_name(mission_type)} download of item {seq}",
         )
         self._raise_on_ack(msg, f"{_type_name(mission_type)} download of item {seq}")

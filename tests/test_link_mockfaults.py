@@ -1,0 +1,114 @@
+"""QGroundControl MockLink's mission failure modes against our client (tests/fake_vehicle.py).
+
+Each fault has one expected outcome: success (with the retries it needed), or a
+LinkError whose message says what went wrong and what the vehicle now holds.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from fake_vehicle import Fault, VehicleConfig, fake_vehicle
+from gcs_planner.errors import LinkError
+from gcs_planner.link.verify import upload_verified
+from link_helpers import sample_items, transport
+
+UPLOAD_FAILURES = [
+    (Fault.COUNT_NO_RESPONSE, "no answer to MISSION_COUNT"),
+    (Fault.REQUEST0_NO_RESPONSE, "no answer to MISSION_COUNT"),
+    (Fault.REQUEST1_NO_RESPONSE, "stopped asking after item 0.*PARTIAL mission \\(0 of 8"),
+    (Fault.REQUEST0_BAD_SEQ, "asked for item 15 of a 8-item list"),
+    (Fault.REQUEST1_BAD_SEQ, "asked for item 15 of a 8-item list"),
+    (Fault.REQUEST0_ERROR_ACK, "refused before any item: ERROR"),
+    (Fault.REQUEST1_ERROR_ACK, "refused after item 0: ERROR.*PARTIAL"),
+    (Fault.FINAL_ACK_ERROR, "refused after item 7: ERROR"),
+    (Fault.FINAL_ACK_EARLY, "ACCEPTED after asking for only 7 of 8"),
+]
+
+
+@pytest.mark.parametrize("fault,message", UPLOAD_FAILURES, ids=[f.value for f, _ in UPLOAD_FAILURES])
+def test_upload_fault_raises_with_clear_message(fault: Fault, message: str) -> None:
+    with fake_vehicle(VehicleConfig(fault=fault)) as vehicle, transport("native", vehicle.url) as client:
+        with pytest.raises(LinkError, match=message):
+            upload_verified(client, sample_items(), client.autopilot)
+
+
+def test_partial_upload_is_cleared_on_request() -> None:
+    items = sample_items()
+    with fake_vehicle(VehicleConfig(fault=Fault.REQUEST1_NO_RESPONSE)) as vehicle:
+        with transport("native", vehicle.url) as client:
+            with pytest.raises(LinkError, match="PARTIAL"):
+                upload_verified(client, items, client.autopilot)
+            assert len(vehicle.lists[0]) == 1  # ArduPilot-like: item 0 stayed
+            with pytest.raises(LinkError, match="has been cleared"):
+                upload_verified(client, items, client.autopilot, clear_on_failure=True)
+            assert vehicle.lists[0] == []
+
+
+def test_count_answered_only_on_retry_succeeds() -> None:
+    with fake_vehicle(VehicleConfig(fault=Fault.COUNT_FIRST_RESPONSE)) as vehicle:
+        with transport("native", vehicle.url) as client:
+            report = upload_verified(client, sample_items(), client.autopilot)
+    assert report.verified and report.retries >= 1
+    assert vehicle.counts_seen >= 2
+
+
+def test_out_of_order_and_duplicate_requests_are_answered() -> None:
+    items = sample_items(8)
+    with fake_vehicle(VehicleConfig(fault=Fault.OUT_OF_ORDER)) as vehicle:
+        with transport("native", vehicle.url) as client:
+            report = upload_verified(client, items, client.autopilot)
+    assert report.verified
+    assert {1, 7} <= set(report.resent_items)  # asked twice, sent twice
+    assert [m.seq for m in vehicle.lists[0]] == list(range(8))
+
+
+def test_missing_final_ack_accepted_only_after_matching_read_back() -> None:
+    with fake_vehicle(VehicleConfig(fault=Fault.FINAL_ACK_NO_RESPONSE)) as vehicle:
+        with transport("native", vehicle.url) as client:
+            report = upload_verified(client, sample_items(), client.autopilot)
+    assert report.final_ack_missing and report.verified
+    assert report.retries == 5  # the last item re-sent up to the limit
+
+
+def test_missing_final_ack_on_a_commit_on_ack_vehicle_fails() -> None:
+    config = VehicleConfig(autopilot="px4", fault=Fault.FINAL_ACK_NO_RESPONSE, commit_on_ack=True)
+    with fake_vehicle(config) as vehicle, transport("native", vehicle.url) as client:
+        with pytest.raises(LinkError, match="verification failed.*holds 0 items, 8 were sent"):
+            upload_verified(client, sample_items(), client.autopilot)
+
+
+def test_unexpected_ack_and_request_while_idle_are_ignored() -> None:
+    with fake_vehicle(VehicleConfig(fault=Fault.IDLE_NOISE)) as vehicle:
+        with transport("native", vehicle.url) as client:
+            import time
+
+            time.sleep(0.5)  # let the noise arrive before the transfer
+            report = upload_verified(client, sample_items(), client.autopilot)
+    assert report.verified
+    assert "MISSION_ITEM_INT" not in vehicle.received[: vehicle.received.index("MISSION_COUNT")]
+
+
+DOWNLOAD_FAILURES = [
+    (Fault.REQUEST_LIST_NO_RESPONSE, "MISSION_REQUEST_LIST.*no answer after 5 retries"),
+    (Fault.READ_ITEM0_NO_RESPONSE, "download of item 0: no answer"),
+    (Fault.READ_ITEM1_NO_RESPONSE, "download of item 1: no answer"),
+    (Fault.READ_ITEM0_BAD_SEQ, "download of item 0: no answer"),
+    (Fault.READ_ITEM0_ERROR_ACK, "download of item 0: ERROR"),
+    (Fault.READ_ITEM1_ERROR_ACK, "download of item 1: ERROR"),
+]
+
+
+@pytest.mark.parametrize("fault,message", DOWNLOAD_FAILURES, ids=[f.value for f, _ in DOWNLOAD_FAILURES])
+def test_download_fault_raises(fault: Fault, message: str) -> None:
+    with fake_vehicle(VehicleConfig(fault=fault)) as vehicle, transport("native", vehicle.url) as client:
+        client.upload(sample_items())
+        with pytest.raises(LinkError, match=message):
+            client.download()
+
+
+def test_verify_after_upload_fails_when_read_back_fails() -> None:
+    with fake_vehicle(VehicleConfig(fault=Fault.READ_ITEM1_NO_RESPONSE)) as vehicle:
+        with transport("native", vehicle.url) as client:
+            with pytest.raises(LinkError, match="read-back failed.*NOT verified"):
+                upload_verified(client, sample_items(), client.autopilot)

@@ -1,0 +1,84 @@
+"""Upload / download / clear / verify on both backends, through a seeded lossy relay."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+
+from fake_vehicle import VehicleConfig, fake_vehicle
+from gcs_planner.errors import LinkError
+from gcs_planner.link.relay import Impairment, LossyRelay
+from gcs_planner.link.verify import compare_missions, upload_verified
+from gcs_planner.mission.items import MissionType
+from link_helpers import BACKENDS, fence_items, sample_items, transport
+
+
+@pytest.mark.parametrize("autopilot", ["ardupilot", "px4"])
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_upload_verify_download_clear(backend: str, autopilot: str) -> None:
+    items = sample_items(12)
+    with fake_vehicle(VehicleConfig(autopilot=autopilot)) as vehicle, transport(backend, vehicle.url) as tr:
+        assert tr.autopilot.value == autopilot
+        report = upload_verified(tr, items, tr.autopilot)
+        assert report.verified and report.items == 12
+        got, _ = tr.download()
+        assert compare_missions(items, got, tr.autopilot, MissionType.MISSION) == []
+        tr.clear()
+        # ArduPilot keeps home at seq 0 (MAVSDK clears it by uploading just a home item)
+        home_only = 1 if autopilot == "ardupilot" else 0
+        assert len(vehicle.lists[0]) <= home_only
+        assert len(tr.download()[0]) == home_only
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_fence_list_is_separate_from_mission(backend: str) -> None:
+    with fake_vehicle(VehicleConfig(autopilot="px4")) as vehicle, transport(backend, vehicle.url) as tr:
+        upload_verified(tr, sample_items(5), tr.autopilot)
+        report = upload_verified(tr, fence_items(4), tr.autopilot, MissionType.FENCE)
+        assert report.verified
+        assert len(vehicle.lists[MissionType.FENCE]) == 4 and len(vehicle.lists[MissionType.MISSION]) == 5
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_read_back_difference_fails_loudly(backend: str) -> None:
+    items = sample_items(6)
+    with fake_vehicle(VehicleConfig(autopilot="px4")) as vehicle, transport(backend, vehicle.url) as tr:
+        tr.upload(items)
+        moved = vehicle.lists[0][3]
+        moved.x += 50  # the vehicle now holds a waypoint 0.5 m away
+        got, _ = tr.download()
+    diffs = compare_missions(items, got, tr.autopilot, MissionType.MISSION)
+    assert diffs == [f"item 3: x {items[3].x} read back as {items[3].x + 50}"]
+
+
+LOSSY = [
+    pytest.param(Impairment(), Impairment(), id="clean"),
+    pytest.param(Impairment(drop=0.1, duplicate=0.05, reorder=0.05), Impairment(drop=0.1, duplicate=0.05), id="loss10"),
+    pytest.param(Impairment(drop=0.3, duplicate=0.1, reorder=0.1, delay=0.002), Impairment(drop=0.3, reorder=0.1), id="loss30"),
+]
+
+
+@pytest.mark.parametrize("up,down", LOSSY)
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_lossy_upload_verifies_or_fails_clearly(backend: str, up: Impairment, down: Impairment) -> None:
+    items = sample_items(16)
+    outcomes = []
+    seeds = range(3) if backend == "native" else range(1)  # MAVSDK's own timeouts are slow
+    for seed in seeds:
+        with fake_vehicle(VehicleConfig()) as vehicle, LossyRelay(("127.0.0.1", vehicle.port), up, down, seed) as relay:
+            start = time.monotonic()
+            try:
+                with transport(backend, relay.url) as tr:
+                    report = upload_verified(tr, items, tr.autopilot)
+            except LinkError as exc:
+                assert str(exc)  # a message the user can read
+                outcomes.append("failed")
+            else:
+                assert report.verified
+                # never partial-as-success: the vehicle really holds every item
+                assert [m.seq for m in vehicle.lists[0]] == list(range(len(items)))
+                outcomes.append("verified")
+            assert time.monotonic() - start < 40.0
+    if up.drop <= 0.1 and backend == "native":
+        assert outcomes == ["verified"] * len(seeds)
