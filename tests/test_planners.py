@@ -1,0 +1,101 @@
+"""Contract test: every registered planner on the same small seeded problems."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from gcs_planner.analysis.path import check_path
+from gcs_planner.planning.base import REGISTRY, Budget, PlanningProblem, PlanStatus, get_planner
+from gcs_planner.planning.boxworld import BoxWorld
+from gcs_planner.types import FreeSpace
+
+get_planner("rrt")  # fills REGISTRY with every planner module
+PLANNERS = sorted(REGISTRY)
+BOUNDS = (np.zeros(3), np.array([4.0, 4.0, 2.0]))
+#: iterations, not time: a time budget would make the result depend on machine load
+BUDGET = Budget(time_s=60.0, iterations=60_000)
+
+
+def _problem(checker, start=(0.5, 0.5, 0.2), goal=(3.5, 3.5, 1.4)) -> PlanningProblem:
+    return PlanningProblem(
+        start=np.array(start, float),
+        goal=np.array(goal, float),
+        bounds_min=BOUNDS[0],
+        bounds_max=BOUNDS[1],
+        checker=checker,
+        uav_radius=0.2,
+        goal_tolerance=0.3,
+    )
+
+
+WALL = BoxWorld([((1.8, 0.0, 0.0), (2.2, 2.8, 2.0))])  # a wall with a gap at the far end
+
+
+@pytest.mark.parametrize("name", PLANNERS)
+def test_solution_respects_endpoints_heading_and_clearance(name: str) -> None:
+    problem = _problem(WALL)
+    result = get_planner(name).solve(problem, BUDGET, 3)
+    assert result.status is PlanStatus.EXACT_SOLUTION, result.stats
+    path = result.path
+    assert np.allclose(path[0], problem.start)
+    assert np.linalg.norm(path[-1] - problem.goal) <= problem.goal_tolerance + 1e-9
+    limit = problem.params.max_turn_rad
+    assert check_path(path, WALL, problem.uav_radius, limit, BOUNDS) == []
+    assert result.stats.nodes == len(result.tree_nodes) or name == "layered-connect"
+
+
+@pytest.mark.parametrize("name", PLANNERS)
+def test_same_seed_same_path(name: str) -> None:
+    problem = _problem(WALL)
+    a = get_planner(name).solve(problem, BUDGET, 11)
+    b = get_planner(name).solve(problem, BUDGET, np.random.default_rng(11))
+    assert a.status is b.status
+    assert np.array_equal(a.path, b.path)
+
+
+@pytest.mark.parametrize("name", PLANNERS)
+def test_blocked_start_and_goal_are_reported(name: str) -> None:
+    wall = BoxWorld([((0.0, 0.0, 0.0), (1.0, 1.0, 1.0))])
+    assert get_planner(name).solve(_problem(wall), BUDGET, 0).status is PlanStatus.INVALID_START
+    flipped = _problem(wall, start=(3.5, 3.5, 1.4), goal=(0.5, 0.5, 0.2))
+    assert get_planner(name).solve(flipped, BUDGET, 0).status is PlanStatus.INVALID_GOAL
+
+
+def test_unknown_planner_lists_the_known_ones() -> None:
+    with pytest.raises(ValueError, match="expected one of: .*layered"):
+        get_planner("nope")
+
+
+def test_free_growth_stops_at_node_count_and_grows_layer_by_layer() -> None:
+    problem = PlanningProblem(
+        start=np.array([2.0, 2.0, 0.2]), goal=None, bounds_min=np.zeros(3),
+        bounds_max=np.array([4.0, 4.0, 6.0]), checker=FreeSpace(), uav_radius=0.2,
+    )
+    layered = get_planner("layered").solve(problem, Budget(max_nodes=300), 0)
+    assert layered.status is PlanStatus.GROWTH_DONE
+    assert len(layered.tree_nodes) == 300
+    rrt = get_planner("rrt").solve(problem, Budget(max_nodes=300), 0)
+    order = np.arange(300)
+    # layer by layer: a node's height follows its creation order; not so for uniform RRT
+    assert np.corrcoef(order, layered.tree_nodes[:, 2])[0, 1] > 0.9
+    assert abs(np.corrcoef(order, rrt.tree_nodes[:, 2])[0, 1]) < 0.5
+
+
+def test_literal_layered_samples_on_its_layer() -> None:
+    problem = _problem(FreeSpace())
+    result = get_planner("layered").solve(problem, Budget(iterations=30), 0)
+    # 30 iterations cannot trigger a layer change (alpha = 40): every node climbs at most
+    # toward z = start height, i.e. stays on the start layer
+    assert np.allclose(result.tree_nodes[:, 2], problem.start[2])
+    assert result.stats.layer_changes == 0
+
+
+def test_heading_rejections_are_counted() -> None:
+    result = get_planner("layered").solve(_problem(WALL), Budget(iterations=2000), 0)
+    s = result.stats
+    assert s.heading_rejections > 0
+    assert s.collision_checks >= s.collision_rejections + s.nodes - 1
+    assert math.isfinite(s.wall_time_s)
