@@ -1,0 +1,123 @@
+"""A two-axis gimbal with rate limits and a camera that records every photo's pose.
+
+Gimbal angles are in degrees: pitch 0 = level, negative = down; yaw relative to the
+vehicle's nose, positive clockwise (as MAVLink mount angles). Photos carry the time,
+the position (geodetic), the vehicle heading and the gimbal angles at the shutter.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from gcs_planner.geo import GeoPoint
+
+
+@dataclass(frozen=True)
+class GimbalParams:
+    """Mount limits (a typical 3-axis inspection gimbal used as pitch/yaw)."""
+
+    enabled: bool = True  # a mount is configured (MNT1_TYPE != 0)
+    pitch_min_deg: float = -90.0  # deg
+    pitch_max_deg: float = 30.0  # deg
+    yaw_min_deg: float = -180.0  # deg, relative to the nose
+    yaw_max_deg: float = 180.0  # deg
+    pitch_rate_dps: float = 90.0  # deg/s slew
+    yaw_rate_dps: float = 90.0  # deg/s slew
+
+
+@dataclass(frozen=True)
+class PhotoCaptured:
+    """One photo: ``index`` counts from 0 in the flight."""
+
+    index: int
+    time_s: float
+    position: GeoPoint
+    heading_deg: float
+    gimbal_pitch_deg: float
+    gimbal_yaw_deg: float
+
+
+def _clamp(x: float, lo: float, hi: float) -> float:
+    return max(lo, min(hi, x))
+
+
+class Gimbal:
+    """Pitch and yaw angles that slew toward their targets."""
+
+    def __init__(self, params: GimbalParams) -> None:
+        self.params = params
+        self.pitch = 0.0
+        self.yaw = 0.0
+        self.pitch_target = 0.0
+        self.yaw_target = 0.0
+        self._pitch_rate = params.pitch_rate_dps
+        self._yaw_rate = params.yaw_rate_dps
+
+    def point(self, pitch_deg: float, yaw_deg: float, pitch_rate_dps: float = 0.0,
+              yaw_rate_dps: float = 0.0) -> bool:
+        """Set targets (clamped to the limits); False when no mount is configured.
+
+        A rate of 0 (or NaN) means the mount's own slew rate.
+        """
+        P = self.params
+        if not P.enabled:
+            return False
+        self.pitch_target = _clamp(pitch_deg, P.pitch_min_deg, P.pitch_max_deg)
+        self.yaw_target = _clamp(yaw_deg, P.yaw_min_deg, P.yaw_max_deg)
+        self._pitch_rate = _rate(pitch_rate_dps, P.pitch_rate_dps)
+        self._yaw_rate = _rate(yaw_rate_dps, P.yaw_rate_dps)
+        return True
+
+    def step(self, dt: float) -> None:
+        """Slew both axes toward their targets for ``dt`` s."""
+        dp, dy = self._pitch_rate * dt, self._yaw_rate * dt
+        self.pitch += _clamp(self.pitch_target - self.pitch, -dp, dp)
+        self.yaw += _clamp(self.yaw_target - self.yaw, -dy, dy)
+
+    @property
+    def settled(self) -> bool:
+        """True when both axes are at their targets (within 0.5 deg)."""
+        return abs(self.pitch - self.pitch_target) < 0.5 and abs(self.yaw - self.yaw_target) < 0.5
+
+
+def _rate(asked: float, default: float) -> float:
+    if not asked == asked or asked <= 0.0:  # NaN or unset
+        return default
+    return min(asked, default)
+
+
+class Camera:
+    """Takes single photos on demand and timed series (IMAGE_START_CAPTURE)."""
+
+    def __init__(self) -> None:
+        self.photos: list[PhotoCaptured] = []
+        self._interval = 0.0
+        self._remaining = 0  # photos left in a series; -1 = until stopped
+        self._next_time = 0.0
+
+    def start_series(self, now: float, interval_s: float, count: int) -> None:
+        """Photos every ``interval_s`` s, ``count`` of them (0 = until stopped)."""
+        self._interval = max(interval_s, 0.1)
+        self._remaining = count if count > 0 else -1
+        self._next_time = now
+
+    def stop_series(self) -> None:
+        """Stop a timed series (IMAGE_STOP_CAPTURE)."""
+        self._remaining = 0
+
+    def due(self, now: float) -> bool:
+        """True when a timed series wants a photo at ``now``; advances the series."""
+        if self._remaining == 0 or now < self._next_time:
+            return False
+        self._next_time += self._interval
+        if self._remaining > 0:
+            self._remaining -= 1
+        return True
+
+    def capture(self, time_s: float, position: GeoPoint, heading_deg: float,
+                gimbal: Gimbal) -> PhotoCaptured:
+        """Record one photo and return it."""
+        photo = PhotoCaptured(len(self.photos), time_s, position, heading_deg,
+                              gimbal.pitch, gimbal.yaw)
+        self.photos.append(photo)
+        return photo

@@ -1,0 +1,166 @@
+"""The control cascade of a multirotor autopilot, as in PX4 and ArduPilot.
+
+position P -> velocity PI -> acceleration -> thrust vector (tilt limit) -> attitude P
+(geometric error on SO(3)) -> body-rate P (with gyroscopic feed-forward) -> quad-X mixer
+-> motor speed commands. The outer loop (position, velocity) runs at the control rate,
+the inner loop (attitude, rate, mixer) at every physics step. Plain floats, for speed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from gcs_planner.sim.params import GRAVITY, ControlParams, VehicleParams
+
+
+def wrap_pi(a: float) -> float:
+    """Angle wrapped to [-pi, pi)."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@dataclass
+class Setpoint:
+    """What the navigation layer asks of the cascade (ENU, SI units).
+
+    ``pos`` None means no position control (attitude level, thrust ``thrust_frac`` of
+    the weight): used for STABILIZE without a pilot. ``yaw`` is approached at
+    ``yaw_slew`` rad/s.
+    """
+
+    pos: tuple[float, float, float] | None = (0.0, 0.0, 0.0)
+    vel: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    acc: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    yaw: float = 0.0
+    yaw_slew: float = math.radians(60.0)
+    thrust_frac: float = 0.0
+
+
+@dataclass
+class _Integrators:
+    vx: float = 0.0
+    vy: float = 0.0
+    vz: float = 0.0
+
+
+@dataclass
+class CascadeController:
+    """Position/velocity outer loop and attitude/rate inner loop for a quad X."""
+
+    vehicle: VehicleParams
+    gains: ControlParams
+    dt_outer: float
+    dt_inner: float
+    yaw_ref: float = 0.0
+    force: tuple[float, float, float] = (0.0, 0.0, 0.0)  #: N, desired thrust vector (ENU)
+    integ: _Integrators = field(default_factory=_Integrators)
+
+    def reset(self, yaw: float) -> None:
+        """Forget integrators; hold the current heading."""
+        self.integ = _Integrators()
+        self.yaw_ref = yaw
+        self.force = (0.0, 0.0, self.vehicle.weight)
+
+    def update_outer(self, s: list[float], sp: Setpoint, integrate: bool = True) -> None:
+        """Position and velocity loops: set the desired thrust vector and yaw reference."""
+        dy = wrap_pi(sp.yaw - self.yaw_ref)
+        step = sp.yaw_slew * self.dt_outer
+        self.yaw_ref = wrap_pi(self.yaw_ref + max(-step, min(step, dy)))
+        if sp.pos is None:
+            self.force = (0.0, 0.0, sp.thrust_frac * self.vehicle.weight)
+            return
+        ax, ay, az = self._accel(s, sp, integrate)
+        self.force = self._limit_tilt(ax, ay, az)
+
+    def _accel(self, s: list[float], sp: Setpoint, integrate: bool) -> tuple[float, float, float]:
+        """Desired acceleration (ENU m/s^2) from position and velocity errors."""
+        G, I = self.gains, self.integ
+        vcx = sp.vel[0] + G.pos_p * (sp.pos[0] - s[0])
+        vcy = sp.vel[1] + G.pos_p * (sp.pos[1] - s[1])
+        vcz = sp.vel[2] + G.pos_z_p * (sp.pos[2] - s[2])
+        ex, ey, ez = vcx - s[3], vcy - s[4], vcz - s[5]
+        if integrate:
+            dt, lim = self.dt_outer, G.vel_i_limit
+            I.vx = max(-lim, min(lim, I.vx + G.vel_i * ex * dt))
+            I.vy = max(-lim, min(lim, I.vy + G.vel_i * ey * dt))
+            I.vz = max(-lim, min(lim, I.vz + G.vel_z_i * ez * dt))
+        ax = sp.acc[0] + G.vel_p * ex + I.vx
+        ay = sp.acc[1] + G.vel_p * ey + I.vy
+        az = sp.acc[2] + G.vel_z_p * ez + I.vz
+        axy = math.hypot(ax, ay)
+        if axy > G.max_accel_xy:
+            ax, ay = ax * G.max_accel_xy / axy, ay * G.max_accel_xy / axy
+        return ax, ay, max(-G.max_accel_z, min(G.max_accel_z, az))
+
+    def _limit_tilt(self, ax: float, ay: float, az: float) -> tuple[float, float, float]:
+        """Thrust vector for an acceleration, keeping altitude first within the tilt limit."""
+        m = self.vehicle.mass
+        fz = max(0.2 * self.vehicle.weight, m * (az + GRAVITY))
+        fx, fy = m * ax, m * ay
+        fxy = math.hypot(fx, fy)
+        fxy_max = fz * math.tan(math.radians(self.gains.max_tilt_deg))
+        if fxy > fxy_max:
+            fx, fy = fx * fxy_max / fxy, fy * fxy_max / fxy
+        return fx, fy, fz
+
+    def update_inner(self, s: list[float], idle: float) -> list[float]:
+        """Attitude and rate loops and the mixer: motor speed commands (rad/s)."""
+        qw, qx, qy, qz = s[6], s[7], s[8], s[9]
+        # Body axes in the world (columns of R).
+        xb = (1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy + qw * qz), 2 * (qx * qz - qw * qy))
+        yb = (2 * (qx * qy - qw * qz), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz + qw * qx))
+        zb = (2 * (qx * qz + qw * qy), 2 * (qy * qz - qw * qx), 1 - 2 * (qx * qx + qy * qy))
+        fx, fy, fz = self.force
+        fn = math.sqrt(fx * fx + fy * fy + fz * fz) or 1e-9
+        zd = (fx / fn, fy / fn, fz / fn)
+        cy, sy = math.cos(self.yaw_ref), math.sin(self.yaw_ref)
+        yx, yy, yz = zd[1] * 0.0 - zd[2] * sy, zd[2] * cy - zd[0] * 0.0, zd[0] * sy - zd[1] * cy
+        yn = math.sqrt(yx * yx + yy * yy + yz * yz) or 1e-9
+        yd = (yx / yn, yy / yn, yz / yn)
+        xd = (yd[1] * zd[2] - yd[2] * zd[1], yd[2] * zd[0] - yd[0] * zd[2],
+              yd[0] * zd[1] - yd[1] * zd[0])
+        # e_R = 1/2 vee(Rd^T R - R^T Rd), body frame.
+        ex = 0.5 * (_dot(zd, yb) - _dot(yd, zb))
+        ey = 0.5 * (_dot(xd, zb) - _dot(zd, xb))
+        ez = 0.5 * (_dot(yd, xb) - _dot(xd, yb))
+        thrust = max(0.0, fx * zb[0] + fy * zb[1] + fz * zb[2])
+        return self._rates_and_mix(s, ex, ey, ez, thrust, idle)
+
+    def _rates_and_mix(self, s: list[float], ex: float, ey: float, ez: float,
+                       thrust: float, idle: float) -> list[float]:
+        """Body-rate loop, torque demand, and mixing into motor speeds."""
+        G, V = self.gains, self.vehicle
+        rmax, ymax = math.radians(G.max_rate_rp_dps), math.radians(G.max_rate_yaw_dps)
+        pc = max(-rmax, min(rmax, -G.att_p * ex))
+        qc = max(-rmax, min(rmax, -G.att_p * ey))
+        rc = max(-ymax, min(ymax, -G.att_yaw_p * ez))
+        p, q, r = s[10], s[11], s[12]
+        tx = V.ixx * G.rate_p * (pc - p) + (V.izz - V.iyy) * q * r
+        ty = V.iyy * G.rate_p * (qc - q) + (V.ixx - V.izz) * r * p
+        tz = V.izz * G.rate_yaw_p * (rc - r)
+        return mix(V, thrust, tx, ty, tz, idle)
+
+
+def _dot(a: tuple[float, float, float], b: tuple[float, float, float]) -> float:
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def mix(v: VehicleParams, thrust: float, tx: float, ty: float, tz: float,
+        idle: float) -> list[float]:
+    """Quad-X mixer: thrust (N) and body torques (N m) to motor speeds (rad/s).
+
+    Yaw gets what headroom remains after thrust, roll and pitch (as ArduPilot's
+    mixer does); each motor is kept between the idle speed ``idle`` and full speed.
+    """
+    d = v.arm_length / math.sqrt(2.0)
+    c = v.k_torque / v.k_thrust
+    tmin, tmax = v.k_thrust * idle * idle, v.k_thrust * v.omega_max ** 2
+    base = min(max(thrust * 0.25, tmin), tmax)
+    a, b = tx / (4.0 * d), ty / (4.0 * d)
+    room = max(0.0, min(base - tmin, tmax - base) - abs(a) - abs(b))
+    e = max(-room, min(room, tz / (4.0 * c)))
+    out = []
+    for t in (base + a - b - e, base + a + b + e, base - a + b - e, base - a - b + e):
+        t = min(max(t, tmin), tmax)
+        out.append(math.sqrt(t / v.k_thrust))
+    return out

@@ -1,0 +1,130 @@
+"""The telemetry snapshot of the simulated vehicle, and its battery model."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from gcs_planner.geo import GeoPoint, yaw_to_heading
+from gcs_planner.sim.events import FlightMode
+
+if TYPE_CHECKING:  # pragma: no cover
+    from gcs_planner.sim.autopilot import Autopilot
+
+
+@dataclass(frozen=True)
+class BatteryParams:
+    """A 4S LiPo."""
+
+    full_v: float = 16.8  # V at 100 %
+    empty_v: float = 14.0  # V at 0 %
+    capacity_mah: float = 5000.0  # mAh
+    hover_current_a: float = 12.0  # A at hover thrust
+    idle_current_a: float = 0.5  # A, avionics
+    resistance_ohm: float = 0.02  # ohm, internal (voltage sag under load)
+
+
+class BatteryModel:
+    """Charge used and terminal voltage from the thrust demand."""
+
+    def __init__(self, params: BatteryParams) -> None:
+        self.params = params
+        self.used_mah = 0.0
+        self.current_a = params.idle_current_a
+
+    def update(self, dt: float, thrust_over_weight: float) -> None:
+        """Draw current for ``dt`` s at the given thrust (1 = hover)."""
+        P = self.params
+        self.current_a = P.idle_current_a + P.hover_current_a * max(0.0, thrust_over_weight) ** 1.5
+        self.used_mah += self.current_a * dt / 3.6
+
+    @property
+    def remaining(self) -> float:
+        """Fraction of charge left, 0..1."""
+        return max(0.0, 1.0 - self.used_mah / self.params.capacity_mah)
+
+    @property
+    def voltage(self) -> float:
+        """Terminal voltage, V."""
+        P = self.params
+        return P.empty_v + (P.full_v - P.empty_v) * self.remaining - P.resistance_ohm * self.current_a
+
+
+@dataclass(frozen=True)
+class VehicleState:
+    """One telemetry snapshot.
+
+    Positions and velocities are local ENU (m, m/s, origin at home on the ground).
+    ``attitude`` is (roll, pitch, yaw_rad): roll positive right-wing-down, pitch positive
+    nose-up (aviation convention, as MAVLink ATTITUDE), yaw ENU counter-clockwise from
+    east; ``heading_deg`` is the compass heading. ``body_rates`` are roll, pitch and yaw
+    rates in the FRD body frame (MAVLink's), rad/s.
+    """
+
+    time_s: float
+    position: tuple[float, float, float]
+    velocity: tuple[float, float, float]
+    attitude: tuple[float, float, float]
+    yaw_rad: float
+    heading_deg: float
+    body_rates: tuple[float, float, float]
+    armed: bool
+    landed: bool
+    mode: FlightMode
+    mission_seq: int
+    mission_total: int
+    gimbal_pitch_deg: float
+    gimbal_yaw_deg: float
+    battery_v: float
+    battery_remaining_pct: int
+    battery_current_a: float
+    position_ok: bool
+    home: GeoPoint
+    geodetic: GeoPoint
+    ground_speed: float
+    climb_rate: float
+    throttle_pct: int
+    photo_count: int
+    wind: tuple[float, float, float]
+
+    @property
+    def relative_alt(self) -> float:
+        """Height above home, m."""
+        return self.position[2]
+
+
+def make_state(ap: "Autopilot") -> VehicleState:
+    """Build a snapshot of ``ap`` now."""
+    d = ap.dyn
+    s = d.s
+    roll, pitch_flu, yaw = d.euler()
+    V = ap.config.vehicle
+    ex = ap.mission
+    return VehicleState(
+        time_s=ap.time_s,
+        position=(s[0], s[1], s[2]),
+        velocity=(s[3], s[4], s[5]),
+        attitude=(roll, -pitch_flu, yaw),
+        yaw_rad=yaw,
+        heading_deg=yaw_to_heading(yaw),
+        body_rates=(s[10], -s[11], -s[12]),
+        armed=ap.armed,
+        landed=ap.landed,
+        mode=ap.mode,
+        mission_seq=ex.current if (ex.running or ex.current != ex.first) else 0,
+        mission_total=ex.total,
+        gimbal_pitch_deg=ap.gimbal.pitch,
+        gimbal_yaw_deg=ap.gimbal.yaw,
+        battery_v=ap.battery.voltage,
+        battery_remaining_pct=int(round(100 * ap.battery.remaining)),
+        battery_current_a=ap.battery.current_a,
+        position_ok=ap.position_ok,
+        home=ap.home,
+        geodetic=ap.frame.to_geodetic(s[:3]),
+        ground_speed=math.hypot(s[3], s[4]),
+        climb_rate=s[5],
+        throttle_pct=int(round(100 * min(1.0, d.thrust / V.max_thrust))),
+        photo_count=len(ap.camera.photos),
+        wind=ap.wind.velocity,
+    )
