@@ -1,15 +1,13 @@
 """The re-check every leg passes before anything is written.
 
-A leg is sampled every :data:`SAMPLE_STEP` (5 cm). At every sample: the vehicle's
-sphere must be free (``checker.point_free`` with the UAV radius; the checker's
-obstacles are already inflated by the safety clearances), the height above the ground
-must be at least ``min_agl`` and at most ``max_agl``. Between consecutive segments of
-a leg the turn must be within the heading limit (phi / 2); the joints between legs
-are stops, where turns are free. The smallest clearance (``checker.clearance``) over
-the samples is reported.
-
-When :mod:`gcs_planner.analysis.path` provides ``check_path`` it does the sampling and
-the clearance; the altitude limits are always checked here.
+Collision and heading: :func:`gcs_planner.analysis.path.check_path` (every segment's
+swept volume and every 5 cm sample's sphere free with the UAV radius, the checker's
+obstacles already inflated by the safety clearances; turns within phi / 2 inside the
+leg; the joints between legs are stops, where turns are free). Altitude: at every
+5 cm sample the height above ``ground_z`` is within [``min_agl``, ``max_agl``].
+Clearance (raw distance to the nearest surface, a distance query, the expensive part)
+is reported at every :data:`CLEARANCE_STRIDE`-th sample (every 1 m) and at the end;
+the pass/fail decision does not depend on it.
 """
 
 from __future__ import annotations
@@ -21,6 +19,7 @@ from typing import Callable
 
 import numpy as np
 
+from gcs_planner.analysis.path import check_path, densify
 from gcs_planner.errors import PlanningError
 from gcs_planner.types import CollisionChecker, Points
 
@@ -52,13 +51,7 @@ class LegCheck:
 
 def samples_along(path: Points, step: float = SAMPLE_STEP) -> Points:
     """Points every ``step`` metres along the polyline, vertices included."""
-    pts = np.asarray(path, float)
-    out = [pts[:1]]
-    for a, b in zip(pts[:-1], pts[1:]):
-        n = max(1, int(math.ceil(np.linalg.norm(b - a) / step)))
-        t = np.arange(1, n + 1)[:, None] / n
-        out.append(a + t * (b - a))
-    return np.vstack(out)
+    return densify(np.asarray(path, float), step)
 
 
 def max_turn_deg(path: Points) -> float:
@@ -87,12 +80,9 @@ def recheck(
         raise PlanningError(_at(name, pts[high], f"{agl[high]:.1f} m AGL, above "
                                 f"safety.max_altitude_agl = {limits.max_agl:g} m"))
     turn = max_turn_deg(path)
-    if turn > math.degrees(limits.max_turn_rad) + 1e-6:
-        raise PlanningError(f"{name}: turn of {turn:.1f} deg exceeds the heading limit "
-                            f"{math.degrees(limits.max_turn_rad):.1f} deg")
-    for p in pts:
-        if not checker.point_free(p, radius):
-            raise PlanningError(_at(name, p, "collides with an inflated obstacle"))
+    problems = check_path(path, checker, radius, limits.max_turn_rad)
+    if problems:
+        raise PlanningError(f"{name}: re-check failed: {problems[0]}")
     clear = min(float(checker.clearance(p)) for p in pts[::CLEARANCE_STRIDE])
     clear = min(clear, float(checker.clearance(pts[-1])))
     return LegCheck(

@@ -129,13 +129,13 @@ def test_samples_are_dense_and_keep_the_vertices():
 def test_recheck_reports_clearance_and_rejects_collisions_altitude_and_turns():
     ok = recheck(np.array([[0, -5, 25.0], [20, -5, 25.0]]), WALL, 0.3, LIMITS, "L1")
     assert ok.min_clearance == pytest.approx(5.0, abs=0.05)
-    with pytest.raises(PlanningError, match="L2: re-check failed.*collides"):
+    with pytest.raises(PlanningError, match="L2: re-check failed: segment 0 -> 1 is not free"):
         recheck(np.array([[0, 0, 5.0], [20, 0, 5.0]]), WALL, 0.3, LIMITS, "L2")
     with pytest.raises(PlanningError, match="max_altitude_agl"):
         recheck(np.array([[0, 30, 5.0], [0, 30, 130.0]]), WALL, 0.3, LIMITS, "L3")
     with pytest.raises(PlanningError, match="ground_clearance"):
         recheck(np.array([[0, 30, 5.0], [0, 30, 1.0]]), WALL, 0.3, LIMITS, "L4")
-    with pytest.raises(PlanningError, match="heading limit"):
+    with pytest.raises(PlanningError, match="L5: re-check failed: waypoint 1 turns 90.00 deg"):
         recheck(np.array([[0, 30, 5.0], [5, 30, 5.0], [5, 35, 5.0]]), WALL, 0.3, LIMITS, "L5")
     assert max_turn_deg(np.array([[0, 0, 0], [1, 0, 0], [2, 1, 0]], float)) == pytest.approx(45.0)
 
