@@ -35,7 +35,10 @@ def _positional(command: int, lat: float, lon: float, alt: float, frame: int,
         raise ValueError(f"-90 <= latitude <= 90, got {lat}")
     if not -180.0 <= lon <= 180.0:
         raise ValueError(f"-180 <= longitude <= 180, got {lon}")
-    return MissionItem(seq=0, frame=frame, command=command,
+    # Fence and rally items are not flown in sequence: autocontinue 0, as MAVSDK and
+    # pymavlink's fence loader encode them.
+    auto = int(mission_type == MissionType.MISSION)
+    return MissionItem(seq=0, frame=frame, command=command, autocontinue=auto,
                        param1=params[0], param2=params[1], param3=params[2], param4=params[3],
                        x=deg_to_e7(lat), y=deg_to_e7(lon), z=float(alt), mission_type=mission_type)
 

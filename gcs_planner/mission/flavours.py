@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from gcs_planner.errors import MissionError
 from gcs_planner.geo import LocalFrame
 from gcs_planner.mission import builders as b
 from gcs_planner.mission.items import MissionItem
@@ -147,9 +148,17 @@ class Px4Encoder:
         return []
 
 
+def _option(enum_type: type[enum.Enum], value: str, name: str):  # noqa: ANN202
+    try:
+        return enum_type(value)
+    except ValueError:
+        choices = "|".join(str(e.value) for e in enum_type)
+        raise MissionError(f"{name}: expected {choices}, got {value!r}") from None
+
+
 def choose_frame(route: Route, altitude_frame: str, amsl_threshold_m: float) -> int:
     """MAV_FRAME for positions: AMSL when asked, or in "auto" when the ground differs."""
-    mode = AltitudeMode(altitude_frame)
+    mode = _option(AltitudeMode, altitude_frame, "altitude_frame")
     if mode is AltitudeMode.AMSL or (
             mode is AltitudeMode.AUTO and route.ground_alt_spread > amsl_threshold_m):
         return b.AMSL_FRAME
@@ -157,9 +166,9 @@ def choose_frame(route: Route, altitude_frame: str, amsl_threshold_m: float) -> 
 
 
 def _encoder(autopilot: str, heading: str) -> ArduPilotEncoder | Px4Encoder:
-    flavour = Flavour(autopilot)
+    flavour = _option(Flavour, autopilot, "autopilot")
     if flavour is Flavour.ARDUPILOT:
-        return ArduPilotEncoder(HeadingMode(heading))
+        return ArduPilotEncoder(_option(HeadingMode, heading, "heading"))
     return Px4Encoder()
 
 
@@ -216,7 +225,7 @@ def build_mission(route: Route, autopilot: str = "ardupilot", altitude_frame: st
 
     Raises
     ------
-    MissionError when an item would be refused by the autopilot (e.g. a NaN parameter).
+    MissionError for an unknown option, or an item the autopilot would refuse (NaN).
     """
     enc = _encoder(autopilot, heading)
     placer = Placer(route.frame, choose_frame(route, altitude_frame, amsl_threshold_m))

@@ -18,7 +18,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from gcs_planner.mission import builders as b
 from gcs_planner.mission.atomic import write_text_atomic
 from gcs_planner.mission.items import MissionItem
-from gcs_planner.mission.model import GLOBAL_FRAMES, NAV_COMMANDS, Mission
+from gcs_planner.mission.model import GLOBAL_FRAMES, NAV_COMMANDS, Mission, fence_shapes
 from gcs_planner.route import Route
 
 Feature = dict[str, Any]
@@ -83,24 +83,17 @@ def _viewpoint_features(mission: Mission, route: Route | None) -> list[Feature]:
 
 def _fence_features(mission: Mission) -> list[Feature]:
     out: list[Feature] = []
-    i, fence = 0, mission.fence
-    while i < len(fence):
-        item = fence[i]
-        if item.command in (mavlink.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION,
-                            mavlink.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION):
-            out.append(point_feature(item.lat, item.lon, kind="fence_circle",
-                                     radius_m=item.param1, inclusion=item.command ==
-                                     mavlink.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION))
-            i += 1
+    for shape in fence_shapes(mission.fence):
+        if shape.radius_m is not None:
+            lat, lon = shape.vertices[0]
+            out.append(point_feature(lat, lon, kind="fence_circle", radius_m=shape.radius_m,
+                                     inclusion=shape.inclusion))
             continue
-        count = max(int(item.param1), 1)
-        ring = [_coord(v.lat, v.lon, None) for v in fence[i:i + count]]
-        out.append({"type": "Feature", "geometry": {"type": "Polygon", "coordinates":
-                                                    [ring + ring[:1]]},
-                    "properties": {"kind": "fence", "max_alt_m": mission.fence_max_alt,
-                                   "inclusion": item.command ==
-                                   mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION}})
-        i += count
+        ring = [_coord(lat, lon, None) for lat, lon in shape.vertices]
+        out.append({"type": "Feature",
+                    "geometry": {"type": "Polygon", "coordinates": [ring + ring[:1]]},
+                    "properties": {"kind": "fence", "inclusion": shape.inclusion,
+                                   "max_alt_m": mission.fence_max_alt}})
     return out
 
 

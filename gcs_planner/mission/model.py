@@ -18,6 +18,18 @@ GLOBAL_FRAMES = frozenset({
     mavlink.MAV_FRAME_GLOBAL_INT, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
     mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT, mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT,
 })
+#: commands whose param5/param6 are not a position, whatever frame a file gives them
+#: (ArduPilot decides by command too; Mission Planner files often tag them frame 0 or 3)
+NON_POSITIONAL_COMMANDS = frozenset({
+    mavlink.MAV_CMD_DO_CHANGE_SPEED, mavlink.MAV_CMD_DO_DIGICAM_CONTROL,
+    mavlink.MAV_CMD_DO_DIGICAM_CONFIGURE, mavlink.MAV_CMD_DO_MOUNT_CONTROL,
+    mavlink.MAV_CMD_DO_MOUNT_CONFIGURE, mavlink.MAV_CMD_DO_GIMBAL_MANAGER_PITCHYAW,
+    mavlink.MAV_CMD_IMAGE_START_CAPTURE, mavlink.MAV_CMD_IMAGE_STOP_CAPTURE,
+    mavlink.MAV_CMD_CONDITION_YAW, mavlink.MAV_CMD_CONDITION_DELAY,
+    mavlink.MAV_CMD_CONDITION_DISTANCE, mavlink.MAV_CMD_DO_SET_ROI_NONE,
+    mavlink.MAV_CMD_DO_JUMP, mavlink.MAV_CMD_DO_SET_SERVO, mavlink.MAV_CMD_DO_SET_RELAY,
+    mavlink.MAV_CMD_DO_SET_CAM_TRIGG_DIST, mavlink.MAV_CMD_NAV_DELAY,
+})
 #: NAV commands: the ones the vehicle flies to (DO/CONDITION items run alongside them)
 NAV_COMMANDS = frozenset({
     mavlink.MAV_CMD_NAV_WAYPOINT, mavlink.MAV_CMD_NAV_TAKEOFF, mavlink.MAV_CMD_NAV_LAND,
@@ -29,6 +41,11 @@ NAN_PARAM4_OK = frozenset({
     mavlink.MAV_CMD_NAV_WAYPOINT, mavlink.MAV_CMD_NAV_LOITER_UNLIM,
     mavlink.MAV_CMD_NAV_LAND, mavlink.MAV_CMD_NAV_TAKEOFF,
 })
+
+
+def uses_lat_lon(frame: int, command: int) -> bool:
+    """True when an item's x/y are latitude/longitude * 1e7 (False: raw param5/param6)."""
+    return frame in GLOBAL_FRAMES and command not in NON_POSITIONAL_COMMANDS
 
 
 class Flavour(str, enum.Enum):
@@ -111,6 +128,47 @@ def command_name(command: int) -> str:
     """``MAV_CMD_NAV_WAYPOINT`` -> ``NAV_WAYPOINT``; unknown numbers as ``CMD_<n>``."""
     entry = mavlink.enums["MAV_CMD"].get(command)
     return entry.name.removeprefix("MAV_CMD_") if entry is not None else f"CMD_{command}"
+
+
+@dataclass(frozen=True)
+class FenceShape:
+    """One polygon or circle of a fence list (how .plan and GeoJSON store a fence)."""
+
+    inclusion: bool
+    vertices: tuple[tuple[float, float], ...]  #: (lat, lon); a circle has one: its centre
+    radius_m: float | None = None  #: None for a polygon
+
+
+_CIRCLES = {mavlink.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION: True,
+            mavlink.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION: False}
+
+
+def fence_shapes(fence: tuple[MissionItem, ...]) -> tuple[FenceShape, ...]:
+    """Group fence items into shapes: a polygon is param1 (= vertex count) items in a row."""
+    shapes: list[FenceShape] = []
+    i = 0
+    while i < len(fence):
+        item = fence[i]
+        if item.command in _CIRCLES:
+            shapes.append(FenceShape(_CIRCLES[item.command], ((item.lat, item.lon),),
+                                     item.param1))
+            i += 1
+            continue
+        count = max(int(item.param1), 1)
+        shapes.append(FenceShape(
+            item.command == mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
+            tuple((v.lat, v.lon) for v in fence[i:i + count])))
+        i += count
+    return tuple(shapes)
+
+
+def position_frame(items: tuple[MissionItem, ...] | list[MissionItem], skip_home: bool) -> int:
+    """The frame of the first take-off or waypoint (after home): the mission's altitude frame."""
+    for item in items[1:] if skip_home else items:
+        if item.command in (mavlink.MAV_CMD_NAV_WAYPOINT, mavlink.MAV_CMD_NAV_TAKEOFF) \
+                and item.frame in GLOBAL_FRAMES:
+            return item.frame
+    return mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
 
 
 def number_items(items: list[MissionItem] | tuple[MissionItem, ...],

@@ -22,8 +22,8 @@ from gcs_planner.geo import GeoPoint
 from gcs_planner.mission import builders as b
 from gcs_planner.mission.atomic import write_text_atomic
 from gcs_planner.mission.items import MissionItem
-from gcs_planner.mission.model import (GLOBAL_FRAMES, Flavour, Mission, PhotoPoint,
-                                       number_items)
+from gcs_planner.mission.model import (Flavour, Mission, PhotoPoint, fence_shapes,
+                                       number_items, position_frame, uses_lat_lon)
 
 GROUND_STATION = "QGroundControl"  #: QGC only checks that the key exists
 META_KEY = "gcsPlanner"  #: our extra top-level block; QGC and MAVSDK ignore it
@@ -35,7 +35,7 @@ def _num(value: float) -> float | None:
 
 
 def _xy_out(item: MissionItem) -> tuple[float, float]:
-    if item.frame in GLOBAL_FRAMES:
+    if uses_lat_lon(item.frame, item.command):
         return item.x / 1e7, item.y / 1e7
     return float(item.x), float(item.y)
 
@@ -56,22 +56,14 @@ def _item_json(item: MissionItem, jump_id: int) -> dict[str, Any]:
 def _geofence_json(fence: tuple[MissionItem, ...]) -> dict[str, Any]:
     polygons: list[dict[str, Any]] = []
     circles: list[dict[str, Any]] = []
-    i = 0
-    while i < len(fence):
-        item = fence[i]
-        if item.command in (mavlink.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION,
-                            mavlink.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION):
-            circles.append({"circle": {"center": [item.lat, item.lon], "radius": item.param1},
-                            "inclusion": item.command == mavlink.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION,
-                            "version": 1})
-            i += 1
-            continue
-        count = max(int(item.param1), 1)
-        vertices = fence[i:i + count]
-        polygons.append({"inclusion": item.command ==
-                         mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
-                         "polygon": [[v.lat, v.lon] for v in vertices], "version": 1})
-        i += count
+    for shape in fence_shapes(fence):
+        if shape.radius_m is not None:
+            circles.append({"circle": {"center": list(shape.vertices[0]),
+                                       "radius": shape.radius_m},
+                            "inclusion": shape.inclusion, "version": 1})
+        else:
+            polygons.append({"inclusion": shape.inclusion,
+                             "polygon": [list(v) for v in shape.vertices], "version": 1})
     return {"circles": circles, "polygons": polygons, "version": 2}
 
 
@@ -164,7 +156,7 @@ def _read_item(r: _Reader, obj: Any, where: str) -> MissionItem:
     if len(params) != 7:
         raise r.fail(f"{where}.params", f"expected 7 values, found {len(params)}")
     p = [r.number(v, f"{where}.params[{k}]", allow_null=True) for k, v in enumerate(params)]
-    scale = 1e7 if frame in GLOBAL_FRAMES else 1.0
+    scale = 1e7 if uses_lat_lon(frame, command) else 1.0
     x, y = (0 if math.isnan(v) else int(round(v * scale)) for v in (p[4], p[5]))
     return MissionItem(seq=0, frame=frame, command=command, autocontinue=int(auto),
                        param1=p[0], param2=p[1], param3=p[2], param4=p[3], x=x, y=y, z=p[6])
@@ -223,14 +215,6 @@ def _read_meta(root: dict) -> tuple[int | None, float | None, tuple[PhotoPoint, 
     return meta.get("altitudeFrame"), meta.get("fenceMaxAltitude"), points
 
 
-def _first_position_frame(items: tuple[MissionItem, ...]) -> int:
-    for item in items:
-        if item.command == mavlink.MAV_CMD_NAV_WAYPOINT and item.frame in GLOBAL_FRAMES \
-                and item.frame != b.HOME_FRAME:
-            return item.frame
-    return b.RELATIVE_FRAME
-
-
 def plan_from_dict(root: Any, path: str | os.PathLike[str] = "<plan>") -> Mission:
     """Build a Mission from a parsed ``.plan`` object; MissionError names the bad key."""
     r = _Reader(Path(path))
@@ -260,7 +244,7 @@ def plan_from_dict(root: Any, path: str | os.PathLike[str] = "<plan>") -> Missio
         cruise_speed=r.number(mission.get("cruiseSpeed", 5.0), "mission.cruiseSpeed"),
         hover_speed=r.number(mission.get("hoverSpeed", 5.0), "mission.hoverSpeed"),
         vehicle_type=int(mission.get("vehicleType", mavlink.MAV_TYPE_QUADROTOR)),
-        altitude_frame=alt_frame if isinstance(alt_frame, int) else _first_position_frame(numbered),
+        altitude_frame=alt_frame if isinstance(alt_frame, int) else position_frame(numbered, flavour.has_home_item),
         fence_max_alt=max_alt if isinstance(max_alt, (int, float)) else None,
         photo_points=points)
 

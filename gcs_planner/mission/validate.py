@@ -3,15 +3,13 @@
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Iterable, Sequence
+from typing import Iterable, Sequence
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from gcs_planner.errors import MissionError
 from gcs_planner.mission.items import MissionItem
-
-if TYPE_CHECKING:
-    from gcs_planner.mission.model import Mission
+from gcs_planner.mission.model import NAN_PARAM4_OK, Mission, command_name, uses_lat_lon
 
 #: frames ArduPilot refuses with MAV_MISSION_UNSUPPORTED_FRAME
 REJECTED_FRAMES = frozenset({mavlink.MAV_FRAME_LOCAL_NED, mavlink.MAV_FRAME_LOCAL_OFFSET_NED})
@@ -20,8 +18,6 @@ _PARAMS = ("param1", "param2", "param3", "param4")
 
 def item_problem(item: MissionItem) -> str | None:
     """Why an autopilot would refuse ``item`` (ArduPilot's rules), or None."""
-    from gcs_planner.mission.model import GLOBAL_FRAMES, NAN_PARAM4_OK, command_name
-
     name = f"item {item.seq} ({command_name(item.command)})"
     for n, pname in enumerate(_PARAMS, start=1):
         value = getattr(item, pname)
@@ -33,9 +29,10 @@ def item_problem(item: MissionItem) -> str | None:
         return f"{name}: z must be finite, got {item.z}"
     if item.frame in REJECTED_FRAMES:
         return f"{name}: frame {item.frame} (local NED) is not accepted by ArduPilot"
-    if item.frame in GLOBAL_FRAMES and not (-900_000_000 <= item.x <= 900_000_000):
+    positional = uses_lat_lon(item.frame, item.command)
+    if positional and not -900_000_000 <= item.x <= 900_000_000:
         return f"{name}: latitude {item.x / 1e7} outside -90..90"
-    if item.frame in GLOBAL_FRAMES and not (-1_800_000_000 <= item.y <= 1_800_000_000):
+    if positional and not -1_800_000_000 <= item.y <= 1_800_000_000:
         return f"{name}: longitude {item.y / 1e7} outside -180..180"
     return None
 
@@ -52,7 +49,7 @@ def _check_list(items: Sequence[MissionItem], what: str, mission_type: int) -> N
             raise MissionError(f"{what}: {problem}")
 
 
-def validate_mission(mission: "Mission") -> None:
+def validate_mission(mission: Mission) -> None:
     """Raise MissionError naming the first item an autopilot would refuse."""
     if not mission.items:
         raise MissionError("mission: no items")
@@ -74,6 +71,7 @@ def item_differences(expected: Iterable[MissionItem], actual: Iterable[MissionIt
 
     Floats are compared relatively (``param_tol``, float32 noise is ~6e-8) and altitude
     absolutely (``z_tol`` m); x/y within ``xy_tol`` units (1e-7 deg, about 1 cm).
+    Raw x/y (param5/param6 of commands without a position) must match exactly.
     ``skip_seq`` leaves out items whose content the vehicle owns (ArduPilot's home).
     """
     exp, act = list(expected), list(actual)
@@ -88,8 +86,9 @@ def item_differences(expected: Iterable[MissionItem], actual: Iterable[MissionIt
                 for f in ints if int(getattr(e, f)) != int(getattr(a, f))]
         out += [f"item {e.seq} {f}: {getattr(e, f)} != {getattr(a, f)}"
                 for f in _PARAMS if not _close(getattr(e, f), getattr(a, f), param_tol)]
+        tol = xy_tol if uses_lat_lon(e.frame, e.command) else 0  # raw param5/6: exact
         out += [f"item {e.seq} {f}: {getattr(e, f)} != {getattr(a, f)}"
-                for f in ("x", "y") if abs(int(getattr(e, f)) - int(getattr(a, f))) > xy_tol]
+                for f in ("x", "y") if abs(int(getattr(e, f)) - int(getattr(a, f))) > tol]
         if abs(e.z - a.z) > z_tol:
             out.append(f"item {e.seq} z: {e.z} != {a.z}")
     return out

@@ -21,7 +21,7 @@ from gcs_planner.geo import GeoPoint
 from gcs_planner.mission import builders as b
 from gcs_planner.mission.atomic import write_text_atomic
 from gcs_planner.mission.items import MissionItem
-from gcs_planner.mission.model import GLOBAL_FRAMES, Flavour, Mission
+from gcs_planner.mission.model import Flavour, Mission, position_frame, uses_lat_lon
 
 HEADER = "QGC WPL 110"
 FIELDS = ("INDEX", "CURRENT_WP", "COORD_FRAME", "COMMAND", "PARAM1", "PARAM2", "PARAM3",
@@ -35,7 +35,7 @@ def _fmt(value: float, decimals: int) -> str:
 
 
 def _line(index: int, item: MissionItem) -> str:
-    if item.frame in GLOBAL_FRAMES:
+    if uses_lat_lon(item.frame, item.command):
         lat, lon = item.x / 1e7, item.y / 1e7
     else:
         lat, lon = float(item.x), float(item.y)
@@ -73,7 +73,7 @@ def _parse_line(path: Path, lineno: int, text: str) -> MissionItem:
             raise MissionError(f"{path}: line {lineno}: {FIELDS[k]}: expected {kind}, "
                                f"found {part!r}") from None
     frame = int(values[2])
-    scale = 1e7 if frame in GLOBAL_FRAMES else 1.0
+    scale = 1e7 if uses_lat_lon(frame, int(values[3])) else 1.0
     x, y = (0 if math.isnan(v) else int(round(v * scale)) for v in values[8:10])
     return MissionItem(seq=int(values[0]), frame=frame, command=int(values[3]),
                        current=int(values[1]), autocontinue=int(values[11]),
@@ -111,13 +111,6 @@ def _cruise_speed(items: list[MissionItem]) -> float:
     return 5.0
 
 
-def _position_frame(items: list[MissionItem]) -> int:
-    for item in items[1:]:
-        if item.command == mavlink.MAV_CMD_NAV_WAYPOINT and item.frame in GLOBAL_FRAMES:
-            return item.frame
-    return b.RELATIVE_FRAME
-
-
 def read_waypoints(path: str | os.PathLike[str], flavour: str | Flavour) -> Mission:
     """Read a ``QGC WPL 110`` file as a mission for ``flavour`` ("ardupilot" or "px4").
 
@@ -132,4 +125,4 @@ def read_waypoints(path: str | os.PathLike[str], flavour: str | Flavour) -> Miss
     items = lines if fl.has_home_item else [replace(i, seq=i.seq - 1) for i in lines[1:]]
     speed = _cruise_speed(items)
     return Mission(flavour=fl, home=home, items=tuple(items), cruise_speed=speed,
-                   hover_speed=speed, altitude_frame=_position_frame(lines))
+                   hover_speed=speed, altitude_frame=position_frame(lines, True))

@@ -1,0 +1,225 @@
+"""Mission files: round trips, QGC layout, fixtures from other tools, broken files, atomicity."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import replace
+
+import pytest
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from gcs_planner.errors import MissionError
+from gcs_planner.mission import formats
+from gcs_planner.mission.formats import (read_plan, read_waypoints, write_mission_files,
+                                         write_plan, write_waypoints)
+from gcs_planner.mission.model import Flavour
+from gcs_planner.mission.samples import sample_mission, sample_route
+from gcs_planner.mission.validate import item_differences
+
+FLAVOURS = ("ardupilot", "px4")
+
+
+@pytest.fixture
+def mission_dir(data_dir):
+    return data_dir / "mission"
+
+
+def _same_mission(a, b, *, with_extras=True):
+    assert a.flavour is b.flavour
+    assert (a.home.lat, a.home.lon) == pytest.approx((b.home.lat, b.home.lon), abs=1e-7)
+    assert a.home.alt == pytest.approx(b.home.alt, abs=1e-6)
+    assert item_differences(a.items, b.items) == []
+    assert (a.cruise_speed, a.hover_speed, a.altitude_frame) == (b.cruise_speed, b.hover_speed,
+                                                                 b.altitude_frame)
+    if with_extras:
+        assert item_differences(a.fence, b.fence) == []
+        assert item_differences(a.rally, b.rally) == []
+        assert (a.fence_max_alt, a.photo_points) == (b.fence_max_alt, b.photo_points)
+
+
+@pytest.mark.parametrize("autopilot", FLAVOURS)
+@pytest.mark.parametrize("frame", ["relative", "amsl"])
+def test_plan_round_trip(tmp_path, autopilot, frame):
+    m = sample_mission(autopilot, altitude_frame=frame, heading="yaw")
+    _same_mission(m, read_plan(write_plan(m, tmp_path / "m.plan")))
+
+
+@pytest.mark.parametrize("autopilot", FLAVOURS)
+def test_waypoints_round_trip_keeps_the_mission_list(tmp_path, autopilot):
+    m = sample_mission(autopilot)
+    back = read_waypoints(write_waypoints(m, tmp_path / "m.waypoints"), autopilot)
+    _same_mission(m, back, with_extras=False)
+    assert (back.fence, back.rally) == ((), ())
+
+
+def test_plan_layout_as_qgroundcontrol_writes_it(tmp_path):
+    m = sample_mission("ardupilot")
+    doc = json.loads(write_plan(m, tmp_path / "m.plan").read_text())
+    assert (doc["fileType"], doc["version"], doc["groundStation"]) == ("Plan", 1, "QGroundControl")
+    mission = doc["mission"]
+    assert (mission["version"], mission["firmwareType"], mission["vehicleType"]) == (
+        2, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, mavlink.MAV_TYPE_QUADROTOR)
+    assert mission["plannedHomePosition"] == [m.home.lat, m.home.lon, m.home.alt]
+    # the home item is plannedHomePosition, not an item
+    assert len(mission["items"]) == len(m.items) - 1
+    first = mission["items"][0]
+    assert (first["type"], first["command"], first["doJumpId"]) == ("SimpleItem",
+                                                                   mavlink.MAV_CMD_NAV_TAKEOFF, 1)
+    assert all(len(i["params"]) == 7 for i in mission["items"])
+    assert doc["geoFence"]["version"] == 2 and doc["rallyPoints"]["version"] == 2
+    assert len(doc["geoFence"]["polygons"][0]["polygon"]) == len(m.fence)
+    px4 = json.loads(write_plan(sample_mission("px4"), tmp_path / "p.plan").read_text())
+    assert px4["mission"]["firmwareType"] == mavlink.MAV_AUTOPILOT_PX4
+    assert None in px4["mission"]["items"][0]["params"]  # takeoff yaw NaN -> null
+
+
+def test_waypoints_layout_12_tab_fields_home_first_8_decimals(tmp_path):
+    m = sample_mission("px4")
+    lines = write_waypoints(m, tmp_path / "m.waypoints").read_text().splitlines()
+    assert lines[0] == "QGC WPL 110"
+    rows = [line.split("\t") for line in lines[1:]]
+    assert {len(r) for r in rows} == {12}
+    assert len(rows) == len(m.items) + 1  # PX4: home line from mission.home
+    assert rows[0][3] == str(mavlink.MAV_CMD_NAV_WAYPOINT)
+    assert float(rows[0][8]) == pytest.approx(m.home.lat, abs=1e-8)
+    assert all(len(r[8].split(".")[1]) == 8 for r in rows)
+    assert [int(r[0]) for r in rows] == list(range(len(rows)))
+
+
+def test_reads_a_qgroundcontrol_plan_fixture(mission_dir):
+    m = read_plan(mission_dir / "qgc_ardupilot.plan")
+    assert m.flavour is Flavour.ARDUPILOT
+    assert m.items[0].command == mavlink.MAV_CMD_NAV_WAYPOINT  # home inserted at seq 0
+    assert (m.items[0].x, m.items[0].z) == (473977419, pytest.approx(488.2))
+    assert [i.command for i in m.items[1:]] == [22, 178, 16, 203, 20]
+    assert (m.items[3].x, m.items[3].y) == (473981234, 85461234)
+    assert math.isnan(m.items[3].param4)
+    assert m.items[4].x == 1  # DO_DIGICAM_CONTROL shoot flag stays raw in MAV_FRAME_MISSION
+    assert (m.cruise_speed, m.hover_speed) == (15.0, 5.0)
+    assert [f.command for f in m.fence] == [5001] * 4 + [5003]
+    assert m.fence[-1].param1 == 120.5
+    assert len(m.rally) == 1 and m.rally[0].z == 30.0
+
+
+def test_reads_a_mission_planner_waypoints_fixture(mission_dir):
+    m = read_waypoints(mission_dir / "mission_planner.waypoints", "ardupilot")
+    assert [i.command for i in m.items] == [16, 22, 16, 203, 20]
+    assert m.home.alt == pytest.approx(488.2)
+    # Mission Planner tags DO items frame 0: the shoot flag is still param5, not a latitude
+    assert m.items[3].x == 1
+    px4 = read_waypoints(mission_dir / "mission_planner.waypoints", "px4")
+    assert [i.seq for i in px4.items] == [0, 1, 2, 3]
+    assert px4.items[0].command == mavlink.MAV_CMD_NAV_TAKEOFF
+
+
+BROKEN_PLANS = [
+    ("broken_wrong_version.plan", r"version: expected 1, found 2"),
+    ("broken_mission_wrong_version.plan", r"mission\.version: expected 2, found 3"),
+    ("broken_missing_items.plan", r"mission\.items: missing"),
+    ("broken_missing_mission.plan", r"mission: missing"),
+    ("broken_wrong_filetype.plan", r"fileType: expected \"Plan\", found 'GeoFence'"),
+    ("broken_bad_json.plan", r"not valid JSON: .* at line \d+ column \d+"),
+    ("broken_six_params.plan", r"mission\.items\[2\]\.params: expected 7 values, found 6"),
+    ("broken_complex_item.plan", r"mission\.items\[1\]\.type: only SimpleItem"),
+    ("broken_firmware_type.plan", r"mission\.firmwareType: firmwareType 3 .* got 0"),
+    ("broken_command_type.plan", r"mission\.items\[0\]\.command: expected an integer, found str"),
+    ("broken_geofence_version.plan", r"geoFence\.version: expected 2, found 1"),
+    ("broken_home_position.plan", r"mission\.plannedHomePosition: expected \[lat, lon, alt\]"),
+]
+
+
+@pytest.mark.parametrize("name, message", BROKEN_PLANS)
+def test_broken_plans_raise_mission_error_naming_file_and_key(mission_dir, name, message):
+    with pytest.raises(MissionError, match=message) as info:
+        read_plan(mission_dir / name)
+    assert name in str(info.value)
+    assert info.value.exit_code == 4
+
+
+BROKEN_WAYPOINTS = [
+    ("broken_wrong_header.waypoints", r"line 1: expected 'QGC WPL 110', found 'QGC WPL 100'"),
+    ("broken_short_line.waypoints", r"line 3: expected 12 tab-separated fields .* found 11"),
+    ("broken_bad_number.waypoints", r"line 3: LON: expected a number, found 'abc'"),
+    ("broken_index_gap.waypoints", r"line 3: INDEX 2, expected 1"),
+    ("broken_no_home.waypoints", r"no home line"),
+]
+
+
+@pytest.mark.parametrize("name, message", BROKEN_WAYPOINTS)
+def test_broken_waypoints_raise_mission_error(mission_dir, name, message):
+    with pytest.raises(MissionError, match=message) as info:
+        read_waypoints(mission_dir / name, "ardupilot")
+    assert name in str(info.value)
+
+
+def test_missing_file_is_a_mission_error(tmp_path):
+    with pytest.raises(MissionError, match="cannot read"):
+        read_plan(tmp_path / "nope.plan")
+    with pytest.raises(MissionError, match="cannot read"):
+        read_waypoints(tmp_path / "nope.waypoints", "px4")
+
+
+def test_write_mission_files_writes_three_files_and_no_temporaries(tmp_path):
+    route = sample_route()
+    m = sample_mission("ardupilot")
+    files = write_mission_files(m, tmp_path / "out", route=route)
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == [
+        "mission.geojson", "mission.plan", "mission.waypoints"]
+    _same_mission(m, read_plan(files.plan))
+    _same_mission(m, read_waypoints(files.waypoints, "ardupilot"), with_extras=False)
+
+
+def test_invalid_mission_writes_nothing(tmp_path):
+    m = sample_mission("ardupilot")
+    bad = replace(m, items=m.items[:5] + (replace(m.items[5], param1=math.nan),) + m.items[6:])
+    with pytest.raises(MissionError, match="item 5 .* param1 is NaN"):
+        write_mission_files(bad, tmp_path / "out")
+    assert not (tmp_path / "out").exists()
+
+
+def test_failed_write_keeps_the_old_file_and_leaves_no_temporary(tmp_path, monkeypatch):
+    target = tmp_path / "mission.plan"
+    target.write_text("old")
+
+    def boom(src, dst):
+        raise OSError("disk full")
+
+    monkeypatch.setattr("gcs_planner.mission.atomic.os.replace", boom)
+    with pytest.raises(OSError, match="disk full"):
+        write_plan(sample_mission("px4"), target)
+    assert target.read_text() == "old"
+    assert [p.name for p in tmp_path.iterdir()] == ["mission.plan"]
+
+
+def test_write_into_missing_folder_is_a_mission_error(tmp_path):
+    with pytest.raises(MissionError, match="cannot write"):
+        write_plan(sample_mission("px4"), tmp_path / "no" / "such" / "m.plan")
+
+
+def test_geojson_has_route_viewpoints_fence_rally_and_extras(tmp_path):
+    route = sample_route()
+    m = sample_mission("ardupilot")
+    tower = formats.point_feature(47.4, 8.5, 500.0, kind="tower", id="T1")
+    wire = formats.line_feature([(47.4, 8.5, 520.0), (47.401, 8.5, 521.0)], kind="conductor")
+    files = write_mission_files(m, tmp_path, route=route, extra_features=[tower, wire])
+    doc = json.loads(files.geojson.read_text())
+    assert doc["type"] == "FeatureCollection"
+    kinds = [f["properties"]["kind"] for f in doc["features"]]
+    assert kinds.count("viewpoint") == len(route.viewpoints)
+    assert {"home", "route", "fence", "rally", "tower", "conductor"} <= set(kinds)
+    line = next(f for f in doc["features"] if f["properties"]["kind"] == "route")
+    # home, take-off, every route vertex, back home (RTL); [lon, lat, alt AMSL]
+    assert len(line["geometry"]["coordinates"]) == len(route.waypoints) + 3
+    assert line["geometry"]["coordinates"][1][2] == pytest.approx(m.home.alt + route.takeoff_alt)
+    vp = next(f for f in doc["features"] if f["properties"]["kind"] == "viewpoint")
+    assert vp["properties"]["heading_deg"] == route.viewpoints[0].heading_deg
+    assert vp["properties"]["tower"] == "T1"
+    assert vp["properties"]["nav_seq"] == m.photo_points[0].nav_seq
+    fence = next(f for f in doc["features"] if f["properties"]["kind"] == "fence")
+    ring = fence["geometry"]["coordinates"][0]
+    assert ring[0] == ring[-1] and len(ring) == len(route.fence) + 1
+    # without a Route the viewpoints come from the mission's photo points
+    bare = formats.mission_geojson(m)
+    assert sum(f["properties"]["kind"] == "viewpoint" for f in bare["features"]) == len(
+        m.photo_points)
