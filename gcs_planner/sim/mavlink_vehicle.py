@@ -1,0 +1,276 @@
+"""The MAVLink face of the in-process Autopilot: one vehicle, one listening endpoint.
+
+:class:`MavlinkVehicle` routes incoming messages (commands, parameters, the mission
+protocol, SET_MODE, REQUEST_DATA_STREAM) to the Autopilot and turns the Autopilot's
+state and events into telemetry (streams, STATUSTEXT, MISSION_CURRENT,
+MISSION_ITEM_REACHED, CAMERA_IMAGE_CAPTURED). It does no timing of its own: the runner
+advances the physics and calls :meth:`handle`, :meth:`after_slice` and :meth:`tick`.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from gcs_planner.mission.items import MissionItem, MissionType
+from gcs_planner.sim.commands import ACCEPTED, FAILED, CommandHandler, from_int, from_long
+from gcs_planner.sim.mission_server import MissionHooks, MissionServer
+from gcs_planner.sim.parameters import ParameterTable
+from gcs_planner.sim.personality import Personality
+from gcs_planner.sim.streams import StreamSchedule, message_id
+from gcs_planner.sim.telemetry import ENCODERS, TelemetryContext, camera_image_captured
+from gcs_planner.sim.transport import Endpoint
+
+_MISSION_STATE_ACTIVE = 3
+_MISSION_STATE_NOT_STARTED = 2
+_MISSION_STATE_NONE = 1
+
+
+@dataclass
+class VehicleStats:
+    """Counters for the runner's report."""
+
+    received: int = 0
+    commands: int = 0
+    ignored_other_target: int = 0
+    photos: int = 0
+    statustexts: int = 0
+
+
+class MavlinkVehicle:
+    """Serves one Autopilot over one :class:`Endpoint`.
+
+    Parameters
+    ----------
+    autopilot
+        The vehicle core (``gcs_planner.sim.autopilot.Autopilot`` or a stand-in).
+    endpoint : Endpoint
+    personality : Personality
+    sysid, compid : int
+        This vehicle's MAVLink ids (compid 1 = MAV_COMP_ID_AUTOPILOT1).
+    """
+
+    def __init__(self, autopilot, endpoint: Endpoint, personality: Personality,
+                 sysid: int = 1, compid: int = 1) -> None:
+        self.ap = autopilot
+        self.endpoint = endpoint
+        self.mav = endpoint.mav
+        self.personality = personality
+        self.sysid, self.compid = sysid, compid
+        self.stats = VehicleStats()
+        self.schedule = StreamSchedule()
+        self.params = ParameterTable(personality, autopilot, sysid)
+        self.ctx = TelemetryContext(self.mav, personality, time.time() - autopilot.time_s)
+        self.commands = CommandHandler(self)
+        self.missions = MissionServer(self.mav, personality, MissionHooks(
+            home_item=self.home_item, stored=self._stored, set_current=self._set_current,
+            statustext=self.statustext))
+        self.photos: list = []
+        self._after_ack: list | None = None  # output held back while a command runs
+        self._handlers = {
+            "COMMAND_LONG": lambda m: self._command(from_long(m)),
+            "COMMAND_INT": lambda m: self._command(from_int(m)),
+            "SET_MODE": self._set_mode,
+            "REQUEST_DATA_STREAM": self._request_data_stream,
+            "PARAM_REQUEST_LIST": self._param_list,
+            "PARAM_REQUEST_READ": self._param_read,
+            "PARAM_SET": self._param_set,
+        }
+
+    # ------------------------------------------------------------------ input
+    def handle(self, msg) -> None:
+        """Process one incoming message (ignoring those meant for someone else)."""
+        self.stats.received += 1
+        target = getattr(msg, "target_system", 0)
+        if target not in (0, self.sysid):
+            self.stats.ignored_other_target += 1
+            return
+        if self.missions.handle(msg):
+            return
+        handler = self._handlers.get(msg.get_type())
+        if handler is not None:
+            handler(msg)
+
+    def _command(self, cmd) -> None:
+        self.stats.commands += 1
+        self._acked(lambda: self.commands.handle(cmd), cmd.command, cmd.source)
+
+    def _acked(self, run, command: int, source: tuple[int, int]) -> int:
+        """Run a command, ACK it, then send what it produced (as ArduPilot queues it)."""
+        self._after_ack = []
+        try:
+            result = run()
+        finally:
+            held, self._after_ack = self._after_ack, None
+        self.mav.command_ack_send(command, result, 0, 0, source[0], source[1])
+        for send in held:
+            send()
+        return result
+
+    def send_after_ack(self, send) -> None:
+        """Call ``send`` now, or after the COMMAND_ACK when a command is running."""
+        if self._after_ack is None:
+            send()
+        else:
+            self._after_ack.append(send)
+
+    def _set_mode(self, msg) -> None:
+        def run() -> int:
+            if not msg.base_mode & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+                return FAILED
+            return self.commands.change_mode(self.personality.decode_mode(msg.custom_mode))
+
+        # ArduPilot answers SET_MODE with a COMMAND_ACK whose command is the message id
+        self._acked(run, mavlink.MAVLINK_MSG_ID_SET_MODE,
+                    (msg.get_srcSystem(), msg.get_srcComponent()))
+
+    def _request_data_stream(self, msg) -> None:
+        self.schedule.request_group(msg.req_stream_id, msg.req_message_rate,
+                                    bool(msg.start_stop) and msg.req_message_rate > 0,
+                                    self.ap.time_s)
+
+    # ------------------------------------------------------------------ parameters
+    def _send_param(self, index: int) -> None:
+        name, value, ptype = self.params.wire(index)
+        self.mav.param_value_send(name.encode(), value, ptype, len(self.params), index)
+
+    def _param_list(self, msg) -> None:
+        for index in range(len(self.params)):
+            self._send_param(index)
+
+    def _param_read(self, msg) -> None:
+        name = _param_name(msg.param_id)
+        index = msg.param_index if msg.param_index >= 0 else self.params.index_of(name)
+        if index is not None and 0 <= index < len(self.params):
+            self._send_param(index)
+
+    def _param_set(self, msg) -> None:
+        name = _param_name(msg.param_id)
+        index = self.params.index_of(name)
+        if index is None:
+            return  # ArduPilot stays silent about names it does not have
+        self.params.set(name, self.params.decode(name, msg.param_value))
+        self._send_param(index)  # the value now in force, accepted or not
+
+    # ------------------------------------------------------------------ output
+    def statustext(self, severity: int, text: str) -> None:
+        """Send a STATUSTEXT, split into 50-byte chunks when longer."""
+        if self._after_ack is not None:
+            self._after_ack.append(lambda: self.statustext(severity, text))
+            return
+        self.stats.statustexts += 1
+        data = text.encode("utf-8", "replace")
+        if len(data) <= 50:
+            self.mav.statustext_send(severity, data, 0, 0)
+            return
+        chunk_id = (self.stats.statustexts % 65535) + 1
+        for seq, start in enumerate(range(0, len(data), 50)):
+            self.mav.statustext_send(severity, data[start:start + 50], chunk_id, seq)
+
+    def send_by_id(self, msg_id: int) -> int:
+        """Send one message (REQUEST_MESSAGE); the MAV_RESULT to acknowledge with.
+
+        Inside a command the message follows the COMMAND_ACK.
+        """
+        if msg_id == mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
+            send = self._autopilot_version
+        elif msg_id == mavlink.MAVLINK_MSG_ID_MISSION_CURRENT:
+            send = self.send_mission_current
+        else:
+            name = next((n for n in ENCODERS if message_id(n) == msg_id), None)
+            msg = ENCODERS[name](self.ctx, self.ap.state) if name else None
+            if msg is None:
+                return FAILED
+            send = lambda: self.mav.send(msg)  # noqa: E731
+        self.send_after_ack(send)
+        return ACCEPTED
+
+    def _autopilot_version(self) -> None:
+        p = self.personality
+        uid2 = [0] * 18
+        self.mav.autopilot_version_send(
+            p.capabilities, p.flight_sw_version, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8,
+            0x1209, 0x5741, 0x5347 + self.sysid, uid2)
+
+    def send_mission_current(self) -> None:
+        """MISSION_CURRENT with the total and the mission state."""
+        s = self.ap.state
+        total = self._mission_total()
+        if total == 0:
+            state = _MISSION_STATE_NONE
+        elif s.armed and s.mode.name == "AUTO":
+            state = _MISSION_STATE_ACTIVE
+        else:
+            state = _MISSION_STATE_NOT_STARTED
+        self.mav.mission_current_send(s.mission_seq, total, state, 0)
+
+    def _mission_total(self) -> int:
+        n = self.missions.count(MissionType.MISSION)
+        return n - 1 if self.personality.has_home_item else n
+
+    def emit_streams(self) -> None:
+        """Send every stream due at the Autopilot's current time."""
+        state = self.ap.state
+        for name in self.schedule.due(self.ap.time_s):
+            if name == "MISSION_CURRENT":
+                self.send_mission_current()
+                continue
+            msg = ENCODERS[name](self.ctx, state)
+            if msg is not None:
+                self.mav.send(msg)
+
+    def after_slice(self) -> None:
+        """Turn the events of the last physics slice into messages, then emit streams."""
+        reached = None
+        for event in self.ap.drain_events():
+            kind = type(event).__name__
+            if kind == "StatusText":
+                self.statustext(int(event.severity), event.text)
+            elif kind == "MissionItemReached":
+                reached = event.seq  # one slot per link: only the last of a tick goes out
+            elif kind == "MissionCurrent":
+                self.send_mission_current()
+            elif kind == "PhotoCaptured":
+                self._photo(event)
+        if reached is not None:
+            self.mav.mission_item_reached_send(reached)
+        self.emit_streams()
+
+    def _photo(self, event) -> None:
+        self.photos.append(event)
+        self.stats.photos += 1
+        self.mav.send(camera_image_captured(self.ctx, event, self.ap.state.home.alt))
+
+    def tick(self) -> None:
+        """Protocol housekeeping between slices (mission re-requests)."""
+        self.missions.tick()
+
+    # ------------------------------------------------------------------ mission hooks
+    def home_item(self) -> MissionItem:
+        """Mission seq 0 as ArduPilot reports it: the home, or zeros before home is set."""
+        s = self.ap.state
+        if not s.position_ok:
+            return MissionItem(seq=0, frame=mavlink.MAV_FRAME_GLOBAL,
+                               command=mavlink.MAV_CMD_NAV_WAYPOINT)
+        return MissionItem(seq=0, frame=mavlink.MAV_FRAME_GLOBAL,
+                           command=mavlink.MAV_CMD_NAV_WAYPOINT,
+                           x=int(round(s.home.lat * 1e7)), y=int(round(s.home.lon * 1e7)),
+                           z=round(s.home.alt, 2))
+
+    def _stored(self, mission_type: int, items: list[MissionItem]) -> None:
+        if mission_type == MissionType.MISSION:
+            self.ap.set_mission(items, has_home_item=self.personality.has_home_item)
+
+    def _set_current(self, seq: int) -> bool:
+        ok = bool(self.ap.set_current(seq))
+        self.send_mission_current()
+        return ok
+
+
+def _param_name(raw) -> str:
+    """PARAM_*.param_id as a str (pymavlink gives str or bytes, NUL padded)."""
+    if isinstance(raw, bytes):
+        raw = raw.decode("ascii", "replace")
+    return raw.rstrip("\x00")

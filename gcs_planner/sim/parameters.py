@@ -1,0 +1,148 @@
+"""The parameter protocol's table: which names a personality shows, their types and values.
+
+Flight parameters (WPNAV_SPEED, NAV_ACC_RAD, ...) live in the Autopilot and are read and
+written through ``get_param`` / ``set_param``; identity and housekeeping parameters a
+client asks for on connect (SYSID_THISMAV, MIS_TAKEOFF_ALT, ...) are kept here. Integer
+parameters travel cast to float on ArduPilot and bytewise (the int32 bits in the float)
+on PX4, as the two autopilots do.
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+from dataclasses import dataclass
+from typing import Protocol
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from gcs_planner.sim.personality import Personality, PersonalityKind
+
+REAL32 = mavlink.MAV_PARAM_TYPE_REAL32
+INT8 = mavlink.MAV_PARAM_TYPE_INT8
+INT16 = mavlink.MAV_PARAM_TYPE_INT16
+INT32 = mavlink.MAV_PARAM_TYPE_INT32
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """One parameter shown to clients.
+
+    Attributes
+    ----------
+    name : str
+        At most 16 characters (PARAM_VALUE.param_id).
+    param_type : int
+        MAV_PARAM_TYPE.
+    default : float
+        Used for names the Autopilot does not hold.
+    """
+
+    name: str
+    param_type: int = REAL32
+    default: float = 0.0
+
+
+ARDUPILOT_PARAMS: tuple[ParamSpec, ...] = (
+    ParamSpec("SYSID_THISMAV", INT16, 1), ParamSpec("SYSID_MYGCS", INT16, 255),
+    ParamSpec("FRAME_CLASS", INT8, 1), ParamSpec("FRAME_TYPE", INT8, 1),
+    ParamSpec("ARMING_CHECK", INT32, 1), ParamSpec("FENCE_ENABLE", INT8, 0),
+    ParamSpec("MNT1_TYPE", INT8, 0),
+    ParamSpec("WPNAV_SPEED"), ParamSpec("WPNAV_RADIUS"), ParamSpec("WPNAV_ACCEL"),
+    ParamSpec("WPNAV_SPEED_UP"), ParamSpec("WPNAV_SPEED_DN"), ParamSpec("RTL_ALT", INT32),
+    ParamSpec("RTL_ALT_FINAL", INT16), ParamSpec("RTL_LOIT_TIME", INT32),
+    ParamSpec("LAND_SPEED", INT16), ParamSpec("DISARM_DELAY", INT8),
+    ParamSpec("WP_YAW_BEHAVIOR", INT8), ParamSpec("ANGLE_MAX", INT16),
+    ParamSpec("PILOT_TKOFF_ALT"),
+)
+
+PX4_PARAMS: tuple[ParamSpec, ...] = (
+    ParamSpec("MAV_SYS_ID", INT32, 1), ParamSpec("MAV_COMP_ID", INT32, 1),
+    ParamSpec("MAV_TYPE", INT32, 2), ParamSpec("SYS_AUTOSTART", INT32, 4001),
+    ParamSpec("NAV_DLL_ACT", INT32, 0), ParamSpec("COM_RC_IN_MODE", INT32, 1),
+    ParamSpec("MIS_TAKEOFF_ALT", REAL32, 2.5), ParamSpec("MPC_YAW_MODE", INT32, 0),
+    ParamSpec("NAV_ACC_RAD"), ParamSpec("MPC_XY_CRUISE"), ParamSpec("MPC_Z_VEL_MAX_UP"),
+    ParamSpec("MPC_Z_VEL_MAX_DN"), ParamSpec("MPC_LAND_SPEED"), ParamSpec("RTL_RETURN_ALT"),
+    ParamSpec("COM_DISARM_LAND"),
+)
+
+
+class ParamBackend(Protocol):
+    """The part of the Autopilot the table forwards to."""
+
+    def get_param(self, name: str) -> float | None: ...
+
+    def set_param(self, name: str, value: float) -> bool: ...
+
+
+def encode_value(value: float, param_type: int, bytewise: bool) -> float:
+    """PARAM_VALUE.param_value for a parameter: cast (ArduPilot) or bytewise (PX4)."""
+    if bytewise and param_type != REAL32:
+        return struct.unpack("<f", struct.pack("<i", int(round(value))))[0]
+    return float(value)
+
+
+def decode_value(wire: float, param_type: int, bytewise: bool) -> float:
+    """The number a PARAM_SET.param_value stands for (inverse of :func:`encode_value`)."""
+    if bytewise and param_type != REAL32:
+        return float(struct.unpack("<i", struct.pack("<f", wire))[0])
+    return float(wire)
+
+
+class ParameterTable:
+    """Parameters by name and index, for one personality.
+
+    Parameters
+    ----------
+    personality : Personality
+    backend : ParamBackend
+        The Autopilot (flight parameters).
+    sysid : int
+        Reported by SYSID_THISMAV / MAV_SYS_ID.
+    """
+
+    def __init__(self, personality: Personality, backend: ParamBackend, sysid: int = 1) -> None:
+        px4 = personality.kind is PersonalityKind.PX4
+        self.specs = PX4_PARAMS if px4 else ARDUPILOT_PARAMS
+        self.bytewise = personality.bytewise_params
+        self.backend = backend
+        self._index = {spec.name: i for i, spec in enumerate(self.specs)}
+        self._local: dict[str, float] = {}
+        for spec in self.specs:
+            if backend.get_param(spec.name) is None:
+                self._local[spec.name] = float(spec.default)
+        self._local["MAV_SYS_ID" if px4 else "SYSID_THISMAV"] = float(sysid)
+
+    def __len__(self) -> int:
+        return len(self.specs)
+
+    def index_of(self, name: str) -> int | None:
+        """Position of ``name`` in the table, or None."""
+        return self._index.get(name)
+
+    def value(self, name: str) -> float:
+        """Current value of a parameter in the table."""
+        if name in self._local:
+            return self._local[name]
+        got = self.backend.get_param(name)
+        return float("nan") if got is None else float(got)
+
+    def set(self, name: str, value: float) -> bool:
+        """Set a parameter (already decoded); False when unknown or not accepted."""
+        if name not in self._index or not math.isfinite(value):
+            return False
+        if name in self._local:
+            self._local[name] = float(value)
+            return True
+        return bool(self.backend.set_param(name, float(value)))
+
+    def wire(self, index: int) -> tuple[str, float, int]:
+        """(name, encoded value, MAV_PARAM_TYPE) of parameter ``index``."""
+        spec = self.specs[index]
+        return spec.name, encode_value(self.value(spec.name), spec.param_type, self.bytewise), \
+            spec.param_type
+
+    def decode(self, name: str, wire: float) -> float:
+        """The value a PARAM_SET for ``name`` means."""
+        spec = self.specs[self._index[name]]
+        return decode_value(wire, spec.param_type, self.bytewise)

@@ -1,0 +1,187 @@
+"""VehicleState -> MAVLink telemetry messages (the payload of every stream).
+
+Positions and velocities in the vehicle state are local ENU (x east, y north, z up);
+MAVLink wants NED, so north = y, east = x, down = -z. ``attitude`` (roll, pitch) and
+``body_rates`` already follow MAVLink's aviation / FRD conventions; MAVLink's yaw is the
+heading in radians, wrapped to [-pi, pi].
+Every timestamp is vehicle (sim) time since boot, except UTC fields, which are the
+wall clock at start plus sim time.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from gcs_planner.sim.personality import Personality
+
+_SENSORS = (
+    mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+    | mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG | mavlink.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
+    | mavlink.MAV_SYS_STATUS_SENSOR_GPS | mavlink.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL
+    | mavlink.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION | mavlink.MAV_SYS_STATUS_SENSOR_YAW_POSITION
+    | mavlink.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL | mavlink.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL
+    | mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS | mavlink.MAV_SYS_STATUS_AHRS
+    | mavlink.MAV_SYS_STATUS_SENSOR_BATTERY
+)
+_PREARM_OK = mavlink.MAV_SYS_STATUS_PREARM_CHECK
+_CELLS = 4  # the battery voltage is a 4S pack: 16.8 V full, 13.2 V empty
+
+
+@dataclass(frozen=True)
+class TelemetryContext:
+    """What an encoder needs besides the vehicle state."""
+
+    mav: object  # pymavlink MAVLink, used only for its *_encode methods
+    personality: Personality
+    utc0_s: float  # wall clock (Unix s) at sim time 0
+
+
+def boot_ms(state) -> int:
+    """time_boot_ms: sim milliseconds since boot (uint32 wraps after 49 days)."""
+    return int(state.time_s * 1000.0) & 0xFFFFFFFF
+
+
+def ned_yaw(state) -> float:
+    """MAVLink yaw (rad, clockwise from north) in [-pi, pi]."""
+    return math.remainder(math.radians(state.heading_deg), 2.0 * math.pi)
+
+
+def _ned(v) -> tuple[float, float, float]:
+    return float(v[1]), float(v[0]), -float(v[2])
+
+
+def _lat_lon_int(point) -> tuple[int, int]:
+    return int(round(point.lat * 1e7)), int(round(point.lon * 1e7))
+
+
+def _heartbeat(ctx: TelemetryContext, s):
+    base = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | mavlink.MAV_MODE_FLAG_STABILIZE_ENABLED
+    if s.mode.name in ("AUTO", "GUIDED", "LOITER", "RTL", "LAND"):
+        base |= mavlink.MAV_MODE_FLAG_GUIDED_ENABLED
+    if s.armed:
+        base |= mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+    status = mavlink.MAV_STATE_ACTIVE if s.armed else mavlink.MAV_STATE_STANDBY
+    return ctx.mav.heartbeat_encode(
+        mavlink.MAV_TYPE_QUADROTOR, ctx.personality.autopilot, base,
+        ctx.personality.encode_mode(s.mode.name), status)
+
+
+def battery_remaining(s) -> int:
+    """Percent left: the vehicle's own figure, else linear in 3.3-4.2 V a cell."""
+    pct = getattr(s, "battery_remaining_pct", None)
+    if pct is not None:
+        return int(pct)
+    frac = (s.battery_v / _CELLS - 3.3) / 0.9
+    return int(max(0.0, min(1.0, frac)) * 100)
+
+
+def _sys_status(ctx: TelemetryContext, s):
+    health = _SENSORS | (_PREARM_OK if s.position_ok else 0)
+    if not s.position_ok:
+        health &= ~mavlink.MAV_SYS_STATUS_SENSOR_GPS
+    return ctx.mav.sys_status_encode(
+        _SENSORS | _PREARM_OK, _SENSORS | _PREARM_OK, health, 200,
+        int(s.battery_v * 1000), int(getattr(s, "battery_current_a", -0.01) * 100),
+        battery_remaining(s), 0, 0, 0, 0, 0, 0)
+
+
+def _gps_raw_int(ctx: TelemetryContext, s):
+    g = s.geodetic
+    lat, lon = _lat_lon_int(g)
+    fix = mavlink.GPS_FIX_TYPE_3D_FIX if s.position_ok else mavlink.GPS_FIX_TYPE_NO_FIX
+    cog = int(round(s.heading_deg * 100)) % 36000
+    return ctx.mav.gps_raw_int_encode(
+        int(s.time_s * 1e6), fix, lat, lon, int(round(g.alt * 1000)), 80, 120,
+        int(s.ground_speed * 100), cog, 14 if s.position_ok else 0)
+
+
+def _global_position_int(ctx: TelemetryContext, s):
+    g = s.geodetic
+    lat, lon = _lat_lon_int(g)
+    vn, ve, vd = _ned(s.velocity)
+    return ctx.mav.global_position_int_encode(
+        boot_ms(s), lat, lon, int(round(g.alt * 1000)), int(round(s.position[2] * 1000)),
+        int(vn * 100), int(ve * 100), int(vd * 100),
+        int(round(s.heading_deg * 100)) % 36000)
+
+
+def _local_position_ned(ctx: TelemetryContext, s):
+    n, e, d = _ned(s.position)
+    vn, ve, vd = _ned(s.velocity)
+    return ctx.mav.local_position_ned_encode(boot_ms(s), n, e, d, vn, ve, vd)
+
+
+def _attitude(ctx: TelemetryContext, s):
+    p, q, r = (float(v) for v in s.body_rates)
+    roll, pitch = float(s.attitude[0]), float(s.attitude[1])
+    return ctx.mav.attitude_encode(boot_ms(s), roll, pitch, ned_yaw(s), p, q, r)
+
+
+def _vfr_hud(ctx: TelemetryContext, s):
+    heading = int(round(s.heading_deg)) % 360
+    return ctx.mav.vfr_hud_encode(s.ground_speed, s.ground_speed, heading,
+                                  int(round(s.throttle_pct)), s.geodetic.alt, s.climb_rate)
+
+
+def _home_position(ctx: TelemetryContext, s):
+    if not s.position_ok:
+        return None  # ArduPilot has no home until the position estimate exists
+    lat, lon = _lat_lon_int(s.home)
+    return ctx.mav.home_position_encode(lat, lon, int(s.home.alt * 1000), 0.0, 0.0, 0.0,
+                                        [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, int(s.time_s * 1e6))
+
+
+def landed_state(s) -> int:
+    """MAV_LANDED_STATE from the vehicle state."""
+    if s.landed or not s.armed:
+        return mavlink.MAV_LANDED_STATE_ON_GROUND
+    if s.mode.name == "LAND":
+        return mavlink.MAV_LANDED_STATE_LANDING
+    return mavlink.MAV_LANDED_STATE_IN_AIR
+
+
+def _extended_sys_state(ctx: TelemetryContext, s):
+    return ctx.mav.extended_sys_state_encode(mavlink.MAV_VTOL_STATE_UNDEFINED, landed_state(s))
+
+
+def _mount_status(ctx: TelemetryContext, s):
+    yaw = int(round(s.gimbal_yaw_deg * 100))
+    return ctx.mav.mount_status_encode(0, 0, int(round(s.gimbal_pitch_deg * 100)), 0, yaw,
+                                       mavlink.MAV_MOUNT_MODE_MAVLINK_TARGETING)
+
+
+def camera_quaternion(heading_deg: float, pitch_deg: float) -> list[float]:
+    """Camera attitude (w, x, y, z) in NED: yaw then pitch, no roll."""
+    cy, sy = math.cos(math.radians(heading_deg) / 2), math.sin(math.radians(heading_deg) / 2)
+    cp, sp = math.cos(math.radians(pitch_deg) / 2), math.sin(math.radians(pitch_deg) / 2)
+    return [cy * cp, -sy * sp, cy * sp, sy * cp]
+
+
+def camera_image_captured(ctx: TelemetryContext, photo, home_alt: float):
+    """CAMERA_IMAGE_CAPTURED for a PhotoCaptured event."""
+    p = photo.position
+    lat, lon = _lat_lon_int(p)
+    q = camera_quaternion(photo.heading_deg + photo.gimbal_yaw_deg, photo.gimbal_pitch_deg)
+    return ctx.mav.camera_image_captured_encode(
+        int(photo.time_s * 1000) & 0xFFFFFFFF, int((ctx.utc0_s + photo.time_s) * 1e6), 0,
+        lat, lon, int(p.alt * 1000), int((p.alt - home_alt) * 1000), q, photo.index, 1,
+        f"sim://photo/{photo.index:05d}.jpg".encode())
+
+
+#: stream name -> encoder (None when the message has nothing to say yet)
+ENCODERS: dict[str, Callable] = {
+    "HEARTBEAT": _heartbeat,
+    "SYS_STATUS": _sys_status,
+    "GPS_RAW_INT": _gps_raw_int,
+    "GLOBAL_POSITION_INT": _global_position_int,
+    "LOCAL_POSITION_NED": _local_position_ned,
+    "ATTITUDE": _attitude,
+    "VFR_HUD": _vfr_hud,
+    "HOME_POSITION": _home_position,
+    "EXTENDED_SYS_STATE": _extended_sys_state,
+    "MOUNT_STATUS": _mount_status,
+}
