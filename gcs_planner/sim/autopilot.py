@@ -81,6 +81,7 @@ class Autopilot:
         self.rng = np.random.default_rng(seed)
         self.param_table = ParamTable()
         self.param_table.set("DISARM_DELAY", config.disarm_delay_s)
+        self.param_table.values["MNT1_TYPE"] = 1.0 if config.gimbal.enabled else 0.0
         self.dyn = QuadDynamics(config.vehicle, self.dt)
         self.dyn.reset((0.0, 0.0, 0.0), heading_to_yaw(config.initial_heading_deg))
         self.ctrl = CascadeController(config.vehicle, config.control, self.dt_control, self.dt)
@@ -218,6 +219,11 @@ class Autopilot:
         return self.dyn.yaw
 
     @property
+    def mount_configured(self) -> bool:
+        """True when a gimbal is set up (MNT1_TYPE != 0): mount commands act."""
+        return self.param_table.values.get("MNT1_TYPE", 0.0) != 0.0
+
+    @property
     def wp_radius(self) -> float:
         """WPNAV_RADIUS in m (at least 0.1 m)."""
         return max(0.1, self.param_table.si("WPNAV_RADIUS"))
@@ -290,7 +296,9 @@ class Autopilot:
         if mode is self.mode:
             return True, ""
         reason = ""
-        if mode.requires_position and not self.position_ok:
+        # Disarmed, ArduCopter leaves the position check to arming, except for AUTO.
+        checked = self.armed or mode is FlightMode.AUTO
+        if checked and mode.requires_position and not self.position_ok:
             reason = f"Mode change to {mode.name} failed: requires position"
         elif mode is FlightMode.AUTO and not self.mission.has_commands:
             reason = f"Mode change to {mode.name} failed: init failed"
@@ -407,7 +415,8 @@ class Autopilot:
         here = self.position
         dist = math.hypot(target[0] - here[0], target[1] - here[1])
         pitch = math.degrees(math.atan2(target[2] - here[2], max(dist, 1e-6)))
-        self.gimbal.point(pitch, 0.0)
+        if self.mount_configured:
+            self.gimbal.point(pitch, 0.0)
 
     # -- parameters -------------------------------------------------------------------------------
     def set_param(self, name: str, value: float) -> bool:

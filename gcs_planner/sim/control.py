@@ -52,6 +52,7 @@ class CascadeController:
     dt_outer: float
     dt_inner: float
     yaw_ref: float = 0.0
+    yaw_rate_ff: float = 0.0  #: rad/s, rate of the yaw reference (feed-forward)
     force: tuple[float, float, float] = (0.0, 0.0, 0.0)  #: N, desired thrust vector (ENU)
     integ: _Integrators = field(default_factory=_Integrators)
 
@@ -59,13 +60,16 @@ class CascadeController:
         """Forget integrators; hold the current heading."""
         self.integ = _Integrators()
         self.yaw_ref = yaw
+        self.yaw_rate_ff = 0.0
         self.force = (0.0, 0.0, self.vehicle.weight)
 
     def update_outer(self, s: list[float], sp: Setpoint, integrate: bool = True) -> None:
         """Position and velocity loops: set the desired thrust vector and yaw reference."""
         dy = wrap_pi(sp.yaw - self.yaw_ref)
         step = sp.yaw_slew * self.dt_outer
-        self.yaw_ref = wrap_pi(self.yaw_ref + max(-step, min(step, dy)))
+        turn = max(-step, min(step, dy))
+        self.yaw_ref = wrap_pi(self.yaw_ref + turn)
+        self.yaw_rate_ff = turn / self.dt_outer
         if sp.pos is None:
             self.force = (0.0, 0.0, sp.thrust_frac * self.vehicle.weight)
             return
@@ -133,7 +137,7 @@ class CascadeController:
         rmax, ymax = math.radians(G.max_rate_rp_dps), math.radians(G.max_rate_yaw_dps)
         pc = max(-rmax, min(rmax, -G.att_p * ex))
         qc = max(-rmax, min(rmax, -G.att_p * ey))
-        rc = max(-ymax, min(ymax, -G.att_yaw_p * ez))
+        rc = max(-ymax, min(ymax, self.yaw_rate_ff - G.att_yaw_p * ez))
         p, q, r = s[10], s[11], s[12]
         tx = V.ixx * G.rate_p * (pc - p) + (V.izz - V.iyy) * q * r
         ty = V.iyy * G.rate_p * (qc - q) + (V.ixx - V.izz) * r * p

@@ -66,7 +66,8 @@ def _roi_none(ap: "Autopilot", item: MissionItem, ex: MissionExecutor) -> None:
 
 def _mount_control(ap: "Autopilot", item: MissionItem, ex: MissionExecutor) -> None:
     """DO_MOUNT_CONTROL: param1 pitch, param3 yaw (deg); ignored without a mount."""
-    ap.gimbal.point(item.param1, item.param3)
+    if ap.mount_configured:
+        ap.gimbal.point(item.param1, item.param3)
 
 
 def _gimbal_pitchyaw(ap: "Autopilot", item: MissionItem, ex: MissionExecutor) -> None:
@@ -76,6 +77,8 @@ def _gimbal_pitchyaw(ap: "Autopilot", item: MissionItem, ex: MissionExecutor) ->
     vehicle frame once, when the command arrives.
     """
     gm = ap.gimbal
+    if not ap.mount_configured:
+        return
     pitch = gm.pitch_target if math.isnan(item.param1) else item.param1
     yaw = gm.yaw_target if math.isnan(item.param2) else item.param2
     if not math.isnan(item.param2) and int(item.x) & _YAW_LOCK:

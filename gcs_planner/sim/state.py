@@ -56,16 +56,19 @@ class VehicleState:
     """One telemetry snapshot.
 
     Positions and velocities are local ENU (m, m/s, origin at home on the ground).
-    ``attitude`` is (roll, pitch, yaw_rad): roll positive right-wing-down, pitch positive
-    nose-up (aviation convention, as MAVLink ATTITUDE), yaw ENU counter-clockwise from
-    east; ``heading_deg`` is the compass heading. ``body_rates`` are roll, pitch and yaw
-    rates in the FRD body frame (MAVLink's), rad/s.
+    Angles are in the ENU world / FLU body frames: ``attitude`` = (roll_rad, pitch_rad,
+    yaw_rad), ZYX Euler angles; roll positive right-side-down (same as MAVLink's),
+    pitch positive NOSE-DOWN (MAVLink's NED pitch is ``-pitch_rad``), yaw ENU
+    counter-clockwise from east (``heading_deg`` is the compass heading). ``body_rates``
+    are FLU rates (p, q, r) in rad/s; MAVLink's FRD rates are (p, -q, -r).
     """
 
     time_s: float
     position: tuple[float, float, float]
     velocity: tuple[float, float, float]
     attitude: tuple[float, float, float]
+    roll_rad: float
+    pitch_rad: float
     yaw_rad: float
     heading_deg: float
     body_rates: tuple[float, float, float]
@@ -98,17 +101,19 @@ def make_state(ap: "Autopilot") -> VehicleState:
     """Build a snapshot of ``ap`` now."""
     d = ap.dyn
     s = d.s
-    roll, pitch_flu, yaw = d.euler()
+    roll, pitch, yaw = d.euler()
     V = ap.config.vehicle
     ex = ap.mission
     return VehicleState(
         time_s=ap.time_s,
         position=(s[0], s[1], s[2]),
         velocity=(s[3], s[4], s[5]),
-        attitude=(roll, -pitch_flu, yaw),
+        attitude=(roll, pitch, yaw),
+        roll_rad=roll,
+        pitch_rad=pitch,
         yaw_rad=yaw,
         heading_deg=yaw_to_heading(yaw),
-        body_rates=(s[10], -s[11], -s[12]),
+        body_rates=(s[10], s[11], s[12]),
         armed=ap.armed,
         landed=ap.landed,
         mode=ap.mode,

@@ -53,7 +53,7 @@ def corner_speed(u1: Vec, u2: Vec, v: float, dv: float) -> float:
     jump at most ``dv`` (and stops for turns of 90 degrees or more).
     """
     c = max(-1.0, min(1.0, u1[0] * u2[0] + u1[1] * u2[1] + u1[2] * u2[2]))
-    if c <= 0.0:
+    if c <= 1e-9:
         return 0.0
     half = math.sin(0.5 * math.acos(c))
     return v if half < 1e-9 else min(v, dv / (2.0 * half))
@@ -130,8 +130,9 @@ class WpNav:
         L, u = self.limits, self.unit
         vmax = self.leg_speed
         amax = _leg_limit(u, L.accel_xy, L.accel_z, L.accel_z)
+        # Brake so that the target stops at most a leash ahead of a lagging vehicle.
         lag = math.dist(vehicle, self.pos)
-        vmax *= max(0.0, min(1.0, (L.leash - lag) / (0.5 * L.leash)))
+        vmax = min(vmax, math.sqrt(2.0 * amax * max(0.0, L.leash - lag)))
         rem = self.length - self.s
         v_end = min(self.v_end, self.leg_speed)
         v_brake = math.sqrt(v_end * v_end + 2.0 * amax * max(0.0, rem - self.v * dt))

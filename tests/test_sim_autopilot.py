@@ -1,0 +1,248 @@
+"""The simulated ArduCopter: arming, modes, missions, yaw, camera, RTL, determinism."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import pytest
+
+from gcs_planner.geo import GeoPoint, LocalFrame
+from gcs_planner.mission.items import MissionItem
+from gcs_planner.sim.autopilot import (
+    Armed, Autopilot, FlightMode, Landed, MissionItemReached, PhotoCaptured, SimConfig,
+    StatusText,
+)
+from gcs_planner.sim.wind import WindParams
+
+HOME = GeoPoint(47.397742, 8.545594, 488.0)
+FRAME = LocalFrame(HOME)
+FAST = SimConfig(ekf_ready_after_s=1.0)
+REL = 6  # MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
+
+
+def wp(e: float, n: float, up: float, hold: float = 0.0, command: int = 16) -> MissionItem:
+    g = FRAME.to_geodetic((e, n, 0.0))
+    return MissionItem(0, REL, command, param1=hold, x=round(g.lat * 1e7), y=round(g.lon * 1e7),
+                       z=up)
+
+
+def cmd(command: int, *params: float, x: int = 0) -> MissionItem:
+    p = list(params) + [0.0] * (4 - len(params))
+    return MissionItem(0, 2, command, param1=p[0], param2=p[1], param3=p[2], param4=p[3], x=x)
+
+
+HOME_ITEM = MissionItem(0, 0, 16)
+TAKEOFF = MissionItem(0, REL, 22, z=5.0)
+RTL = MissionItem(0, REL, 20)
+
+
+def quick_vehicle(config: SimConfig = FAST, seed: int = 0) -> Autopilot:
+    ap = Autopilot(HOME, config, seed)
+    for name, value in (("WPNAV_SPEED", 500), ("RTL_ALT", 600), ("LAND_SPEED", 150),
+                        ("RTL_LOIT_TIME", 0), ("LAND_ALT_LOW", 200)):
+        assert ap.set_param(name, value)
+    return ap
+
+
+def fly(ap: Autopilot, items: list[MissionItem], limit_s: float = 120.0, every=None):
+    """Upload, wait for the EKF, GUIDED, arm, MISSION_START, run until disarmed."""
+    ap.set_mission([HOME_ITEM] + items, has_home_item=True)
+    ap.advance(FAST.ekf_ready_after_s + 0.1)
+    assert ap.set_mode(FlightMode.GUIDED) == (True, "")
+    assert ap.arm() == (True, "")
+    assert ap.start_mission() == (True, "")
+    events = []
+    while ap.time_s < limit_s:
+        ap.advance(0.05)
+        events += [(ap.time_s, e) for e in ap.drain_events()]
+        if every is not None:
+            every(ap)
+        if not ap.armed:
+            break
+    return events
+
+
+def texts(events) -> list[str]:
+    """STATUSTEXT texts from events or (time, event) pairs."""
+    return [e.text for e in untimed(events) if isinstance(e, StatusText)]
+
+
+def untimed(events) -> list:
+    return [e[1] if isinstance(e, tuple) else e for e in events]
+
+
+def test_arming_refused_until_the_position_estimate_exists() -> None:
+    ap = Autopilot(HOME, SimConfig(ekf_ready_after_s=3.0))
+    ap.set_mission([HOME_ITEM, TAKEOFF], has_home_item=True)
+    assert ap.set_mode(FlightMode.AUTO) == (False, "Mode change to AUTO failed: requires position")
+    assert ap.set_mode(FlightMode.GUIDED) == (True, "")  # disarmed: checked at arming
+    ok, reason = ap.arm()
+    assert (ok, reason) == (False, "Arm: Need Position Estimate")
+    ap.advance(2.0)
+    events = ap.drain_events()
+    assert "Arm: Need Position Estimate" in texts(events)
+    assert "PreArm: Need Position Estimate" in texts(events)
+    assert not ap.state.position_ok and not ap.state.armed
+    ap.advance(1.5)
+    assert ap.state.position_ok
+    assert ap.arm() == (True, "")
+    assert Armed(True) in ap.drain_events()
+
+
+def test_auto_needs_a_mission_and_is_not_armable() -> None:
+    ap = quick_vehicle()
+    ap.advance(1.5)
+    assert ap.set_mode(FlightMode.AUTO) == (False, "Mode change to AUTO failed: init failed")
+    ap.set_mission([HOME_ITEM, TAKEOFF], has_home_item=True)
+    assert ap.set_mode(FlightMode.AUTO) == (True, "")
+    assert ap.arm() == (False, "Arm: Mode not armable")
+
+
+def test_guided_takeoff_climbs_to_altitude_and_hovers() -> None:
+    ap = quick_vehicle()
+    ap.advance(1.5)
+    ap.set_mode(FlightMode.GUIDED)
+    ap.arm()
+    assert ap.takeoff(5.0) == (True, "")
+    ap.advance(8.0)
+    st = ap.state
+    assert st.position[2] == pytest.approx(5.0, abs=0.15)
+    assert math.hypot(*st.position[:2]) < 0.1
+    assert not st.landed and st.armed
+    assert Landed(False) in ap.drain_events()
+
+
+def test_three_waypoint_mission_reaches_each_within_radius_and_holds() -> None:
+    ap = quick_vehicle()
+    points = [(10.0, 0.0, 5.0), (10.0, 10.0, 7.0), (0.0, 10.0, 5.0)]
+    closest = [math.inf] * 3
+
+    def watch(v: Autopilot) -> None:
+        for i, p in enumerate(points):
+            closest[i] = min(closest[i], math.dist(v.position, p))
+
+    events = fly(ap, [TAKEOFF] + [wp(*p, hold=2.0) for p in points] + [RTL], every=watch)
+    radius = ap.get_param("WPNAV_RADIUS") / 100.0
+    assert max(closest) < min(radius, 0.3)
+    times = {}
+    for t, e in events:
+        if isinstance(e, StatusText) and e.text.startswith("Reached command #"):
+            times.setdefault(int(e.text.split("#")[1]), [t])
+        if isinstance(e, MissionItemReached) and e.seq in times:
+            times[e.seq].append(t)
+    assert sorted(times) == [2, 3, 4]
+    assert all(end - start >= 2.0 - 0.05 for start, end in times.values())
+    assert [e.seq for e in untimed(events) if isinstance(e, MissionItemReached)] == [1, 2, 3, 4, 5]
+    st = ap.state
+    assert st.landed and not st.armed and st.mission_seq == 0
+    assert math.hypot(*st.position[:2]) < 0.3
+
+
+def test_condition_yaw_and_roi_turn_the_vehicle() -> None:
+    ap = quick_vehicle()
+    headings = {}
+
+    def watch(v: Autopilot) -> None:
+        headings.setdefault(v.mission.current, []).append(v.state.heading_deg)
+
+    roi = FRAME.to_geodetic((0.0, -20.0, 0.0))  # due south of home
+    items = [TAKEOFF, cmd(115, 200.0, 45.0, 1.0, 0.0), wp(0.0, 0.0, 5.0, hold=6.0),
+             MissionItem(0, REL, 195, x=round(roi.lat * 1e7), y=round(roi.lon * 1e7), z=0.0),
+             wp(5.0, 0.0, 5.0, hold=4.0), cmd(197), RTL]
+    fly(ap, items, every=watch)
+    assert _angle(headings[3][-1], 200.0) < 3.0  # CONDITION_YAW absolute 200 deg
+    toward_roi = math.degrees(math.atan2(-5.0, -20.0)) % 360.0  # heading from (5, 0)
+    assert _angle(headings[5][-1], toward_roi) < 3.0
+
+
+def _angle(a: float, b: float) -> float:
+    return abs((a - b + 180.0) % 360.0 - 180.0)
+
+
+def test_photos_record_time_pose_and_gimbal() -> None:
+    ap = quick_vehicle()
+    items = [TAKEOFF, cmd(205, -45.0, 0.0, 10.0), wp(5.0, 0.0, 5.0, hold=2.0),
+             cmd(203, 0, 0, 0, 0, x=1), cmd(2000, 0.0, 0.0, 1.0), wp(5.0, 0.0, 5.0, hold=1.0),
+             RTL]
+    events = fly(ap, items)
+    photos = ap.photos
+    assert len(photos) == 2
+    assert [e for e in untimed(events) if isinstance(e, PhotoCaptured)] == photos
+    for p in photos:
+        assert p.gimbal_pitch_deg == pytest.approx(-45.0)
+        assert p.gimbal_yaw_deg == pytest.approx(10.0)
+        assert p.position.alt == pytest.approx(HOME.alt + 5.0, abs=0.3)
+        local = FRAME.to_enu(p.position.lat, p.position.lon, p.position.alt)
+        assert math.dist(local[:2], (5.0, 0.0)) < 0.5
+    assert photos[0].time_s <= photos[1].time_s
+
+
+def test_unknown_command_is_skipped_with_a_status_text() -> None:
+    ap = quick_vehicle()
+    events = fly(ap, [TAKEOFF, cmd(31010, 1.0), wp(3.0, 0.0, 5.0), RTL])
+    assert "Skipping unsupported command 31010" in texts(events)
+    reached = [e.seq for e in untimed(events) if isinstance(e, MissionItemReached)]
+    assert 3 in reached and 4 in reached and 2 not in reached
+    assert ap.state.landed
+
+
+def test_rtl_returns_lands_and_disarms() -> None:
+    ap = quick_vehicle()
+    ap.advance(1.5)
+    ap.set_mode(FlightMode.GUIDED)
+    ap.arm()
+    ap.takeoff(4.0)
+    ap.advance(5.0)
+    target = FRAME.to_geodetic((8.0, 6.0, 0.0))
+    assert ap.guided_goto(target.lat, target.lon, 4.0)[0]
+    ap.advance(8.0)
+    assert math.dist(ap.position, (8.0, 6.0, 4.0)) < 0.5
+    assert ap.rtl() == (True, "")
+    peak = 0.0
+    for _ in range(800):
+        ap.advance(0.1)
+        peak = max(peak, ap.position[2])
+        if not ap.armed:
+            break
+    st = ap.state
+    assert not st.armed and st.landed
+    assert peak == pytest.approx(6.0, abs=0.3)  # climbed to RTL_ALT first
+    assert math.hypot(*st.position[:2]) < 0.3
+
+
+def test_auto_disarm_after_disarm_delay_on_the_ground() -> None:
+    ap = quick_vehicle()
+    ap.set_param("DISARM_DELAY", 3)
+    ap.advance(1.5)
+    ap.set_mode(FlightMode.GUIDED)
+    ap.arm()
+    ap.advance(2.5)
+    assert ap.state.armed
+    ap.advance(1.0)
+    assert not ap.state.armed
+
+
+def test_param_aliases_share_the_value() -> None:
+    ap = Autopilot(HOME)
+    assert ap.get_param("WPNAV_RADIUS") == 200.0
+    assert ap.set_param("NAV_ACC_RAD", 3.0)
+    assert ap.get_param("WPNAV_RADIUS") == pytest.approx(300.0)
+    assert not ap.set_param("NO_SUCH_PARAM", 1.0)
+    assert ap.get_param("NO_SUCH_PARAM") is None
+    assert {"WPNAV_SPEED", "LAND_SPEED", "RTL_ALT", "NAV_ACC_RAD"} <= set(ap.params())
+
+
+def _track(seed: int) -> list[tuple[float, float, float]]:
+    config = replace(FAST, wind=WindParams.gusts(5.0))
+    ap = quick_vehicle(config, seed)
+    out = []
+    fly(ap, [TAKEOFF, wp(6.0, 0.0, 5.0), RTL], limit_s=12.0,
+        every=lambda v: out.append(v.position))
+    return out
+
+
+def test_same_seed_same_trajectory_other_seed_differs() -> None:
+    a, b, c = _track(3), _track(3), _track(4)
+    assert a == b
+    assert a != c
