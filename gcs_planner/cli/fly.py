@@ -1,0 +1,56 @@
+"""``gcs-planner fly`` (plan, upload, verify, fly, record) and ``gcs-planner track``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from gcs_planner.cli.link_options import link_options, settings_from
+
+
+@click.command("fly")
+@click.argument("target", type=click.Path(exists=True, path_type=Path), metavar="SITE|MISSION_DIR")
+@link_options(connect_required=False)
+@click.option("--sim", is_flag=True, help="Start the built-in simulated vehicle on a free loopback port.")
+@click.option("--speedup", type=float, default=10.0, show_default=True, help="Sim speed-up (with --sim).")
+@click.option("--on-interrupt", type=click.Choice(["rtl", "hold"]), default="rtl", show_default=True,
+              help="What Ctrl-C asks the vehicle to do.")
+@click.option("--ready-timeout", type=float, default=120.0, show_default=True,
+              help="Seconds to wait for GPS, home and a successful arm.")
+@click.option("-o", "--output", "out_dir", required=True, type=click.Path(file_okay=False, path_type=Path),
+              help="Folder for flight.tlog, telemetry.csv, flight.json, track.json, track.png.")
+def fly(target: Path, url: str | None, backend: str, signing_key: Path | None, autopilot: str | None,
+        timeout: float, sim: bool, speedup: float, on_interrupt: str, ready_timeout: float,
+        out_dir: Path) -> None:
+    """Fly SITE (planned first) or MISSION_DIR on --connect URL or on --sim."""
+    from gcs_planner.link.connection import Autopilot
+    from gcs_planner.link.flight import FlightOptions
+    from gcs_planner.link.fly_run import FlyRequest, fly as run
+
+    if bool(url) == sim:
+        raise click.UsageError("give exactly one of --connect URL or --sim")
+    settings = settings_from(url or "", backend, signing_key, autopilot, timeout)
+    request = FlyRequest(
+        target=target, out_dir=out_dir, settings=settings, sim=sim, speedup=speedup,
+        autopilot=Autopilot(autopilot or "ardupilot"),
+        flight=FlightOptions(on_interrupt=on_interrupt, ready_timeout=ready_timeout),
+    )
+    result = run(request, click.echo)
+    click.echo(f"flight {result.outcome.value} in {result.vehicle_seconds:.0f} s vehicle time; {out_dir}")
+
+
+@click.command("track")
+@click.argument("log", type=click.Path(exists=True, dir_okay=False, path_type=Path))
+@click.option("--plan", "plan_dir", required=True, type=click.Path(exists=True, path_type=Path),
+              help="The mission folder (or .plan file) that was flown.")
+@click.option("-o", "--output", "out_dir", type=click.Path(file_okay=False, path_type=Path),
+              help="Where track.json and track.png go (default: next to LOG).")
+def track(log: Path, plan_dir: Path, out_dir: Path | None) -> None:
+    """Compare a flight's .tlog with its plan: cross-track error, photos, duration."""
+    from gcs_planner.link.session import read_mission_dir, write_track
+
+    report = write_track(log, read_mission_dir(plan_dir), out_dir or log.parent)
+    click.echo(f"cross-track RMS {report['cross_track_rms_m']:.2f} m, max {report['cross_track_max_m']:.2f} m; "
+               f"photos {report['photos_taken']} of {report['photos_planned']}; "
+               f"duration {report['duration_s']:.0f} s")

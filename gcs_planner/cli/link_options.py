@@ -1,0 +1,45 @@
+"""Click options shared by the link commands (upload, download, clear, fly)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import click
+
+F = Callable[..., Any]
+
+
+def link_options(connect_required: bool = True) -> Callable[[F], F]:
+    """--connect, --backend, --signing-key, --autopilot, --timeout."""
+
+    def decorate(fn: F) -> F:
+        options = [
+            click.option("--connect", "url", required=connect_required, metavar="URL",
+                         help="udp:HOST:PORT (the vehicle listens), udpin:HOST:PORT, "
+                              "tcp:HOST:PORT, serial:DEVICE:BAUD."),
+            click.option("--backend", type=click.Choice(["native", "mavsdk"]), default="native",
+                         show_default=True, help="Mission transfer implementation."),
+            click.option("--signing-key", type=click.Path(dir_okay=False, path_type=Path),
+                         help="MAVLink 2 signing key file (32 raw bytes or 64 hex digits)."),
+            click.option("--autopilot", type=click.Choice(["ardupilot", "px4"]), default=None,
+                         help="Override the flavour detected from the HEARTBEAT."),
+            click.option("--timeout", type=float, default=15.0, show_default=True,
+                         help="Seconds to wait for the vehicle's HEARTBEAT."),
+        ]
+        for option in reversed(options):
+            fn = option(fn)
+        return fn
+
+    return decorate
+
+
+def settings_from(url: str, backend: str, signing_key: Path | None, autopilot: str | None,
+                  timeout: float):  # noqa: ANN201 - lazy import keeps --help fast
+    from gcs_planner.link.connection import Autopilot
+    from gcs_planner.link.session import LinkSettings
+
+    return LinkSettings(url=url, backend=backend, signing_key=signing_key,
+                        autopilot=Autopilot(autopilot) if autopilot else None,
+                        heartbeat_timeout=timeout)

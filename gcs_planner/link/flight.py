@@ -1,0 +1,245 @@
+"""Fly an uploaded mission: wait until ready, arm, start, follow, detect the end.
+
+The sequence is the one ArduCopter needs from the ground (shared/ARDUPILOT.md) and
+PX4 accepts too: GUIDED (PX4: Hold), arm (retried while the vehicle refuses, showing
+its "PreArm:" / "Arm:" reasons), MAV_CMD_MISSION_START. The flight ends when the
+vehicle has disarmed after flying (landed, or RTL done). A mode change we did not ask
+for is reported as a failsafe; a silent link is reported and waited for.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from gcs_planner.analysis.tracking import planned_route
+from gcs_planner.errors import FlightError, LinkError
+from gcs_planner.geo import LocalFrame
+from gcs_planner.link.commands import Commander, is_armed, mode_name
+from gcs_planner.link.connection import VehicleLink
+from gcs_planner.mission.model import Mission
+
+END_MODES = frozenset({"RTL", "LAND"})
+
+
+class FlightOutcome(str, enum.Enum):
+    """How a flight ended."""
+
+    COMPLETED = "completed"  #: flew the mission, landed and disarmed
+    FAILSAFE = "failsafe"  #: the vehicle changed mode by itself and landed
+    INTERRUPTED = "interrupted"  #: Ctrl-C: RTL or hold was requested
+    LINK_LOST = "link_lost"  #: no heartbeat for longer than reconnect_timeout
+    TIMEOUT = "timeout"  #: the flight took longer than max_duration
+
+
+@dataclass(frozen=True)
+class FlightOptions:
+    """Flight behaviour; times in wall seconds."""
+
+    on_interrupt: str = "rtl"  #: "rtl" or "hold"
+    ready_timeout: float = 120.0  #: until GPS fix, home and a successful arm
+    link_timeout: float = 3.0  #: heartbeat silence reported as a lost link
+    reconnect_timeout: float = 60.0  #: then give up (the vehicle flies on by itself)
+    max_duration: float = 3600.0
+    battery_low_pct: int = 20
+    progress_period: float = 1.0
+
+
+@dataclass(frozen=True)
+class FlightResult:
+    """The end of a flight."""
+
+    outcome: FlightOutcome
+    wall_seconds: float
+    vehicle_seconds: float
+    last_item: int
+    items_total: int
+    events: tuple[str, ...] = field(default=())
+
+
+class _Progress:
+    """Item k of N, distance to the next NAV item, elapsed and estimated remaining time."""
+
+    def __init__(self, mission: Mission) -> None:
+        self.seqs, self.points = planned_route(mission)
+        self.frame = LocalFrame(mission.home)
+        self.speed = max(mission.cruise_speed, 0.5)
+        self.total = len(mission.items)
+        legs = np.linalg.norm(np.diff(self.points, axis=0), axis=1) if len(self.points) > 1 else np.zeros(0)
+        self.remaining_after = np.concatenate([np.cumsum(legs[::-1])[::-1], [0.0]]) if len(legs) else np.zeros(1)
+
+    def line(self, seq: int, pos: Any, elapsed: float) -> str:
+        k = next((i for i, s in enumerate(self.seqs) if s >= seq), len(self.seqs) - 1)
+        here = self.frame.to_enu(pos.lat / 1e7, pos.lon / 1e7, self.frame.origin.alt + pos.relative_alt / 1e3)
+        dist = float(np.linalg.norm(self.points[k] - here)) if len(self.points) else 0.0
+        eta = (dist + float(self.remaining_after[min(k, len(self.remaining_after) - 1)])) / self.speed
+        return (f"item {seq} of {self.total - 1}, {dist:.0f} m to next, "
+                f"elapsed {elapsed:.0f} s, ~{eta:.0f} s left (vehicle time)")
+
+
+class MissionFlight:
+    """Fly the mission already uploaded (and verified) on ``link``'s vehicle."""
+
+    def __init__(self, link: VehicleLink, mission: Mission, options: FlightOptions | None = None,
+                 echo: Callable[[str], None] = print) -> None:
+        self.link, self.mission = link, mission
+        self.options = options or FlightOptions()
+        self.echo = echo
+        self.cmd = Commander(link)
+        self.events: list[str] = []
+        self.texts: list[str] = []
+        self._our_mode: str | None = None
+        self._texts = link.subscribe(("STATUSTEXT",), self._on_text)
+
+    def _on_text(self, msg: Any) -> bool:
+        text = msg.text.rstrip("\x00")
+        self.texts.append(text)
+        if text.startswith(("PreArm:", "Arm:", "Mode change", "Failsafe", "Battery", "Crash")):
+            self.echo(f"vehicle: {text}")
+        return True
+
+    def _event(self, text: str) -> None:
+        self.events.append(text)
+        self.echo(text)
+
+    # ------------------------------------------------------------ readiness
+    def wait_ready(self) -> None:
+        """GPS 3-D fix and home set, then arm (retried until ``ready_timeout``)."""
+        deadline = time.monotonic() + self.options.ready_timeout
+        self.cmd.request_streams()
+        while not self._has_fix_and_home():
+            if time.monotonic() > deadline:
+                raise FlightError(f"vehicle not ready within {self.options.ready_timeout:g} s: "
+                                  f"no GPS 3-D fix or no home position; last messages: {self.texts[-3:]}")
+            time.sleep(0.2)
+        self._set_mode("GUIDED")
+        while not (result := self.cmd.arm()).accepted:
+            if time.monotonic() > deadline:
+                reasons = [t for t in self.texts if t.startswith(("PreArm:", "Arm:"))][-3:]
+                raise FlightError(f"arming refused ({result.name}) for {self.options.ready_timeout:g} s: "
+                                  f"{'; '.join(reasons) or 'no reason given'}")
+            time.sleep(0.5)
+        self._event("armed")
+
+    def _has_fix_and_home(self) -> bool:
+        gps = self.link.latest("GPS_RAW_INT")
+        home = self.link.latest("HOME_POSITION")
+        if home is None:
+            self.cmd.link.send(self.link.mav.command_long_encode(
+                self.link.target_system, self.link.target_component, 410, 0, 0, 0, 0, 0, 0, 0, 0))
+        return gps is not None and gps.fix_type >= 3 and home is not None
+
+    def _set_mode(self, name: str) -> None:
+        self._our_mode = name
+        result = self.cmd.set_mode(name)
+        if not result.accepted:
+            raise FlightError(f"mode {name} refused ({result.name}): {self.texts[-1:] or ''}")
+
+    def start(self) -> None:
+        """MAV_CMD_MISSION_START; the vehicle switches to AUTO and takes off."""
+        self._our_mode = "AUTO"
+        result = self.cmd.mission_start()
+        if not result.accepted:
+            raise FlightError(f"mission start refused ({result.name}): {self.texts[-2:]}")
+        self._wait_heartbeat(lambda hb: is_armed(hb) and self._mode(hb) == "AUTO", "armed in AUTO")
+        self._event("mission started")
+
+    def _mode(self, hb: Any) -> str:
+        return mode_name(self.link.autopilot, hb.custom_mode)
+
+    def _wait_heartbeat(self, condition: Callable[[Any], bool], what: str, timeout: float = 10.0) -> None:
+        """Wait for a fresh HEARTBEAT meeting ``condition`` (the latest one may be stale)."""
+        with self.link.subscribe(("HEARTBEAT",)) as sub:
+            deadline = time.monotonic() + timeout
+            while (hb := sub.get(deadline - time.monotonic())) is not None:
+                if hb.get_srcSystem() == self.link.target_system and condition(hb):
+                    return
+        raise FlightError(f"the vehicle did not report {what} within {timeout:g} s: {self.texts[-2:]}")
+
+    # ------------------------------------------------------------- monitor
+    def monitor(self) -> FlightResult:
+        """Follow the flight until the vehicle disarms (or the link is lost for good)."""
+        start, progress = time.monotonic(), _Progress(self.mission)
+        t0: float | None = None
+        last_print, lost_since, warned_battery, failsafe = 0.0, None, False, False
+        seq = 0
+        while True:
+            now = time.monotonic()
+            hb = self.link.latest("HEARTBEAT")
+            pos = self.link.latest("GLOBAL_POSITION_INT")
+            cur = self.link.latest("MISSION_CURRENT")
+            seq = cur.seq if cur is not None else seq
+            if pos is not None:
+                t0 = pos.time_boot_ms / 1e3 if t0 is None else t0
+            elapsed = pos.time_boot_ms / 1e3 - t0 if pos is not None and t0 is not None else 0.0
+            age = self.link.heartbeat_age()
+            if age > self.options.link_timeout:
+                if lost_since is None:
+                    lost_since = now
+                    self._event(f"link lost: no heartbeat for {age:.1f} s; waiting for it to come back")
+                if now - lost_since > self.options.reconnect_timeout:
+                    return self._result(FlightOutcome.LINK_LOST, start, elapsed, seq)
+                time.sleep(0.1)
+                continue
+            if lost_since is not None:
+                self._event(f"link regained after {now - lost_since:.1f} s")
+                lost_since = None
+            mode = mode_name(self.link.autopilot, hb.custom_mode)
+            if mode != self._our_mode and self._our_mode == "AUTO" and not self._normal_end(mode, seq):
+                failsafe = True
+                self._event(f"FAILSAFE: the vehicle switched to {mode} by itself (last: {self.texts[-1:]})")
+                self._our_mode = mode
+            if not is_armed(hb):
+                outcome = FlightOutcome.FAILSAFE if failsafe else FlightOutcome.COMPLETED
+                self._event(f"landed and disarmed: {outcome.value}")
+                return self._result(outcome, start, elapsed, seq)
+            sys_status = self.link.latest("SYS_STATUS")
+            if sys_status is not None and 0 <= sys_status.battery_remaining <= self.options.battery_low_pct and not warned_battery:
+                warned_battery = True
+                self._event(f"battery low: {sys_status.battery_remaining} %")
+            if now - start > self.options.max_duration:
+                return self._result(FlightOutcome.TIMEOUT, start, elapsed, seq)
+            if pos is not None and now - last_print >= self.options.progress_period:
+                last_print = now
+                self.echo(progress.line(seq, pos, elapsed))
+            time.sleep(0.05)
+
+    def _normal_end(self, mode: str, seq: int) -> bool:
+        """PX4 switches to RTL/LAND itself at a final RTL/LAND item: not a failsafe."""
+        last = len(self.mission.items) - 1
+        return mode in END_MODES and seq >= last - 1
+
+    def _result(self, outcome: FlightOutcome, start: float, elapsed: float, seq: int) -> FlightResult:
+        return FlightResult(outcome, time.monotonic() - start, elapsed, seq, len(self.mission.items),
+                            tuple(self.events))
+
+    def interrupt(self) -> None:
+        """Ctrl-C: ask for RTL or hold (LOITER) per ``on_interrupt``."""
+        mode = "RTL" if self.options.on_interrupt == "rtl" else "LOITER"
+        self._our_mode = mode
+        try:
+            result = self.cmd.set_mode(mode)
+        except LinkError as exc:
+            self._event(f"interrupted; {mode} request not acknowledged ({exc})")
+            return
+        self._event(f"interrupted: {mode} requested ({result.name})")
+
+    def fly(self) -> FlightResult:
+        """wait_ready, start and monitor; Ctrl-C requests RTL/hold and returns INTERRUPTED."""
+        start = time.monotonic()
+        try:
+            self.wait_ready()
+            self.start()
+            return self.monitor()
+        except KeyboardInterrupt:
+            self.interrupt()
+            return FlightResult(FlightOutcome.INTERRUPTED, time.monotonic() - start, math.nan, -1,
+                                len(self.mission.items), tuple(self.events))
+        finally:
+            self._texts.close()

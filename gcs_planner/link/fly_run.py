@@ -1,0 +1,106 @@
+"""``gcs-planner fly`` as one library call: plan, start the sim, upload, verify, fly, track."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+from collections.abc import Iterator
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+
+from gcs_planner.errors import FlightError, LinkError
+from gcs_planner.link.connection import Autopilot, connect
+from gcs_planner.link.flight import FlightOptions, FlightOutcome, FlightResult, MissionFlight
+from gcs_planner.link.session import (Echo, LinkSettings, atomic_write_text, open_transport,
+                                      read_mission_dir, run_sim, upload_mission, write_track)
+from gcs_planner.link.telemetry import CsvRecorder
+from gcs_planner.mission.model import Mission
+
+
+@dataclass(frozen=True)
+class FlyRequest:
+    """What to fly and where."""
+
+    target: Path  #: a site YAML (planned first) or a mission folder
+    out_dir: Path
+    settings: LinkSettings | None = None  #: None with ``sim``
+    sim: bool = False
+    speedup: float = 10.0
+    autopilot: Autopilot = Autopilot.ARDUPILOT  #: for --sim and for planning a site
+    flight: FlightOptions = FlightOptions()
+
+
+def load_or_plan(target: Path, autopilot: Autopilot, out_dir: Path, echo: Echo) -> Mission:
+    """Read a mission folder, or plan a site YAML into ``out_dir/mission``."""
+    if target.is_dir() or target.suffix in (".plan", ".waypoints"):
+        return read_mission_dir(target)
+    from gcs_planner.config import load_site
+    from gcs_planner.pipeline import plan_site, write_plan_outputs
+
+    echo(f"planning {target} for {autopilot.value} ...")
+    output = plan_site(load_site(target), autopilot=autopilot.value)
+    write_plan_outputs(output, out_dir / "mission")
+    return output.mission
+
+
+@contextlib.contextmanager
+def _vehicle(request: FlyRequest, mission: Mission, echo: Echo) -> Iterator[LinkSettings]:
+    if not request.sim:
+        assert request.settings is not None
+        yield request.settings
+        return
+    key = request.settings.signing_key if request.settings else None
+    with run_sim(mission.home, request.autopilot.value, request.speedup, key) as sim:
+        echo(sim.ready_line)
+        base = request.settings or LinkSettings(url=sim.url)
+        yield replace(base, url=sim.url)
+
+
+def fly(request: FlyRequest, echo: Echo = print) -> FlightResult:
+    """Run the whole fly sequence; outputs land in ``request.out_dir``.
+
+    Raises FlightError unless the flight COMPLETED (the tlog, CSV and track are written
+    in every case that got as far as flying).
+    """
+    out = request.out_dir
+    out.mkdir(parents=True, exist_ok=True)
+    mission = load_or_plan(request.target, request.autopilot, out, echo)
+    with _vehicle(request, mission, echo) as settings:
+        if settings.backend == "mavsdk":  # MAVSDK transfers on its own connection first
+            with open_transport(settings) as transport:
+                upload_mission(transport, mission, echo)
+        result = _fly_native(settings, mission, request, echo)
+    _write_outputs(out, mission, result, echo)
+    if result.outcome is not FlightOutcome.COMPLETED:
+        raise FlightError(f"flight ended {result.outcome.value} at item {result.last_item} of "
+                          f"{result.items_total - 1}; logs in {out}")
+    return result
+
+
+def _fly_native(settings: LinkSettings, mission: Mission, request: FlyRequest, echo: Echo) -> FlightResult:
+    tlog = request.out_dir / "flight.tlog"
+    with connect(settings.url, settings.options(tlog)) as link:
+        echo(f"connected to {link.autopilot.value} vehicle {link.target_system} on {settings.url}")
+        recorder = CsvRecorder(link, request.out_dir / "telemetry.csv", mission.home)
+        try:
+            if settings.backend != "mavsdk":
+                from gcs_planner.link.mission_client import MissionClient
+
+                upload_mission(MissionClient(link), mission, echo)
+            return MissionFlight(link, mission, request.flight, echo).fly()
+        finally:
+            recorder.close()
+
+
+def _write_outputs(out: Path, mission: Mission, result: FlightResult, echo: Echo) -> None:
+    data = asdict(result)
+    data["outcome"] = result.outcome.value
+    atomic_write_text(out / "flight.json", json.dumps(data, indent=2, default=str) + "\n")
+    try:
+        report = write_track(out / "flight.tlog", mission, out)
+    except (LinkError, ValueError, IndexError) as exc:
+        echo(f"no tracking report: {exc}")
+        return
+    echo(f"tracking: cross-track RMS {report['cross_track_rms_m']:.2f} m, max "
+         f"{report['cross_track_max_m']:.2f} m; photos {report['photos_taken']} of "
+         f"{report['photos_planned']}; {out / 'track.json'}")
