@@ -7,13 +7,17 @@ import math
 from dataclasses import replace
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from gcs_planner.errors import MissionError
+from gcs_planner.geo import GeoPoint
+from gcs_planner.mission import builders as b
 from gcs_planner.mission import formats
 from gcs_planner.mission.formats import (read_plan, read_waypoints, write_mission_files,
                                          write_plan, write_waypoints)
-from gcs_planner.mission.model import Flavour
+from gcs_planner.mission.model import Flavour, Mission, number_items
 from gcs_planner.mission.samples import sample_mission, sample_route
 from gcs_planner.mission.validate import item_differences
 
@@ -223,3 +227,47 @@ def test_geojson_has_route_viewpoints_fence_rally_and_extras(tmp_path):
     bare = formats.mission_geojson(m)
     assert sum(f["properties"]["kind"] == "viewpoint" for f in bare["features"]) == len(
         m.photo_points)
+
+
+# ---------------------------------------------------------------- property: any mission
+_lat = st.floats(-89.9, 89.9)
+_lon = st.floats(-179.9, 179.9)
+_alt = st.floats(-100.0, 3000.0)
+_angle = st.floats(-360.0, 360.0)
+_frame = st.sampled_from([b.RELATIVE_FRAME, b.AMSL_FRAME])
+_items = st.one_of(
+    st.builds(b.nav_waypoint, _lat, _lon, _alt, st.floats(0.0, 60.0),
+              st.one_of(st.just(math.nan), _angle), _frame),
+    st.builds(b.nav_takeoff, st.floats(1.0, 100.0), _frame),
+    st.builds(b.condition_yaw, _angle, st.floats(0.0, 90.0), st.sampled_from([-1, 0, 1])),
+    st.builds(b.do_set_roi_location, _lat, _lon, _alt, _frame),
+    st.builds(b.do_mount_control, st.floats(-90.0, 30.0)),
+    st.builds(b.do_gimbal_manager_pitchyaw, st.floats(-90.0, 30.0), _angle,
+              flags=st.integers(0, 127)),
+    st.builds(b.do_digicam_control, st.integers(0, 1)),
+    st.builds(b.image_start_capture, st.floats(0.0, 10.0), st.integers(0, 100)),
+    st.builds(b.do_change_speed, st.floats(0.5, 20.0)),
+    st.builds(b.nav_return_to_launch), st.builds(b.do_set_roi_none),
+)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(flavour=st.sampled_from(list(Flavour)), home=st.builds(GeoPoint, _lat, _lon, _alt),
+       body=st.lists(_items, min_size=1, max_size=12))
+def test_any_mission_survives_both_formats(tmp_path, flavour, home, body):
+    items = ([b.home_item(home.lat, home.lon, home.alt)] if flavour.has_home_item else []) + body
+    m = Mission(flavour=flavour, home=home, items=number_items(items, int(flavour.has_home_item)))
+    back = read_plan(write_plan(m, tmp_path / "p.plan"))
+    assert item_differences(m.items, back.items) == []
+    back = read_waypoints(write_waypoints(m, tmp_path / "w.waypoints"), flavour)
+    assert item_differences(m.items, back.items) == []
+
+
+def test_geojson_altitudes_are_amsl_in_both_frames():
+    rel = sample_mission("px4", altitude_frame="relative")
+    amsl = sample_mission("px4", altitude_frame="amsl")
+    lines = [next(f for f in formats.mission_geojson(m)["features"]
+                  if f["properties"]["kind"] == "route")["geometry"]["coordinates"]
+             for m in (rel, amsl)]
+    assert lines[0] == lines[1]
+    assert lines[0][1][2] == pytest.approx(rel.home.alt + sample_route().takeoff_alt)

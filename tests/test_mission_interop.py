@@ -13,7 +13,9 @@ from __future__ import annotations
 
 import math
 
+import mavsdk
 import pytest
+from mavsdk.plugins.mission_raw import MissionRaw, MissionRawError
 from pymavlink import mavwp
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
@@ -21,12 +23,9 @@ from gcs_planner.errors import MissionError
 from gcs_planner.mission.formats import read_plan, write_mission_files
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import uses_lat_lon
-from gcs_planner.mission.samples import sample_route
 from gcs_planner.mission.flavours import build_mission
+from gcs_planner.mission.samples import sample_route
 from gcs_planner.mission.validate import item_differences
-
-mavsdk = pytest.importorskip("mavsdk", reason="MAVSDK-Python is a dev dependency")
-from mavsdk.plugins.mission_raw import MissionRaw, MissionRawError  # noqa: E402
 
 AUTOPILOTS = {"ardupilot": mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, "px4": mavlink.MAV_AUTOPILOT_PX4}
 VARIANTS = [("ardupilot", {}), ("ardupilot", {"heading": "yaw", "altitude_frame": "amsl"}),

@@ -3,12 +3,10 @@
 from __future__ import annotations
 
 import enum
-import math
 from dataclasses import dataclass, field, replace
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from gcs_planner.errors import MissionError
 from gcs_planner.geo import GeoPoint
 from gcs_planner.mission.items import MissionItem
 
