@@ -10,12 +10,12 @@ inside the workspace bounds. Format reference: docs/site-format.md.
 from __future__ import annotations
 
 import dataclasses
-import functools
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from gcs_planner import towers
 from gcs_planner.config import (
     AttachmentSpec,
     LineSpec,
@@ -267,17 +267,8 @@ def _check_footprints(
 # --- tower library access ------------------------------------------------------------
 
 
-# TEMPORARY until gcs_planner.towers lands: the four types being built and a rough
-# base radius per metre of height. Removed once tower_types/build_tower exist.
-_FALLBACK_FOOTPRINT_PER_M = {"GG": 0.03, "JG3": 0.12, "ZB": 0.10, "ZM": 0.10}
-
-
 def known_tower_types() -> tuple[str, ...]:
     """The tower types the library can build, sorted."""
-    from gcs_planner import towers
-
-    if not hasattr(towers, "tower_types"):
-        return tuple(sorted(_FALLBACK_FOOTPRINT_PER_M))
     return tuple(sorted(towers.tower_types()))
 
 
@@ -303,25 +294,11 @@ def _footprint_at(tower: TowerSpec | ScenarioTower, where: Where, raw: dict) -> 
         raise where.key(key, raw).error(str(exc)) from None
 
 
-@functools.lru_cache(maxsize=256)
 def _library_footprint(type_name: str, height: float) -> float:
-    from gcs_planner import towers
-
-    if not hasattr(towers, "build_tower"):
-        return _FALLBACK_FOOTPRINT_PER_M.get(type_name, 0.1) * height
     return float(towers.build_tower(type_name, height).footprint_radius)
 
 
 def _mesh_footprint(path: str, height: float, attachments: tuple[AttachmentSpec, ...]) -> float:
-    from gcs_planner import towers
-
-    if not hasattr(towers, "load_mesh_tower"):
-        import trimesh
-
-        v = trimesh.load(path, force="mesh").vertices
-        base = v[v[:, 2] <= v[:, 2].min() + 0.05 * np.ptp(v[:, 2])]
-        scale = height / max(float(np.ptp(v[:, 2])), 1e-9)
-        return float(np.hypot(base[:, 0], base[:, 1]).max() * scale)
     return float(towers.load_mesh_tower(path, height, attachments).footprint_radius)
 
 

@@ -18,6 +18,19 @@ from gcs_planner.geo import LocalFrame, bearing_deg
 
 #: A tower heading further than this from its line direction is flagged (deg).
 HEADING_WARN_DEG = 10.0
+#: Minimum conductor height above open (non-residential) ground by voltage class,
+#: kV -> m (GB 50545-2010 / GB 50061); a lower span is flagged, not rejected.
+MIN_GROUND_CLEARANCE: tuple[tuple[float, float], ...] = (
+    (35.0, 6.0), (110.0, 6.0), (220.0, 6.5), (330.0, 7.5), (500.0, 11.0), (750.0, 15.5),
+)
+
+
+def min_ground_clearance(voltage_kv: float) -> float:
+    """The flagged-below conductor height for a voltage (first class >= it), m."""
+    for kv, metres in MIN_GROUND_CLEARANCE:
+        if voltage_kv <= kv + 1e-9:
+            return metres
+    return MIN_GROUND_CLEARANCE[-1][1]
 
 
 @dataclass(frozen=True)
@@ -93,6 +106,14 @@ def summarize_site(site: Site, scene: Any | None = None) -> SiteSummary:
                      line_heading, turns.get(t.id))
         )
     spans = tuple(_spans(site, enu, scene))
+    voltage = {line.id: line.voltage_kv for line in site.lines}
+    for sp in spans:
+        need = min_ground_clearance(voltage[sp.line])
+        if sp.lowest_clearance is not None and sp.lowest_clearance < need:
+            warnings.append(
+                f"span {sp.line} {sp.back}-{sp.ahead}: lowest conductor {sp.lowest_clearance:.1f} m"
+                f" above ground, below the {need:g} m of a {voltage[sp.line]:g} kV line"
+            )
     return SiteSummary(
         name=site.name,
         source=site.source,
@@ -116,50 +137,40 @@ def _line_geometry(site: Site, enu: dict) -> tuple[dict[str, list[float]], dict[
             around = bearings[max(k - 1, 0) : k + 1]
             directions.setdefault(tid, []).extend(around)
             if 0 < k < len(ids) - 1:
-                # round first so a straight line shows +0.0, not -0.0
-                turns[tid] = round(signed_turn(bearings[k - 1], bearings[k]), 3) + 0.0
+                turns[tid] = signed_turn(bearings[k - 1], bearings[k])
     return directions, turns
 
 
 def _spans(site: Site, enu: dict, scene: Any | None) -> list[SpanRow]:
     out = []
     for line in site.lines:
-        for k, (a, b) in enumerate(zip(line.towers, line.towers[1:])):
+        for a, b in zip(line.towers, line.towers[1:]):
             length = float(np.hypot(*(enu[b][:2] - enu[a][:2])))
-            clearance = span_clearance(scene, line.id, k) if scene is not None else None
+            clearance = span_clearance(scene, line.id, a, b) if scene is not None else None
             out.append(SpanRow(line.id, a, b, length, bearing_deg(enu[a], enu[b]), clearance))
     return out
 
 
-def span_clearance(scene: Any, line_id: str, span_index: int) -> float | None:
-    """Lowest conductor point above ground in one span, from the scene's conductors.
+def span_clearance(scene: Any, line_id: str, back: str, ahead: str) -> float | None:
+    """Lowest phase-conductor point above the ground in one span (m).
 
-    Uses ``scene.conductors`` (objects with ``line``, ``span`` and ``points`` (N, 3))
-    and ``scene.ground_z(x, y)`` (or a constant ``ground_z``); None if the scene does
-    not expose them.
+    Reads ``scene.conductors`` (``line``, ``from_tower``, ``to_tower``, ``kind``,
+    ``points`` (N, 3) ENU) and ``scene.ground_z(x, y)``; None if the span has none.
     """
-    wires = [
-        w for w in getattr(scene, "conductors", ())
-        if getattr(w, "line", None) == line_id and getattr(w, "span", None) == span_index
-        and getattr(w, "kind", "conductor") == "conductor"
-    ]
-    if not wires:
-        return None
-    ground = getattr(scene, "ground_z", 0.0)
-    lowest = math.inf
-    for w in wires:
+    lowest = None
+    for w in scene.conductors:
+        if (w.line, w.from_tower, w.to_tower, w.kind) != (line_id, back, ahead, "conductor"):
+            continue
         pts = np.asarray(w.points, dtype=float)
-        gz = np.array([ground(x, y) for x, y in pts[:, :2]]) if callable(ground) else float(ground)
-        lowest = min(lowest, float(np.min(pts[:, 2] - gz)))
+        agl = pts[:, 2] - np.asarray(scene.ground_z(pts[:, 0], pts[:, 1]), dtype=float)
+        lowest = float(agl.min()) if lowest is None else min(lowest, float(agl.min()))
     return lowest
 
 
 def _scene_bounds(scene: Any | None) -> tuple[tuple[float, ...], tuple[float, ...]] | None:
-    bounds = getattr(scene, "bounds", None)
-    if bounds is None:
+    if scene is None:
         return None
-    lo, hi = (tuple(float(v) for v in np.asarray(b).ravel()) for b in bounds)
-    return lo, hi
+    return tuple(map(float, scene.bounds_min)), tuple(map(float, scene.bounds_max))
 
 
 def _margins(site: Site) -> tuple[tuple[str, float], ...]:
@@ -176,6 +187,11 @@ def _margins(site: Site) -> tuple[tuple[str, float], ...]:
     return tuple(out)
 
 
+def _r1(x: float) -> float:
+    """Rounded to 0.1 without a negative zero (so a straight line shows +0.0)."""
+    return round(x, 1) + 0.0
+
+
 def format_site_summary(s: SiteSummary) -> str:
     """The summary as plain text, one screen for a dozen towers."""
     lat, lon, alt = s.home
@@ -184,9 +200,9 @@ def format_site_summary(s: SiteSummary) -> str:
                f"{'heading':>9}{'line':>7}{'turn':>7}")
     for t in s.towers:
         line = f"{t.line_heading:7.1f}" if t.line_heading is not None else f"{'-':>7}"
-        turn = f"{t.turn:+7.1f}" if t.turn is not None else f"{'-':>7}"
-        out.append(f"{t.id:<8}{t.type:<8}{t.height:7.1f}{t.ground_alt:8.1f}{t.east:10.1f}"
-                   f"{t.north:10.1f}{t.heading:9.1f}{line}{turn}")
+        turn = f"{_r1(t.turn):+7.1f}" if t.turn is not None else f"{'-':>7}"
+        out.append(f"{t.id:<8}{t.type:<8}{t.height:7.1f}{t.ground_alt:8.1f}{_r1(t.east):10.1f}"
+                   f"{_r1(t.north):10.1f}{t.heading:9.1f}{line}{turn}")
     if s.spans:
         out += ["", f"{'span':<16}{'length':>8}{'bearing':>9}{'lowest conductor AGL':>22}"]
         for sp in s.spans:
@@ -203,8 +219,8 @@ def format_site_summary(s: SiteSummary) -> str:
     return "\n".join(out)
 
 
-def format_scenario_summary(sc: Scenario) -> str:
-    """A short plain-text summary of a local scenario."""
+def format_scenario_summary(sc: Scenario, scene: Any | None = None) -> str:
+    """A short plain-text summary of a local scenario; ``scene`` adds start/goal checks."""
     def pt(p: Any) -> str:
         return "none" if p is None else "(" + ", ".join(f"{v:g}" for v in p) + ")"
 
@@ -218,4 +234,9 @@ def format_scenario_summary(sc: Scenario) -> str:
                f" r {p.r:g}, phi {p.max_heading_angle:g} deg, seed {p.seed}")
     if sc.max_nodes is not None:
         out.append(f"max nodes {sc.max_nodes}")
+    for label, p in (("start", sc.start), ("goal", sc.goal)):
+        if scene is not None and p is not None:
+            free = scene.point_free(np.asarray(p, float), sc.uav.radius)
+            out.append(f"{label} {'free' if free else 'NOT free'} for radius {sc.uav.radius:g} m,"
+                       f" clearance {scene.clearance(np.asarray(p, float)):.2f} m")
     return "\n".join(out)

@@ -63,3 +63,35 @@ def test_bad_file_is_one_line_and_exit_2(name: str, needle: str, capsys: pytest.
 def test_missing_file_exits_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     code, _, err = _run_main(["validate", str(tmp_path / "none.yaml")], capsys)
     assert code == 2 and "file not found" in err
+
+
+def test_lowest_conductor_clearance_matches_the_sag_formula(tmp_path: Path) -> None:
+    """Two equal ZM towers on flat ground: lowest point = lowest clamp height - sag."""
+    from gcs_planner.config import load_site
+    from gcs_planner.scene_build import build_scene
+    from gcs_planner.site_summary import summarize_site
+    from gcs_planner.towers import build_tower
+
+    path = tmp_path / "span.yaml"
+    path.write_text(
+        "towers:\n"
+        "  - {id: A1, type: ZM, height: 39, lat: 28.2, lon: 112.9, ground_alt: 100, heading: 90}\n"
+        "  - {id: A2, type: ZM, height: 39, lat: 28.2, lon: 112.904, ground_alt: 100, heading: 90}\n"
+        "lines:\n  - {id: L, towers: [A1, A2], voltage: 220, sag: 9.5}\n"
+    )
+    site = load_site(path)
+    (span,) = summarize_site(site, build_scene(site)).spans
+    clamp = min(a.position[2] for a in build_tower("ZM", 39.0).attachments if a.kind == "conductor")
+    assert span.length == pytest.approx(392.9, abs=0.5)  # 0.004 deg of longitude at 28.2 N
+    assert span.lowest_clearance == pytest.approx(clamp - 9.5, abs=0.05)
+
+
+def test_validate_prints_the_scene_clearances_and_bounds() -> None:
+    result = CliRunner().invoke(cli, ["validate", str(REPO / "configs/sites/line-220kv.yaml")])
+    assert result.exit_code == 0, result.output
+    spans = [ln for ln in result.output.splitlines() if ln.startswith("L1 N")]
+    assert len(spans) == 6
+    for ln in spans:
+        clearance = float(ln.split()[-2])
+        assert 6.5 <= clearance <= 40.0, ln  # a 220 kV line over open ground, below the towers
+    assert "scene bounds" in result.output and "warning" not in result.output

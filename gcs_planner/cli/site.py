@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import importlib.util
-
 import click
 
 from gcs_planner.config import Site, load_config
+from gcs_planner.scene_build import build_scene, scene_from_scenario
 from gcs_planner.site_summary import format_scenario_summary, format_site_summary, summarize_site
 
 
@@ -20,20 +19,10 @@ def validate(path: str, no_scene: bool) -> None:
     anything else is a site. Exit code 0 if valid, 2 on any error in the file.
     """
     config = load_config(path)
-    if not isinstance(config, Site):
-        click.echo(format_scenario_summary(config))
-        click.echo("valid")
-        return
-    scene = None if no_scene else _build_scene(config)
-    click.echo(format_site_summary(summarize_site(config, scene)))
-    if scene is None and not no_scene:
-        click.echo("note: scene not built (gcs_planner.scene is not installed)")
+    if isinstance(config, Site):
+        scene = None if no_scene else build_scene(config)
+        click.echo(format_site_summary(summarize_site(config, scene)))
+    else:
+        scene = None if no_scene else scene_from_scenario(config)
+        click.echo(format_scenario_summary(config, scene))
     click.echo("valid")
-
-
-def _build_scene(site: Site):  # noqa: ANN202 - Scene type lives in an optional module
-    if importlib.util.find_spec("gcs_planner.scene") is None:
-        return None
-    from gcs_planner.scene import build_scene
-
-    return build_scene(site)
