@@ -172,6 +172,8 @@ def test_write_mission_files_writes_three_files_and_no_temporaries(tmp_path):
         "mission.geojson", "mission.plan", "mission.waypoints"]
     _same_mission(m, read_plan(files.plan))
     _same_mission(m, read_waypoints(files.waypoints, "ardupilot"), with_extras=False)
+    assert {p.stat().st_mode & 0o777 for p in (files.plan, files.waypoints, files.geojson)} == {
+        0o644}
 
 
 def test_invalid_mission_writes_nothing(tmp_path):
