@@ -196,12 +196,14 @@ def format_site_summary(s: SiteSummary) -> str:
     """The summary as plain text, one screen for a dozen towers."""
     lat, lon, alt = s.home
     out = [f"site {s.name}  ({s.source})", f"home {lat:.7f}, {lon:.7f}, {alt:.1f} m AMSL", ""]
-    out.append(f"{'tower':<8}{'type':<8}{'height':>7}{'ground':>8}{'east':>10}{'north':>10}"
+    wi = max([6] + [len(t.id) for t in s.towers]) + 2  # column widths: id, type
+    wt = max([4] + [len(t.type) for t in s.towers]) + 2
+    out.append(f"{'tower':<{wi}}{'type':<{wt}}{'height':>7}{'ground':>8}{'east':>10}{'north':>10}"
                f"{'heading':>9}{'line':>7}{'turn':>7}")
     for t in s.towers:
         line = f"{t.line_heading:7.1f}" if t.line_heading is not None else f"{'-':>7}"
         turn = f"{_r1(t.turn):+7.1f}" if t.turn is not None else f"{'-':>7}"
-        out.append(f"{t.id:<8}{t.type:<8}{t.height:7.1f}{t.ground_alt:8.1f}{_r1(t.east):10.1f}"
+        out.append(f"{t.id:<{wi}}{t.type:<{wt}}{t.height:7.1f}{t.ground_alt:8.1f}{_r1(t.east):10.1f}"
                    f"{_r1(t.north):10.1f}{t.heading:9.1f}{line}{turn}")
     if s.spans:
         out += ["", f"{'span':<16}{'length':>8}{'bearing':>9}{'lowest conductor AGL':>22}"]

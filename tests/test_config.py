@@ -238,3 +238,24 @@ def test_footprints_come_from_the_tower_library() -> None:
         load_site(CONFIG / "too_close.yaml")
     need = sum(build_tower(t, h).footprint_radius for t, h in (("JG3", 36.0), ("ZM", 39.0)))
     assert f"expected at least {need:.2f} m" in str(info.value)
+
+
+@pytest.mark.parametrize(
+    "path",
+    sorted((SITES.parent).glob("sites/*.yaml")) + sorted((SITES.parent).glob("scenarios/*.yaml")),
+    ids=lambda p: f"{p.parent.name}/{p.name}",
+)
+def test_every_shipped_config_loads(path: Path) -> None:
+    config = load_config(path)
+    assert config.source == str(path.resolve())
+    assert isinstance(config, Site) == (path.parent.name == "sites")
+
+
+def test_scenario_towers_may_not_overlap(tmp_path: Path) -> None:
+    path = tmp_path / "sc.yaml"
+    path.write_text(
+        "bounds: [[0, 0, 0], [36, 36, 24]]\nstart: [1, 1, 1]\ngoal: [30, 30, 10]\n"
+        "towers:\n  - {type: ZM, height: 30, x: 10, y: 10}\n  - {type: ZM, height: 30, x: 12, y: 10}\n"
+    )
+    with pytest.raises(ConfigError, match=r"towers\[1\]: tower '#1' is 2\.00 m from tower '#0'"):
+        load_scenario(path)
