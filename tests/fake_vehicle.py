@@ -20,6 +20,8 @@ from typing import Any
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
 
+if mavutil.mavlink.WIRE_PROTOCOL_VERSION != "2.0":  # imported earlier without MAVLINK20
+    mavutil.set_dialect(mavutil.current_dialect)
 mavlink = mavutil.mavlink
 
 

@@ -36,6 +36,10 @@ from pymavlink import mavutil  # noqa: E402
 
 from gcs_planner.errors import LinkError  # noqa: E402
 
+if mavutil.mavlink.WIRE_PROTOCOL_VERSION != "2.0":
+    # someone imported mavutil before MAVLINK20 was set: reload its dialect as MAVLink 2
+    os.environ["MAVLINK20"] = "1"
+    mavutil.set_dialect(mavutil.current_dialect)
 mavlink = mavutil.mavlink
 
 GCS_SYSTEM_ID = 255
@@ -249,7 +253,8 @@ class VehicleLink:
         self.received += 1
         if self.tlog is not None:
             self.tlog.write(msg.get_msgbuf())
-        if getattr(msg, "_signed", False):
+        raw = msg.get_msgbuf()
+        if len(raw) > 2 and raw[0] == 0xFD and raw[2] & 0x01:  # MAVLink 2 incompat flag SIGNED
             self.signed_seen = True
         if mtype == "HEARTBEAT":
             self._on_heartbeat(msg)

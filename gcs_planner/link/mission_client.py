@@ -62,6 +62,13 @@ def msg_to_item(msg: Any) -> MissionItem:
     )
 
 
+def signing_hint(link: VehicleLink) -> str:
+    """Why a vehicle that sends heartbeats may still ignore us: signing."""
+    if link.signed_seen and link.options.signing_key is None:
+        return "; the vehicle signs its traffic and does not answer unsigned requests: give --signing-key"
+    return ""
+
+
 def _stale_ack(msg: Any) -> bool:
     """An ACK that cannot end a download: ACCEPTED (a late or duplicated upload ACK) or
     INVALID_SEQUENCE (the answer to a duplicated request); the retries cover both."""
@@ -201,6 +208,7 @@ class _Upload:
             raise LinkError(
                 f"{name} upload: no answer to MISSION_COUNT after {self.t.retries} retries "
                 f"({self.t.first:g} s each); the vehicle's {name} list is unchanged or empty"
+                + signing_hint(self.link)
             )
         if self.highest < count - 1:
             raise LinkError(

@@ -1,0 +1,113 @@
+"""Connections: URLs, signing keys, heartbeat, signing on both ends, the .tlog, result messages."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+from pymavlink import mavutil
+
+from fake_vehicle import VehicleConfig, fake_vehicle
+from gcs_planner.errors import LinkError
+from gcs_planner.link.connection import Autopilot, LinkOptions, connect, device_string, load_signing_key
+from gcs_planner.link.results import MissionResult, describe_result
+from gcs_planner.link.verify import upload_verified
+from link_helpers import sample_items, transport
+
+KEY = bytes(range(32))
+
+
+@pytest.mark.parametrize("url,expected", [
+    ("udp:127.0.0.1:14550", ("udpout:127.0.0.1:14550", 115200)),
+    ("udpin:0.0.0.0:14540", ("udpin:0.0.0.0:14540", 115200)),
+    ("tcp:127.0.0.1:5760", ("tcp:127.0.0.1:5760", 115200)),
+    ("serial:/dev/ttyACM0:57600", ("/dev/ttyACM0", 57600)),
+])
+def test_device_string(url: str, expected: tuple[str, int]) -> None:
+    assert device_string(url) == expected
+
+
+@pytest.mark.parametrize("url,message", [
+    ("127.0.0.1", "expected SCHEME:ADDRESS"),
+    ("bluetooth:aa", "unknown scheme 'bluetooth'"),
+    ("tcp:127.0.0.1", "expected tcp:HOST:PORT"),
+    ("serial:/dev/ttyUSB0", "expected serial:DEVICE:BAUD"),
+])
+def test_bad_url(url: str, message: str) -> None:
+    with pytest.raises(LinkError, match=message):
+        device_string(url)
+
+
+def test_signing_key_raw_hex_and_bad(tmp_path: Path) -> None:
+    (tmp_path / "raw").write_bytes(KEY)
+    (tmp_path / "hex").write_text(KEY.hex() + "\n")
+    (tmp_path / "bad").write_text("abc")
+    assert load_signing_key(tmp_path / "raw") == KEY
+    assert load_signing_key(tmp_path / "hex") == KEY
+    with pytest.raises(LinkError, match="bad: signing key must be 32 raw bytes or 64 hex digits, got 3 bytes"):
+        load_signing_key(tmp_path / "bad")
+
+
+def test_no_vehicle_times_out() -> None:
+    with pytest.raises(LinkError, match="no HEARTBEAT from a vehicle within 0.3 s"):
+        connect("udp:127.0.0.1:9", LinkOptions(heartbeat_timeout=0.3))
+
+
+@pytest.mark.parametrize("heartbeat,expected", [(3, Autopilot.ARDUPILOT), (12, Autopilot.PX4), (0, Autopilot.GENERIC)])
+def test_autopilot_from_heartbeat(heartbeat: int, expected: Autopilot) -> None:
+    assert Autopilot.from_heartbeat(heartbeat) is expected
+
+
+def test_flavour_override() -> None:
+    with fake_vehicle(VehicleConfig(autopilot="ardupilot")) as vehicle:
+        with connect(vehicle.url, LinkOptions(autopilot=Autopilot.PX4)) as link:
+            assert link.autopilot is Autopilot.PX4 and link.target_system == 1
+
+
+def test_signed_both_ends_uploads() -> None:
+    with fake_vehicle(VehicleConfig(signing_key=KEY)) as vehicle:
+        with transport("native", vehicle.url, signing_key=KEY) as client:
+            assert upload_verified(client, sample_items(), client.autopilot).verified
+            assert client.link.signed_seen and client.link.bad_signatures == 0
+
+
+def test_wrong_key_reports_vehicle_does_not_answer_signed_traffic() -> None:
+    with fake_vehicle(VehicleConfig(signing_key=KEY)) as vehicle:
+        with pytest.raises(LinkError, match="does not answer signed traffic.*wrong --signing-key"):
+            connect(vehicle.url, LinkOptions(signing_key=bytes(32), heartbeat_timeout=1.0))
+
+
+def test_no_key_against_signing_vehicle_says_so() -> None:
+    with fake_vehicle(VehicleConfig(signing_key=KEY)) as vehicle:
+        with transport("native", vehicle.url) as client:
+            with pytest.raises(LinkError, match="signs its traffic and does not answer unsigned requests"):
+                client.upload(sample_items())
+
+
+def test_tlog_is_readable_by_pymavlink(tmp_path: Path) -> None:
+    tlog = tmp_path / "x.tlog"
+    with fake_vehicle() as vehicle:
+        with connect(vehicle.url, LinkOptions(tlog=tlog)) as link:
+            from gcs_planner.link.mission_client import MissionClient
+
+            MissionClient(link).upload(sample_items(5))
+    log = mavutil.mavlink_connection(str(tlog))
+    seen: dict[tuple[int, str], int] = {}
+    stamps = []
+    while (msg := log.recv_match()) is not None:
+        key = (msg.get_srcSystem(), msg.get_type())
+        seen[key] = seen.get(key, 0) + 1
+        stamps.append(msg._timestamp)
+    assert seen[(1, "HEARTBEAT")] >= 1 and seen[(1, "MISSION_ACK")] == 1
+    assert seen[(255, "MISSION_ITEM_INT")] == 5 and seen[(255, "MISSION_COUNT")] == 1
+    assert stamps == sorted(stamps) and os.path.getsize(tlog) > 0
+
+
+def test_every_mission_result_has_a_message() -> None:
+    codes = [c for c, e in mavutil.mavlink.enums["MAV_MISSION_RESULT"].items() if not e.name.endswith("ENUM_END")]
+    assert len(codes) >= 16
+    for code in codes:
+        text = describe_result(code)
+        assert text.startswith(MissionResult(code).name + ": ") and len(text) > len(MissionResult(code).name) + 6
+    assert describe_result(99) == "unknown MAV_MISSION_RESULT 99"
