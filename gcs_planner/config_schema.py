@@ -49,7 +49,7 @@ class _DuplicateKey(Exception):
         self.key, self.line = key, line
 
 
-class _MarkedLoader(yaml.SafeLoader):
+class _MarkedLoader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # libyaml: ~10x faster
     """Safe loader whose mappings and sequences keep line numbers."""
 
 

@@ -259,3 +259,42 @@ def test_scenario_towers_may_not_overlap(tmp_path: Path) -> None:
     )
     with pytest.raises(ConfigError, match=r"towers\[1\]: tower '#1' is 2\.00 m from tower '#0'"):
         load_scenario(path)
+
+
+ODD_VALUES = [None, "x", -1, 0, 1e9, [], {}, True, "5 m", [1, 2, 3], ".nan"]
+
+
+def _odd_files() -> list[tuple[str, object]]:
+    """(key path, odd value) for every key of the example line and every odd value."""
+    import yaml
+
+    base = yaml.safe_load((SITES / "line-220kv.yaml").read_text())
+    paths = [("towers", 1, k) for k in base["towers"][1]] + [("lines", 0, k) for k in base["lines"][0]]
+    for section in ("uav", "safety", "planner", "inspection", "home"):
+        paths += [(section, k) for k in base[section]]
+    return [(p, v) for p in paths for v in ODD_VALUES]
+
+
+def test_odd_values_anywhere_give_config_errors_only(tmp_path: Path) -> None:
+    """Whatever a key holds, loading either succeeds or raises ConfigError (no traceback)."""
+    import copy
+
+    import yaml
+
+    base = yaml.safe_load((SITES / "line-220kv.yaml").read_text())
+    failures = []
+    for key_path, value in _odd_files():
+        doc = copy.deepcopy(base)
+        node = doc
+        for part in key_path[:-1]:
+            node = node[part]
+        node[key_path[-1]] = value
+        path = tmp_path / "odd.yaml"
+        path.write_text(yaml.safe_dump(doc))
+        try:
+            load_site(path)
+        except ConfigError as exc:
+            assert "\n" not in str(exc)
+        except Exception as exc:  # noqa: BLE001 - the point of the test
+            failures.append(f"{key_path}={value!r}: {type(exc).__name__}: {exc}")
+    assert not failures, "\n".join(failures[:10])
