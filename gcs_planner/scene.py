@@ -1,0 +1,360 @@
+"""The obstacle world as FCL objects, and the collision queries planners ask.
+
+This is the only module that imports :mod:`fcl`. A :class:`Scene` holds two
+broad-phase managers (DynamicAABBTreeCollisionManager) over the same primitives:
+
+- the **inflated** one answers :meth:`Scene.point_free` and :meth:`Scene.segment_free`:
+  every obstacle is grown at build time by its class's safety margin (towers:
+  ``SafetySpec.tower_margin``, conductors: the voltage class's clearance, ground:
+  ``ground_clearance``), so a query only tests the vehicle's own radius against it;
+- the **raw** one answers :meth:`Scene.clearance`, the true distance to the nearest
+  obstacle surface (FCL distance with nearest points).
+
+The swept vehicle along a tree edge p -> q (the article's cylinder of the UAV's largest
+dimension) is modelled as a **capsule** of ``radius`` around the segment: it contains
+that cylinder and the vehicle at both end points, so the check is conservative.
+Points outside the workspace bounds are never free (the bounds constrain the vehicle's
+centre). Builders from a site or scenario live in :mod:`gcs_planner.scene_build`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+
+import fcl
+import numpy as np
+
+from gcs_planner.scene_parts import Block, Rod, Surface
+from gcs_planner.types import Points, Vec3
+
+_PROBE = 1e-6  #: m, radius of the sphere that stands for a point in distance queries
+
+
+def _axis_quat(d: np.ndarray) -> np.ndarray:
+    """Unit quaternion (w, x, y, z) turning +z onto the unit vector ``d``."""
+    w = 1.0 + d[2]
+    if w < 1e-9:
+        return np.array([0.0, 1.0, 0.0, 0.0])
+    q = np.array([w, -d[1], d[0], 0.0])
+    return q / math.sqrt(q @ q)
+
+
+def _rod_geometry(p0, p1, radius: float, capsule: bool):
+    a, b = np.asarray(p0, float), np.asarray(p1, float)
+    d = b - a
+    length = float(np.linalg.norm(d))
+    if length < 1e-9:
+        return fcl.Sphere(radius), fcl.Transform(a)
+    geom = fcl.Capsule(radius, length) if capsule else fcl.Cylinder(radius, length)
+    return geom, fcl.Transform(_axis_quat(d / length), (a + b) / 2)
+
+
+def _box_geometry(lo, hi, margin: float):
+    lo, hi = np.asarray(lo, float) - margin, np.asarray(hi, float) + margin
+    return fcl.Box(*(hi - lo)), fcl.Transform((lo + hi) / 2)
+
+
+def _mesh_geometry(vertices: np.ndarray, faces: np.ndarray):
+    bvh = fcl.BVHModel()
+    bvh.beginModel(len(vertices), len(faces))
+    bvh.addSubModel(np.asarray(vertices, float), np.asarray(faces, np.int64))
+    bvh.endModel()
+    return bvh, fcl.Transform()
+
+
+def _fcl_object(part: Rod | Block | Surface, inflated: bool):
+    """(geometry, collision object) of a primitive, raw or grown by its margin."""
+    if isinstance(part, Rod):
+        grow = part.margin if inflated else 0.0
+        capsule = inflated or part.shape == "capsule"
+        geom, tf = _rod_geometry(part.p0, part.p1, part.radius + grow, capsule)
+    elif isinstance(part, Block):
+        geom, tf = _box_geometry(part.lo, part.hi, part.margin if inflated else 0.0)
+    else:
+        verts = part.inflated_vertices() if inflated else part.vertices
+        geom, tf = _mesh_geometry(verts, part.faces)
+    return geom, fcl.CollisionObject(geom, tf)
+
+
+@dataclass
+class QueryCounters:
+    """How many queries a scene answered (for planner statistics)."""
+
+    points: int = 0
+    segments: int = 0
+    clearances: int = 0
+    collisions: int = 0  #: queries that reported contact
+
+    def reset(self) -> None:
+        """Set every counter to zero."""
+        self.points = self.segments = self.clearances = self.collisions = 0
+
+
+class _Hit:
+    """Mutable flag the broad-phase callback sets (one per scene, reused)."""
+
+    __slots__ = ("hit",)
+
+    def __init__(self) -> None:
+        self.hit = False
+
+
+@dataclass(frozen=True)
+class PlacedTower:
+    """A tower model at its pose in the local frame."""
+
+    id: str
+    model: object  #: gcs_planner.towers.model.TowerModel
+    origin: tuple[float, float, float]  #: ENU m, centre of the base on the ground
+    yaw: float  #: rad, ENU yaw of the tower's x axis (its heading)
+
+    def to_world(self, points) -> np.ndarray:
+        """Tower-frame points (N, 3) or (3,) -> local ENU."""
+        p = np.asarray(points, float)
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        return p @ rot.T + np.asarray(self.origin)
+
+
+@dataclass(frozen=True)
+class Conductor:
+    """A sampled wire between two towers (or a jumper on one tension tower)."""
+
+    line: str
+    wire: str  #: "A", "B", "C", "GW1", ...
+    kind: str  #: "conductor", "ground_wire" or "jumper"
+    voltage_kv: float
+    from_tower: str
+    to_tower: str
+    points: np.ndarray = field(repr=False)  #: (N, 3) ENU
+    span: int = -1  #: index of the span in its line (0: first two towers); jumpers -1
+
+    @property
+    def name(self) -> str:
+        """A unique, readable name, e.g. ``L1:N1-N2:A``."""
+        return f"{self.line}:{self.from_tower}-{self.to_tower}:{self.wire}"
+
+
+class Scene:
+    """Obstacles, workspace bounds and the collision queries (local ENU metres).
+
+    Implements :class:`gcs_planner.types.CollisionChecker`. Build one with
+    :func:`gcs_planner.scene_build.build_scene` (a site),
+    :func:`gcs_planner.scene_build.scene_from_scenario` or :meth:`from_parts`.
+    """
+
+    def __init__(
+        self, parts: Sequence[Rod | Block | Surface], bounds_min, bounds_max, *,
+        frame=None, towers: Sequence[PlacedTower] = (), conductors: Sequence[Conductor] = (),
+        terrain=None, clearance_parts: Sequence[Rod | Block | Surface] | None = None,
+    ) -> None:
+        self.parts = tuple(parts)
+        self.bounds_min = np.asarray(bounds_min, float)
+        self.bounds_max = np.asarray(bounds_max, float)
+        if np.any(self.bounds_max <= self.bounds_min):
+            raise ValueError("bounds_max must exceed bounds_min on every axis")
+        self.frame = frame
+        self.towers = tuple(towers)
+        self.conductors = tuple(conductors)
+        self.terrain = terrain
+        self.counters = QueryCounters()
+        self._lo = tuple(float(v) for v in self.bounds_min)
+        self._hi = tuple(float(v) for v in self.bounds_max)
+        self._inflated = self._manager(self.parts, inflated=True)
+        raw = self.parts if clearance_parts is None else tuple(clearance_parts)
+        self._raw_owner: dict[int, Rod | Block | Surface] = {}
+        self._raw = self._manager(raw, inflated=False, owners=self._raw_owner)
+        self._capsule = fcl.Capsule(0.1, 0.1)
+        self._capsule_obj = fcl.CollisionObject(self._capsule, fcl.Transform())
+        self._sphere = fcl.Sphere(0.1)
+        self._sphere_obj = fcl.CollisionObject(self._sphere, fcl.Transform())
+        self._probe = fcl.CollisionObject(fcl.Sphere(_PROBE), fcl.Transform())
+        self._request = fcl.CollisionRequest(num_max_contacts=1, enable_contact=False)
+        self._flag = _Hit()
+
+    @classmethod
+    def from_parts(
+        cls, parts: Iterable[Rod | Block | Surface], bounds_min=(-1e4, -1e4, -1e4),
+        bounds_max=(1e4, 1e4, 1e4),
+    ) -> Scene:
+        """A scene of the given primitives only (tests, custom worlds)."""
+        return cls(tuple(parts), bounds_min, bounds_max)
+
+    @staticmethod
+    def _manager(parts, inflated: bool, owners: dict | None = None):
+        pairs = [_fcl_object(part, inflated) for part in parts]
+        objs = [obj for _, obj in pairs]
+        mgr = fcl.DynamicAABBTreeCollisionManager()
+        if objs:
+            mgr.registerObjects(objs)
+        mgr.setup()
+        if owners is not None:
+            # distance results name the FCL geometry: map it back to its primitive
+            owners.update({id(geom): part for (geom, _), part in zip(pairs, parts)})
+        return mgr, pairs
+
+    def export(self, path) -> None:
+        """Write the scene as .glb or .stl plus a ``<path>.json`` sidecar (local frame).
+
+        See :func:`gcs_planner.scene_export.export_scene`.
+        """
+        from gcs_planner.scene_export import export_scene
+
+        export_scene(self, path)
+
+    # --- what is in it ---------------------------------------------------------------
+
+    def tower(self, tower_id: str) -> PlacedTower:
+        """The placed tower with this id (KeyError if none)."""
+        for t in self.towers:
+            if t.id == tower_id:
+                return t
+        raise KeyError(tower_id)
+
+    def highest_conductor_between(self, tower_a: str, tower_b: str) -> float:
+        """Highest point (m, ENU z) of the wires spanning towers ``a`` and ``b``.
+
+        Raises KeyError when no wire runs between them.
+        """
+        pair = {tower_a, tower_b}
+        zs = [float(c.points[:, 2].max()) for c in self.conductors
+              if c.kind != "jumper" and {c.from_tower, c.to_tower} == pair]
+        if not zs:
+            raise KeyError(f"no conductor between {tower_a!r} and {tower_b!r}")
+        return max(zs)
+
+    # --- bounds ---------------------------------------------------------------------
+
+    @property
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """(bounds_min, bounds_max) of the workspace."""
+        return self.bounds_min, self.bounds_max
+
+    def in_bounds(self, p: Vec3) -> bool:
+        """True if ``p`` lies inside the workspace bounds (faces included)."""
+        lo, hi = self._lo, self._hi
+        return (lo[0] <= p[0] <= hi[0]) and (lo[1] <= p[1] <= hi[1]) and (lo[2] <= p[2] <= hi[2])
+
+    def ground_z(self, x, y):
+        """Ground height (m) at (x, y); 0 when the scene has no terrain."""
+        if self.terrain is None:
+            return 0.0 if np.ndim(x) == 0 else np.zeros(np.shape(x))
+        return self.terrain.ground_z(x, y)
+
+    # --- collision queries ----------------------------------------------------------
+
+    def _collides(self, obj) -> bool:
+        flag = self._flag
+        flag.hit = False
+        self._inflated[0].collide(obj, flag, self._callback)
+        return flag.hit
+
+    def _callback(self, o1, o2, flag: _Hit) -> bool:
+        if not flag.hit and fcl.collide(o1, o2, self._request, fcl.CollisionResult()):
+            flag.hit = True
+        return flag.hit
+
+    def point_free(self, p: Vec3, radius: float) -> bool:
+        """True if a ball of ``radius`` at ``p`` is inside the bounds and touches no
+        inflated obstacle."""
+        self.counters.points += 1
+        if not self.in_bounds(p):
+            return False
+        self._sphere.radius = max(float(radius), 1e-6)
+        self._sphere.computeLocalAABB()
+        self._sphere_obj.setTranslation(np.asarray(p, float))
+        hit = self._collides(self._sphere_obj)
+        self.counters.collisions += hit
+        return not hit
+
+    def segment_free(self, p: Vec3, q: Vec3, radius: float) -> bool:
+        """True if the capsule of ``radius`` around p -> q is inside the bounds (its
+        axis) and touches no inflated obstacle."""
+        self.counters.segments += 1
+        if not (self.in_bounds(p) and self.in_bounds(q)):
+            return False
+        a = np.asarray(p, float)
+        d = np.asarray(q, float) - a
+        length = math.sqrt(d @ d)
+        if length < 1e-9:
+            self.counters.points -= 1  # counted as a segment query
+            return self.point_free(a, radius)
+        cap = self._capsule
+        cap.radius = max(float(radius), 1e-6)
+        cap.lz = length
+        cap.computeLocalAABB()
+        self._capsule_obj.setTransform(fcl.Transform(_axis_quat(d / length), a + 0.5 * d))
+        hit = self._collides(self._capsule_obj)
+        self.counters.collisions += hit
+        return not hit
+
+    def segments_free(self, P: Points, Q: Points, radius: float) -> np.ndarray:
+        """Vectorised :meth:`segment_free` over rows of ``P`` and ``Q``: bool (N,)."""
+        P = np.asarray(P, float)
+        Q = np.asarray(Q, float)
+        return np.fromiter((self.segment_free(p, q, radius) for p, q in zip(P, Q)), bool, len(P))
+
+    def path_free(self, points: Points, radius: float) -> bool:
+        """True if every segment of the polyline ``points`` is free."""
+        pts = np.asarray(points, float)
+        return all(self.segment_free(pts[i], pts[i + 1], radius) for i in range(len(pts) - 1))
+
+    # --- distances ------------------------------------------------------------------
+
+    def nearest_obstacle(self, p: Vec3) -> tuple[float, np.ndarray | None, object | None]:
+        """(distance, nearest obstacle point, primitive) for ``p`` against raw obstacles.
+
+        Distance 0 when ``p`` is inside an obstacle; (inf, None, None) in an empty scene.
+        """
+        self.counters.clearances += 1
+        mgr, objs = self._raw
+        if not objs:
+            return math.inf, None, None
+        self._probe.setTranslation(np.asarray(p, float))
+        data = fcl.DistanceData(fcl.DistanceRequest(enable_nearest_points=True))
+        mgr.distance(self._probe, data, fcl.defaultDistanceCallback)
+        res = data.result
+        dist = max(float(res.min_distance) + _PROBE, 0.0)
+        if dist == 0.0 or res.nearest_points[0] is None:
+            near = np.asarray(p, float) if dist == 0.0 else None
+        else:
+            near = self._far_point(res, p)
+        return dist, near, self._owner_of(res)
+
+    @staticmethod
+    def _far_point(res, p) -> np.ndarray:
+        """Of the two nearest points FCL returns, the one on the obstacle (not the probe)."""
+        a, b = (np.asarray(x, float) for x in res.nearest_points)
+        pa, pb = np.linalg.norm(a - p), np.linalg.norm(b - p)
+        return b if pb >= pa else a
+
+    def _owner_of(self, res):
+        for geom in (res.o1, res.o2):
+            part = self._raw_owner.get(id(geom))
+            if part is not None:
+                return part
+        return None
+
+    def clearance(self, p: Vec3) -> float:
+        """Distance (m) from ``p`` to the nearest raw (not inflated) obstacle surface."""
+        return self.nearest_obstacle(p)[0]
+
+    def clearances(self, points: Points) -> np.ndarray:
+        """:meth:`clearance` for each row of ``points``."""
+        return np.array([self.clearance(p) for p in np.asarray(points, float)])
+
+
+def build_scene(site) -> Scene:
+    """The scene of a site: see :func:`gcs_planner.scene_build.build_scene`."""
+    from gcs_planner.scene_build import build_scene as _build
+
+    return _build(site)
+
+
+def scene_from_scenario(scenario) -> Scene:
+    """The scene of a scenario: see :func:`gcs_planner.scene_build.scene_from_scenario`."""
+    from gcs_planner.scene_build import scene_from_scenario as _build
+
+    return _build(scenario)

@@ -1,0 +1,84 @@
+"""Plain-data obstacle primitives of a scene (local ENU metres), free of FCL.
+
+Builders (:mod:`gcs_planner.scene_build`) describe the world with these; the FCL scene
+(:mod:`gcs_planner.scene`) turns each into a raw shape (for ``clearance``) and an
+inflated shape (for ``point_free`` / ``segment_free``); the exporter meshes them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+Point = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Rod:
+    """A straight solid from ``p0`` to ``p1`` of ``radius``.
+
+    ``shape`` "cylinder" (tower members) or "capsule" (conductor samples). Inflated by
+    ``margin`` it becomes a capsule of ``radius + margin``: that contains the
+    Minkowski sum of the cylinder and a ball of ``margin`` (conservative at the ends).
+    """
+
+    p0: Point
+    p1: Point
+    radius: float
+    margin: float = 0.0
+    shape: str = "cylinder"
+    cls: str = "tower"  #: "tower", "conductor", "ground_wire", "jumper"
+    owner: str = ""  #: tower id or conductor name
+
+
+@dataclass(frozen=True)
+class Block:
+    """An axis-aligned box from ``lo`` to ``hi``; inflated by ``margin`` on every side
+    (a box that contains the rounded Minkowski sum)."""
+
+    lo: Point
+    hi: Point
+    margin: float = 0.0
+    cls: str = "box"
+    owner: str = ""
+
+
+@dataclass(frozen=True, eq=False)
+class Surface:
+    """A triangle mesh (terrain or a custom tower).
+
+    Inflation: the terrain is raised by ``margin`` (exact on flat ground, slightly
+    less than ``margin`` normal to a slope of angle t: ``margin * cos t``); a closed
+    tower mesh has its vertices pushed out along their normals far enough that every
+    adjacent face moves out by at least ``margin`` (conservative for convex parts).
+    """
+
+    vertices: np.ndarray  #: (V, 3)
+    faces: np.ndarray  #: (F, 3)
+    margin: float = 0.0
+    cls: str = "ground"  #: "ground" or "tower"
+    owner: str = ""
+
+    def inflated_vertices(self) -> np.ndarray:
+        """The vertices of the inflated surface."""
+        v = np.asarray(self.vertices, float)
+        if self.margin == 0:
+            return v
+        if self.cls == "ground":
+            return v + np.array([0.0, 0.0, self.margin])
+        import trimesh
+
+        mesh = trimesh.Trimesh(v, self.faces, process=False)
+        normals = np.asarray(mesh.vertex_normals)
+        # push each vertex far enough that every adjacent face plane moves >= margin
+        cos = np.ones(len(v))
+        for k in range(3):
+            dots = np.einsum("ij,ij->i", normals[mesh.faces[:, k]], mesh.face_normals)
+            np.minimum.at(cos, mesh.faces[:, k], dots)
+        return v + (self.margin / np.clip(cos, 0.2, 1.0))[:, None] * normals
+
+
+def rod_between(p0, p1, radius: float, **kw) -> Rod:
+    """A :class:`Rod` from array-likes."""
+    return Rod(tuple(map(float, p0)), tuple(map(float, p1)), float(radius), **kw)

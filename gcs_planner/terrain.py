@@ -1,0 +1,90 @@
+"""Ground surface through a few known ground heights (towers' bases and home).
+
+Inside the convex hull of the known points the ground is the linear interpolant over
+their Delaunay triangulation; outside it is extended flat: the height of the nearest
+point of the hull's boundary. With fewer than three points, or all on one line, the
+ground is interpolated along that line and extended flat across and beyond it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.interpolate import LinearNDInterpolator
+from scipy.spatial import Delaunay, QhullError
+
+
+def _nearest_on_edges(q: np.ndarray, a: np.ndarray, b: np.ndarray, za: np.ndarray, zb: np.ndarray):
+    """Height at the nearest point of any edge a->b to each query point (vectorised)."""
+    d = b - a  # (E, 2)
+    t = np.einsum("qed,ed->qe", q[:, None, :] - a[None], d) / np.maximum(np.einsum("ed,ed->e", d, d), 1e-12)
+    t = np.clip(t, 0.0, 1.0)
+    foot = a[None] + t[..., None] * d[None]
+    k = np.argmin(np.linalg.norm(q[:, None, :] - foot, axis=2), axis=1)
+    tk = t[np.arange(len(q)), k]
+    return za[k] + tk * (zb[k] - za[k])
+
+
+class Terrain:
+    """Ground height z(x, y) in the local frame (m)."""
+
+    def __init__(self, xy, z) -> None:
+        self.xy = np.atleast_2d(np.asarray(xy, float))
+        self.z = np.asarray(z, float).ravel()
+        if len(self.xy) != len(self.z) or len(self.z) == 0:
+            raise ValueError("terrain needs one height per (x, y) point, at least one")
+        self._interp = None
+        self._edges = None
+        if len(self.z) >= 3:
+            try:
+                tri = Delaunay(self.xy)
+            except QhullError:
+                tri = None
+            if tri is not None:
+                self._interp = LinearNDInterpolator(tri, self.z)
+                self._edges = tri.convex_hull  # (E, 2) indices of boundary edges
+        if self._edges is None:
+            self._edges = self._line_edges()
+
+    def _line_edges(self) -> np.ndarray:
+        """Edges of the polyline through the points sorted along their main direction."""
+        if len(self.z) == 1:
+            return np.array([[0, 0]])
+        centred = self.xy - self.xy.mean(axis=0)
+        axis = np.linalg.svd(centred, full_matrices=False)[2][0]
+        order = np.argsort(centred @ axis)
+        return np.column_stack([order[:-1], order[1:]])
+
+    def ground_z(self, x, y) -> np.ndarray | float:
+        """Ground height at (x, y); scalars in, float out; arrays in, array out."""
+        scalar = np.ndim(x) == 0 and np.ndim(y) == 0
+        q = np.column_stack([np.ravel(x), np.ravel(y)]).astype(float)
+        z = np.full(len(q), np.nan)
+        if self._interp is not None:
+            z = np.asarray(self._interp(q), float).ravel()
+        out = np.isnan(z)
+        if out.any():
+            e = self._edges
+            z[out] = _nearest_on_edges(q[out], self.xy[e[:, 0]], self.xy[e[:, 1]], self.z[e[:, 0]], self.z[e[:, 1]])
+        return float(z[0]) if scalar else z.reshape(np.shape(x))
+
+    def grid_mesh(self, lo, hi, spacing: float = 10.0) -> tuple[np.ndarray, np.ndarray]:
+        """A regular triangle mesh of the ground over the rectangle lo..hi (x, y).
+
+        Returns (vertices (V, 3), faces (F, 3)); the grid includes every known point's
+        row and column so the towers' bases are exact vertices.
+        """
+        xs = self._axis(lo[0], hi[0], spacing, self.xy[:, 0])
+        ys = self._axis(lo[1], hi[1], spacing, self.xy[:, 1])
+        gx, gy = np.meshgrid(xs, ys, indexing="xy")
+        v = np.column_stack([gx.ravel(), gy.ravel(), self.ground_z(gx.ravel(), gy.ravel())])
+        nx = len(xs)
+        i, j = np.meshgrid(np.arange(nx - 1), np.arange(len(ys) - 1), indexing="xy")
+        a = (j * nx + i).ravel()
+        faces = np.vstack([np.column_stack([a, a + 1, a + nx + 1]), np.column_stack([a, a + nx + 1, a + nx])])
+        return v, faces
+
+    @staticmethod
+    def _axis(lo: float, hi: float, spacing: float, known: np.ndarray) -> np.ndarray:
+        n = max(2, int(np.ceil((hi - lo) / spacing)) + 1)
+        ticks = np.concatenate([np.linspace(lo, hi, n), known[(known > lo) & (known < hi)]])
+        return np.unique(np.round(ticks, 6))

@@ -1,0 +1,239 @@
+"""FCL scene: analytic collision and clearance cases, site and scenario builds, export."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import trimesh
+
+from gcs_planner.config import LineSpec, SafetySpec, Scenario, ScenarioTower, Site, TowerSpec
+from gcs_planner.geo import GeoPoint, LocalFrame, heading_vector
+from gcs_planner.scene import Scene, build_scene, scene_from_scenario
+from gcs_planner.scene_parts import Block, Rod
+from gcs_planner.types import CollisionChecker
+
+R_UAV = 0.3
+
+
+def _perp(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit vectors perpendicular to ``u`` and to each other."""
+    a = np.cross(u, [0.0, 0.0, 1.0] if abs(u[2]) < 0.9 else [1.0, 0.0, 0.0])
+    a /= np.linalg.norm(a)
+    return a, np.cross(u, a)
+
+
+def _cylinder_distance(p, a, b, r) -> float:
+    """Exact distance from ``p`` to the solid cylinder a-b of radius r (0 inside)."""
+    u = (b - a) / np.linalg.norm(b - a)
+    length = np.linalg.norm(b - a)
+    t = (p - a) @ u
+    rho = np.linalg.norm(p - a - t * u)
+    if 0 <= t <= length:
+        return max(rho - r, 0.0)
+    dt = -t if t < 0 else t - length
+    return dt if rho <= r else float(np.hypot(dt, rho - r))
+
+
+MEMBERS = [
+    ((0.0, 0.0, 0.0), (0.0, 0.0, 10.0)),
+    ((1.0, 2.0, 3.0), (4.0, -2.0, 8.0)),
+    ((-3.0, 1.0, 5.0), (6.0, 1.0, 5.0)),
+]
+
+
+@pytest.mark.parametrize("ends", MEMBERS)
+def test_segment_through_member_collides_and_one_cm_beyond_is_free(ends):
+    a, b = np.array(ends[0]), np.array(ends[1])
+    radius, margin = 0.1, 0.5
+    scene = Scene.from_parts([Rod(ends[0], ends[1], radius, margin)])
+    u = (b - a) / np.linalg.norm(b - a)
+    off, along = _perp(u)
+    mid = (a + b) / 2
+    reach = radius + margin + R_UAV
+    for gap, free in ((0.0, False), (reach - 0.01, False), (reach + 0.01, True)):
+        c = mid + gap * off
+        assert scene.segment_free(c - 5 * along, c + 5 * along, R_UAV) is free, gap
+        assert scene.point_free(c, R_UAV) is free, gap
+
+
+@pytest.mark.parametrize("ends", MEMBERS)
+def test_clearance_is_the_analytic_distance_to_the_raw_cylinder(ends):
+    a, b = np.array(ends[0]), np.array(ends[1])
+    scene = Scene.from_parts([Rod(ends[0], ends[1], 0.1, margin=2.0)])
+    rng = np.random.default_rng(7)
+    for p in rng.uniform(-6, 12, size=(60, 3)):
+        assert scene.clearance(p) == pytest.approx(_cylinder_distance(p, a, b, 0.1), abs=1e-3)
+
+
+def test_clearance_to_box_and_capsule_and_nearest_point():
+    scene = Scene.from_parts([
+        Block((0, 0, 0), (2, 2, 2), margin=1.0, owner="box"),
+        Rod((10, 0, 5), (20, 0, 5), 0.02, margin=7.0, shape="capsule", cls="conductor", owner="w"),
+    ])
+    assert scene.clearance(np.array([3.0, 1.0, 1.0])) == pytest.approx(1.0, abs=1e-3)
+    assert scene.clearance(np.array([4.0, 4.0, 1.0])) == pytest.approx(np.hypot(2, 2), abs=1e-3)
+    d, near, part = scene.nearest_obstacle(np.array([22.0, 0.0, 5.0 + 3.0]))
+    assert d == pytest.approx(np.hypot(2, 3) - 0.02, abs=1e-3)
+    assert part.owner == "w"
+    assert np.linalg.norm(near - [20, 0, 5]) == pytest.approx(0.02, abs=1e-3)
+    assert scene.clearance(np.array([1.0, 1.0, 1.0])) == 0.0  # inside
+
+
+def test_box_inflation_and_capsule_wires():
+    scene = Scene.from_parts([Block((0, 0, 0), (2, 2, 2), margin=1.0)])
+    assert not scene.point_free(np.array([3.0 + R_UAV - 0.01, 1, 1]), R_UAV)
+    assert scene.point_free(np.array([3.0 + R_UAV + 0.01, 1, 1]), R_UAV)
+
+
+def test_bounds_make_points_and_segments_not_free():
+    scene = Scene.from_parts([], bounds_min=(0, 0, 0), bounds_max=(10, 10, 5))
+    assert scene.point_free(np.array([5.0, 5.0, 0.2]), R_UAV)  # the ball may dip below
+    assert not scene.point_free(np.array([5.0, 5.0, -0.01]), R_UAV)
+    assert not scene.segment_free(np.array([5.0, 5, 1]), np.array([11.0, 5, 1]), R_UAV)
+    assert scene.clearance(np.array([1.0, 1, 1])) == float("inf")
+
+
+def test_vectorised_and_counted_queries_agree():
+    scene = Scene.from_parts([Rod((0, 0, 0), (0, 0, 10), 0.1, 0.5)])
+    assert isinstance(scene, CollisionChecker)
+    rng = np.random.default_rng(1)
+    P = rng.uniform(-3, 3, (200, 3)) + [0, 0, 5]
+    Q = P + rng.normal(size=P.shape)
+    flags = scene.segments_free(P, Q, R_UAV)
+    assert 0 < flags.sum() < len(P)
+    assert list(flags) == [scene.segment_free(p, q, R_UAV) for p, q in zip(P, Q)]
+    assert scene.counters.segments == 400
+    assert scene.counters.collisions == 2 * int((~flags).sum())
+
+
+# --- site scenes ----------------------------------------------------------------------
+
+HOME = GeoPoint(28.2000, 112.9400, 80.0)
+FRAME = LocalFrame(HOME)
+
+
+def _tower(tid: str, type_: str, e: float, n: float, alt: float, heading: float = 90.0) -> TowerSpec:
+    g = FRAME.to_geodetic(np.array([e, n, alt - HOME.alt]))
+    return TowerSpec(tid, type_, 36.0, g.lat, g.lon, alt, heading)
+
+
+@pytest.fixture(scope="module")
+def site() -> Site:
+    towers = (
+        _tower("T1", "ZB", 100.0, 0.0, 82.0),
+        _tower("T2", "ZB", 450.0, 0.0, 90.0),
+        _tower("T3", "JG3", 800.0, 0.0, 95.0, heading=100.0),
+        _tower("T4", "ZM", 1150.0, -60.0, 92.0, heading=100.0),
+    )
+    line = LineSpec("L1", ("T1", "T2", "T3", "T4"), 220.0, sag=5.0)
+    return Site("t", "test", HOME, towers, (line,), safety=SafetySpec(positioning_uncertainty=2.0))
+
+
+@pytest.fixture(scope="module")
+def site_scene(site) -> Scene:
+    return build_scene(site)
+
+
+def test_towers_are_placed_at_their_pose(site, site_scene):
+    for spec, placed in zip(site.towers, site_scene.towers):
+        assert placed.id == spec.id
+        origin = FRAME.to_enu(spec.lat, spec.lon, spec.ground_alt)
+        np.testing.assert_allclose(placed.origin, origin, atol=1e-6)
+        x_axis = placed.to_world(np.array([1.0, 0.0, 0.0])) - origin
+        np.testing.assert_allclose(x_axis, heading_vector(spec.heading), atol=1e-9)
+        assert site_scene.ground_z(origin[0], origin[1]) == pytest.approx(origin[2], abs=1e-6)
+
+
+def test_wires_run_between_matching_attachments(site_scene):
+    t2, t3 = site_scene.tower("T2"), site_scene.tower("T3")
+    spans = {(c.from_tower, c.to_tower, c.wire): c for c in site_scene.conductors}
+    a = spans[("T2", "T3", "A")]
+    np.testing.assert_allclose(a.points[0], t2.to_world(t2.model.attachment("A").position))
+    np.testing.assert_allclose(a.points[-1], t3.to_world(t3.model.attachment("A", "back").position))
+    after = spans[("T3", "T4", "A")]
+    np.testing.assert_allclose(after.points[0], t3.to_world(t3.model.attachment("A", "ahead").position))
+    assert spans[("T1", "T2", "GW1")].kind == "ground_wire"
+    jumpers = [c for c in site_scene.conductors if c.kind == "jumper"]
+    assert {c.wire for c in jumpers} == {"A", "B", "C"} and {c.from_tower for c in jumpers} == {"T3"}
+    assert a.span == 1
+    top = site_scene.highest_conductor_between("T2", "T3")
+    assert top == pytest.approx(max(c.points[:, 2].max() for k, c in spans.items() if k[:2] == ("T2", "T3")))
+
+
+def test_live_conductor_is_inflated_by_its_voltage_clearance(site, site_scene):
+    wire = next(c for c in site_scene.conductors if (c.from_tower, c.wire) == ("T1", "A"))
+    low = wire.points[np.argmin(wire.points[:, 2])]
+    reach = site.safety.conductor_clearance_for(220.0) + 0.0268 / 2 + R_UAV
+    assert not site_scene.point_free(low - [0, 0, reach - 0.05], R_UAV)
+    assert site_scene.point_free(low - [0, 0, reach + 0.05], R_UAV)
+    margins = {p.cls: p.margin for p in site_scene.parts}
+    assert margins["conductor"] == site.safety.conductor_clearance_for(220.0)
+    assert margins["tower"] == margins["ground_wire"] == site.safety.tower_margin
+
+
+def test_ground_is_inflated_and_towers_block(site, site_scene):
+    lift = site.safety.ground_clearance + site.safety.positioning_uncertainty + R_UAV
+    assert not site_scene.point_free(np.array([0.0, 0.0, lift - 0.05]), R_UAV)
+    assert site_scene.point_free(np.array([0.0, 0.0, lift + 0.05]), R_UAV)
+    o = np.array(site_scene.tower("T2").origin)
+    assert not site_scene.segment_free(o + [-20, 0, 10], o + [20, 0, 10], R_UAV)
+    assert site_scene.segment_free(o + [-20, 30, 30], o + [20, 30, 30], R_UAV)
+    assert site_scene.clearance(o + [0, 0, 10]) < 3.0
+
+
+def test_bounds_cover_the_towers_and_the_altitude_limit(site, site_scene):
+    lo, hi = site_scene.bounds
+    for t in site_scene.towers:
+        assert np.all(lo[:2] < t.origin[:2]) and np.all(t.origin[:2] < hi[:2])
+    assert hi[2] == pytest.approx(max(t.origin[2] for t in site_scene.towers) + site.safety.max_altitude_agl)
+
+
+# --- scenarios and export --------------------------------------------------------------
+
+
+def test_scenario_scene_has_towers_boxes_and_no_ground_obstacle():
+    sc = Scenario(
+        "s", "test", (0, 0, 0), (36, 36, 24), (0.3, 0.3, 0.2), (20, 18, 14),
+        towers=(ScenarioTower("JG3", 20.0, 26.0, 26.0),), boxes=(((2, 20, 0), (4, 22, 5)),),
+    )
+    scene = scene_from_scenario(sc)
+    assert scene.point_free(np.array(sc.start), R_UAV)
+    assert not scene.segment_free(np.array([0.5, 21, 2]), np.array([6, 21, 2]), R_UAV)
+    assert not scene.segment_free(np.array([26.0, 10, 8]), np.array([26, 34, 8]), R_UAV)
+    assert scene.segment_free(np.array([5.0, 5, 8]), np.array([10, 5, 8]), R_UAV)
+    assert all(p.margin == 0.0 for p in scene.parts)
+
+
+@pytest.mark.parametrize("suffix", [".glb", ".stl"])
+def test_export_writes_a_loadable_mesh_and_sidecar(site_scene, tmp_path, suffix):
+    path = tmp_path / f"scene{suffix}"
+    site_scene.export(path)
+    loaded = trimesh.load(path)
+    side = json.loads((tmp_path / f"scene{suffix}.json").read_text())
+    assert side["frame"]["origin"] == {"lat": HOME.lat, "lon": HOME.lon, "alt": HOME.alt}
+    assert side["bounds"]["max"] == pytest.approx(list(site_scene.bounds_max))
+    names = {o["name"] for o in side["objects"]}
+    assert {"T1", "T2", "T3", "T4", "ground"} <= names
+    if suffix == ".glb":
+        assert {"T1", "ground"} <= set(loaded.geometry)
+    bounds = loaded.bounds
+    assert bounds[1][0] > site_scene.tower("T4").origin[0]
+
+
+def test_export_rejects_other_formats(site_scene, tmp_path):
+    with pytest.raises(ValueError, match=".glb or .stl"):
+        site_scene.export(tmp_path / "scene.obj")
+
+
+def test_scene_command_exports(repo_root, tmp_path):
+    from click.testing import CliRunner
+
+    from gcs_planner.cli.scene import scene
+
+    out = CliRunner().invoke(scene, [str(repo_root / "configs/sites/single-tower.yaml"),
+                                     "--export", str(tmp_path / "s.glb")])
+    assert out.exit_code == 0, out.output
+    assert "towers: 1" in out.output
+    assert (tmp_path / "s.glb").stat().st_size > 0 and (tmp_path / "s.glb.json").exists()
