@@ -178,11 +178,8 @@ def _check_site(site: Site, data: dict, root: Where) -> None:
     ids: dict[str, int] = {}
     for i, tower in enumerate(site.towers):
         where = _tower_where(root, data, i)
-        if tower.mesh is None and tower.type not in known:
-            raise where.key("type", data["towers"][i]).error(
-                f"unknown tower type {tower.type!r}, expected one of: {', '.join(known)}"
-                " (or give a mesh)"
-            )
+        if tower.mesh is None:
+            _check_type(tower.type, known, where, data["towers"][i], " (or give a mesh)")
         if tower.id in ids:
             raise where.key("id", data["towers"][i]).error(
                 f"duplicate tower id {tower.id!r} (also towers[{ids[tower.id]}]), expected unique ids"
@@ -341,24 +338,32 @@ def _check_scenario(sc: Scenario, data: dict, root: Where) -> None:
             raise root.key(key, data).error(f"point {p} outside the bounds, expected inside")
     if sc.goal is None and sc.max_nodes is None:
         raise root.key("goal", data).error("goal is null, expected max_nodes for free growth")
-    known = known_tower_types()
-    for i, tower in enumerate(sc.towers):
-        where = _tower_where(root, data, i)
-        if tower.type not in known:
-            raise where.key("type", data["towers"][i]).error(
-                f"unknown tower type {tower.type!r}, expected one of: {', '.join(known)}"
-            )
-        if not (lo[0] <= tower.x <= hi[0] and lo[1] <= tower.y <= hi[1]):
-            raise where.error(f"tower at ({tower.x:g}, {tower.y:g}) outside the bounds, expected inside")
     for i, (bmin, bmax) in enumerate(sc.boxes):
         if not (np.asarray(bmin) < np.asarray(bmax)).all():
             raise root.key("boxes", data).index(i, data.get("boxes")).error(
                 "expected [[xmin, ymin, zmin], [xmax, ymax, zmax]] with min < max"
             )
+    _check_scenario_towers(sc, lo, hi, data, root)
+
+
+def _check_scenario_towers(sc: Scenario, lo: np.ndarray, hi: np.ndarray, data: dict, root: Where) -> None:
+    known = known_tower_types()
+    for i, tower in enumerate(sc.towers):
+        where = _tower_where(root, data, i)
+        _check_type(tower.type, known, where, data["towers"][i])
+        if not (lo[0] <= tower.x <= hi[0] and lo[1] <= tower.y <= hi[1]):
+            raise where.error(f"tower at ({tower.x:g}, {tower.y:g}) outside the bounds, expected inside")
     xy = np.array([[t.x, t.y] for t in sc.towers]).reshape(-1, 2)
     radii = [_footprint_at(t, _tower_where(root, data, i), data["towers"][i])
              for i, t in enumerate(sc.towers)]
     _check_footprints([f"#{i}" for i in range(len(sc.towers))], xy, radii, data, root)
+
+
+def _check_type(name: str, known: tuple[str, ...], where: Where, raw: dict, hint: str = "") -> None:
+    if name not in known:
+        raise where.key("type", raw).error(
+            f"unknown tower type {name!r}, expected one of: {', '.join(known)}{hint}"
+        )
 
 
 __all__ = [

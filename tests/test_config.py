@@ -177,6 +177,9 @@ def test_unknown_type_lists_the_library() -> None:
         ("start: [2, 2, 0.2]\ngoal: null\n", r"goal: goal is null, expected max_nodes"),
         ("start: [2, 2]\ngoal: [20, 18, 14]\n", r"start: expected 3 items"),
         ("start: [2, 2, 1]\ngoal: [20, 18, 14]\nmax_nodes: yes\n", r"max_nodes: expected an integer"),
+        ("start: [1, 1, 1]\ngoal: [2, 2, 2]\ntowers:\n  - {type: QQ, height: 30, x: 10, y: 10}\n",
+         r"towers\[0\]\.type: unknown tower type 'QQ', expected one of: GG, JG3"),
+        ("start: [1, 1, 1]\ngoal: [2, 2, 2]\nboxes:\n  - [[5, 5, 5], [4, 6, 6]]\n", r"boxes\[0\]: expected"),
     ],
 )
 def test_bad_scenario(tmp_path: Path, text: str, pattern: str) -> None:
