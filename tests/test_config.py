@@ -55,17 +55,20 @@ def test_line_220kv_is_a_realistic_line() -> None:
     assert max(alts) - min(alts) >= 20.0 and 80 <= min(alts) and max(alts) <= 130
 
 
+def _bisector(bearings: list[float]) -> float:
+    """Circular mean of the span bearings at a tower (deg)."""
+    e = sum(math.sin(math.radians(b)) for b in bearings)
+    n = sum(math.cos(math.radians(b)) for b in bearings)
+    return math.degrees(math.atan2(e, n)) % 360.0
+
+
 def test_line_220kv_headings_follow_the_line() -> None:
     site = load_site(SITES / "line-220kv.yaml")
     xy = _local_xy(site)
     ids = site.lines[0].towers
+    spans = [bearing_deg((*xy[a], 0), (*xy[b], 0)) for a, b in zip(ids, ids[1:])]
     for k, tid in enumerate(ids):
-        dirs = []
-        if k > 0:
-            dirs.append(bearing_deg((*xy[ids[k - 1]], 0), (*xy[tid], 0)))
-        if k + 1 < len(ids):
-            dirs.append(bearing_deg((*xy[tid], 0), (*xy[ids[k + 1]], 0)))
-        expected = math.degrees(math.atan2(*map(sum, zip(*[(math.sin(math.radians(d)), math.cos(math.radians(d))) for d in dirs]))))
+        expected = _bisector(spans[max(k - 1, 0) : k + 1])
         diff = ((site.tower(tid).heading - expected + 180) % 360) - 180
         assert abs(diff) < 0.5, (tid, site.tower(tid).heading, expected)
 
