@@ -7,6 +7,9 @@ the ground clearance), with the steer step and the layer step scaled to the box:
 ``step = clamp(extent / STEP_DIVISOR, MIN_STEP, MAX_STEP)``. The article's 0.3 m step
 suits its 36 m workspace; a 400 m span would need ~10^6 steps at that size. A failed
 attempt is retried once with twice the margin, a fresh seed and twice the budget.
+Route legs always turn on the straight connection to the goal
+(``PlannerParams.connect_goal``): without it the article's tree reaches a 3-D goal
+only by landing within the goal tolerance by chance.
 The found path is simplified under the heading limit (:mod:`gcs_planner.planning`).
 """
 
@@ -94,7 +97,8 @@ def plan_leg(a: Vec3, b: Vec3, seed: int, space: LegSpace, label: str) -> Planne
     status = result.status.value if result is not None else "not run"
     raise PlanningError(
         f"{label}: planner {space.planner.name!r} found no path within its budget "
-        f"({status}, {space.params.time_budget * 2:g} s, 2 attempts)"
+        f"({status} after 2 attempts of {space.params.time_budget:g} s and "
+        f"{space.params.time_budget * 2:g} s)"
     )
 
 
@@ -108,6 +112,7 @@ def _search(
         step=step,
         dh=step,
         goal_tolerance=max(space.params.goal_tolerance, step),
+        connect_goal=True,
         seed=seed,
         time_budget=space.params.time_budget * attempt,
     )

@@ -36,6 +36,7 @@ from gcs_planner.route import Leg, Route, RouteWaypoint, Viewpoint
 from gcs_planner.route_check import LegCheck, LimitSpec, recheck
 
 FENCE_HEADROOM = 10.0  #: m, fence ceiling above the route's highest point
+LIFTOFF_HEIGHT = 0.5  #: m above the ground clearance where the take-off check starts
 
 
 @dataclass(frozen=True)
@@ -143,7 +144,7 @@ def plan_route(
     transit_z = transit_altitudes(req)
     _check_transit(req, transit_z)
     stops = build_stops(req, transit_z)
-    _check_start(stops[0], space)
+    _check_start(req, stops[0], space)
     planned, checks, legs = [], [], []
     indices: Iterator[int] = iter(range(len(stops) - 1))
     if progress is not None:
@@ -178,11 +179,21 @@ def _crossing_xy(req: RouteRequest, i: int) -> tuple[float, float]:
     return (req.home[0], req.home[1])
 
 
-def _check_start(start: Stop, space: LegSpace) -> None:
-    if not space.checker.point_free(np.array(start.position), space.uav_radius):
-        x, y, z = start.position
+def _check_start(req: RouteRequest, start: Stop, space: LegSpace) -> None:
+    """PlanningError unless the vertical take-off climb over home is free.
+
+    The column starts :data:`LIFTOFF_HEIGHT` above the ground clearance (the ground
+    itself is an obstacle inflated by that clearance) and ends at the take-off point.
+    """
+    hx, hy, _ = req.home
+    bottom = req.limits.ground_z(hx, hy) + req.limits.min_agl + req.uav_radius + LIFTOFF_HEIGHT
+    low = np.array([hx, hy, min(bottom, start.position[2])])
+    top = np.array(start.position, float)
+    if not (space.checker.point_free(low, space.uav_radius)
+            and space.checker.segment_free(low, top, space.uav_radius)):
         raise PlanningError(
-            f"takeoff: start point ({x:.1f}, {y:.1f}, {z:.1f}) is inside an obstacle"
+            f"takeoff: start at home ({hx:.1f}, {hy:.1f}) is inside an obstacle or its "
+            f"vertical climb to {top[2]:.1f} m is blocked; move site.home away from the towers"
         )
 
 

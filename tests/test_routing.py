@@ -223,8 +223,8 @@ def test_route_is_stitched_rechecked_and_fenced():
 
 
 def test_start_inside_an_obstacle_is_a_planning_error():
-    block = BoxWorld([(np.array([-5.0, -5.0, 0.0]), np.array([5.0, 5.0, 80.0]))])
-    with pytest.raises(PlanningError, match="takeoff: start point .* inside an obstacle"):
+    block = BoxWorld([(np.array([-5.0, -5.0, 0.0]), np.array([5.0, 5.0, 10.0]))])  # below 35 m
+    with pytest.raises(PlanningError, match=r"takeoff: start at home \(0.0, 0.0\) is inside an obstacle"):
         plan_route(_request(TOWERS), _space(block, DetourPlanner()), seed=0)
 
 

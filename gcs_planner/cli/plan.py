@@ -1,0 +1,54 @@
+"""``gcs-planner plan SITE -o DIR``: plan the inspection mission and write its files."""
+
+from __future__ import annotations
+
+import click
+
+from gcs_planner.errors import ConfigError
+
+
+@click.command("plan")
+@click.argument("site_file", metavar="SITE", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", "out_dir", required=True, type=click.Path(file_okay=False),
+              help="Output folder (replaced atomically).")
+@click.option("--autopilot", type=click.Choice(["ardupilot", "px4"]), default="ardupilot",
+              show_default=True, help="Mission flavour.")
+@click.option("--planner", "planner", default=None,
+              help="Planner name (default: the site's planner.planner).")
+@click.option("--seed", type=int, default=None, help="Random seed (default: planner.seed).")
+@click.option("--no-progress", is_flag=True, help="No progress bars on stderr.")
+def plan(site_file: str, out_dir: str, autopilot: str, planner: str | None,
+         seed: int | None, no_progress: bool) -> None:
+    """Plan SITE's inspection route and write mission.plan, .waypoints, .geojson, summary.json.
+
+    Exits 0 only if every leg passed the dense re-check; 3 when planning failed
+    (nothing is written), 2 for a bad site file or option.
+    """
+    from gcs_planner.config import load_site
+    from gcs_planner.pipeline import plan_site, write_plan_outputs
+
+    site = load_site(site_file)
+    if planner is not None:
+        _check_planner(planner)
+    output = plan_site(site, autopilot=autopilot, planner=planner, seed=seed,
+                       progress=not no_progress)
+    for warning in output.warnings:
+        click.echo(f"warning: {warning}", err=True)
+    path = write_plan_outputs(output, out_dir)
+    s = output.summary
+    click.echo(
+        f"{path}: {s['viewpoints_planned']} viewpoints on {len(s['towers'])} towers, "
+        f"{s['legs']} legs ({s['legs_planned']} planned), {s['total_length_m']:.0f} m, "
+        f"~{s['estimated_flight_time_s'] / 60:.1f} min, min clearance "
+        f"{s['min_clearance_m']} m"
+    )
+
+
+def _check_planner(name: str) -> None:
+    """Unknown planner names are a usage error (exit 2), listing the known ones."""
+    from gcs_planner.planning.base import get_planner
+
+    try:
+        get_planner(name)
+    except ValueError as exc:
+        raise ConfigError(None, "--planner", str(exc)) from None

@@ -1,0 +1,89 @@
+"""summary.json of a planned mission: what was planned, how long it flies, how safe it is.
+
+Deterministic content only, except the ``"timing"`` object (wall-clock seconds), which
+golden-file comparisons leave out. Flight time estimate: horizontal distance at the
+cruise speed, climbs at :data:`CLIMB_RATE` and descents at :data:`DESCENT_RATE`
+(ArduCopter's default WPNAV_SPEED_UP / WPNAV_SPEED_DN), the hold at each viewpoint, and
+the take-off climb from the ground.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from gcs_planner.route import Route
+
+CLIMB_RATE = 2.5  #: m/s
+DESCENT_RATE = 1.5  #: m/s
+
+
+def flight_time_s(route: Route) -> float:
+    """Estimated time (s) from lift-off to the return point, holds included."""
+    pts = np.array([w.position for w in route.waypoints], float)
+    d = np.diff(pts, axis=0)
+    horizontal = float(np.hypot(d[:, 0], d[:, 1]).sum())
+    up = float(d[:, 2][d[:, 2] > 0].sum()) + max(route.takeoff_alt, 0.0)
+    down = float(-d[:, 2][d[:, 2] < 0].sum())
+    holds = sum(v.hold_s for v in route.viewpoints)
+    return horizontal / route.cruise_speed + up / CLIMB_RATE + down / DESCENT_RATE + holds
+
+
+def leg_table(route: Route, stats: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """One row per leg: ends, planner, length, vertices, clearance, planner counters."""
+    rows = []
+    for leg, st in zip(route.legs, stats):
+        rows.append({
+            "index": leg.index,
+            "from": leg.start_label,
+            "to": leg.end_label,
+            "planner": leg.planner,
+            "length_m": round(leg.length_m, 3),
+            "vertices": len(leg.path),
+            "min_clearance_m": _finite(leg.min_clearance_m),
+            **st,
+        })
+    return rows
+
+
+def _finite(x: float) -> float | None:
+    """JSON has no infinity: an unbounded clearance (no obstacle at all) is null."""
+    return None if not math.isfinite(x) else round(float(x), 3)
+
+
+def build_summary(
+    site_name: str,
+    autopilot: str,
+    planner: str,
+    seed: int,
+    route: Route,
+    tower_ids: list[str],
+    leg_stats: list[dict[str, Any]],
+    timing: dict[str, float],
+) -> dict[str, Any]:
+    """The summary.json object."""
+    vps = route.viewpoints
+    clear = [leg.min_clearance_m for leg in route.legs]
+    return {
+        "site": site_name,
+        "autopilot": autopilot,
+        "planner": planner,
+        "seed": seed,
+        "towers": tower_ids,
+        "viewpoints_planned": len(vps),
+        "viewpoints_dropped": len(route.dropped),
+        "dropped": list(route.dropped),
+        "legs": len(route.legs),
+        "legs_direct": sum(1 for leg in route.legs if leg.planner == "direct"),
+        "legs_planned": sum(1 for leg in route.legs if leg.planner != "direct"),
+        "total_length_m": round(sum(leg.length_m for leg in route.legs), 3),
+        "estimated_flight_time_s": round(flight_time_s(route), 1),
+        "takeoff_alt_m": round(route.takeoff_alt, 3),
+        "max_alt_m": round(max(w.position[2] for w in route.waypoints), 3),
+        "min_clearance_m": _finite(min(clear)) if clear else None,
+        "recheck_passed": True,
+        "per_leg": leg_table(route, leg_stats),
+        "timing": {k: round(v, 4) for k, v in timing.items()},
+    }

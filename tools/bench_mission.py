@@ -1,0 +1,94 @@
+#!/usr/bin/env python3
+"""Benchmark: plan the whole example line (every viewpoint) with each of our planners.
+
+For each planner, ``plan_site`` runs once per seed; the table gives medians over the
+seeds of the total time, time per tower, and the share of the time spent in leg
+planning (search + simplification, incl. the straight-segment test of direct legs),
+in the dense re-check, and in the rest (scene build, viewpoints, ordering, mission
+encoding). The baseline for the ratio column is the article's planner ("layered")
+measured in the same run. Target: under 5 s per tower. Writes docs/bench/mission.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from gcs_planner.config import load_site  # noqa: E402
+from gcs_planner.errors import PlanningError  # noqa: E402
+from gcs_planner.pipeline import plan_site  # noqa: E402
+
+PLANNERS = ("layered", "layered-connect", "rrt")
+BASELINE = "layered"
+
+
+def run_once(site, planner: str, seed: int) -> dict:
+    """One full plan; its timing split, or the failure."""
+    t0 = time.perf_counter()
+    try:
+        out = plan_site(site, planner=planner, seed=seed)
+    except PlanningError as exc:
+        return {"ok": False, "total_s": time.perf_counter() - t0, "error": str(exc)}
+    t = out.summary["timing"]
+    return {"ok": True, "total_s": t["total_s"], "planning_s": t["planning_s"],
+            "checking_s": t["checking_s"], "legs_planned": out.summary["legs_planned"],
+            "legs": out.summary["legs"], "viewpoints": out.summary["viewpoints_planned"]}
+
+
+def summarise(runs: list[dict], towers: int) -> dict:
+    ok = [r for r in runs if r["ok"]]
+    med = lambda key: statistics.median(r[key] for r in ok) if ok else float("nan")  # noqa: E731
+    total = med("total_s")
+    return {
+        "runs": len(runs), "failures": len(runs) - len(ok),
+        "median_total_s": total, "median_per_tower_s": total / towers,
+        "share_planning": med("planning_s") / total if ok else float("nan"),
+        "share_checking": med("checking_s") / total if ok else float("nan"),
+        "median_legs": med("legs"), "median_legs_planned": med("legs_planned"),
+        "viewpoints": med("viewpoints"),
+        "errors": sorted({r["error"] for r in runs if not r["ok"]})[:3],
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--site", type=Path, default=REPO / "configs" / "sites" / "line-220kv.yaml")
+    ap.add_argument("--seeds", type=int, default=20)
+    ap.add_argument("--planners", nargs="+", default=list(PLANNERS))
+    ap.add_argument("--out", type=Path, default=REPO / "docs" / "bench" / "mission.json")
+    args = ap.parse_args(argv)
+    site = load_site(args.site)
+    towers = len(site.towers)
+    results = {}
+    for name in args.planners:
+        runs = [run_once(site, name, seed) for seed in range(args.seeds)]
+        results[name] = summarise(runs, towers)
+    base = results.get(BASELINE, {}).get("median_total_s")
+    print(f"{args.site.name}: {towers} towers, {args.seeds} seeds; medians")
+    print(f"{'planner':<16}{'total s':>9}{'s/tower':>9}{'plan %':>8}{'check %':>9}"
+          f"{'rest %':>8}{'vs ' + BASELINE:>12}{'fail':>6}")
+    for name, r in results.items():
+        rest = 1.0 - r["share_planning"] - r["share_checking"]
+        ratio = r["median_total_s"] / base if base else float("nan")
+        r["ratio_vs_baseline"] = ratio
+        print(f"{name:<16}{r['median_total_s']:>9.2f}{r['median_per_tower_s']:>9.2f}"
+              f"{100 * r['share_planning']:>8.1f}{100 * r['share_checking']:>9.1f}"
+              f"{100 * rest:>8.1f}{ratio:>12.2f}{r['failures']:>6}")
+    doc = {"site": args.site.name, "towers": towers, "seeds": args.seeds,
+           "baseline": BASELINE, "target_per_tower_s": 5.0, "planners": results}
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = args.out.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
+    tmp.replace(args.out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

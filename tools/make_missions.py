@@ -1,0 +1,61 @@
+#!/usr/bin/env python3
+"""Regenerate the example missions in missions/ from configs/sites/*.yaml (`make missions`).
+
+Each site is planned with its own planner and seed, for ArduPilot; sites with a line of
+several towers are planned for PX4 too. Output folders: ``missions/<site-file-stem>/``
+and ``missions/<site-file-stem>-px4/``. The files are deterministic (seeded planners,
+no timestamps) except ``summary.json``'s ``"timing"`` object, which is left out here so
+that the golden files only change when behaviour does.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from gcs_planner.config import load_site  # noqa: E402
+from gcs_planner.pipeline import PlanOutput, plan_site, write_plan_outputs  # noqa: E402
+
+
+def golden(output: PlanOutput) -> PlanOutput:
+    """The output without its wall-clock fields (for committed example files)."""
+    summary = {k: v for k, v in output.summary.items() if k != "timing"}
+    return replace(output, summary=summary)
+
+
+def targets(site_files: list[Path]) -> list[tuple[Path, str, str]]:
+    """(site file, autopilot, output folder name) for every example to write."""
+    out = []
+    for path in site_files:
+        out.append((path, "ardupilot", path.stem))
+        if len(load_site(path).towers) > 1:
+            out.append((path, "px4", f"{path.stem}-px4"))
+    return out
+
+
+def make(site_file: Path, autopilot: str, out_dir: Path) -> dict:
+    """Plan one example and write it; return its summary."""
+    output = golden(plan_site(load_site(site_file), autopilot=autopilot))
+    write_plan_outputs(output, out_dir)
+    return output.summary
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sites", type=Path, default=REPO / "configs" / "sites")
+    ap.add_argument("--out", type=Path, default=REPO / "missions")
+    args = ap.parse_args(argv)
+    for site_file, autopilot, name in targets(sorted(args.sites.glob("*.yaml"))):
+        s = make(site_file, autopilot, args.out / name)
+        print(f"{name}: {s['viewpoints_planned']} viewpoints, {s['legs']} legs, "
+              f"{s['total_length_m']:.0f} m, {s['estimated_flight_time_s'] / 60:.1f} min")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
