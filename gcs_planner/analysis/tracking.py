@@ -103,15 +103,25 @@ def _angle_diff(a: float, b: float) -> float:
 
 
 def _photo_errors(mission: Mission, track: FlownTrack) -> tuple[PhotoError, ...]:
-    """Match the k-th photo taken with the k-th planned photo (both in flight order)."""
+    """Pair photos taken with planned photo points by position (optimal, one-to-one).
+
+    Pairing by position rather than by order keeps the pairs right when some
+    CAMERA_IMAGE_CAPTURED messages were lost on the link.
+    """
+    from scipy.optimize import linear_sum_assignment
+
     frame = LocalFrame(mission.home)
     planned = [p for p in mission.photo_points if p.photo_seq is not None]
-    errors = []
-    for point, pos, heading in zip(planned, track.photos_enu, track.photos_heading_deg):
-        target = item_enu(mission.items[point.nav_seq], frame)
-        errors.append(PhotoError(point.label, float(np.linalg.norm(pos - target)),
-                                 _angle_diff(float(heading), point.heading_deg)))
-    return tuple(errors)
+    if not planned or not len(track.photos_enu):
+        return ()
+    targets = np.array([item_enu(mission.items[p.nav_seq], frame) for p in planned])
+    cost = np.linalg.norm(targets[:, None, :] - track.photos_enu[None, :, :], axis=2)
+    rows, cols = linear_sum_assignment(cost)
+    return tuple(
+        PhotoError(planned[r].label, float(cost[r, c]),
+                   _angle_diff(float(track.photos_heading_deg[c]), planned[r].heading_deg))
+        for r, c in sorted(zip(rows, cols))
+    )
 
 
 def track_report(mission: Mission, track: FlownTrack) -> TrackReport:

@@ -1,0 +1,120 @@
+"""Flights on the built-in simulated vehicle: signed, through a link that drops; CLI; Ctrl-C; failsafe."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import threading
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from gcs_planner.analysis.tracking import track_report
+from gcs_planner.link.commands import Commander, mode_name
+from gcs_planner.link.connection import LinkOptions, connect
+from gcs_planner.link.flight import FlightOptions, FlightOutcome, MissionFlight
+from gcs_planner.link.mission_client import MissionClient
+from gcs_planner.link.relay import LossyRelay
+from gcs_planner.link.session import upload_mission
+from gcs_planner.link.telemetry import CsvRecorder, read_track
+from gcs_planner.mission.formats import write_mission_files
+from gcs_planner.mission.samples import sample_mission
+from sim_helpers import start_sim
+
+KEY = bytes(range(1, 33))
+
+
+def test_signed_flight_survives_a_link_blackout(tmp_path: Path) -> None:
+    mission = sample_mission("ardupilot")
+    lines: list[str] = []
+    tlog = tmp_path / "flight.tlog"
+    with start_sim("ardupilot", speedup=20, signing_key=KEY) as sim, LossyRelay(("127.0.0.1", sim.port)) as relay:
+
+        def echo(line: str) -> None:
+            lines.append(line)
+            if line == "mission started":  # cut the link for 1.5 s wall (30 s vehicle time)
+                threading.Timer(0.8, relay.blackout, args=(1.5,)).start()
+
+        with connect(relay.url, LinkOptions(signing_key=KEY, tlog=tlog)) as link:
+            upload_mission(MissionClient(link), mission, echo)
+            recorder = CsvRecorder(link, tmp_path / "telemetry.csv", mission.home)
+            result = MissionFlight(link, mission, FlightOptions(link_timeout=0.5), echo).fly()
+            recorder.close()
+    assert result.outcome is FlightOutcome.COMPLETED, lines
+    assert any(e.startswith("link lost") for e in result.events)
+    assert any(e.startswith("link regained") for e in result.events)
+    track = read_track(tlog, mission.home)
+    gaps = (track.t[1:] - track.t[:-1]).max()
+    assert gaps > 1.0  # 10 Hz samples: the blackout is a hole in the log; everything around it is kept
+    report = track_report(mission, track)
+    # photo messages sent during the blackout are lost; those received pair up correctly
+    assert report.photos_planned == 4 and 1 <= report.photos_taken <= 4
+    assert len(report.photo_errors) == report.photos_taken and report.photo_position_error_max_m < 2.0
+    assert report.cross_track_max_m < 5.0
+    rows = (tmp_path / "telemetry.csv").read_text().splitlines()
+    assert rows[0].startswith("time_s,lat,lon") and sum("photo" in r for r in rows) == report.photos_taken
+
+
+def test_cli_fly_sim_px4_writes_logs_and_track(tmp_path: Path) -> None:
+    from gcs_planner.cli import cli
+
+    write_mission_files(sample_mission("px4"), tmp_path / "m")
+    out = tmp_path / "out"
+    result = CliRunner().invoke(cli, ["fly", str(tmp_path / "m"), "--sim", "--autopilot", "px4",
+                                      "--speedup", "30", "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    assert "verified by read-back" in result.output and "flight completed" in result.output
+    track = json.loads((out / "track.json").read_text())
+    assert track["photos_taken"] == track["photos_planned"] == 4
+    assert (out / "track.png").stat().st_size > 1000 and (out / "flight.tlog").stat().st_size > 1000
+    again = CliRunner().invoke(cli, ["track", str(out / "flight.tlog"), "--plan", str(tmp_path / "m"),
+                                     "-o", str(tmp_path / "t2")])
+    assert again.exit_code == 0 and json.loads((tmp_path / "t2" / "track.json").read_text()) == track
+
+
+def _fly_with(tmp_path: Path, during_flight, options: FlightOptions):  # noqa: ANN001, ANN202
+    mission = sample_mission("ardupilot")
+    with start_sim("ardupilot", speedup=20) as sim, connect(sim.url) as link:
+        upload_mission(MissionClient(link), mission, lambda _: None)
+
+        def echo(line: str) -> None:
+            if line == "mission started":
+                threading.Timer(0.5, during_flight, args=(link,)).start()
+
+        result = MissionFlight(link, mission, options, echo).fly()
+        modes = []
+        with link.subscribe(("HEARTBEAT",)) as sub:
+            for _ in range(5):
+                hb = sub.get(1.0)
+                if hb is not None and hb.get_srcSystem() == 1:
+                    modes.append(mode_name(link.autopilot, hb.custom_mode))
+    return result, modes
+
+
+def test_ctrl_c_requests_rtl(tmp_path: Path) -> None:
+    result, modes = _fly_with(tmp_path, lambda link: os.kill(os.getpid(), signal.SIGINT), FlightOptions())
+    assert result.outcome is FlightOutcome.INTERRUPTED
+    assert "interrupted: RTL requested (ACCEPTED)" in result.events and "RTL" in modes
+
+
+def test_ctrl_c_hold(tmp_path: Path) -> None:
+    result, modes = _fly_with(tmp_path, lambda link: os.kill(os.getpid(), signal.SIGINT),
+                              FlightOptions(on_interrupt="hold"))
+    assert result.outcome is FlightOutcome.INTERRUPTED and "LOITER" in modes
+
+
+def test_mode_change_not_ours_is_a_failsafe(tmp_path: Path) -> None:
+    result, _ = _fly_with(tmp_path, lambda link: Commander(link).set_mode("LAND"), FlightOptions())
+    assert result.outcome is FlightOutcome.FAILSAFE
+    assert any("FAILSAFE: the vehicle switched to LAND" in e for e in result.events)
+
+
+@pytest.mark.parametrize("personality", ["ardupilot"])
+def test_wrong_key_against_signing_sim(personality: str) -> None:
+    from gcs_planner.errors import LinkError
+
+    with start_sim(personality, speedup=20, signing_key=KEY) as sim:
+        with pytest.raises(LinkError, match="does not answer signed traffic"):
+            connect(sim.url, LinkOptions(signing_key=bytes(32), heartbeat_timeout=1.5))
