@@ -101,6 +101,25 @@ class _Hit:
         self.hit = False
 
 
+def _first_contact_callback(request):
+    """A broad-phase callback that stops at the first narrow-phase contact."""
+    collide, result = fcl.collide, fcl.CollisionResult
+
+    def callback(o1, o2, flag: _Hit) -> bool:
+        if flag.hit:
+            return True
+        if collide(o1, o2, request, result()):
+            flag.hit = True
+        return flag.hit
+
+    return callback
+
+
+def _floats(p):
+    """x, y, z of a point as plain numbers (fast for numpy arrays, lists, tuples)."""
+    return p.tolist() if isinstance(p, np.ndarray) else p
+
+
 @dataclass(frozen=True)
 class PlacedTower:
     """A tower model at its pose in the local frame."""
@@ -173,6 +192,10 @@ class Scene:
         self._probe = fcl.CollisionObject(fcl.Sphere(_PROBE), fcl.Transform())
         self._request = fcl.CollisionRequest(num_max_contacts=1, enable_contact=False)
         self._flag = _Hit()
+        self._cap_size = (0.0, 0.0)
+        self._sphere_r = 0.0
+        self._centre = np.zeros(3)
+        self._callback = _first_contact_callback(self._request)
 
     @classmethod
     def from_parts(
@@ -251,20 +274,22 @@ class Scene:
         self._inflated[0].collide(obj, flag, self._callback)
         return flag.hit
 
-    def _callback(self, o1, o2, flag: _Hit) -> bool:
-        if not flag.hit and fcl.collide(o1, o2, self._request, fcl.CollisionResult()):
-            flag.hit = True
-        return flag.hit
-
     def point_free(self, p: Vec3, radius: float) -> bool:
         """True if a ball of ``radius`` at ``p`` is inside the bounds and touches no
         inflated obstacle."""
         self.counters.points += 1
-        if not self.in_bounds(p):
+        x, y, z = _floats(p)
+        lo, hi = self._lo, self._hi
+        if not (lo[0] <= x <= hi[0] and lo[1] <= y <= hi[1] and lo[2] <= z <= hi[2]):
             return False
-        self._sphere.radius = max(float(radius), 1e-6)
-        self._sphere.computeLocalAABB()
-        self._sphere_obj.setTranslation(np.asarray(p, float))
+        r = max(float(radius), 1e-6)
+        if r != self._sphere_r:
+            self._sphere.radius = r
+            self._sphere.computeLocalAABB()
+            self._sphere_r = r
+        buf = self._centre
+        buf[0], buf[1], buf[2] = x, y, z
+        self._sphere_obj.setTranslation(buf)
         hit = self._collides(self._sphere_obj)
         self.counters.collisions += hit
         return not hit
@@ -272,28 +297,60 @@ class Scene:
     def segment_free(self, p: Vec3, q: Vec3, radius: float) -> bool:
         """True if the capsule of ``radius`` around p -> q is inside the bounds (its
         axis) and touches no inflated obstacle."""
+        # hot path (tens of thousands of calls per plan): plain floats, one reused
+        # capsule whose size and pose are updated in place
         self.counters.segments += 1
+        px, py, pz = _floats(p)
+        qx, qy, qz = _floats(q)
+        lo, hi = self._lo, self._hi
+        if not (lo[0] <= px <= hi[0] and lo[1] <= py <= hi[1] and lo[2] <= pz <= hi[2]
+                and lo[0] <= qx <= hi[0] and lo[1] <= qy <= hi[1] and lo[2] <= qz <= hi[2]):
+            return False
+        dx, dy, dz = qx - px, qy - py, qz - pz
+        length = math.sqrt(dx * dx + dy * dy + dz * dz)
+        if length < 1e-9:
+            self.counters.points -= 1  # counted as a segment query
+            return self.point_free((px, py, pz), radius)
+        r = max(float(radius), 1e-6)
+        if r != self._cap_size[0] or length != self._cap_size[1]:
+            self._capsule.radius = r
+            self._capsule.lz = length
+            self._capsule.computeLocalAABB()
+            self._cap_size = (r, length)
+        w = 1.0 + dz / length
+        if w < 1e-9:
+            quat = (0.0, 1.0, 0.0, 0.0)
+        else:
+            ux, uy = dx / length, dy / length
+            n = math.sqrt(w * w + ux * ux + uy * uy)
+            quat = (w / n, -uy / n, ux / n, 0.0)
+        buf = self._centre
+        buf[0], buf[1], buf[2] = px + 0.5 * dx, py + 0.5 * dy, pz + 0.5 * dz
+        obj = self._capsule_obj
+        obj.setQuatRotation(quat)
+        obj.setTranslation(buf)
+        hit = self._collides(obj)
+        self.counters.collisions += hit
+        return not hit
+
+    def segment_free_exhaustive(self, p: Vec3, q: Vec3, radius: float) -> bool:
+        """:meth:`segment_free` without the broad phase: the query against every object.
+
+        A slow reference for tests and benchmarks; not counted.
+        """
         if not (self.in_bounds(p) and self.in_bounds(q)):
             return False
         a = np.asarray(p, float)
         d = np.asarray(q, float) - a
-        length = math.sqrt(d @ d)
-        if length < 1e-9:
-            self.counters.points -= 1  # counted as a segment query
-            return self.point_free(a, radius)
-        cap = self._capsule
-        cap.radius = max(float(radius), 1e-6)
-        cap.lz = length
-        cap.computeLocalAABB()
-        self._capsule_obj.setTransform(fcl.Transform(_axis_quat(d / length), a + 0.5 * d))
-        hit = self._collides(self._capsule_obj)
-        self.counters.collisions += hit
-        return not hit
+        length = max(math.sqrt(d @ d), 1e-9)
+        geom = fcl.Capsule(max(float(radius), 1e-6), length)
+        obj = fcl.CollisionObject(geom, fcl.Transform(_axis_quat(d / length), a + 0.5 * d))
+        return not any(fcl.collide(obj, o, self._request, fcl.CollisionResult()) for _, o in self._inflated[1])
 
     def segments_free(self, P: Points, Q: Points, radius: float) -> np.ndarray:
         """Vectorised :meth:`segment_free` over rows of ``P`` and ``Q``: bool (N,)."""
-        P = np.asarray(P, float)
-        Q = np.asarray(Q, float)
+        P = np.asarray(P, float).tolist()
+        Q = np.asarray(Q, float).tolist()
         return np.fromiter((self.segment_free(p, q, radius) for p, q in zip(P, Q)), bool, len(P))
 
     def path_free(self, points: Points, radius: float) -> bool:

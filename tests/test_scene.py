@@ -237,3 +237,14 @@ def test_scene_command_exports(repo_root, tmp_path):
     assert out.exit_code == 0, out.output
     assert "towers: 1" in out.output
     assert (tmp_path / "s.glb").stat().st_size > 0 and (tmp_path / "s.glb.json").exists()
+
+
+def test_broad_phase_agrees_with_the_exhaustive_check(site_scene):
+    rng = np.random.default_rng(3)
+    o = np.array(site_scene.tower("T3").origin)
+    P = o + rng.uniform([-15, -15, 0], [15, 15, 45], (150, 3))
+    Q = P + rng.normal(scale=2.0, size=P.shape)
+    fast = site_scene.segments_free(P, Q, R_UAV)
+    slow = [site_scene.segment_free_exhaustive(p, q, R_UAV) for p, q in zip(P, Q)]
+    assert 0 < fast.sum() < len(P)
+    assert list(fast) == slow
