@@ -97,12 +97,17 @@ def make_result(
     path: Points | None,
     tree: Tree,
     counters: Counters,
-    extra_nodes: int = 0,
+    second: Tree | None = None,
 ) -> PlanResult:
-    """Freeze a run into a :class:`PlanResult` (``extra_nodes``: a second tree's size)."""
+    """Freeze a run into a :class:`PlanResult`; a ``second`` tree (bidirectional search)
+    is appended to the first in ``tree_nodes`` / ``tree_parents`` (its root's parent -1)."""
+    nodes, parents = tree.nodes.copy(), tree.parents.copy()
+    if second is not None:
+        offset = np.where(second.parents >= 0, second.parents + tree.size, -1)
+        nodes, parents = np.vstack([nodes, second.nodes]), np.concatenate([parents, offset])
     stats = PlanStats(
         iterations=counters.iterations,
-        nodes=tree.size + extra_nodes,
+        nodes=len(nodes),
         collision_checks=counters.collision_checks,
         layer_changes=counters.layer_changes,
         heading_rejections=counters.heading_rejections,
@@ -113,8 +118,8 @@ def make_result(
     return PlanResult(
         status=status,
         path=empty if path is None else np.asarray(path, float),
-        tree_nodes=tree.nodes.copy(),
-        tree_parents=tree.parents.copy(),
+        tree_nodes=nodes,
+        tree_parents=parents,
         stats=stats,
         planner=name,
     )

@@ -92,24 +92,38 @@ class LayeredConnect:
 
     def solve(self, problem: PlanningProblem, budget: Budget, rng: Any) -> PlanResult:
         """Grow both trees alternately until they connect or the budget is spent."""
-        self._setup(problem, np.random.default_rng(rng))
-        invalid = endpoint_status(problem, self.check)
-        if invalid is not None or problem.goal is None:
-            status = invalid or PlanStatus.INVALID_GOAL
-            return make_result(self.name, status, None, self.sides[0].tree, self.counters)
+        early = self._begin(problem, rng)
+        if early is not None:
+            return early
         path = self._connect(self.sides[0], 0, self.sides[1], [0])
         turn = 0
         while path is None and not out_of_budget(self.counters, budget, self._nodes()):
-            self.counters.iterations += 1
             grow, other = self.sides[turn], self.sides[1 - turn]
             turn = 1 - turn
-            index = self._extend(grow, self._sample(grow))
-            if index >= 0:
-                near = other.tree.k_nearest(grow.tree.nodes[index], self.options.candidates)
-                path = self._connect(grow, index, other, near)
-        a, b = self.sides
+            path = self._round(grow, other)
+        return self._end(path)
+
+    def _begin(self, problem: PlanningProblem, rng: Any) -> PlanResult | None:
+        """Set up; a result right away if an endpoint is invalid (or there is no goal)."""
+        self._setup(problem, np.random.default_rng(rng))
+        invalid = endpoint_status(problem, self.check)
+        if invalid is None and problem.goal is not None:
+            return None
+        return make_result(self.name, invalid or PlanStatus.INVALID_GOAL, None, self.sides[0].tree, self.counters)
+
+    def _end(self, path: Points | None) -> PlanResult:
         status = PlanStatus.TIMEOUT if path is None else PlanStatus.EXACT_SOLUTION
-        return make_result(self.name, status, path, a.tree, self.counters, extra_nodes=b.tree.size)
+        a, b = self.sides
+        return make_result(self.name, status, path, a.tree, self.counters, second=b.tree)
+
+    def _round(self, grow: _Side, other: _Side) -> Points | None:
+        """One sample for ``grow``; on a new node, try connecting it to ``other``."""
+        self.counters.iterations += 1
+        index = self._extend(grow, self._sample(grow))
+        if index < 0:
+            return None
+        near = other.tree.k_nearest(grow.tree.nodes[index], self.options.candidates)
+        return self._connect(grow, index, other, near)
 
     # -- growth -------------------------------------------------------------------------
     def _sample(self, side: _Side) -> Vec3:

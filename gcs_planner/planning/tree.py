@@ -13,7 +13,7 @@ from scipy.spatial import cKDTree
 
 from gcs_planner.types import Points, Vec3
 
-_MIN_TAIL = 256  #: below this many unindexed nodes a linear scan is cheaper than a rebuild
+_MIN_TAIL = 128  #: below this many unindexed nodes a linear scan is cheaper than a rebuild
 
 
 class Tree:
@@ -88,6 +88,40 @@ class Tree:
         part = np.argpartition(d2, k - 1)[:k]
         return idx[part[np.argsort(d2[part])]]
 
+    def k_nearest_many(self, Q: Points, k: int) -> np.ndarray:
+        """(B, k') indices of the ``k' = min(k, size)`` nodes nearest each row of ``Q``.
+
+        Rows are sorted nearest first. The indexed part is answered by the KD-tree in one
+        vectorised query, the unindexed tail by brute force, and the two are merged.
+        """
+        Q = np.asarray(Q, float).reshape(-1, 3)
+        k = min(k, self.size)
+        if self._use_kd:
+            self._maybe_rebuild()
+        start = self._indexed if (self._use_kd and self._kd is not None) else 0
+        tail = self._nodes[start : self.size]
+        d2 = np.einsum("bij,bij->bi", Q[:, None, :] - tail[None], Q[:, None, :] - tail[None])
+        idx = np.broadcast_to(np.arange(start, self.size), d2.shape)
+        if start > 0:
+            kd_d, kd_i = self._kd.query(Q, k=min(k, start))
+            kd_d, kd_i = kd_d.reshape(len(Q), -1), kd_i.reshape(len(Q), -1)
+            d2 = np.concatenate([kd_d**2, d2], axis=1)
+            idx = np.concatenate([kd_i, idx], axis=1)
+        part = np.argpartition(d2, k - 1, axis=1)[:, :k]
+        order = np.argsort(np.take_along_axis(d2, part, 1), axis=1)
+        return np.take_along_axis(idx, np.take_along_axis(part, order, 1), 1)
+
+    def add_many(self, points: Points, parents: np.ndarray) -> np.ndarray:
+        """Append rows of ``points`` with their ``parents``; return their indices."""
+        n = len(points)
+        while self.size + n > len(self._nodes):
+            self._nodes = np.concatenate([self._nodes, np.empty_like(self._nodes)])
+            self._parents = np.concatenate([self._parents, np.empty_like(self._parents)])
+        self._nodes[self.size : self.size + n] = points
+        self._parents[self.size : self.size + n] = parents
+        self.size += n
+        return np.arange(self.size - n, self.size)
+
     def path_to(self, index: int) -> Points:
         """Root-to-``index`` waypoints, (K, 3)."""
         chain = []
@@ -98,6 +132,6 @@ class Tree:
 
     def _maybe_rebuild(self) -> None:
         tail = self.size - self._indexed
-        if tail > max(_MIN_TAIL, self._indexed // 2):
+        if tail > max(_MIN_TAIL, self._indexed // 4):
             self._kd = cKDTree(self._nodes[: self.size].copy())
             self._indexed = self.size

@@ -1,0 +1,109 @@
+"""Our fastest planner: the bidirectional layered search, in vectorised batches.
+
+Same search as :class:`~gcs_planner.planning.connect.LayeredConnect` (two layered trees,
+straight heading-checked connections), but each round draws a batch of samples for one
+tree and handles it with array operations: one k-nearest query for the whole batch,
+steering and the heading check for all k candidates of every sample at once, and one
+``segments_free`` call for all the new edges; then one nearest query and one
+``segments_free`` call for the connections of all the new nodes. Python's per-sample
+overhead, not the FCL query, is what costs time in a Python planner, so this is the
+speed-up. The layer counters see every outcome in sample order; a layer change takes
+effect from the next batch on.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from gcs_planner.planning.base import register
+from gcs_planner.planning.connect import ConnectOptions, LayeredConnect, _Side
+from gcs_planner.planning.heading import headings_ok
+from gcs_planner.types import Points
+
+
+@dataclass(frozen=True)
+class BatchOptions(ConnectOptions):
+    """:class:`ConnectOptions` plus the batch size."""
+
+    batch: int = 32  #: samples per round
+    tries: int = 4  #: connection sweeps per new node at most
+
+
+class LayeredBatch(LayeredConnect):
+    """Bidirectional layered RRT with batched, vectorised extension and connection."""
+
+    name = "layered-batch"
+
+    def __init__(self, name: str | None = None, options: BatchOptions | None = None, **overrides: Any) -> None:
+        super().__init__(name, options or BatchOptions(), **overrides)
+
+    def _round(self, grow: _Side, other: _Side) -> Points | None:
+        """One batch of samples for ``grow``, then connections of all its new nodes."""
+        new = self._extend_batch(grow, self._samples(grow))
+        return self._connect_batch(grow, new, other) if len(new) else None
+
+    def _samples(self, side: _Side) -> Points:
+        n = self.options.batch
+        self.counters.iterations += n
+        q = self.rng.uniform(self.lo, self.hi, size=(n, 3))
+        layered = self.rng.random(n) >= self.options.uniform_share
+        q[layered, 2] = side.layer.height
+        return q
+
+    def _extend_batch(self, side: _Side, Q: Points) -> np.ndarray:
+        """Extend toward every sample at once; returns the indices of the added nodes."""
+        tree, step = side.tree, self.params.step
+        cand = tree.k_nearest_many(Q, self.options.extend_candidates)  # (B, k)
+        q_near = tree.nodes[cand]
+        d = Q[:, None, :] - q_near
+        dist = np.linalg.norm(d, axis=2)
+        scale = np.minimum(1.0, step / np.maximum(dist, 1e-12))[..., None]
+        q_new = q_near + d * scale
+        par = tree.parents[cand]
+        q_par = np.where((par >= 0)[..., None], tree.nodes[np.maximum(par, 0)], q_near)
+        if side.forward:
+            ok = headings_ok(q_near - q_par, q_new - q_near, self.max_turn)
+        else:
+            ok = headings_ok(q_near - q_new, q_par - q_near, self.max_turn)
+        ok &= dist > 1e-9
+        rows = np.flatnonzero(ok.any(axis=1))
+        cols = np.argmax(ok[rows], axis=1)
+        free = self.check.segments_free(q_near[rows, cols], q_new[rows, cols])
+        self._count(side, len(Q), rows, free)
+        keep = rows[free]
+        return tree.add_many(q_new[keep, cols[free]], cand[keep, cols[free]])
+
+    def _count(self, side: _Side, n: int, rows: np.ndarray, free: np.ndarray) -> None:
+        """Feed the layer counters every outcome in sample order."""
+        outcome = np.zeros(n, dtype=bool)
+        outcome[rows[free]] = True
+        self.counters.heading_rejections += n - len(rows)
+        self.counters.collision_rejections += int(np.count_nonzero(~free))
+        for added in outcome:
+            self.counters.layer_changes += int(side.record(bool(added)))
+
+    def _connect_batch(self, side: _Side, new: np.ndarray, other: _Side) -> Points | None:
+        """Try straight connections from all new nodes to their nearest legal partners."""
+        fwd, bwd = (side, other) if side.forward else (other, side)
+        cand = other.tree.k_nearest_many(side.tree.nodes[new], self.options.candidates)
+        mine = np.broadcast_to(new[:, None], cand.shape)
+        a_idx, b_idx = (mine, cand) if side.forward else (cand, mine)
+        ok = self._junction_ok(fwd.tree, a_idx.ravel(), bwd.tree, b_idx.ravel()).reshape(cand.shape)
+        first = np.cumsum(ok, axis=1) <= self.options.tries
+        r, c = np.nonzero(ok & first)
+        if len(r) == 0:
+            return None
+        a, b = a_idx[r, c], b_idx[r, c]
+        free = self.check.segments_free(fwd.tree.nodes[a], bwd.tree.nodes[b])
+        if not free.any():
+            return None
+        j = int(np.argmax(free))
+        return self._join(fwd.tree, int(a[j]), bwd.tree, int(b[j]))
+
+
+@register("layered-batch")
+def _layered_batch() -> LayeredBatch:
+    return LayeredBatch()

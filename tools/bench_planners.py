@@ -1,0 +1,230 @@
+"""Benchmark every planner of ours and OMPL's RRT, RRTConnect, RRT*, BIT* on the scenarios.
+
+Same scene checker (the FCL scene of each scenario file), same step (OMPL's range), same
+time budget. For every run: success, time to first solution, collision checks, path
+length / waypoints / vertical reversals / vertical travel / max turn before and after
+``simplify``, and a full re-check (``check_path``: heading limit, sweep and 5 cm dense
+clearance). Writes docs/bench/planners.json and the tables of docs/benchmarks.md
+(between the BEGIN/END markers). Ratios are against OMPL RRTConnect in the same run.
+
+    .venv/bin/python tools/bench_planners.py --seeds 100 --budget 10
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "tools"))
+sys.path.insert(0, str(REPO))
+
+from ompl_baseline import OMPL_PLANNERS, solve_ompl  # noqa: E402
+
+from gcs_planner.analysis.path import check_path, path_metrics  # noqa: E402
+from gcs_planner.config_load import load_scenario  # noqa: E402
+from gcs_planner.planning.base import Budget, get_planner  # noqa: E402
+from gcs_planner.planning.scenario import problem_from_scenario  # noqa: E402
+from gcs_planner.planning.simplify import simplify  # noqa: E402
+
+OURS = ["layered-batch", "layered-connect", "layered-goalbias", "layered", "layered-collisionfail", "rrt"]
+SLOW = {"layered", "layered-collisionfail"}  #: literal readings: mostly time out, fewer seeds
+GOAL_SCENARIOS = ["paper-open-start", "paper-narrow-start", "tension-both-sides", "crossarm-viewpoint"]
+GROWTH = "paper-free-growth"
+
+
+def _path_record(path: np.ndarray, problem, max_turn: float) -> dict:
+    bounds = (problem.bounds_min, problem.bounds_max)
+    m = path_metrics(path)
+    bad = check_path(path, problem.checker, problem.uav_radius, problem.params.max_turn_rad, bounds)
+    return {
+        "length_m": m.length_m, "waypoints": m.waypoints, "vertical_reversals": m.vertical_reversals,
+        "vertical_travel_m": m.vertical_travel_m, "max_turn_deg": m.max_turn_deg,
+        "heading_violations": sum("turns" in v for v in bad),
+        "clearance_violations": sum("turns" not in v for v in bad),
+    }
+
+
+def run_one(name: str, problem, budget_s: float, seed: int) -> dict:
+    """One planning run plus its simplification and re-check."""
+    if name in OMPL_PLANNERS:
+        r = solve_ompl(name, problem, budget_s, seed)
+        ok, t, path, checks, nodes, extra = r.success, r.time_s, r.path, r.collision_checks, r.nodes, {}
+        max_turn = math.pi  # OMPL knows no heading limit: simplify without one
+    else:
+        res = get_planner(name).solve(problem, Budget(time_s=budget_s), seed)
+        s = res.stats
+        ok, t, path, checks, nodes = res.success, s.wall_time_s, res.path, s.collision_checks, s.nodes
+        extra = {"iterations": s.iterations, "heading_rejections": s.heading_rejections,
+                 "collision_rejections": s.collision_rejections, "layer_changes": s.layer_changes,
+                 "closest_to_goal_m": float(np.min(np.linalg.norm(res.tree_nodes - problem.goal, axis=1)))}
+        max_turn = problem.params.max_turn_rad
+    rec = {"planner": name, "seed": seed, "success": bool(ok), "time_s": t, "collision_checks": checks,
+           "nodes": nodes, **extra}
+    if ok:
+        rec["raw"] = _path_record(path, problem, max_turn)
+        simple = simplify(path, problem.checker, problem.uav_radius, max_turn, seed)
+        rec["simplified"] = _path_record(simple, problem, max_turn)
+    return rec
+
+
+def growth_run(name: str, problem, max_nodes: int, seed: int) -> dict:
+    """The article's experiment 1: grow to ``max_nodes`` and measure the height spread."""
+    res = get_planner(name).solve(problem, Budget(time_s=60.0, max_nodes=max_nodes), seed)
+    z, par = res.tree_nodes[:, 2], res.tree_parents
+    child = np.flatnonzero(par >= 0)
+    dz = np.abs(z[child] - z[par[child]])
+    return {"planner": name, "seed": seed, "status": res.status.value, "nodes": res.stats.nodes,
+            "iterations": res.stats.iterations, "time_s": res.stats.wall_time_s,
+            "z_std_m": float(np.std(z)), "z_p5_p95_m": float(np.percentile(z, 95) - np.percentile(z, 5)),
+            "mean_edge_dz_m": float(dz.mean()), "layer_changes": res.stats.layer_changes}
+
+
+def _q(values: list[float], q: float) -> float:
+    return float(np.percentile(values, q)) if values else math.nan
+
+
+def summarise(runs: list[dict], budget_s: float, dz_min: float) -> dict:
+    """Per-planner figures for one scenario (failures count as +inf time)."""
+    times = [r["time_s"] if r["success"] else math.inf for r in runs]
+    good = [r for r in runs if r["success"]]
+
+    def med(key: str, part: str) -> float:
+        return _q([r[part][key] for r in good], 50)
+
+    return {
+        "runs": len(runs), "success_rate": len(good) / len(runs) if runs else math.nan,
+        "time_median_s": _q(times, 50), "time_p90_s": _q(times, 90),
+        "length_raw_m": med("length_m", "raw"), "length_simplified_m": med("length_m", "simplified"),
+        "waypoints_simplified": med("waypoints", "simplified"),
+        "reversals_raw": med("vertical_reversals", "raw"), "reversals_simplified": med("vertical_reversals", "simplified"),
+        "reversals_simplified_max": max((r["simplified"]["vertical_reversals"] for r in good), default=math.nan),
+        "vtravel_ratio_simplified": med("vertical_travel_m", "simplified") / dz_min if dz_min > 0 else math.nan,
+        "max_turn_raw_deg": max((r["raw"]["max_turn_deg"] for r in good), default=math.nan),
+        "heading_violations": sum(r[p]["heading_violations"] for r in good for p in ("raw", "simplified")),
+        "clearance_violations": sum(r[p]["clearance_violations"] for r in good for p in ("raw", "simplified")),
+        "checks_per_solution": _q([r["collision_checks"] for r in good], 50),
+        "heading_rejection_share": _q([r["heading_rejections"] / max(1, r["iterations"]) for r in runs if "iterations" in r], 50),
+        "collision_rejection_share": _q([r["collision_rejections"] / max(1, r["iterations"]) for r in runs if "iterations" in r], 50),
+        "closest_to_goal_m": _q([r["closest_to_goal_m"] for r in runs if "closest_to_goal_m" in r], 50),
+        "budget_s": budget_s,
+    }
+
+
+def write_atomic(path: Path, text: str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+    with os.fdopen(fd, "w") as fh:
+        fh.write(text)
+    os.replace(tmp, path)
+
+
+def _fmt(x: float, nd: int = 3) -> str:
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "-"
+    if isinstance(x, float) and math.isinf(x):
+        return "timeout"
+    return f"{x:.{nd}f}" if isinstance(x, float) else str(x)
+
+
+def markdown(report: dict) -> str:
+    """The tables for docs/benchmarks.md."""
+    lines = [f"Run: {report['date']}, budget {report['budget_s']} s, seeds {report['seeds']} "
+             f"({report['slow_seeds']} for {', '.join(sorted(SLOW))}), {report['wall_s']:.0f} s wall.", ""]
+    for sc, data in report["scenarios"].items():
+        base = data["summary"].get("ompl-rrtconnect", {}).get("time_median_s", math.nan)
+        lines += [f"### {sc}", "",
+                  "| planner | runs | success | t median (s) | t p90 (s) | x RRTConnect | length raw / simpl. (m) "
+                  "| waypoints simpl. | reversals raw / simpl. (max) | vert. travel / min | max turn raw (deg) "
+                  "| checks / solution | heading, clearance violations |",
+                  "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+        for name, s in data["summary"].items():
+            ratio = s["time_median_s"] / base if base and math.isfinite(base) and base > 0 else math.nan
+            lines.append(
+                f"| {name} | {s['runs']} | {s['success_rate']:.0%} | {_fmt(s['time_median_s'])} | {_fmt(s['time_p90_s'])} "
+                f"| {_fmt(ratio, 2)} | {_fmt(s['length_raw_m'], 1)} / {_fmt(s['length_simplified_m'], 1)} "
+                f"| {_fmt(s['waypoints_simplified'], 0)} | {_fmt(s['reversals_raw'], 0)} / {_fmt(s['reversals_simplified'], 0)} "
+                f"({_fmt(s['reversals_simplified_max'], 0)}) | {_fmt(s['vtravel_ratio_simplified'], 2)} "
+                f"| {_fmt(s['max_turn_raw_deg'], 1)} | {_fmt(s['checks_per_solution'], 0)} "
+                f"| {s['heading_violations']}, {s['clearance_violations']} |")
+        lines += ["", "Where the samples of our planners go (median share of iterations; closest tree node to the goal):", "",
+                  "| planner | heading-rejected | collision-rejected | closest to goal (m) |", "| --- | --- | --- | --- |"]
+        for name, s in data["summary"].items():
+            if not math.isnan(s["heading_rejection_share"]):
+                lines.append(f"| {name} | {s['heading_rejection_share']:.0%} | {s['collision_rejection_share']:.0%} "
+                             f"| {_fmt(s['closest_to_goal_m'], 2)} |")
+        lines.append("")
+    if report.get("growth"):
+        lines += [f"### {GROWTH} (2000 nodes, no goal)", "",
+                  "| planner | runs | median time (s) | iterations | z std (m) | z p5-p95 (m) | mean edge dz (m) | layer changes |",
+                  "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+        for name, runs in report["growth"].items():
+            def m(k: str) -> float:
+                return _q([r[k] for r in runs], 50)
+            lines.append(f"| {name} | {len(runs)} | {_fmt(m('time_s'))} | {_fmt(m('iterations'), 0)} | {_fmt(m('z_std_m'), 2)} "
+                         f"| {_fmt(m('z_p5_p95_m'), 2)} | {_fmt(m('mean_edge_dz_m'), 3)} | {_fmt(m('layer_changes'), 0)} |")
+    return "\n".join(lines) + "\n"
+
+
+def update_doc(md: str, doc: Path) -> None:
+    """Replace the text between the BEGIN/END markers of docs/benchmarks.md."""
+    begin, end = "<!-- BEGIN bench_planners -->", "<!-- END bench_planners -->"
+    text = doc.read_text() if doc.exists() else f"# Benchmarks\n\n{begin}\n{end}\n"
+    if begin not in text:
+        text += f"\n{begin}\n{end}\n"
+    head, rest = text.split(begin, 1)
+    tail = rest.split(end, 1)[1]
+    write_atomic(doc, f"{head}{begin}\n{md}{end}{tail}")
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=100)
+    ap.add_argument("--slow-seeds", type=int, default=None, help="seeds for the literal layered readings")
+    ap.add_argument("--budget", type=float, default=10.0, help="time budget per run (s)")
+    ap.add_argument("--scenarios", nargs="*", default=GOAL_SCENARIOS)
+    ap.add_argument("--planners", nargs="*", default=OURS + list(OMPL_PLANNERS))
+    ap.add_argument("--growth-seeds", type=int, default=10)
+    ap.add_argument("--json", type=Path, default=REPO / "docs/bench/planners.json")
+    ap.add_argument("--doc", type=Path, default=REPO / "docs/benchmarks.md")
+    args = ap.parse_args(argv)
+    slow_seeds = args.seeds if args.slow_seeds is None else args.slow_seeds
+    t0 = time.perf_counter()
+    report = {"date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "budget_s": args.budget,
+              "seeds": args.seeds, "slow_seeds": slow_seeds, "scenarios": {}, "growth": {}, "wall_s": 0.0}
+
+    def save() -> None:
+        report["wall_s"] = time.perf_counter() - t0
+        write_atomic(args.json, json.dumps(report, indent=1, default=float))
+        update_doc(markdown(report), args.doc)
+
+    if args.growth_seeds:
+        problem = problem_from_scenario(load_scenario(REPO / f"configs/scenarios/{GROWTH}.yaml"))
+        for name in ["rrt", "layered", "layered-collisionfail"]:
+            report["growth"][name] = [growth_run(name, problem, 2000, s) for s in range(args.growth_seeds)]
+        save()
+    for sc in args.scenarios:
+        problem = problem_from_scenario(load_scenario(REPO / f"configs/scenarios/{sc}.yaml"))
+        dz_min = abs(float(problem.goal[2] - problem.start[2]))
+        runs: dict[str, list[dict]] = {}
+        for name in args.planners:
+            n = slow_seeds if name in SLOW else args.seeds
+            runs[name] = [run_one(name, problem, args.budget, s) for s in range(n)]
+            print(f"{sc} {name}: {sum(r['success'] for r in runs[name])}/{n} "
+                  f"({time.perf_counter() - t0:.0f} s)", flush=True)
+            report["scenarios"][sc] = {"summary": {k: summarise(v, args.budget, dz_min) for k, v in runs.items()},
+                                       "runs": runs}
+            save()
+    print(markdown(report))
+
+
+if __name__ == "__main__":
+    main()
