@@ -54,15 +54,15 @@ class VehicleParams:
 class ControlParams:
     """Gains and limits of the cascade (PX4 / ArduPilot style, SI units)."""
 
-    pos_p: float = 1.2  # 1/s, position error -> velocity
-    vel_p: float = 3.0  # 1/s, velocity error -> acceleration
+    pos_p: float = 2.0  # 1/s, position error -> velocity
+    vel_p: float = 4.0  # 1/s, velocity error -> acceleration
     vel_i: float = 1.0  # 1/s^2
     vel_d: float = 0.05  # dimensionless, on measured velocity derivative
     vel_i_limit: float = 3.0  # m/s^2, integrator clamp
     pos_z_p: float = 1.5  # 1/s
     vel_z_p: float = 4.0  # 1/s
     vel_z_i: float = 2.0  # 1/s^2
-    att_p: float = 7.0  # 1/s, attitude error (rad) -> body rate (rad/s)
+    att_p: float = 9.0  # 1/s, attitude error (rad) -> body rate (rad/s)
     att_yaw_p: float = 3.0  # 1/s
     rate_p: float = 20.0  # 1/s, body rate error -> angular acceleration
     rate_yaw_p: float = 6.0  # 1/s
@@ -73,7 +73,7 @@ class ControlParams:
     max_accel_xy: float = 5.0  # m/s^2, controller output limit (horizontal)
     max_accel_z: float = 4.0  # m/s^2, controller output limit (vertical)
     leash_xy: float = 3.0  # m, target may lead the vehicle by at most this much
-    corner_dv: float = 0.8  # m/s, largest velocity jump of the target at a waypoint corner
+    corner_dv: float = 0.5  # m/s, largest velocity jump of the target at a waypoint corner
 
 
 #: ArduCopter parameter names -> defaults, in ArduPilot units.
