@@ -2,54 +2,77 @@
 
 The tour is open: it starts at a fixed entry point (where the vehicle arrives at the
 tower) that is not itself reordered, and it ends wherever the last viewpoint is.
-Distances are Euclidean in metres; ties are broken by the lower index, so the order is
-deterministic.
+The cost of going from one point to another is the Euclidean distance (m), or, when a
+``free(a, b)`` test says the straight segment is blocked (it passes through the tower),
+:data:`BLOCKED_FACTOR` times it plus :data:`BLOCKED_EXTRA` m: a rough price of the
+detour a planner will have to find, so the order prefers legs that can be flown
+direct. Ties are broken by the lower index, so the order is deterministic.
 """
 
 from __future__ import annotations
+
+from typing import Callable
 
 import numpy as np
 
 from gcs_planner.types import Points, Vec3
 
+BLOCKED_FACTOR = 3.0
+BLOCKED_EXTRA = 10.0  #: m
+
+FreeTest = Callable[[Vec3, Vec3], bool]
+
+
+def cost_matrix(start: Vec3, points: Points, free: FreeTest | None = None) -> np.ndarray:
+    """(n + 1, n + 1) symmetric costs; index 0 is ``start``, i + 1 is ``points[i]``."""
+    pts = np.vstack([np.asarray(start, float)[None, :], np.asarray(points, float)])
+    d = np.linalg.norm(pts[:, None, :] - pts[None, :, :], axis=2)
+    if free is not None:
+        n = len(pts)
+        for i in range(n):
+            for j in range(i + 1, n):
+                if not free(pts[i], pts[j]):
+                    d[i, j] = d[j, i] = BLOCKED_FACTOR * d[i, j] + BLOCKED_EXTRA
+    return d
+
+
+def tour_cost(cost: np.ndarray, order: list[int]) -> float:
+    """Cost of start -> order[0] -> ... (``order`` indexes points, not the matrix)."""
+    tour = [0] + [i + 1 for i in order]
+    return float(sum(cost[a, b] for a, b in zip(tour[:-1], tour[1:])))
+
 
 def path_length(start: Vec3, points: Points, order: list[int]) -> float:
-    """Length (m) of start -> points[order[0]] -> ... -> points[order[-1]]."""
-    if not order:
-        return 0.0
-    seq = np.vstack([np.asarray(start, float)[None, :], np.asarray(points, float)[order]])
-    return float(np.linalg.norm(np.diff(seq, axis=0), axis=1).sum())
+    """Euclidean length (m) of start -> points[order[0]] -> ... -> points[order[-1]]."""
+    return tour_cost(cost_matrix(start, points), order)
 
 
-def nearest_neighbour(start: Vec3, points: Points) -> list[int]:
-    """Greedy order: always go to the closest unvisited point."""
-    pts = np.asarray(points, float)
-    left = list(range(len(pts)))
+def nearest_neighbour(cost: np.ndarray) -> list[int]:
+    """Greedy order from the start (matrix index 0): always the cheapest unvisited point."""
+    left = list(range(1, len(cost)))
     order: list[int] = []
-    here = np.asarray(start, float)
+    here = 0
     while left:
-        d = np.linalg.norm(pts[left] - here, axis=1)
-        nxt = left[int(np.argmin(d))]
-        order.append(nxt)
+        nxt = left[int(np.argmin(cost[here, left]))]
+        order.append(nxt - 1)
         left.remove(nxt)
-        here = pts[nxt]
+        here = nxt
     return order
 
 
-def two_opt(start: Vec3, points: Points, order: list[int], max_rounds: int = 50) -> list[int]:
-    """Improve an open tour by reversing segments while that shortens it.
+def two_opt(cost: np.ndarray, order: list[int], max_rounds: int = 50) -> list[int]:
+    """Improve an open tour by reversing segments while that lowers its cost.
 
-    The entry point ``start`` is fixed in front; the end is free, so reversing a tail
-    (``j`` = last) is allowed too.
+    The start (index 0) is fixed in front; the end is free, so reversing a tail is
+    allowed too.
     """
-    pts = np.vstack([np.asarray(start, float)[None, :], np.asarray(points, float)])
-    tour = [0] + [i + 1 for i in order]  # index 0 is the fixed start
+    tour = [0] + [i + 1 for i in order]
     n = len(tour)
     for _ in range(max_rounds):
         improved = False
         for i in range(1, n - 1):
             for j in range(i + 1, n):
-                if _gain(pts, tour, i, j) > 1e-9:
+                if _gain(cost, tour, i, j) > 1e-9:
                     tour[i : j + 1] = tour[i : j + 1][::-1]
                     improved = True
         if not improved:
@@ -57,19 +80,19 @@ def two_opt(start: Vec3, points: Points, order: list[int], max_rounds: int = 50)
     return [k - 1 for k in tour[1:]]
 
 
-def _gain(pts: np.ndarray, tour: list[int], i: int, j: int) -> float:
-    """Length saved by reversing tour[i..j] (edge after j is absent at the open end)."""
-    a, b = pts[tour[i - 1]], pts[tour[i]]
-    c = pts[tour[j]]
-    before = np.linalg.norm(b - a) - np.linalg.norm(c - a)
+def _gain(cost: np.ndarray, tour: list[int], i: int, j: int) -> float:
+    """Cost saved by reversing tour[i..j] (there is no edge after j at the open end)."""
+    a, b, c = tour[i - 1], tour[i], tour[j]
+    gain = cost[a, b] - cost[a, c]
     if j + 1 < len(tour):
-        d = pts[tour[j + 1]]
-        before += np.linalg.norm(d - c) - np.linalg.norm(d - b)
-    return float(before)
+        d = tour[j + 1]
+        gain += cost[c, d] - cost[b, d]
+    return float(gain)
 
 
-def order_viewpoints(start: Vec3, points: Points) -> list[int]:
+def order_viewpoints(start: Vec3, points: Points, free: FreeTest | None = None) -> list[int]:
     """Nearest neighbour from ``start``, then 2-opt: the visiting order of ``points``."""
     if len(points) == 0:
         return []
-    return two_opt(start, points, nearest_neighbour(start, points))
+    cost = cost_matrix(start, points, free)
+    return two_opt(cost, nearest_neighbour(cost))

@@ -31,12 +31,14 @@ from gcs_planner.corridor import fence_polygon, rally_points
 from gcs_planner.errors import PlanningError
 from gcs_planner.geo import LocalFrame
 from gcs_planner.legs import LegSpace, PlannedLeg, plan_leg
-from gcs_planner.ordering import order_viewpoints
+from gcs_planner.ordering import FreeTest, order_viewpoints
 from gcs_planner.route import Leg, Route, RouteWaypoint, Viewpoint
 from gcs_planner.route_check import LegCheck, LimitSpec, recheck
 
 FENCE_HEADROOM = 10.0  #: m, fence ceiling above the route's highest point
-LIFTOFF_HEIGHT = 0.5  #: m above the ground clearance where the take-off check starts
+#: m above ground clearance + radius where the take-off check starts: the first metres
+#: are the take-off itself (and FCL's capsule-vs-terrain test is ~1 m conservative)
+LIFTOFF_HEIGHT = 2.0
 
 
 @dataclass(frozen=True)
@@ -102,8 +104,13 @@ def transit_altitudes(req: RouteRequest) -> tuple[float, ...]:
     return tuple(out)
 
 
-def build_stops(req: RouteRequest, transit_z: Sequence[float]) -> list[Stop]:
-    """Every stop of the flight, from the take-off point to the return point."""
+def build_stops(
+    req: RouteRequest, transit_z: Sequence[float], free: FreeTest | None = None
+) -> list[Stop]:
+    """Every stop of the flight, from the take-off point to the return point.
+
+    ``free(a, b)`` (straight segment free?) makes the viewpoint order prefer direct legs.
+    """
     hx, hy, _ = req.home
     stops = [Stop("takeoff", (hx, hy, transit_z[0]))]
     for k, tower in enumerate(req.towers):
@@ -112,7 +119,7 @@ def build_stops(req: RouteRequest, transit_z: Sequence[float]) -> list[Stop]:
         z = transit_z[k]
         prev = stops[-1].position
         pts = np.array([v.position for v in tower.viewpoints])
-        order = order_viewpoints(np.array([prev[0], prev[1], z]), pts)
+        order = order_viewpoints(np.array([prev[0], prev[1], z]), pts, free)
         first = tower.viewpoints[order[0]]
         _add(stops, Stop(f"climb to {tower.tower_id}", (prev[0], prev[1], z)))
         _add(stops, Stop(f"over {first.label}", (first.position[0], first.position[1], z)))
@@ -143,7 +150,7 @@ def plan_route(
         raise PlanningError("no viewpoint left to inspect on any tower")
     transit_z = transit_altitudes(req)
     _check_transit(req, transit_z)
-    stops = build_stops(req, transit_z)
+    stops = build_stops(req, transit_z, lambda a, b: space.checker.segment_free(a, b, space.uav_radius))
     _check_start(req, stops[0], space)
     planned, checks, legs = [], [], []
     indices: Iterator[int] = iter(range(len(stops) - 1))

@@ -21,13 +21,13 @@ import numpy as np
 
 from gcs_planner.config import Site
 from gcs_planner.geo import GeoPoint, heading_vector
+from gcs_planner.routing import LIFTOFF_HEIGHT
 from gcs_planner.site_view import SiteView
 
 RING_STEP = 5.0  #: m between candidate rings
 MAX_RADIUS = 100.0  #: m, farthest candidate
 BEARING_STEP = 15.0  #: deg between candidates on a ring
 CLIMB_ABOVE_TOP = 10.0  #: m over the tower top the take-off column must be free to
-LIFTOFF = 0.5  #: m over ground clearance + radius where the column starts
 
 
 def home_is_default(site: Site) -> bool:
@@ -42,7 +42,7 @@ def home_is_default(site: Site) -> bool:
 def column_free(view: SiteView, site: Site, x: float, y: float, top_z: float) -> bool:
     """True if a vertical climb at (x, y) from just over the ground to ``top_z`` is free."""
     r = site.uav.radius
-    low = np.array([x, y, view.ground_z(x, y) + site.safety.ground_clearance + r + LIFTOFF])
+    low = np.array([x, y, view.ground_z(x, y) + site.safety.ground_clearance + r + LIFTOFF_HEIGHT])
     high = np.array([x, y, max(top_z, low[2])])
     return bool(view.checker.point_free(low, r) and view.checker.segment_free(low, high, r))
 

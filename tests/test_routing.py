@@ -13,7 +13,7 @@ from gcs_planner.corridor import fence_polygon, rally_points
 from gcs_planner.errors import PlanningError
 from gcs_planner.geo import GeoPoint, LocalFrame
 from gcs_planner.legs import LegSpace, local_box, plan_leg, scaled_step
-from gcs_planner.ordering import nearest_neighbour, order_viewpoints, path_length, two_opt
+from gcs_planner.ordering import cost_matrix, nearest_neighbour, order_viewpoints, path_length, two_opt
 from gcs_planner.planning.base import PlanResult, PlanStats, PlanStatus
 from gcs_planner.planning.boxworld import BoxWorld
 from gcs_planner.route import Viewpoint
@@ -32,7 +32,7 @@ def test_two_opt_reaches_the_optimum_of_small_open_tours():
         best = min(path_length(start, pts, list(p)) for p in itertools.permutations(range(6)))
         got = order_viewpoints(start, pts)
         assert sorted(got) == list(range(6))
-        nn = nearest_neighbour(start, pts)
+        nn = nearest_neighbour(cost_matrix(start, pts))
         assert path_length(start, pts, got) <= path_length(start, pts, nn) + 1e-9
         assert path_length(start, pts, got) <= best * 1.15  # 2-opt: near-optimal here
 
@@ -41,8 +41,18 @@ def test_two_opt_untangles_a_crossing():
     start = np.zeros(3)
     pts = np.array([[1, 0, 0], [2, 1, 0], [2, 0, 0], [3, 1, 0]], float)
     crossed = [0, 1, 2, 3]
-    fixed = two_opt(start, pts, crossed)
+    fixed = two_opt(cost_matrix(start, pts), crossed)
     assert path_length(start, pts, fixed) < path_length(start, pts, crossed) - 1e-6
+
+
+def test_order_prefers_legs_that_can_be_flown_direct():
+    # a, b equally far from the start; a wall between start and a: go to b first
+    start = np.zeros(3)
+    pts = np.array([[0, 10, 0], [10, 0, 0]], float)
+    wall = BoxWorld([(np.array([-3.0, 4.0, -5.0]), np.array([3.0, 5.0, 5.0]))])
+    free = lambda a, b: wall.segment_free(a, b, 0.3)  # noqa: E731
+    assert order_viewpoints(start, pts) == [0, 1]
+    assert order_viewpoints(start, pts, free) == [1, 0]
 
 
 # -- legs -------------------------------------------------------------------------------

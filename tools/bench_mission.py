@@ -5,8 +5,10 @@ For each planner, ``plan_site`` runs once per seed; the table gives medians over
 seeds of the total time, time per tower, and the share of the time spent in leg
 planning (search + simplification, incl. the straight-segment test of direct legs),
 in the dense re-check, and in the rest (scene build, viewpoints, ordering, mission
-encoding). The baseline for the ratio column is the article's planner ("layered")
-measured in the same run. Target: under 5 s per tower. Writes docs/bench/mission.json.
+encoding). The baseline of the ratio column is the first planner of the run (default:
+classic "rrt"), measured in the same run. ``--seeds-for layered=3`` runs a slow planner
+on fewer seeds (the seed count is in the table). Target: under 5 s per tower.
+Writes docs/bench/mission.json.
 """
 
 from __future__ import annotations
@@ -25,8 +27,7 @@ from gcs_planner.config import load_site  # noqa: E402
 from gcs_planner.errors import PlanningError  # noqa: E402
 from gcs_planner.pipeline import plan_site  # noqa: E402
 
-PLANNERS = ("layered", "layered-connect", "rrt")
-BASELINE = "layered"
+PLANNERS = ("rrt", "layered-connect", "layered")
 
 
 def run_once(site, planner: str, seed: int) -> dict:
@@ -62,27 +63,32 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--site", type=Path, default=REPO / "configs" / "sites" / "line-220kv.yaml")
     ap.add_argument("--seeds", type=int, default=20)
     ap.add_argument("--planners", nargs="+", default=list(PLANNERS))
+    ap.add_argument("--seeds-for", action="append", default=[], metavar="NAME=N",
+                    help="fewer (or more) seeds for one planner")
     ap.add_argument("--out", type=Path, default=REPO / "docs" / "bench" / "mission.json")
     args = ap.parse_args(argv)
     site = load_site(args.site)
     towers = len(site.towers)
+    seeds = {name: args.seeds for name in args.planners}
+    seeds.update({k: int(v) for k, v in (s.split("=") for s in args.seeds_for)})
     results = {}
     for name in args.planners:
-        runs = [run_once(site, name, seed) for seed in range(args.seeds)]
+        runs = [run_once(site, name, seed) for seed in range(seeds[name])]
         results[name] = summarise(runs, towers)
-    base = results.get(BASELINE, {}).get("median_total_s")
-    print(f"{args.site.name}: {towers} towers, {args.seeds} seeds; medians")
-    print(f"{'planner':<16}{'total s':>9}{'s/tower':>9}{'plan %':>8}{'check %':>9}"
-          f"{'rest %':>8}{'vs ' + BASELINE:>12}{'fail':>6}")
+    baseline = args.planners[0]
+    base = results[baseline]["median_total_s"]
+    print(f"{args.site.name}: {towers} towers; medians over the seeds")
+    print(f"{'planner':<16}{'seeds':>6}{'total s':>9}{'s/tower':>9}{'plan %':>8}{'check %':>9}"
+          f"{'rest %':>8}{'vs ' + baseline:>12}{'fail':>6}")
     for name, r in results.items():
         rest = 1.0 - r["share_planning"] - r["share_checking"]
         ratio = r["median_total_s"] / base if base else float("nan")
         r["ratio_vs_baseline"] = ratio
-        print(f"{name:<16}{r['median_total_s']:>9.2f}{r['median_per_tower_s']:>9.2f}"
+        print(f"{name:<16}{r['runs']:>6}{r['median_total_s']:>9.2f}{r['median_per_tower_s']:>9.2f}"
               f"{100 * r['share_planning']:>8.1f}{100 * r['share_checking']:>9.1f}"
               f"{100 * rest:>8.1f}{ratio:>12.2f}{r['failures']:>6}")
-    doc = {"site": args.site.name, "towers": towers, "seeds": args.seeds,
-           "baseline": BASELINE, "target_per_tower_s": 5.0, "planners": results}
+    doc = {"site": args.site.name, "towers": towers, "seeds": seeds,
+           "baseline": baseline, "target_per_tower_s": 5.0, "planners": results}
     args.out.parent.mkdir(parents=True, exist_ok=True)
     tmp = args.out.with_suffix(".json.tmp")
     tmp.write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")

@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """Regenerate the example missions in missions/ from configs/sites/*.yaml (`make missions`).
 
-Each site is planned with its own planner and seed, for ArduPilot; sites with a line of
-several towers are planned for PX4 too. Output folders: ``missions/<site-file-stem>/``
+Each site is planned with our fast planner (:data:`PLANNER`, "layered-connect") and the
+site's seed, for ArduPilot; sites with several towers are planned for PX4 too. (The
+article's "layered" planner takes about a minute per tower; see docs/bench/mission.json.) Output folders: ``missions/<site-file-stem>/``
 and ``missions/<site-file-stem>-px4/``. The files are deterministic (seeded planners,
 no timestamps) except ``summary.json``'s ``"timing"`` object, which is left out here so
 that the golden files only change when behaviour does.
@@ -20,6 +21,9 @@ sys.path.insert(0, str(REPO))
 
 from gcs_planner.config import load_site  # noqa: E402
 from gcs_planner.pipeline import PlanOutput, plan_site, write_plan_outputs  # noqa: E402
+
+
+PLANNER = "layered-connect"
 
 
 def golden(output: PlanOutput) -> PlanOutput:
@@ -40,7 +44,7 @@ def targets(site_files: list[Path]) -> list[tuple[Path, str, str]]:
 
 def make(site_file: Path, autopilot: str, out_dir: Path) -> dict:
     """Plan one example and write it; return its summary."""
-    output = golden(plan_site(load_site(site_file), autopilot=autopilot))
+    output = golden(plan_site(load_site(site_file), autopilot=autopilot, planner=PLANNER))
     write_plan_outputs(output, out_dir)
     return output.summary
 
