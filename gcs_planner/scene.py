@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 import fcl
 import numpy as np
 
-from gcs_planner.scene_parts import Block, Rod, Surface
+from gcs_planner.scene_parts import Block, Rod, Surface, winding_numbers
 from gcs_planner.types import Points, Vec3
 
 _PROBE = 1e-6  #: m, radius of the sphere that stands for a point in distance queries
@@ -115,6 +115,13 @@ def _first_contact_callback(request):
     return callback
 
 
+def _solid(part: Surface):
+    """(aabb lo, aabb hi, triangles) of a mesh obstacle's inflated volume."""
+    tris = part.inflated_vertices()[np.asarray(part.faces)]
+    flat = tris.reshape(-1, 3)
+    return flat.min(axis=0), flat.max(axis=0), tris
+
+
 def _floats(p):
     """x, y, z of a point as plain numbers (fast for numpy arrays, lists, tuples)."""
     return p.tolist() if isinstance(p, np.ndarray) else p
@@ -168,6 +175,7 @@ class Scene:
         self, parts: Sequence[Rod | Block | Surface], bounds_min, bounds_max, *,
         frame=None, towers: Sequence[PlacedTower] = (), conductors: Sequence[Conductor] = (),
         terrain=None, clearance_parts: Sequence[Rod | Block | Surface] | None = None,
+        ground_grid=None, ground_margin: float = 0.0,
     ) -> None:
         self.parts = tuple(parts)
         self.bounds_min = np.asarray(bounds_min, float)
@@ -179,6 +187,12 @@ class Scene:
         self.conductors = tuple(conductors)
         self.terrain = terrain
         self.counters = QueryCounters()
+        # FCL meshes are hollow surfaces: a query wholly under the ground or inside a
+        # custom tower mesh touches no triangle, so such points are tested directly
+        self._ground = ground_grid
+        self._ground_margin = float(ground_margin)
+        self._solids = [_solid(p) for p in self.parts if isinstance(p, Surface) and p.cls != "ground"]
+        self._point_tests = self._ground is not None or bool(self._solids)
         self._lo = tuple(float(v) for v in self.bounds_min)
         self._hi = tuple(float(v) for v in self.bounds_max)
         self._inflated = self._manager(self.parts, inflated=True)
@@ -196,6 +210,17 @@ class Scene:
         self._sphere_r = 0.0
         self._centre = np.zeros(3)
         self._callback = _first_contact_callback(self._request)
+
+    def _point_blocked(self, x: float, y: float, z: float) -> bool:
+        """True if (x, y, z) is under the inflated ground or inside a solid mesh."""
+        g = self._ground
+        if g is not None and z < g.z_at(x, y) + self._ground_margin:
+            return True
+        for lo, hi, tris in self._solids:
+            if lo[0] <= x <= hi[0] and lo[1] <= y <= hi[1] and lo[2] <= z <= hi[2]:
+                if winding_numbers(tris, np.array([[x, y, z]]))[0] > 0.5:
+                    return True
+        return False
 
     @classmethod
     def from_parts(
@@ -282,6 +307,9 @@ class Scene:
         lo, hi = self._lo, self._hi
         if not (lo[0] <= x <= hi[0] and lo[1] <= y <= hi[1] and lo[2] <= z <= hi[2]):
             return False
+        if self._point_tests and self._point_blocked(x, y, z):
+            self.counters.collisions += 1
+            return False
         r = max(float(radius), 1e-6)
         if r != self._sphere_r:
             self._sphere.radius = r
@@ -305,6 +333,9 @@ class Scene:
         lo, hi = self._lo, self._hi
         if not (lo[0] <= px <= hi[0] and lo[1] <= py <= hi[1] and lo[2] <= pz <= hi[2]
                 and lo[0] <= qx <= hi[0] and lo[1] <= qy <= hi[1] and lo[2] <= qz <= hi[2]):
+            return False
+        if self._point_tests and (self._point_blocked(px, py, pz) or self._point_blocked(qx, qy, qz)):
+            self.counters.collisions += 1
             return False
         dx, dy, dz = qx - px, qy - py, qz - pz
         length = math.sqrt(dx * dx + dy * dy + dz * dz)
@@ -339,6 +370,8 @@ class Scene:
         A slow reference for tests and benchmarks; not counted.
         """
         if not (self.in_bounds(p) and self.in_bounds(q)):
+            return False
+        if self._point_blocked(*_floats(np.asarray(p, float))) or self._point_blocked(*_floats(np.asarray(q, float))):
             return False
         a = np.asarray(p, float)
         d = np.asarray(q, float) - a

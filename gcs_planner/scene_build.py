@@ -156,10 +156,12 @@ def build_scene(site) -> Scene:
     o = np.array([t.origin for t in placed] + [(0.0, 0.0, 0.0)])
     terrain = Terrain(o[:, :2], o[:, 2])
     spacing = max(10.0, math.sqrt((hi[0] - lo[0]) * (hi[1] - lo[1]) / 8000.0))
-    verts, faces = terrain.grid_mesh(lo[:2], hi[:2], spacing)
+    grid = terrain.grid(lo[:2], hi[:2], spacing)
+    verts, faces = grid.mesh()
     ground_margin = safety.ground_clearance + safety.positioning_uncertainty
     parts.append(Surface(verts, faces, ground_margin, "ground", "ground"))
-    return Scene(parts, lo, hi, frame=frame, towers=placed, conductors=conductors, terrain=terrain)
+    return Scene(parts, lo, hi, frame=frame, towers=placed, conductors=conductors, terrain=terrain,
+                 ground_grid=grid, ground_margin=ground_margin)
 
 
 def _diameter(site, line_id: str) -> float:

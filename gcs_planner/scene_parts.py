@@ -79,6 +79,23 @@ class Surface:
         return v + (self.margin / np.clip(cos, 0.2, 1.0))[:, None] * normals
 
 
+def winding_numbers(triangles: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Generalised winding number of each point w.r.t. a triangle soup (F, 3, 3).
+
+    About 1 inside a closed, outward-oriented mesh and 0 outside (van Oosterom and
+    Strackee's solid angle); > 0.5 is "inside" even for slightly open meshes.
+    """
+    out = np.empty(len(points))
+    for k, p in enumerate(np.asarray(points, float)):
+        a, b, c = (triangles[:, i] - p for i in range(3))
+        la, lb, lc = (np.linalg.norm(v, axis=1) for v in (a, b, c))
+        det = np.einsum("ij,ij->i", a, np.cross(b, c))
+        den = (la * lb * lc + np.einsum("ij,ij->i", a, b) * lc
+               + np.einsum("ij,ij->i", a, c) * lb + np.einsum("ij,ij->i", b, c) * la)
+        out[k] = np.arctan2(det, den).sum() / (2 * np.pi)
+    return out
+
+
 def rod_between(p0, p1, radius: float, **kw) -> Rod:
     """A :class:`Rod` from array-likes."""
     return Rod(tuple(map(float, p0)), tuple(map(float, p1)), float(radius), **kw)

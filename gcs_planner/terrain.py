@@ -67,24 +67,47 @@ class Terrain:
             z[out] = _nearest_on_edges(q[out], self.xy[e[:, 0]], self.xy[e[:, 1]], self.z[e[:, 0]], self.z[e[:, 1]])
         return float(z[0]) if scalar else z.reshape(np.shape(x))
 
-    def grid_mesh(self, lo, hi, spacing: float = 10.0) -> tuple[np.ndarray, np.ndarray]:
-        """A regular triangle mesh of the ground over the rectangle lo..hi (x, y).
-
-        Returns (vertices (V, 3), faces (F, 3)); the grid includes every known point's
-        row and column so the towers' bases are exact vertices.
-        """
-        xs = self._axis(lo[0], hi[0], spacing, self.xy[:, 0])
-        ys = self._axis(lo[1], hi[1], spacing, self.xy[:, 1])
+    def grid(self, lo, hi, spacing: float = 10.0) -> GroundGrid:
+        """The ground sampled on a regular grid over the rectangle lo..hi (x, y)."""
+        nx = max(2, int(np.ceil((hi[0] - lo[0]) / spacing)) + 1)
+        ny = max(2, int(np.ceil((hi[1] - lo[1]) / spacing)) + 1)
+        xs, ys = np.linspace(lo[0], hi[0], nx), np.linspace(lo[1], hi[1], ny)
         gx, gy = np.meshgrid(xs, ys, indexing="xy")
-        v = np.column_stack([gx.ravel(), gy.ravel(), self.ground_z(gx.ravel(), gy.ravel())])
-        nx = len(xs)
-        i, j = np.meshgrid(np.arange(nx - 1), np.arange(len(ys) - 1), indexing="xy")
+        return GroundGrid(float(lo[0]), float(lo[1]), float(xs[1] - xs[0]), float(ys[1] - ys[0]),
+                          self.ground_z(gx, gy))
+
+
+class GroundGrid:
+    """A ground height grid and the triangle surface through it (two per cell, split
+    along the (i, j) -> (i+1, j+1) diagonal). :meth:`z_at` is that surface exactly, so
+    it agrees with the FCL ground mesh built from :meth:`mesh`."""
+
+    def __init__(self, x0: float, y0: float, dx: float, dy: float, z: np.ndarray) -> None:
+        self.x0, self.y0, self.dx, self.dy = x0, y0, dx, dy
+        self.z = np.asarray(z, float)  # (ny, nx)
+        self.ny, self.nx = self.z.shape
+        self._rows = self.z.tolist()  # plain lists: fast scalar lookups
+
+    def z_at(self, x: float, y: float) -> float:
+        """Height of the triangle surface at (x, y), clamped to the grid's edges."""
+        fx = min(max((x - self.x0) / self.dx, 0.0), self.nx - 1.0)
+        fy = min(max((y - self.y0) / self.dy, 0.0), self.ny - 1.0)
+        i, j = min(int(fx), self.nx - 2), min(int(fy), self.ny - 2)
+        tx, ty = fx - i, fy - j
+        r0, r1 = self._rows[j], self._rows[j + 1]
+        z00, z11 = r0[i], r1[i + 1]
+        if tx >= ty:
+            return z00 + tx * (r0[i + 1] - z00) + ty * (z11 - r0[i + 1])
+        return z00 + ty * (r1[i] - z00) + tx * (z11 - r1[i])
+
+    def mesh(self) -> tuple[np.ndarray, np.ndarray]:
+        """(vertices (V, 3), faces (F, 3)) of the surface."""
+        xs = self.x0 + self.dx * np.arange(self.nx)
+        ys = self.y0 + self.dy * np.arange(self.ny)
+        gx, gy = np.meshgrid(xs, ys, indexing="xy")
+        v = np.column_stack([gx.ravel(), gy.ravel(), self.z.ravel()])
+        nx = self.nx
+        i, j = np.meshgrid(np.arange(nx - 1), np.arange(self.ny - 1), indexing="xy")
         a = (j * nx + i).ravel()
         faces = np.vstack([np.column_stack([a, a + 1, a + nx + 1]), np.column_stack([a, a + nx + 1, a + nx])])
         return v, faces
-
-    @staticmethod
-    def _axis(lo: float, hi: float, spacing: float, known: np.ndarray) -> np.ndarray:
-        n = max(2, int(np.ceil((hi - lo) / spacing)) + 1)
-        ticks = np.concatenate([np.linspace(lo, hi, n), known[(known > lo) & (known < hi)]])
-        return np.unique(np.round(ticks, 6))

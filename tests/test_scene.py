@@ -177,6 +177,12 @@ def test_ground_is_inflated_and_towers_block(site, site_scene):
     lift = site.safety.ground_clearance + site.safety.positioning_uncertainty + R_UAV
     assert not site_scene.point_free(np.array([0.0, 0.0, lift - 0.05]), R_UAV)
     assert site_scene.point_free(np.array([0.0, 0.0, lift + 0.05]), R_UAV)
+    # wholly under the (sloping) ground, inside the bounds: not free either
+    o = np.array(site_scene.tower("T3").origin)
+    deep = o + [0.0, 40.0, -8.0]
+    assert site_scene.in_bounds(deep) and deep[2] < site_scene.ground_z(deep[0], deep[1])
+    assert not site_scene.point_free(deep, R_UAV)
+    assert not site_scene.segment_free(deep, deep + [1.0, 0, 0], R_UAV)
     o = np.array(site_scene.tower("T2").origin)
     assert not site_scene.segment_free(o + [-20, 0, 10], o + [20, 0, 10], R_UAV)
     assert site_scene.segment_free(o + [-20, 30, 30], o + [20, 30, 30], R_UAV)
@@ -248,3 +254,35 @@ def test_broad_phase_agrees_with_the_exhaustive_check(site_scene):
     slow = [site_scene.segment_free_exhaustive(p, q, R_UAV) for p, q in zip(P, Q)]
     assert 0 < fast.sum() < len(P)
     assert list(fast) == slow
+
+
+def test_terrain_interpolates_inside_and_extends_flat_outside():
+    from gcs_planner.terrain import Terrain
+
+    t = Terrain([(0, 0), (100, 0), (0, 100)], [0.0, 10.0, 20.0])
+    assert t.ground_z(25.0, 25.0) == pytest.approx(0.25 * 10 + 0.25 * 20)  # plane z = x/10 + y/5
+    assert t.ground_z(-50.0, 50.0) == pytest.approx(10.0)  # nearest hull point (0, 50)
+    assert t.ground_z(200.0, -30.0) == pytest.approx(10.0)  # nearest hull point (100, 0)
+    line = Terrain([(0, 0), (100, 0), (300, 0)], [0.0, 10.0, 30.0])  # collinear
+    assert line.ground_z(50.0, 40.0) == pytest.approx(5.0)
+    assert line.ground_z(-20.0, 0.0) == pytest.approx(0.0)
+    np.testing.assert_allclose(line.ground_z(np.array([200.0, 400.0]), np.array([0.0, 5.0])), [20.0, 30.0])
+
+
+def test_mesh_tower_in_a_site(tmp_path):
+    from gcs_planner.config import AttachmentSpec
+
+    path = tmp_path / "pole.stl"
+    trimesh.creation.cylinder(radius=1.0, height=10.0).export(path)
+    spec = _tower("M1", "custom", 60.0, 0.0, 80.0)
+    spec = TowerSpec(spec.id, "custom", 30.0, spec.lat, spec.lon, spec.ground_alt, 90.0, mesh=str(path),
+                     attachments=(AttachmentSpec("A", (0.0, 3.0, 27.0)),))
+    scene = build_scene(Site("m", "test", HOME, (spec,)))
+    o = np.array(scene.tower("M1").origin)
+    assert scene.tower("M1").model.height == 30.0
+    margin = scene.parts[0].margin
+    radius = 3.0  # the 10 m cylinder of radius 1 scaled to 30 m
+    assert not scene.segment_free(o + [-5, 0, 20], o + [5, 0, 20], R_UAV)  # wholly inside
+    assert not scene.point_free(o + [0, radius + margin + R_UAV - 0.3, 20], R_UAV)
+    assert scene.point_free(o + [0, radius + margin + R_UAV + 1.0, 20], R_UAV)  # conservative growth
+    assert scene.clearance(o + [0, 5.0, 20]) == pytest.approx(2.0, abs=0.05)  # faceted cylinder
