@@ -246,3 +246,19 @@ def test_same_seed_same_trajectory_other_seed_differs() -> None:
     a, b, c = _track(3), _track(3), _track(4)
     assert a == b
     assert a != c
+
+
+def test_bad_location_is_skipped_and_the_mission_goes_on() -> None:
+    ap = quick_vehicle()
+    bad = MissionItem(0, REL, 16, x=910_000_000, y=0, z=5.0)  # latitude 91
+    events = fly(ap, [TAKEOFF, bad, wp(3.0, 0.0, 5.0), RTL])
+    assert any(t.startswith("Skipping item 2") for t in texts(events))
+    assert 3 in [e.seq for e in untimed(events) if isinstance(e, MissionItemReached)]
+    assert ap.state.landed and not ap.state.armed
+
+
+def test_many_short_advances_add_up() -> None:
+    ap = Autopilot(HOME)
+    for _ in range(1000):
+        ap.advance(0.001)
+    assert ap.time_s == pytest.approx(1.0, abs=ap.dt)

@@ -100,6 +100,7 @@ class Autopilot:
         self.flying = False
         self.position_ok = False
         self._tick = 0
+        self._pending = 0.0  # s of sim time asked for but not yet stepped
         self._events: list[Event] = []
         self._next_prearm = 1.0
         self._idle_since = 0.0
@@ -129,8 +130,14 @@ class Autopilot:
         self.dyn.step(cmd, self.wind.step())
 
     def advance(self, dt_s: float) -> None:
-        """Run as many physics ticks as fit in ``dt_s`` of simulated time."""
-        for _ in range(int(dt_s / self.dt + 1e-9)):
+        """Run as many physics ticks as fit in ``dt_s`` of simulated time.
+
+        The remainder carries over to the next call, so many short calls add up.
+        """
+        self._pending += max(0.0, dt_s)
+        n = int(self._pending / self.dt + 1e-6)
+        self._pending = max(0.0, self._pending - n * self.dt)
+        for _ in range(n):
             self.step()
 
     def drain_events(self) -> list[Event]:
@@ -152,6 +159,9 @@ class Autopilot:
             self._fly(now)
         elif self.armed and self.landed:
             self._auto_disarm(now)
+        elif not self.armed and not self.landed and self.dyn.on_ground:
+            self.landed = True  # disarmed in the air (forced) and fell
+            self.emit(Landed(True))
         self.gimbal.step(self.dt_control)
         self._camera_tick(now)
 
@@ -394,8 +404,14 @@ class Autopilot:
             self.guidance.hold(self.position)
 
     def do_command(self, item: MissionItem, executor: MissionExecutor | None = None) -> bool:
-        """Run a DO / CONDITION command now (mission item or COMMAND_LONG)."""
-        return do_commands.execute(self, item, executor or self.mission)
+        """Run a DO / CONDITION command now (mission item or COMMAND_LONG).
+
+        False if the command is unknown or its location is invalid.
+        """
+        try:
+            return do_commands.execute(self, item, executor or self.mission)
+        except ValueError:
+            return False
 
     # -- camera and gimbal --------------------------------------------------------------------
     def take_photo(self) -> PhotoCaptured:

@@ -7,6 +7,7 @@ the position (geodetic), the vehicle heading and the gimbal angles at the shutte
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from gcs_planner.geo import GeoPoint
@@ -57,13 +58,15 @@ class Gimbal:
               yaw_rate_dps: float = 0.0) -> bool:
         """Set targets (clamped to the limits); False when no mount is configured.
 
-        A rate of 0 (or NaN) means the mount's own slew rate.
+        A rate of 0 (or NaN) means the mount's own slew rate; a NaN angle keeps that axis.
         """
         P = self.params
         if not P.enabled:
             return False
-        self.pitch_target = _clamp(pitch_deg, P.pitch_min_deg, P.pitch_max_deg)
-        self.yaw_target = _clamp(yaw_deg, P.yaw_min_deg, P.yaw_max_deg)
+        if math.isfinite(pitch_deg):  # NaN keeps the axis where it is
+            self.pitch_target = _clamp(pitch_deg, P.pitch_min_deg, P.pitch_max_deg)
+        if math.isfinite(yaw_deg):
+            self.yaw_target = _clamp(yaw_deg, P.yaw_min_deg, P.yaw_max_deg)
         self._pitch_rate = _rate(pitch_rate_dps, P.pitch_rate_dps)
         self._yaw_rate = _rate(yaw_rate_dps, P.yaw_rate_dps)
         return True

@@ -177,7 +177,12 @@ class MissionExecutor:
                 self.current = index
                 self._emit_current()
                 self._announce(item)
-                self._start_nav(item)
+                try:
+                    self._start_nav(item)
+                except ValueError as err:  # a bad item must not stop the vehicle
+                    self.v.emit(StatusText(SEVERITY_WARNING, f"Skipping {err}"))
+                    index += 1
+                    continue
                 return
             index += 1
         self._do_limit = len(self.items)
@@ -198,7 +203,12 @@ class MissionExecutor:
 
     # -- locations ----------------------------------------------------------------
     def location(self, item: MissionItem, default: Vec) -> Vec:
-        """An item's position in local ENU (m); 0 lat/lon or 0 alt mean ``default``'s."""
+        """An item's position in local ENU (m); 0 lat/lon or 0 alt mean ``default``'s.
+
+        Raises ValueError for a latitude / longitude out of range or a NaN altitude.
+        """
+        if not (abs(item.lat) <= 90.0 and abs(item.lon) <= 180.0 and math.isfinite(item.z)):
+            raise ValueError(f"item {item.seq}: bad location")
         if item.x == 0 and item.y == 0:
             e, n = default[0], default[1]
         else:
@@ -298,7 +308,8 @@ class MissionExecutor:
             return
         self._announce(item)
         self._do = index
-        self.v.do_command(item, self)
+        if not self.v.do_command(item, self):
+            self.v.emit(StatusText(SEVERITY_WARNING, f"Skipping bad command #{item.seq}"))
         if item.command == Cmd.CONDITION_DELAY:
             self._delay_until = self.v.time_s + max(0.0, item.param1)
 
@@ -314,6 +325,8 @@ class MissionExecutor:
     def condition_yaw(self, item: MissionItem) -> None:
         """CONDITION_YAW: param1 angle, param2 rate (deg/s), param3 dir, param4 relative."""
         g = self.v.guidance
+        if not math.isfinite(item.param1):
+            return
         if item.param4:
             direction = -1.0 if item.param3 < 0 else 1.0
             heading = yaw_to_heading(g.yaw_target if g.yaw_mode is YawMode.FIXED
