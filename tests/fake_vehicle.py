@@ -150,8 +150,7 @@ class FakeVehicle:
         self.counts_seen += 1
         if fault is Fault.COUNT_NO_RESPONSE or (fault is Fault.COUNT_FIRST_RESPONSE and self.counts_seen == 1):
             return
-        if self.transfer is not None and self.transfer.count == msg.count and self.transfer.step:
-            return  # a re-sent COUNT while already underway
+        # like ArduPilot, every MISSION_COUNT (re)starts the transfer from item 0
         if not self.config.commit_on_ack:
             self.lists[msg.mission_type] = []  # ArduPilot: COUNT truncates at once
         order = list(range(msg.count))

@@ -21,7 +21,7 @@ from typing import Any
 
 from gcs_planner.errors import LinkError
 from gcs_planner.link.connection import Autopilot, VehicleLink, mavlink
-from gcs_planner.link.results import MissionResult, TransferReport, describe_result
+from gcs_planner.link.results import MissionResult, TransferReport, TransferTimeout, describe_result
 from gcs_planner.mission.items import MissionItem, MissionType
 
 GLOBAL_FRAMES = frozenset({0, 3, 5, 6, 10, 11})
@@ -34,6 +34,34 @@ class TransferTimeouts:
     first: float = 1.5  #: COUNT -> first request, REQUEST_LIST -> COUNT, CLEAR -> ACK
     item: float = 0.25  #: per item once a transfer is underway
     retries: int = 5  #: re-sends of one message before giving up
+
+
+class RetryTimer:
+    """Adaptive re-send timeout (RFC 6298 style) under the spec's per-item ceiling.
+
+    On a fast link a lost message is re-sent after a few round trips instead of the
+    full 250 ms; each further retry doubles the wait, up to the ceiling. Round trips
+    are only sampled from exchanges that needed no re-send (Karn's rule).
+    """
+
+    def __init__(self, ceiling: float, floor: float = 0.02) -> None:
+        self.ceiling, self.floor = ceiling, min(floor, ceiling)
+        self.srtt: float | None = None
+        self.rttvar = 0.0
+
+    def sample(self, rtt: float) -> None:
+        if self.srtt is None:
+            self.srtt, self.rttvar = rtt, rtt / 2
+        else:
+            self.rttvar = 0.75 * self.rttvar + 0.25 * abs(self.srtt - rtt)
+            self.srtt = 0.875 * self.srtt + 0.125 * rtt
+
+    def timeout(self, attempt: int) -> float:
+        """Seconds to wait before re-send number ``attempt + 1``."""
+        if self.srtt is None:
+            return self.ceiling
+        base = max(self.floor, self.srtt + 4 * self.rttvar)
+        return min(self.ceiling, base * 2**attempt)
 
 
 def _type_name(mission_type: int) -> str:
@@ -108,17 +136,22 @@ class _Upload:
         self._last: Any = None  # the message to re-send after silence
         self._activity = time.monotonic()
         self._in_row = 0
+        self._sent_at = 0.0  # when the last item went out, None after a re-send
+        self.timer = client.timer
 
     def _on_message(self, msg: Any) -> bool:
         """Receive thread: answer a request at once; queue ACKs and errors."""
         if not self.client._for_us(msg, self.mission_type) or msg.get_type() == "MISSION_ACK":
             return not self.client._for_us(msg, self.mission_type)
         with self._lock:
+            now = time.monotonic()
+            if self._sent_at is not None and self._last.get_type() == "MISSION_ITEM_INT":
+                self.timer.sample(now - self._sent_at)
             try:
                 self._last = self._answer(msg.seq)
             except LinkError as exc:
                 return not self._fail(exc)
-            self._activity, self._in_row = time.monotonic(), 0
+            self._activity, self._in_row, self._sent_at = now, 0, time.monotonic()
         return True
 
     def _fail(self, exc: LinkError) -> bool:
@@ -138,7 +171,7 @@ class _Upload:
                 if self._error is not None:
                     raise self._error
                 with self._lock:
-                    timeout = self.t.first if self.highest < 0 else self.t.item
+                    timeout = self._timeout()
                     wait = self._activity + timeout - time.monotonic()
                 msg = sub.get(wait) if wait > 0 else None
                 if msg is not None:
@@ -152,7 +185,15 @@ class _Upload:
                         return self._no_answer(start)
                     self._resend()
 
+    def _timeout(self) -> float:
+        """1.5 s for the first request; adaptive per item; after the last retry, a
+        final 1.5 s for the vehicle's own re-request (ArduPilot's comes after ~1 s)."""
+        if self.highest < 0 or self._in_row >= self.t.retries:
+            return self.t.first
+        return self.timer.timeout(self._in_row)
+
     def _resend(self) -> None:
+        self._sent_at = None
         self.link.send(self._last)
         self.retries, self._in_row = self.retries + 1, self._in_row + 1
         if self._last.get_type() == "MISSION_ITEM_INT":
@@ -211,7 +252,7 @@ class _Upload:
                 + signing_hint(self.link)
             )
         if self.highest < count - 1:
-            raise LinkError(
+            raise TransferTimeout(
                 f"{name} upload: the vehicle stopped asking after item {self.highest} "
                 f"({self.t.retries} retries); " + vehicle_holds(self.link.autopilot, self.highest, count)
             )
@@ -234,6 +275,7 @@ class MissionClient:
     def __init__(self, link: VehicleLink, timeouts: TransferTimeouts | None = None) -> None:
         self.link = link
         self.timeouts = timeouts or TransferTimeouts()
+        self.timer = RetryTimer(self.timeouts.item)
 
     @property
     def autopilot(self) -> Autopilot:
@@ -253,22 +295,29 @@ class MissionClient:
             self.link.target_system, self.link.target_component, int(result), mission_type
         )
 
-    def _exchange(self, request: Any, types: tuple[str, ...], match: Any, timeout: float, what: str) -> Any:
-        """Send ``request`` until a matching reply comes; return it or raise after the retries."""
+    def _exchange(self, request: Any, types: tuple[str, ...], match: Any, timeout: float | None, what: str) -> Any:
+        """Send ``request`` until a matching reply comes; return it or raise after the retries.
+
+        ``timeout=None`` uses the adaptive per-item timer (and feeds it round trips).
+        """
         retries = 0
         with self.link.subscribe(types) as sub:
             self.link.send(request)
-            deadline = time.monotonic() + timeout
+            sent = time.monotonic()
+            deadline = sent + (timeout or self.timer.timeout(0))
             while True:
                 msg = sub.get(deadline - time.monotonic())
                 if msg is None:
                     if retries >= self.timeouts.retries:
-                        raise LinkError(f"{what}: no answer after {retries} retries ({timeout:g} s each)")
+                        wait = timeout or self.timeouts.item
+                        raise TransferTimeout(f"{what}: no answer after {retries} retries (up to {wait:g} s each)")
                     retries += 1
                     self._retries += 1
                     self.link.send(request)
-                    deadline = time.monotonic() + timeout
+                    deadline = time.monotonic() + (timeout or self.timer.timeout(retries))
                 elif match(msg):
+                    if timeout is None and retries == 0:
+                        self.timer.sample(time.monotonic() - sent)
                     return msg
 
     # ------------------------------------------------------------------ public
@@ -307,7 +356,7 @@ class MissionClient:
             self.link.mav.mission_request_int_encode(*tgt, seq, mission_type),
             ("MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_ACK"),
             lambda m: self._for_us(m, mission_type) and not _stale_ack(m) and (m.get_type() == "MISSION_ACK" or m.seq == seq),
-            self.timeouts.item, f"{_type_name(mission_type)} download of item {seq}",
+            None, f"{_type_name(mission_type)} download of item {seq}",
         )
         self._raise_on_ack(msg, f"{_type_name(mission_type)} download of item {seq}")
         return msg_to_item(msg)

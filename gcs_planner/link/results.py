@@ -5,6 +5,15 @@ from __future__ import annotations
 import enum
 from dataclasses import dataclass, field
 
+from gcs_planner.errors import LinkError
+
+
+class TransferTimeout(LinkError):
+    """A transfer broke off because the other side fell silent mid-way (retries spent).
+
+    Worth restarting the whole transfer; a refusal (an error MISSION_ACK) is not.
+    """
+
 
 class MissionResult(enum.IntEnum):
     """MAV_MISSION_RESULT, the value of MISSION_ACK.type."""

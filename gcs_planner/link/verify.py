@@ -33,7 +33,7 @@ import numpy as np
 
 from gcs_planner.errors import LinkError
 from gcs_planner.link.connection import Autopilot
-from gcs_planner.link.results import TransferReport
+from gcs_planner.link.results import TransferReport, TransferTimeout
 from gcs_planner.mission.items import MissionItem, MissionType
 
 #: commands whose x/y/z are a position
@@ -119,8 +119,13 @@ def upload_verified(
     autopilot: Autopilot,
     mission_type: int = MissionType.MISSION,
     clear_on_failure: bool = False,
+    attempts: int = 2,
 ) -> TransferReport:
     """Upload, read back and compare; return the report with ``verified=True`` or raise.
+
+    A transfer that broke off because the vehicle fell silent (:class:`TransferTimeout`)
+    is started again from MISSION_COUNT, up to ``attempts`` times in all; a refusal or
+    a read-back that differs is not retried.
 
     Raises
     ------
@@ -129,20 +134,35 @@ def upload_verified(
         ``clear_on_failure`` the list was then cleared and the message says so), the
         read-back failed, or the read-back differs from what was sent.
     """
-    try:
-        report = transport.upload(items, mission_type)
-    except LinkError as exc:
-        raise LinkError(_after_failure(transport, str(exc), mission_type, clear_on_failure)) from exc
+    for attempt in range(1, attempts + 1):
+        try:
+            report = _upload_and_compare(transport, items, autopilot, mission_type)
+        except TransferTimeout as exc:
+            if attempt < attempts:
+                continue
+            raise LinkError(_after_failure(transport, str(exc), mission_type, clear_on_failure)) from exc
+        except LinkError as exc:
+            raise LinkError(_after_failure(transport, str(exc), mission_type, clear_on_failure)) from exc
+        notes = report.notes + ((f"succeeded on attempt {attempt}",) if attempt > 1 else ())
+        return replace(report, verified=True, notes=notes)
+    raise AssertionError("unreachable")  # pragma: no cover
+
+
+def _upload_and_compare(
+    transport: MissionTransport, items: Sequence[MissionItem], autopilot: Autopilot, mission_type: int
+) -> TransferReport:
+    report = transport.upload(items, mission_type)
     try:
         got, _ = transport.download(mission_type)
+    except TransferTimeout as exc:
+        raise TransferTimeout(f"upload done but the read-back failed ({exc}); the mission is NOT verified") from exc
     except LinkError as exc:
         raise LinkError(f"upload done but the read-back failed ({exc}); the mission is NOT verified") from exc
     diffs = compare_missions(items, got, autopilot, mission_type)
     if diffs:
         shown = "; ".join(diffs[:3]) + (f"; and {len(diffs) - 3} more" if len(diffs) > 3 else "")
-        message = f"verification failed, the vehicle holds a different list: {shown}"
-        raise LinkError(_after_failure(transport, message, mission_type, clear_on_failure))
-    return replace(report, verified=True)
+        raise LinkError(f"verification failed, the vehicle holds a different list: {shown}")
+    return report
 
 
 def _after_failure(transport: MissionTransport, message: str, mission_type: int, clear: bool) -> str:
