@@ -63,6 +63,11 @@ def from_int(msg) -> Command:
     return Command(msg.command, p, (msg.get_srcSystem(), msg.get_srcComponent()), msg.frame)
 
 
+def as_int(value: float, default: int = 0) -> int:
+    """A command param as an integer; NaN (an "unused" param, as MAVSDK sends) -> default."""
+    return default if math.isnan(value) or math.isinf(value) else int(round(value))
+
+
 def outcome(ret) -> tuple[bool, str]:
     """Normalise an Autopilot answer: None, bool, or (ok, reason)."""
     if ret is None:
@@ -111,12 +116,12 @@ class CommandHandler:
 
     # ------------------------------------------------------------------ actions
     def arm_disarm(self, c: Command) -> int:
-        force = int(round(c.params[1])) == FORCE_MAGIC
-        if c.params[0] >= 0.5:
+        force = as_int(c.params[1]) == FORCE_MAGIC
+        if as_int(c.params[0]) == 1:
             ok, _ = outcome(self.v.ap.arm(force=force))  # a refusal queues its STATUSTEXT
             if not ok:
                 return FAILED
-            self._px4_start_if_mission()
+            self._px4_start_if_mission(armed=True, mode=self.v.ap.state.mode.name)
             return ACCEPTED
         ok, reason = outcome(self.v.ap.disarm(force=force))
         if not ok:
@@ -125,10 +130,10 @@ class CommandHandler:
         return ACCEPTED
 
     def do_set_mode(self, c: Command) -> int:
-        if not int(c.params[0]) & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+        if not as_int(c.params[0]) & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
             return DENIED  # only custom modes mean anything to a copter
         px4 = self.v.personality.kind is PersonalityKind.PX4
-        name = self.v.personality.decode_mode(c.params[1], c.params[2] if px4 else None)
+        name = self.v.personality.decode_mode(as_int(c.params[1]), as_int(c.params[2]) if px4 else None)
         return self.change_mode(name)
 
     def change_mode(self, name: str | None) -> int:
@@ -142,7 +147,7 @@ class CommandHandler:
         if not ok:
             return FAILED
         if name == "AUTO":
-            self._px4_start_if_mission()
+            self._px4_start_if_mission(armed=self.v.ap.state.armed, mode="AUTO")
         return ACCEPTED
 
     def mission_start(self, c: Command) -> int:
@@ -185,32 +190,35 @@ class CommandHandler:
             self.v.statustext(mavlink.MAV_SEVERITY_WARNING, _prefixed(f"{label}: ", reason))
         return FAILED
 
-    def _px4_start_if_mission(self) -> None:
-        """PX4 flies the mission as soon as it is armed in AUTO.MISSION."""
-        s = self.v.ap.state
-        if (self.v.personality.kind is PersonalityKind.PX4 and s.armed and s.landed
-                and s.mode.name == "AUTO"):
+    def _px4_start_if_mission(self, armed: bool, mode: str) -> None:
+        """PX4 flies the mission as soon as it is armed in AUTO.MISSION.
+
+        ``armed`` and ``mode`` are passed in because the state snapshot is taken once
+        per physics tick and does not show a change made in this one.
+        """
+        if (self.v.personality.kind is PersonalityKind.PX4 and armed and mode == "AUTO"
+                and self.v.ap.state.landed):
             self.v.ap.start_mission()  # a refusal queues its own STATUSTEXT
 
     # ------------------------------------------------------------------ messages
     def request_message(self, c: Command) -> int:
-        return self.v.send_by_id(int(c.params[0]))
+        return self.v.send_by_id(as_int(c.params[0], -1))
 
     def _send_named(self, name: str) -> int:
         return self.v.send_by_id(getattr(mavlink, f"MAVLINK_MSG_ID_{name}"))
 
     def set_message_interval(self, c: Command) -> int:
-        ok = self.v.schedule.set_interval_us(c.params[0], c.params[1], self.v.ap.time_s)
+        ok = self.v.schedule.set_interval_us(as_int(c.params[0], -1), c.params[1], self.v.ap.time_s)
         return ACCEPTED if ok else FAILED
 
     def get_message_interval(self, c: Command) -> int:
-        msg_id = int(c.params[0])
+        msg_id = as_int(c.params[0], -1)
         interval = self.v.schedule.interval_us(msg_id)
         self.v.send_after_ack(lambda: self.v.mav.message_interval_send(msg_id, interval))
         return ACCEPTED
 
     def set_mission_current(self, c: Command) -> int:
-        ok = self.v.ap.set_current(int(c.params[0]))
+        ok = self.v.ap.set_current(as_int(c.params[0], -1))
         self.v.send_after_ack(self.v.send_mission_current)
         return ACCEPTED if ok else FAILED
 

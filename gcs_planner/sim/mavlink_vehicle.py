@@ -9,6 +9,7 @@ advances the physics and calls :meth:`handle`, :meth:`after_slice` and :meth:`ti
 
 from __future__ import annotations
 
+import logging
 import time
 from dataclasses import dataclass
 
@@ -23,6 +24,7 @@ from gcs_planner.sim.streams import StreamSchedule, message_id
 from gcs_planner.sim.telemetry import ENCODERS, TelemetryContext, camera_image_captured
 from gcs_planner.sim.transport import Endpoint
 
+_log = logging.getLogger(__name__)
 _MISSION_STATE_ACTIVE = 3
 _MISSION_STATE_NOT_STARTED = 2
 _MISSION_STATE_NONE = 1
@@ -37,6 +39,7 @@ class VehicleStats:
     ignored_other_target: int = 0
     photos: int = 0
     statustexts: int = 0
+    handler_errors: int = 0
 
 
 class MavlinkVehicle:
@@ -81,17 +84,25 @@ class MavlinkVehicle:
 
     # ------------------------------------------------------------------ input
     def handle(self, msg) -> None:
-        """Process one incoming message (ignoring those meant for someone else)."""
+        """Process one incoming message (ignoring those meant for someone else).
+
+        No message, however malformed, may stop the vehicle: a handler that fails is
+        logged and counted, and the vehicle flies on.
+        """
         self.stats.received += 1
         target = getattr(msg, "target_system", 0)
         if target not in (0, self.sysid):
             self.stats.ignored_other_target += 1
             return
-        if self.missions.handle(msg):
-            return
-        handler = self._handlers.get(msg.get_type())
-        if handler is not None:
-            handler(msg)
+        try:
+            if not self.missions.handle(msg):
+                handler = self._handlers.get(msg.get_type())
+                if handler is not None:
+                    handler(msg)
+        except Exception:  # noqa: BLE001 - see the docstring
+            self.stats.handler_errors += 1
+            self._after_ack = None
+            _log.exception("simulated vehicle: failed to handle %s", msg.get_type())
 
     def _command(self, cmd) -> None:
         self.stats.commands += 1

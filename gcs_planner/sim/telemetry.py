@@ -80,11 +80,11 @@ def battery_remaining(s) -> int:
 
 
 def _sys_status(ctx: TelemetryContext, s):
-    health = _SENSORS | (_PREARM_OK if s.position_ok else 0)
-    if not s.position_ok:
-        health &= ~mavlink.MAV_SYS_STATUS_SENSOR_GPS
+    # the fence is present and healthy but not enabled (FENCE_ENABLE 0), as on ArduCopter
+    present = _SENSORS | _PREARM_OK | mavlink.MAV_SYS_STATUS_GEOFENCE
+    health = present if s.position_ok else present & ~(_PREARM_OK | mavlink.MAV_SYS_STATUS_SENSOR_GPS)
     return ctx.mav.sys_status_encode(
-        _SENSORS | _PREARM_OK, _SENSORS | _PREARM_OK, health, 200,
+        present, _SENSORS | _PREARM_OK, health, 200,
         int(s.battery_v * 1000), int(getattr(s, "battery_current_a", -0.01) * 100),
         battery_remaining(s), 0, 0, 0, 0, 0, 0)
 
