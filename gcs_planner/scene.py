@@ -72,6 +72,12 @@ def _fcl_object(part: Rod | Block | Surface, inflated: bool):
         geom, tf = _rod_geometry(part.p0, part.p1, part.radius + grow, capsule)
     elif isinstance(part, Block):
         geom, tf = _box_geometry(part.lo, part.hi, part.margin if inflated else 0.0)
+    elif part.convex and inflated:
+        # a solid for GJK, so a query wholly inside still collides (FCL's Convex
+        # distances are inexact, hence the raw twin stays a BVH mesh for clearance)
+        faces = np.asarray(part.faces, np.int64)
+        flat = np.column_stack([np.full(len(faces), 3), faces]).ravel()
+        geom, tf = fcl.Convex(part.inflated_vertices(), len(faces), flat), fcl.Transform()
     else:
         verts = part.inflated_vertices() if inflated else part.vertices
         geom, tf = _mesh_geometry(verts, part.faces)
@@ -136,6 +142,11 @@ class PlacedTower:
     origin: tuple[float, float, float]  #: ENU m, centre of the base on the ground
     yaw: float  #: rad, ENU yaw of the tower's x axis (its heading)
 
+    @property
+    def heading(self) -> float:
+        """Heading of the tower's x axis, degrees clockwise from north."""
+        return (90.0 - math.degrees(self.yaw)) % 360.0
+
     def to_world(self, points) -> np.ndarray:
         """Tower-frame points (N, 3) or (3,) -> local ENU."""
         p = np.asarray(points, float)
@@ -191,7 +202,8 @@ class Scene:
         # custom tower mesh touches no triangle, so such points are tested directly
         self._ground = ground_grid
         self._ground_margin = float(ground_margin)
-        self._solids = [_solid(p) for p in self.parts if isinstance(p, Surface) and p.cls != "ground"]
+        self._solids = [_solid(p) for p in self.parts
+                        if isinstance(p, Surface) and p.cls != "ground" and not p.convex]
         self._point_tests = self._ground is not None or bool(self._solids)
         self._lo = tuple(float(v) for v in self.bounds_min)
         self._hi = tuple(float(v) for v in self.bounds_max)
@@ -443,8 +455,8 @@ def build_scene(site) -> Scene:
     return _build(site)
 
 
-def scene_from_scenario(scenario) -> Scene:
+def scene_from_scenario(scenario, *, solid_towers: bool = True) -> Scene:
     """The scene of a scenario: see :func:`gcs_planner.scene_build.scene_from_scenario`."""
     from gcs_planner.scene_build import scene_from_scenario as _build
 
-    return _build(scenario)
+    return _build(scenario, solid_towers=solid_towers)

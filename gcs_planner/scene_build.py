@@ -176,7 +176,7 @@ def body_hull(tower: PlacedTower, margin: float) -> Surface | None:
     if len(ends) < 4:
         return None
     hull = trimesh.convex.convex_hull(tower.to_world(np.array(ends)))
-    return Surface(np.asarray(hull.vertices), np.asarray(hull.faces), margin, "tower", tower.id)
+    return Surface(np.asarray(hull.vertices), np.asarray(hull.faces), margin, "tower", tower.id, convex=True)
 
 
 def scene_from_scenario(scenario, *, solid_towers: bool = True) -> Scene:

@@ -59,6 +59,7 @@ class Surface:
     margin: float = 0.0
     cls: str = "ground"  #: "ground" or "tower"
     owner: str = ""
+    convex: bool = False  #: a convex solid (collision as a solid FCL Convex, no inside test)
 
     def inflated_vertices(self) -> np.ndarray:
         """The vertices of the inflated surface."""

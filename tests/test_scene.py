@@ -143,6 +143,7 @@ def test_towers_are_placed_at_their_pose(site, site_scene):
         np.testing.assert_allclose(placed.origin, origin, atol=1e-6)
         x_axis = placed.to_world(np.array([1.0, 0.0, 0.0])) - origin
         np.testing.assert_allclose(x_axis, heading_vector(spec.heading), atol=1e-9)
+        assert placed.heading == pytest.approx(spec.heading)
         assert site_scene.ground_z(origin[0], origin[1]) == pytest.approx(origin[2], abs=1e-6)
 
 
@@ -286,3 +287,13 @@ def test_mesh_tower_in_a_site(tmp_path):
     assert not scene.point_free(o + [0, radius + margin + R_UAV - 0.3, 20], R_UAV)
     assert scene.point_free(o + [0, radius + margin + R_UAV + 1.0, 20], R_UAV)  # conservative growth
     assert scene.clearance(o + [0, 5.0, 20]) == pytest.approx(2.0, abs=0.05)  # faceted cylinder
+
+
+def test_solid_tower_hull_blocks_a_segment_wholly_inside_it():
+    sc = Scenario("s", "test", (0, 0, 0), (36, 36, 24), (0.3, 0.3, 0.2), None,
+                  towers=(ScenarioTower("JG3", 20.0, 18.0, 18.0),))
+    inside_a, inside_b = np.array([18.0, 18.0, 3.0]), np.array([18.5, 18.0, 3.0])
+    assert not scene_from_scenario(sc).segment_free(inside_a, inside_b, R_UAV)
+    assert scene_from_scenario(sc, solid_towers=False).segment_free(inside_a, inside_b, R_UAV)
+    assert scene_from_scenario(sc).clearance(np.array([18.0, 30.0, 3.0])) == pytest.approx(
+        scene_from_scenario(sc, solid_towers=False).clearance(np.array([18.0, 30.0, 3.0])), abs=0.05)

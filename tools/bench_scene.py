@@ -5,9 +5,10 @@ Scenes: the article's (two 20 m JG3 towers at (10, 10) and (26, 26) in
 (0,0,0)-(36,36,24), no inflation), with and without the towers' solid hulls, and a
 5-tower 220 kV line site built here (spans 350 m, a bend, different ground heights,
 RTK margins). Workloads: random segments of the article's step (0.3 m) and of 3 m
-(shortcut checks) inside the workspace (site: the lowest 60 m), vehicle radius 0.3 m;
-point_free and clearance on random points. Each rate is the median over ``--runs``
-runs of ``--queries`` queries with different seeds. Baseline (ratio column): the same
+(shortcut checks) inside the workspace (site: within 40 m of a tower, the lowest
+60 m above the ground), vehicle radius 0.3 m; point_free and clearance on random
+points. Each rate is the median over ``--runs`` runs of ``--queries`` queries with
+different seeds. Baseline (ratio column): the same
 segment queries tested against every object without the broad phase, measured in the
 same run on fewer queries. Writes docs/bench/scene.json.
 """
@@ -63,6 +64,11 @@ def _segments(scene, n: int, length: float, seed: int, top: float | None):
     if top is not None:
         hi[2] = lo[2] + top
     p = rng.uniform(lo, hi, (n, 3))
+    if top is not None:  # a site: within 40 m of a tower, the lowest ``top`` m above ground
+        centres = np.array([t.origin for t in scene.towers])[rng.integers(len(scene.towers), size=n)]
+        p[:, :2] = centres[:, :2] + rng.uniform(-40.0, 40.0, (n, 2))
+        p[:, 2] = scene.ground_z(p[:, 0], p[:, 1]) + rng.uniform(0.0, top, n)
+        hi[2] = scene.bounds_max[2]
     d = rng.normal(size=(n, 3))
     d *= length / np.linalg.norm(d, axis=1)[:, None]
     return p, np.clip(p + d, lo, hi)
