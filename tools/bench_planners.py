@@ -36,7 +36,9 @@ from gcs_planner.planning.scenario import problem_from_scenario  # noqa: E402
 from gcs_planner.planning.simplify import simplify  # noqa: E402
 
 OURS = ["layered-batch", "layered-connect", "layered-goalbias", "layered", "layered-collisionfail", "rrt"]
-SLOW = {"layered", "layered-collisionfail"}  #: literal readings: mostly time out, fewer seeds
+#: planners that time out often (each failure costs the whole budget): run with --slow-seeds
+SLOW = {"layered", "layered-collisionfail", "layered-goalbias", "rrt"}
+BIDIRECTIONAL = {"layered-connect", "layered-batch"}  #: their tree_nodes hold two trees
 GOAL_SCENARIOS = ["paper-open-start", "paper-narrow-start", "tension-both-sides", "crossarm-viewpoint"]
 GROWTH = "paper-free-growth"
 
@@ -65,7 +67,8 @@ def run_one(name: str, problem, budget_s: float, seed: int) -> dict:
         ok, t, path, checks, nodes = res.success, s.wall_time_s, res.path, s.collision_checks, s.nodes
         extra = {"iterations": s.iterations, "heading_rejections": s.heading_rejections,
                  "collision_rejections": s.collision_rejections, "layer_changes": s.layer_changes,
-                 "closest_to_goal_m": float(np.min(np.linalg.norm(res.tree_nodes - problem.goal, axis=1)))}
+                 "closest_to_goal_m": math.nan if name in BIDIRECTIONAL else
+                 float(np.min(np.linalg.norm(res.tree_nodes - problem.goal, axis=1)))}
         max_turn = problem.params.max_turn_rad
     rec = {"planner": name, "seed": seed, "success": bool(ok), "time_s": t, "collision_checks": checks,
            "nodes": nodes, **extra}
@@ -89,7 +92,8 @@ def growth_run(name: str, problem, max_nodes: int, seed: int) -> dict:
 
 
 def _q(values: list[float], q: float) -> float:
-    return float(np.percentile(values, q)) if values else math.nan
+    # "higher": an order statistic, so a failure's +inf never gets interpolated into NaN
+    return float(np.percentile(values, q, method="higher")) if values else math.nan
 
 
 def summarise(runs: list[dict], budget_s: float, dz_min: float) -> dict:
@@ -114,7 +118,7 @@ def summarise(runs: list[dict], budget_s: float, dz_min: float) -> dict:
         "checks_per_solution": _q([r["collision_checks"] for r in good], 50),
         "heading_rejection_share": _q([r["heading_rejections"] / max(1, r["iterations"]) for r in runs if "iterations" in r], 50),
         "collision_rejection_share": _q([r["collision_rejections"] / max(1, r["iterations"]) for r in runs if "iterations" in r], 50),
-        "closest_to_goal_m": _q([r["closest_to_goal_m"] for r in runs if "closest_to_goal_m" in r], 50),
+        "closest_to_goal_m": _q([r["closest_to_goal_m"] for r in runs if not math.isnan(r.get("closest_to_goal_m", math.nan))], 50),
         "budget_s": budget_s,
     }
 
@@ -185,17 +189,33 @@ def update_doc(md: str, doc: Path) -> None:
     write_atomic(doc, f"{head}{begin}\n{md}{end}{tail}")
 
 
+def render(json_path: Path, doc: Path) -> None:
+    """Recompute the summaries of a saved run and rewrite the JSON and the tables."""
+    report = json.loads(json_path.read_text())
+    for sc, data in report["scenarios"].items():
+        runs = data["runs"]
+        scenario = load_scenario(REPO / f"configs/scenarios/{sc}.yaml")
+        dz_min = data["dz_min"] = abs(scenario.goal[2] - scenario.start[2])
+        data["summary"] = {k: summarise(v, report["budget_s"], dz_min) for k, v in runs.items()}
+    write_atomic(json_path, json.dumps(report, indent=1, default=float))
+    update_doc(markdown(report), doc)
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=100)
-    ap.add_argument("--slow-seeds", type=int, default=None, help="seeds for the literal layered readings")
+    ap.add_argument("--slow-seeds", type=int, default=None, help="seeds for the planners in SLOW")
     ap.add_argument("--budget", type=float, default=10.0, help="time budget per run (s)")
     ap.add_argument("--scenarios", nargs="*", default=GOAL_SCENARIOS)
     ap.add_argument("--planners", nargs="*", default=OURS + list(OMPL_PLANNERS))
     ap.add_argument("--growth-seeds", type=int, default=10)
     ap.add_argument("--json", type=Path, default=REPO / "docs/bench/planners.json")
     ap.add_argument("--doc", type=Path, default=REPO / "docs/benchmarks.md")
+    ap.add_argument("--render", action="store_true", help="only re-summarise --json into --doc")
     args = ap.parse_args(argv)
+    if args.render:
+        render(args.json, args.doc)
+        return
     slow_seeds = args.seeds if args.slow_seeds is None else args.slow_seeds
     t0 = time.perf_counter()
     report = {"date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "budget_s": args.budget,
@@ -221,7 +241,7 @@ def main(argv: list[str] | None = None) -> None:
             print(f"{sc} {name}: {sum(r['success'] for r in runs[name])}/{n} "
                   f"({time.perf_counter() - t0:.0f} s)", flush=True)
             report["scenarios"][sc] = {"summary": {k: summarise(v, args.budget, dz_min) for k, v in runs.items()},
-                                       "runs": runs}
+                                       "dz_min": dz_min, "runs": runs}
             save()
     print(markdown(report))
 

@@ -28,8 +28,9 @@ from gcs_planner.types import Points
 class BatchOptions(ConnectOptions):
     """:class:`ConnectOptions` plus the batch size."""
 
-    batch: int = 32  #: samples per round
+    batch: int = 16  #: samples per round
     tries: int = 4  #: connection sweeps per new node at most
+    connect_cap: int = 8  #: connection sweeps per batch at most, shortest first
 
 
 class LayeredBatch(LayeredConnect):
@@ -97,11 +98,14 @@ class LayeredBatch(LayeredConnect):
         if len(r) == 0:
             return None
         a, b = a_idx[r, c], b_idx[r, c]
-        free = self.check.segments_free(fwd.tree.nodes[a], bwd.tree.nodes[b])
-        if not free.any():
-            return None
-        j = int(np.argmax(free))
-        return self._join(fwd.tree, int(a[j]), bwd.tree, int(b[j]))
+        pa, pb = fwd.tree.nodes[a], bwd.tree.nodes[b]
+        # shortest first, one sweep at a time: the first free one ends the search, and the
+        # scene's batch query is a loop anyway, so checking all of them would only cost
+        order = np.argsort(np.einsum("ij,ij->i", pb - pa, pb - pa))[: self.options.connect_cap]
+        for j in order:
+            if self.check.segment_free(pa[j], pb[j]):
+                return self._join(fwd.tree, int(a[j]), bwd.tree, int(b[j]))
+        return None
 
 
 @register("layered-batch")
