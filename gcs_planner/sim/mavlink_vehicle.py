@@ -80,6 +80,7 @@ class MavlinkVehicle:
             "PARAM_REQUEST_LIST": self._param_list,
             "PARAM_REQUEST_READ": self._param_read,
             "PARAM_SET": self._param_set,
+            "TIMESYNC": self._timesync,
         }
 
     # ------------------------------------------------------------------ input
@@ -141,6 +142,12 @@ class MavlinkVehicle:
         self.schedule.request_group(msg.req_stream_id, msg.req_message_rate,
                                     bool(msg.start_stop) and msg.req_message_rate > 0,
                                     self.ap.time_s)
+
+    def _timesync(self, msg) -> None:
+        """Answer a TIMESYNC request with the vehicle's clock (sim time, ns)."""
+        if msg.tc1 == 0:
+            self.mav.timesync_send(int(self.ap.time_s * 1e9), msg.ts1,
+                                   msg.get_srcSystem(), msg.get_srcComponent())
 
     # ------------------------------------------------------------------ parameters
     def _send_param(self, index: int) -> None:
@@ -223,8 +230,11 @@ class MavlinkVehicle:
 
     def emit_streams(self) -> None:
         """Send every stream due at the Autopilot's current time."""
+        due = self.schedule.due(self.ap.time_s)
+        if not due:
+            return  # the state snapshot (a geodetic conversion) is not free: skip it
         state = self.ap.state
-        for name in self.schedule.due(self.ap.time_s):
+        for name in due:
             if name == "MISSION_CURRENT":
                 self.send_mission_current()
                 continue

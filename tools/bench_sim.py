@@ -1,0 +1,162 @@
+#!/usr/bin/env python3
+"""Benchmark the simulated vehicle: physics speed with and without the MAVLink server, and
+the round trip of a COMMAND_LONG.
+
+* ``physics``: the Autopilot alone (400 Hz RK4 + control) flying a square mission with
+  gusts, advanced in the runner's 8-step slices: simulated seconds per wall second.
+* ``served``: the same flight in a ``gcs-planner sim`` subprocess asked to run 1000x
+  (so it runs flat out), with every default stream on and a pymavlink client in this
+  process draining them; the rate is the vehicle's own stats.json figure.
+* ``rtt``: 200 COMMAND_LONG (GET_MESSAGE_INTERVAL) -> COMMAND_ACK round trips on
+  loopback UDP, at speedup 1 and 20: median and 90th percentile, ms.
+
+Medians over seeds; the served rate is also given as a ratio to the physics-only rate
+measured in the same run. Prints a table and writes docs/bench/sim.json.
+
+Usage: ``.venv/bin/python tools/bench_sim.py [--seeds 3] [--sim-seconds 60]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "tests"))
+sys.path.insert(0, str(REPO))
+
+from pymavlink.dialects.v20 import ardupilotmega as C  # noqa: E402
+from sim_helpers import DEFAULT_HOME, MavClient, start_sim  # noqa: E402
+
+from gcs_planner.mission.items import MissionItem  # noqa: E402
+
+HOME = DEFAULT_HOME
+WIND = 3.0  # m/s gust strength: exercises the seeded wind model
+SLICE_STEPS = 8
+
+
+def square_mission() -> list[MissionItem]:
+    """Home, take-off to 15 m, a 40 m square, RTL (ArduPilot numbering, seq 0 = home)."""
+    lat7, lon7 = int(round(HOME.lat * 1e7)), int(round(HOME.lon * 1e7))
+    d_lat, d_lon = 3600, 5300  # ~40 m at this latitude
+    rel = C.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
+    corners = [(d_lat, 0), (d_lat, d_lon), (0, d_lon), (0, 0)]
+    items = [MissionItem(0, C.MAV_FRAME_GLOBAL, C.MAV_CMD_NAV_WAYPOINT, x=lat7, y=lon7,
+                         z=HOME.alt),
+             MissionItem(1, rel, C.MAV_CMD_NAV_TAKEOFF, z=15.0)]
+    items += [MissionItem(2 + i, rel, C.MAV_CMD_NAV_WAYPOINT, x=lat7 + a, y=lon7 + b, z=15.0)
+              for i, (a, b) in enumerate(corners)]
+    items.append(MissionItem(len(items), rel, C.MAV_CMD_NAV_RETURN_TO_LAUNCH))
+    return items
+
+
+def bench_physics(seed: int, sim_seconds: float) -> float:
+    """Sim seconds per wall second of the Autopilot alone, flying the square."""
+    from dataclasses import replace
+
+    from gcs_planner.sim.autopilot import Autopilot, FlightMode, SimConfig
+    from gcs_planner.sim.wind import WindParams
+
+    ap = Autopilot(HOME, replace(SimConfig(), wind=WindParams.gusts(WIND)), seed=seed)
+    ap.set_mission(square_mission(), has_home_item=True)
+    ap.advance(SimConfig().ekf_ready_after_s + 1.0)
+    ap.set_mode(FlightMode.GUIDED)
+    assert ap.arm()[0] and ap.start_mission()[0], "the vehicle refused the bench mission"
+    ap.drain_events()
+    dt = SLICE_STEPS / ap.config.physics_rate_hz
+    start_sim_t, t0 = ap.time_s, time.perf_counter()
+    while ap.time_s - start_sim_t < sim_seconds:
+        ap.advance(dt)
+        ap.drain_events()
+    return (ap.time_s - start_sim_t) / (time.perf_counter() - t0)
+
+
+def _upload(client: MavClient, items: list[MissionItem]) -> None:
+    client.mav.mission_count_send(1, 1, len(items), 0)
+    while True:
+        msg = client.wait(["MISSION_REQUEST", "MISSION_REQUEST_INT", "MISSION_ACK"], 5.0)
+        if msg.get_type() == "MISSION_ACK":
+            assert msg.type == C.MAV_MISSION_ACCEPTED
+            return
+        it = items[msg.seq]
+        client.mav.mission_item_int_send(1, 1, it.seq, it.frame, it.command, 0, 1, it.param1,
+                                         it.param2, it.param3, it.param4, it.x, it.y, it.z, 0)
+
+
+def bench_served(seed: int, sim_seconds: float) -> float:
+    """Sim seconds per wall second of ``gcs-planner sim`` running flat out while serving."""
+    with tempfile.TemporaryDirectory() as log:
+        with start_sim("ardupilot", speedup=1000, seed=seed, wind=WIND, log_dir=Path(log)) as sim:
+            client = MavClient(sim.url)
+            _upload(client, square_mission())
+            client.wait("GPS_RAW_INT", 10.0, lambda m: m.fix_type >= 3)
+            client.command(C.MAV_CMD_DO_SET_MODE, 1, 4)
+            client.command(C.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+            start = client.command(C.MAV_CMD_MISSION_START)
+            assert start is not None and start.result == C.MAV_RESULT_ACCEPTED
+            t_start = client.wait("ATTITUDE", 5.0).time_boot_ms
+            while client.wait("ATTITUDE", 5.0).time_boot_ms - t_start < sim_seconds * 1000:
+                pass
+            client.close()
+        stats = json.loads((Path(log) / "stats.json").read_text())
+    return float(stats["achieved_speedup"])
+
+
+def bench_rtt(speedup: float, n: int = 200) -> dict[str, float]:
+    """COMMAND_LONG -> COMMAND_ACK round trip on loopback UDP, ms."""
+    with start_sim("ardupilot", speedup=speedup) as sim:
+        client = MavClient(sim.url)
+        client.wait("HEARTBEAT", 5.0)
+        times = []
+        for _ in range(n):
+            t0 = time.perf_counter()
+            ack = client.command(C.MAV_CMD_GET_MESSAGE_INTERVAL, C.MAVLINK_MSG_ID_ATTITUDE)
+            times.append((time.perf_counter() - t0) * 1000.0)
+            assert ack is not None and ack.result == C.MAV_RESULT_ACCEPTED
+        client.close()
+    times.sort()
+    return {"median_ms": statistics.median(times), "p90_ms": times[int(0.9 * len(times)) - 1],
+            "n": n}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--seeds", type=int, default=3)
+    parser.add_argument("--sim-seconds", type=float, default=60.0)
+    parser.add_argument("--out", type=Path, default=REPO / "docs" / "bench" / "sim.json")
+    args = parser.parse_args()
+    seeds = list(range(args.seeds))
+    physics = [bench_physics(s, args.sim_seconds) for s in seeds]
+    served = [bench_served(s, args.sim_seconds) for s in seeds]
+    rtt = {f"speedup_{k:g}": bench_rtt(k) for k in (1.0, 20.0)}
+    result = {
+        "physics_rate_hz": 400, "sim_seconds_per_run": args.sim_seconds, "seeds": seeds,
+        "wind_gusts_ms": WIND, "cpu_count": os.cpu_count(),
+        "physics_only_x": {"median": statistics.median(physics), "runs": physics},
+        "served_x": {"median": statistics.median(served), "runs": served},
+        "served_over_physics": statistics.median(served) / statistics.median(physics),
+        "target_x": 50.0, "command_long_rtt": rtt,
+    }
+    print(f"{'case':34s} {'median':>10s}  runs")
+    print(f"{'physics only (sim s / wall s)':34s} {result['physics_only_x']['median']:9.1f}x  "
+          + " ".join(f"{v:.1f}" for v in physics))
+    print(f"{'served, streams on (sim s / wall s)':34s} {result['served_x']['median']:9.1f}x  "
+          + " ".join(f"{v:.1f}" for v in served))
+    print(f"{'served / physics':34s} {result['served_over_physics']:10.2f}")
+    for name, r in rtt.items():
+        print(f"{'COMMAND_LONG RTT ' + name:34s} {r['median_ms']:8.2f}ms  p90 {r['p90_ms']:.2f} ms")
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = args.out.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(result, indent=2) + "\n")
+    os.replace(tmp, args.out)
+    print(f"wrote {args.out.relative_to(REPO) if args.out.is_relative_to(REPO) else args.out}")
+
+
+if __name__ == "__main__":
+    main()
