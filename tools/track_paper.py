@@ -235,17 +235,19 @@ def main(argv: list[str] | None = None) -> int:
             paths, info["path_source"] = [FALLBACK_PATH], "stand-in (planner failed)"
     calm_runs, gust_runs, first = [], [], None
     gusts = WindParams.gusts(args.gust)
-    sim_s = fly_wall = 0.0
+    sim_s = fly_wall = fly_cpu = 0.0
     for k, path in enumerate(paths):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         calm = fly(path, args.speed, WindParams(), seed=k)
         fly_wall += time.perf_counter() - t
+        fly_cpu += time.process_time() - c
         calm_runs.append(metrics(calm, path))
         sim_s += calm.t[-1]
         for w in range(args.wind_seeds):
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             gusty = fly(path, args.speed, gusts, seed=1000 * k + w)
             fly_wall += time.perf_counter() - t
+            fly_cpu += time.process_time() - c
             gust_runs.append(metrics(gusty, path))
             sim_s += gusty.t[-1]
             if first is None:
@@ -259,6 +261,7 @@ def main(argv: list[str] | None = None) -> int:
         "targets": {"no_wind_rms_m": 0.3, "with_gusts_rms_m": 1.0},
         "wall_time_s": wall, "simulated_flight_s": sim_s,
         "sim_speed_factor": sim_s / fly_wall,  # simulated s per wall s, 400 Hz, one core
+        "sim_speed_factor_cpu": sim_s / fly_cpu,  # per CPU second (other load excluded)
     }
     result["pass"] = (result["no_wind"]["rms_m"] < 0.3 and result["with_gusts"]["rms_m"] < 1.0)
     write_json(args.out / "track_paper.json", result)
@@ -277,7 +280,8 @@ def _print_table(r: dict) -> None:
               f"{m['rms_y_m']:>8.3f}{m['rms_z_m']:>8.3f}{m['max_m']:>8.3f}"
               f"{m['takeoff_drift_m']:>8.3f}{m['flight_time_s']:>8.1f}")
     print(f"targets rms < 0.3 m calm, < 1 m gusty: {'PASS' if r['pass'] else 'FAIL'}"
-          f"   ({r['simulated_flight_s']:.0f} s flown at {r['sim_speed_factor']:.0f}x real time)")
+          f"   ({r['simulated_flight_s']:.0f} s flown at {r['sim_speed_factor']:.0f}x real time,"
+          f" {r['sim_speed_factor_cpu']:.0f}x per CPU second)")
 
 
 if __name__ == "__main__":

@@ -86,7 +86,8 @@ class Autopilot:
         self.dyn.reset((0.0, 0.0, 0.0), heading_to_yaw(config.initial_heading_deg))
         self.ctrl = CascadeController(config.vehicle, config.control, self.dt_control, self.dt)
         self.ctrl.reset(self.dyn.yaw)
-        self.wind = WindModel(config.wind, self.dt, self.rng)
+        # Gusts (correlation time ~2 s) change slowly: update them at the control rate.
+        self.wind = WindModel(config.wind, self.dt_control, self.rng)
         slew = math.radians(config.control.yaw_slew_dps)
         self.guidance = Guidance(self.param_table, slew, config.control.leash_xy)
         self.guidance.idle(self.position)
@@ -127,7 +128,7 @@ class Autopilot:
             cmd = [self.config.vehicle.omega_min] * 4
         else:
             cmd = self.ctrl.update_inner(s, self.config.vehicle.omega_min)
-        self.dyn.step(cmd, self.wind.step())
+        self.dyn.step(cmd, self.wind.velocity)
 
     def advance(self, dt_s: float) -> None:
         """Run as many physics ticks as fit in ``dt_s`` of simulated time.
@@ -152,6 +153,7 @@ class Autopilot:
     # -- the control tick -------------------------------------------------------
     def _control_tick(self) -> None:
         now = self.time_s
+        self.wind.step()
         self._housekeeping(now)
         if self.armed and self.mode is FlightMode.AUTO:
             self.mission.update()

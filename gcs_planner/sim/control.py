@@ -156,15 +156,23 @@ def mix(v: VehicleParams, thrust: float, tx: float, ty: float, tz: float,
     Yaw gets what headroom remains after thrust, roll and pitch (as ArduPilot's
     mixer does); each motor is kept between the idle speed ``idle`` and full speed.
     """
-    d = v.arm_length / math.sqrt(2.0)
-    c = v.k_torque / v.k_thrust
-    tmin, tmax = v.k_thrust * idle * idle, v.k_thrust * v.omega_max ** 2
-    base = min(max(thrust * 0.25, tmin), tmax)
-    a, b = tx / (4.0 * d), ty / (4.0 * d)
-    room = max(0.0, min(base - tmin, tmax - base) - abs(a) - abs(b))
-    e = max(-room, min(room, tz / (4.0 * c)))
+    k = v.k_thrust
+    d4 = 2.0 * math.sqrt(2.0) * v.arm_length  # 4 d, d = arm / sqrt 2
+    c4 = 4.0 * v.k_torque / k
+    tmin, tmax = k * idle * idle, k * v.omega_max * v.omega_max
+    base = thrust * 0.25
+    base = tmin if base < tmin else (tmax if base > tmax else base)
+    a, b = tx / d4, ty / d4
+    room = min(base - tmin, tmax - base) - abs(a) - abs(b)
+    e = tz / c4
+    if room <= 0.0:
+        e = 0.0
+    elif e > room:
+        e = room
+    elif e < -room:
+        e = -room
     out = []
     for t in (base + a - b - e, base + a + b + e, base - a + b - e, base - a - b + e):
-        t = min(max(t, tmin), tmax)
-        out.append(math.sqrt(t / v.k_thrust))
+        t = tmin if t < tmin else (tmax if t > tmax else t)
+        out.append(math.sqrt(t / k))
     return out

@@ -50,6 +50,11 @@ class QuadDynamics:
         self._decay_full = math.exp(-dt / params.motor_tau)
         self._d = params.arm_length / math.sqrt(2.0)
         self._c = params.k_torque / params.k_thrust
+        p = params
+        self._k = (1.0 / p.mass, p.drag_linear, p.drag_quadratic, p.drag_linear_z, p.drag_rot,
+                   p.ixx, p.iyy, p.izz)
+        self._wrench_of: list[float] | None = None
+        self._wrench_end = (0.0, 0.0, 0.0, 0.0)
 
     def reset(self, position: Sequence[float] = (0.0, 0.0, 0.0), yaw: float = 0.0) -> None:
         """Put the vehicle at rest at ``position`` (ENU m) with ENU ``yaw`` (rad)."""
@@ -69,49 +74,52 @@ class QuadDynamics:
     def _deriv(self, s: State, wr: tuple[float, float, float, float],
                wind: Sequence[float]) -> State:
         """Time derivative of the rigid-body state under wrench ``wr`` and ``wind``."""
-        P = self.params
+        im, dl, dq, dz, kr, ixx, iyy, izz = self._k
         _, _, _, vx, vy, vz, qw, qx, qy, qz, p, q, r = s
         thrust, tx, ty, tz = wr
         ux, uy, uz = vx - wind[0], vy - wind[1], vz - wind[2]
-        sp = math.sqrt(ux * ux + uy * uy)
-        kxy = P.drag_linear + P.drag_quadratic * sp
-        tm = thrust / P.mass
-        im = 1.0 / P.mass
-        ax = tm * 2.0 * (qx * qz + qw * qy) - kxy * ux * im
-        ay = tm * 2.0 * (qy * qz - qw * qx) - kxy * uy * im
-        az = tm * (1.0 - 2.0 * (qx * qx + qy * qy)) - P.drag_linear_z * uz * im - GRAVITY
-        kr = P.drag_rot
-        return [vx, vy, vz, ax, ay, az,
+        kxy = (dl + dq * math.sqrt(ux * ux + uy * uy)) * im
+        tm = thrust * im
+        return [vx, vy, vz,
+                tm * 2.0 * (qx * qz + qw * qy) - kxy * ux,
+                tm * 2.0 * (qy * qz - qw * qx) - kxy * uy,
+                tm * (1.0 - 2.0 * (qx * qx + qy * qy)) - dz * im * uz - GRAVITY,
                 0.5 * (-qx * p - qy * q - qz * r),
                 0.5 * (qw * p + qy * r - qz * q),
                 0.5 * (qw * q - qx * r + qz * p),
                 0.5 * (qw * r + qx * q - qy * p),
-                (tx - (P.izz - P.iyy) * q * r - kr * p) / P.ixx,
-                (ty - (P.ixx - P.izz) * r * p - kr * q) / P.iyy,
-                (tz - (P.iyy - P.ixx) * p * q - kr * r) / P.izz]
+                (tx - (izz - iyy) * q * r - kr * p) / ixx,
+                (ty - (ixx - izz) * r * p - kr * q) / iyy,
+                (tz - (iyy - ixx) * p * q - kr * r) / izz]
 
     def step(self, omega_cmd: Sequence[float], wind: Sequence[float] = (0.0, 0.0, 0.0)) -> None:
         """Advance one step with motor speed commands (rad/s) and wind (ENU m/s)."""
         wmax = self.params.omega_max
-        cmd = [min(max(c, 0.0), wmax) for c in omega_cmd]
+        cmd = [0.0 if c < 0.0 else (wmax if c > wmax else c) for c in omega_cmd]
         w0 = self.omega
-        wh = [c + (w - c) * self._decay_half for w, c in zip(w0, cmd)]
-        w1 = [c + (w - c) * self._decay_full for w, c in zip(w0, cmd)]
-        f0, fh, f1 = self._wrench(w0), self._wrench(wh), self._wrench(w1)
+        a, b = self._decay_half, self._decay_full
+        wh = [c + (w - c) * a for w, c in zip(w0, cmd)]
+        w1 = [c + (w - c) * b for w, c in zip(w0, cmd)]
+        # The wrench at the start is the last step's end wrench unless omega was reset.
+        f0 = self._wrench_end if self._wrench_of is w0 else self._wrench(w0)
+        fh, f1 = self._wrench(wh), self._wrench(w1)
         h = self.dt
+        hh = 0.5 * h
         s = self.s
-        k1 = self._deriv(s, f0, wind)
-        k2 = self._deriv([a + 0.5 * h * b for a, b in zip(s, k1)], fh, wind)
-        k3 = self._deriv([a + 0.5 * h * b for a, b in zip(s, k2)], fh, wind)
-        k4 = self._deriv([a + h * b for a, b in zip(s, k3)], f1, wind)
+        d = self._deriv
+        k1 = d(s, f0, wind)
+        k2 = d([x + hh * y for x, y in zip(s, k1)], fh, wind)
+        k3 = d([x + hh * y for x, y in zip(s, k2)], fh, wind)
+        k4 = d([x + h * y for x, y in zip(s, k3)], f1, wind)
         h6 = h / 6.0
-        s = [a + h6 * (b1 + 2.0 * (b2 + b3) + b4) for a, b1, b2, b3, b4 in zip(s, k1, k2, k3, k4)]
+        s = [x + h6 * (y1 + 2.0 * (y2 + y3) + y4) for x, y1, y2, y3, y4 in zip(s, k1, k2, k3, k4)]
         n = 1.0 / math.sqrt(s[6] * s[6] + s[7] * s[7] + s[8] * s[8] + s[9] * s[9])
         s[6] *= n
         s[7] *= n
         s[8] *= n
         s[9] *= n
         self.omega = w1
+        self._wrench_of, self._wrench_end = w1, f1
         self.thrust = f1[0]
         self.s = s
         self._ground(s)
