@@ -262,3 +262,22 @@ def test_many_short_advances_add_up() -> None:
     for _ in range(1000):
         ap.advance(0.001)
     assert ap.time_s == pytest.approx(1.0, abs=ap.dt)
+
+
+def test_relative_condition_yaw_turns_the_asked_way_past_half_a_turn() -> None:
+    ap = quick_vehicle()
+    ap.advance(1.5)
+    ap.set_mode(FlightMode.GUIDED)
+    ap.arm()
+    ap.takeoff(3.0)
+    ap.advance(4.0)
+    start = ap.state.heading_deg
+    assert ap.do_command(cmd(115, 270.0, 90.0, 1.0, 1.0))  # 270 deg clockwise, relative
+    turned, last = 0.0, start
+    for _ in range(60):
+        ap.advance(0.1)
+        h = ap.state.heading_deg
+        turned += (h - last + 180.0) % 360.0 - 180.0
+        last = h
+    assert turned == pytest.approx(270.0, abs=3.0)
+    assert ap.guidance.yaw_reached(ap.yaw)

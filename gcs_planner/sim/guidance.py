@@ -56,7 +56,10 @@ class Guidance:
         self.task = Task.IDLE
         self.rtl_stage = RtlStage.CLIMB
         self.yaw_mode = YawMode.HOLD
-        self.yaw_target = 0.0  # ENU rad
+        self.yaw_target = 0.0  # ENU rad, what the cascade is asked for now
+        self.yaw_goal = 0.0  # ENU rad, where a fixed yaw (CONDITION_YAW) ends
+        self._turn_left: float | None = None  # rad still to turn (long fixed-yaw turns)
+        self._turn_last: float | None = None
         self.yaw_slew = default_slew  # rad/s
         self.default_slew = default_slew
         self.roi: Vec | None = None
@@ -138,11 +141,31 @@ class Guidance:
             self.yaw_mode = YawMode.LOOK_AT_NEXT_WP
         self.yaw_slew = self.default_slew
 
-    def set_yaw_fixed(self, yaw: float, rate: float) -> None:
-        """Turn to ENU ``yaw`` (rad) at ``rate`` rad/s (0: the default slew)."""
+    def set_yaw_fixed(self, yaw: float, rate: float, turn: float | None = None) -> None:
+        """Turn to ENU ``yaw`` (rad) at ``rate`` rad/s (0: the default slew).
+
+        ``turn`` (rad, positive counter-clockwise) asks for that exact rotation, which
+        may exceed half a turn; None turns the short way.
+        """
         self.yaw_mode = YawMode.FIXED
-        self.yaw_target = yaw
+        self.yaw_goal = self.yaw_target = yaw
         self.yaw_slew = rate if rate > 0.0 else self.default_slew
+        self._turn_left = turn
+        self._turn_last: float | None = None
+
+    def _fixed_yaw(self, yaw_now: float) -> float:
+        """Target for a fixed yaw; a long turn is fed a quarter turn ahead at a time."""
+        left = self._turn_left
+        if left is None:
+            return self.yaw_goal
+        if self._turn_last is not None:
+            left -= wrap_pi(yaw_now - self._turn_last)
+        self._turn_last = yaw_now
+        if abs(left) < math.pi / 2:  # close enough for the short way to be the right way
+            self._turn_left = None
+            return self.yaw_goal
+        self._turn_left = left
+        return wrap_pi(yaw_now + math.copysign(math.pi / 2, left))
 
     def set_roi(self, roi: Vec | None) -> None:
         """Look at ``roi`` (ENU m), or stop looking (None)."""
@@ -161,6 +184,8 @@ class Guidance:
             moving = self.task in (Task.GOTO, Task.RTL) and not self.nav.leg_done
             if moving and self._leg_yaw is not None:
                 self.yaw_target = self._leg_yaw
+        elif self.yaw_mode is YawMode.FIXED:
+            self.yaw_target = self._fixed_yaw(yaw_now)
         elif self.yaw_mode is YawMode.HOLD and (self._capture_yaw or self.task is Task.IDLE):
             self.yaw_target = yaw_now
             self._capture_yaw = False
@@ -183,8 +208,8 @@ class Guidance:
         return self.nav.leg_done and math.dist(pos, self.nav.dest) <= radius
 
     def yaw_reached(self, yaw_now: float, tol_rad: float = math.radians(2.0)) -> bool:
-        """True when the heading is within ``tol_rad`` of the fixed-yaw target."""
-        return abs(wrap_pi(self.yaw_target - yaw_now)) <= tol_rad
+        """True when the heading is within ``tol_rad`` of the fixed-yaw goal."""
+        return self._turn_left is None and abs(wrap_pi(self.yaw_goal - yaw_now)) <= tol_rad
 
     def _land_rate(self, z: float) -> float:
         P = self.params

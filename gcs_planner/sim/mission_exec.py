@@ -327,13 +327,15 @@ class MissionExecutor:
         g = self.v.guidance
         if not math.isfinite(item.param1):
             return
-        if item.param4:
-            direction = -1.0 if item.param3 < 0 else 1.0
-            heading = yaw_to_heading(g.yaw_target if g.yaw_mode is YawMode.FIXED
-                                     else self.v.yaw) + direction * item.param1
+        rate = math.radians(abs(item.param2)) if math.isfinite(item.param2) else 0.0
+        if item.param4:  # relative: param3 -1 counter-clockwise, else clockwise
+            cw = -1.0 if item.param3 < 0 else 1.0
+            start = g.yaw_goal if g.yaw_mode is YawMode.FIXED else self.v.yaw
+            heading = yaw_to_heading(start) + cw * item.param1
+            g.set_yaw_fixed(heading_to_yaw(heading % 360.0), rate,
+                            turn=-cw * math.radians(item.param1))
         else:
-            heading = item.param1
-        g.set_yaw_fixed(heading_to_yaw(heading % 360.0), math.radians(abs(item.param2)))
+            g.set_yaw_fixed(heading_to_yaw(item.param1 % 360.0), rate)
 
 
 def _unit(a: Vec, b: Vec) -> Vec | None:
