@@ -188,3 +188,17 @@ def test_towers_command_lists_every_type():
         line = next(x for x in out.output.splitlines() if x.startswith(name + " "))
         assert f"{t.min_height:g}-{t.max_height:g}" in line
         assert str(len(_nominal(name).members)) in line
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_view_rays_of_small_targets_are_unobstructed(name):
+    """From 0.6 m to 5 m along each view ray of a fitting, plate, base or peak, no member
+    is crossed (a camera there sees its target, not a crossarm)."""
+    model = _nominal(name)
+    for t in model.targets:
+        if t.kind in ("whole", "body", "head"):  # those points are inside the tower
+            continue
+        for d in t.view_dirs:
+            for s in np.linspace(0.6, 5.0, 23):
+                p = np.asarray(t.point) + s * np.asarray(d)
+                assert _surface_distance(model, p).min() > 0.05, (t.name, d, s)
