@@ -133,7 +133,8 @@ class CommandHandler:
         if not as_int(c.params[0]) & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
             return DENIED  # only custom modes mean anything to a copter
         px4 = self.v.personality.kind is PersonalityKind.PX4
-        name = self.v.personality.decode_mode(as_int(c.params[1]), as_int(c.params[2]) if px4 else None)
+        sub_mode = as_int(c.params[2]) if px4 else None
+        name = self.v.personality.decode_mode(as_int(c.params[1]), sub_mode)
         return self.change_mode(name)
 
     def change_mode(self, name: str | None) -> int:

@@ -73,8 +73,8 @@ class MavlinkVehicle:
         self.photos: list = []
         self._after_ack: list | None = None  # output held back while a command runs
         self._handlers = {
-            "COMMAND_LONG": lambda m: self._command(from_long(m)),
-            "COMMAND_INT": lambda m: self._command(from_int(m)),
+            "COMMAND_LONG": lambda m: self._command(m, from_long),
+            "COMMAND_INT": lambda m: self._command(m, from_int),
             "SET_MODE": self._set_mode,
             "REQUEST_DATA_STREAM": self._request_data_stream,
             "PARAM_REQUEST_LIST": self._param_list,
@@ -105,8 +105,12 @@ class MavlinkVehicle:
             self._after_ack = None
             _log.exception("simulated vehicle: failed to handle %s", msg.get_type())
 
-    def _command(self, cmd) -> None:
+    def _command(self, msg, convert) -> None:
+        if msg.target_component not in (0, self.compid):
+            self.stats.ignored_other_target += 1
+            return  # for a camera or gimbal component, which this vehicle does not have
         self.stats.commands += 1
+        cmd = convert(msg)
         self._acked(lambda: self.commands.handle(cmd), cmd.command, cmd.source)
 
     def _acked(self, run, command: int, source: tuple[int, int]) -> int:

@@ -18,15 +18,12 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from gcs_planner.sim.personality import Personality
 
-_SENSORS = (
-    mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink.MAV_SYS_STATUS_SENSOR_3D_ACCEL
-    | mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG | mavlink.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
-    | mavlink.MAV_SYS_STATUS_SENSOR_GPS | mavlink.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL
-    | mavlink.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION | mavlink.MAV_SYS_STATUS_SENSOR_YAW_POSITION
-    | mavlink.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL | mavlink.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL
-    | mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS | mavlink.MAV_SYS_STATUS_AHRS
-    | mavlink.MAV_SYS_STATUS_SENSOR_BATTERY
-)
+_SENSORS = 0
+for _name in ("SENSOR_3D_GYRO", "SENSOR_3D_ACCEL", "SENSOR_3D_MAG", "SENSOR_ABSOLUTE_PRESSURE",
+              "SENSOR_GPS", "SENSOR_ANGULAR_RATE_CONTROL", "SENSOR_ATTITUDE_STABILIZATION",
+              "SENSOR_YAW_POSITION", "SENSOR_Z_ALTITUDE_CONTROL", "SENSOR_XY_POSITION_CONTROL",
+              "SENSOR_MOTOR_OUTPUTS", "AHRS", "SENSOR_BATTERY"):
+    _SENSORS |= getattr(mavlink, f"MAV_SYS_STATUS_{_name}")
 _PREARM_OK = mavlink.MAV_SYS_STATUS_PREARM_CHECK
 _CELLS = 4  # the battery voltage is a 4S pack: 16.8 V full, 13.2 V empty
 
@@ -82,7 +79,8 @@ def battery_remaining(s) -> int:
 def _sys_status(ctx: TelemetryContext, s):
     # the fence is present and healthy but not enabled (FENCE_ENABLE 0), as on ArduCopter
     present = _SENSORS | _PREARM_OK | mavlink.MAV_SYS_STATUS_GEOFENCE
-    health = present if s.position_ok else present & ~(_PREARM_OK | mavlink.MAV_SYS_STATUS_SENSOR_GPS)
+    not_ready = _PREARM_OK | mavlink.MAV_SYS_STATUS_SENSOR_GPS
+    health = present if s.position_ok else present & ~not_ready
     return ctx.mav.sys_status_encode(
         present, _SENSORS | _PREARM_OK, health, 200,
         int(s.battery_v * 1000), int(getattr(s, "battery_current_a", -0.01) * 100),

@@ -59,7 +59,8 @@ def parse_listen(text: str) -> ListenAddress:
     if host == "localhost":
         host = "127.0.0.1"
     try:
-        loopback = ipaddress.ip_address(host).is_loopback and ipaddress.ip_address(host).version == 4
+        ip = ipaddress.ip_address(host)
+        loopback = ip.is_loopback and ip.version == 4
     except ValueError:
         loopback = False
     if not loopback:
