@@ -297,3 +297,12 @@ def test_solid_tower_hull_blocks_a_segment_wholly_inside_it():
     assert scene_from_scenario(sc, solid_towers=False).segment_free(inside_a, inside_b, R_UAV)
     assert scene_from_scenario(sc).clearance(np.array([18.0, 30.0, 3.0])) == pytest.approx(
         scene_from_scenario(sc, solid_towers=False).clearance(np.array([18.0, 30.0, 3.0])), abs=0.05)
+
+
+def test_scene_command_rejects_other_export_formats(repo_root, capsys):
+    from gcs_planner.cli import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(["scene", str(repo_root / "configs/sites/single-tower.yaml"), "--export", "x.obj"])
+    assert exc.value.code == 2
+    assert ".glb or .stl" in capsys.readouterr().err
