@@ -21,12 +21,19 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass, field
 
 import fcl
 import numpy as np
 
-from gcs_planner.scene_parts import Block, Rod, Surface, winding_numbers
+from gcs_planner.scene_parts import (  # noqa: F401 - PlacedTower, Conductor re-exported
+    Block,
+    Conductor,
+    PlacedTower,
+    QueryCounters,
+    Rod,
+    Surface,
+    winding_numbers,
+)
 from gcs_planner.types import Points, Vec3
 
 _PROBE = 1e-6  #: m, radius of the sphere that stands for a point in distance queries
@@ -84,20 +91,6 @@ def _fcl_object(part: Rod | Block | Surface, inflated: bool):
     return geom, fcl.CollisionObject(geom, tf)
 
 
-@dataclass
-class QueryCounters:
-    """How many queries a scene answered (for planner statistics)."""
-
-    points: int = 0
-    segments: int = 0
-    clearances: int = 0
-    collisions: int = 0  #: queries that reported contact
-
-    def reset(self) -> None:
-        """Set every counter to zero."""
-        self.points = self.segments = self.clearances = self.collisions = 0
-
-
 class _Hit:
     """Mutable flag the broad-phase callback sets (one per scene, reused)."""
 
@@ -131,47 +124,6 @@ def _solid(part: Surface):
 def _floats(p):
     """x, y, z of a point as plain numbers (fast for numpy arrays, lists, tuples)."""
     return p.tolist() if isinstance(p, np.ndarray) else p
-
-
-@dataclass(frozen=True)
-class PlacedTower:
-    """A tower model at its pose in the local frame."""
-
-    id: str
-    model: object  #: gcs_planner.towers.model.TowerModel
-    origin: tuple[float, float, float]  #: ENU m, centre of the base on the ground
-    yaw: float  #: rad, ENU yaw of the tower's x axis (its heading)
-
-    @property
-    def heading(self) -> float:
-        """Heading of the tower's x axis, degrees clockwise from north."""
-        return (90.0 - math.degrees(self.yaw)) % 360.0
-
-    def to_world(self, points) -> np.ndarray:
-        """Tower-frame points (N, 3) or (3,) -> local ENU."""
-        p = np.asarray(points, float)
-        c, s = math.cos(self.yaw), math.sin(self.yaw)
-        rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-        return p @ rot.T + np.asarray(self.origin)
-
-
-@dataclass(frozen=True)
-class Conductor:
-    """A sampled wire between two towers (or a jumper on one tension tower)."""
-
-    line: str
-    wire: str  #: "A", "B", "C", "GW1", ...
-    kind: str  #: "conductor", "ground_wire" or "jumper"
-    voltage_kv: float
-    from_tower: str
-    to_tower: str
-    points: np.ndarray = field(repr=False)  #: (N, 3) ENU
-    span: int = -1  #: index of the span in its line (0: first two towers); jumpers -1
-
-    @property
-    def name(self) -> str:
-        """A unique, readable name, e.g. ``L1:N1-N2:A``."""
-        return f"{self.line}:{self.from_tower}-{self.to_tower}:{self.wire}"
 
 
 class Scene:

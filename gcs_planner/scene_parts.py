@@ -1,4 +1,5 @@
-"""Plain-data obstacle primitives of a scene (local ENU metres), free of FCL.
+"""Plain data of a scene (local ENU metres), free of FCL: obstacle primitives, placed
+towers, sampled wires and query counters.
 
 Builders (:mod:`gcs_planner.scene_build`) describe the world with these; the FCL scene
 (:mod:`gcs_planner.scene`) turns each into a raw shape (for ``clearance``) and an
@@ -7,7 +8,8 @@ inflated shape (for ``point_free`` / ``segment_free``); the exporter meshes them
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -100,3 +102,58 @@ def winding_numbers(triangles: np.ndarray, points: np.ndarray) -> np.ndarray:
 def rod_between(p0, p1, radius: float, **kw) -> Rod:
     """A :class:`Rod` from array-likes."""
     return Rod(tuple(map(float, p0)), tuple(map(float, p1)), float(radius), **kw)
+
+
+@dataclass
+class QueryCounters:
+    """How many queries a scene answered (for planner statistics)."""
+
+    points: int = 0
+    segments: int = 0
+    clearances: int = 0
+    collisions: int = 0  #: queries that reported contact
+
+    def reset(self) -> None:
+        """Set every counter to zero."""
+        self.points = self.segments = self.clearances = self.collisions = 0
+
+
+@dataclass(frozen=True)
+class PlacedTower:
+    """A tower model at its pose in the local frame."""
+
+    id: str
+    model: object  #: gcs_planner.towers.model.TowerModel
+    origin: tuple[float, float, float]  #: ENU m, centre of the base on the ground
+    yaw: float  #: rad, ENU yaw of the tower's x axis (its heading)
+
+    @property
+    def heading(self) -> float:
+        """Heading of the tower's x axis, degrees clockwise from north."""
+        return (90.0 - math.degrees(self.yaw)) % 360.0
+
+    def to_world(self, points) -> np.ndarray:
+        """Tower-frame points (N, 3) or (3,) -> local ENU."""
+        p = np.asarray(points, float)
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        return p @ rot.T + np.asarray(self.origin)
+
+
+@dataclass(frozen=True)
+class Conductor:
+    """A sampled wire between two towers (or a jumper on one tension tower)."""
+
+    line: str
+    wire: str  #: "A", "B", "C", "GW1", ...
+    kind: str  #: "conductor", "ground_wire" or "jumper"
+    voltage_kv: float
+    from_tower: str
+    to_tower: str
+    points: np.ndarray = field(repr=False)  #: (N, 3) ENU
+    span: int = -1  #: index of the span in its line (0: first two towers); jumpers -1
+
+    @property
+    def name(self) -> str:
+        """A unique, readable name, e.g. ``L1:N1-N2:A``."""
+        return f"{self.line}:{self.from_tower}-{self.to_tower}:{self.wire}"
