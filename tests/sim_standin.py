@@ -129,6 +129,10 @@ class StandinAutopilot:
     def rtl(self):
         self.calls.append(("rtl",))
 
+    def do_command(self, item) -> bool:
+        self.calls.append(("do", item))
+        return item.command in (178, 195, 201, 205)
+
     def get_param(self, name: str):
         return self.param_values.get(name)
 

@@ -202,6 +202,8 @@ def test_arm_refused_with_reason_until_ready(make_sim):
     ack = client.command(C.MAV_CMD_COMPONENT_ARM_DISARM, 1, 21196)
     assert ack.result == C.MAV_RESULT_ACCEPTED and pilot.state.armed
     assert ("arm", True) in pilot.calls
+    hb = client.wait("HEARTBEAT", 3.0, lambda m: m.base_mode & C.MAV_MODE_FLAG_SAFETY_ARMED)
+    assert hb is not None and hb.system_status == C.MAV_STATE_ACTIVE
 
 
 def test_mode_refusal_and_unknown_command(make_sim):
@@ -298,3 +300,41 @@ def test_signing_ignores_unsigned_and_accepts_signed(make_sim):
         assert runner.endpoint.rejected_count > before
     finally:
         plain.close()
+
+
+def test_second_client_is_denied_during_an_upload(make_sim):
+    handle, client, _ = make_sim("ardupilot")
+    client.mav.mission_count_send(1, 1, 3, 0)
+    assert client.wait("MISSION_REQUEST", 3.0).seq == 0
+    other = MavClient(handle.url, sysid=254)
+    try:
+        other.mav.mission_count_send(1, 1, 2, 0)
+        ack = other.wait("MISSION_ACK", 3.0)
+        assert ack.type == C.MAV_MISSION_DENIED and ack.target_system == 254
+    finally:
+        other.close()
+
+
+def test_command_int_do_command_and_foreign_component(make_sim):
+    _, client, pilot = make_sim("ardupilot")
+    client.mav.command_int_send(1, 1, C.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+                                C.MAV_CMD_DO_SET_ROI_LOCATION, 0, 0, 0, 0, 0, 0,
+                                473979000, 85457000, 25.0)
+    ack = client.wait("COMMAND_ACK", 3.0, lambda m: m.command == C.MAV_CMD_DO_SET_ROI_LOCATION)
+    assert ack.result == C.MAV_RESULT_ACCEPTED
+    item = [c[1] for c in pilot.calls if c[0] == "do"][-1]
+    assert (item.x, item.y, item.z, item.frame) == (473979000, 85457000, 25.0, 6)
+    ack = client.command(C.MAV_CMD_DO_DIGICAM_CONTROL, 0, 0, 0, 0, 1)
+    assert ack.result == C.MAV_RESULT_UNSUPPORTED  # the vehicle core said it did not know it
+    client.mav.command_long_send(1, C.MAV_COMP_ID_CAMERA, C.MAV_CMD_COMPONENT_ARM_DISARM,
+                                 0, 1, 0, 0, 0, 0, 0, 0)
+    assert client.wait("COMMAND_ACK", 1.0) is None  # not addressed to the autopilot
+
+
+def test_nan_params_do_not_stop_the_vehicle(make_sim):
+    _, client, _ = make_sim("px4")
+    nan = math.nan
+    for command in (C.MAV_CMD_COMPONENT_ARM_DISARM, C.MAV_CMD_DO_SET_MODE,
+                    C.MAV_CMD_REQUEST_MESSAGE, C.MAV_CMD_SET_MESSAGE_INTERVAL):
+        assert client.command(command, nan, nan, nan, nan, nan, nan, nan) is not None
+    assert client.wait("HEARTBEAT", 3.0) is not None
