@@ -281,3 +281,12 @@ def test_relative_condition_yaw_turns_the_asked_way_past_half_a_turn() -> None:
         last = h
     assert turned == pytest.approx(270.0, abs=3.0)
     assert ap.guidance.yaw_reached(ap.yaw)
+
+
+def test_distance_trigger_takes_a_photo_every_few_metres() -> None:
+    ap = quick_vehicle()
+    fly(ap, [TAKEOFF, cmd(206, 2.0), wp(10.0, 0.0, 5.0), cmd(206, 0.0), wp(10.0, 0.0, 5.0, 1.0),
+             RTL])
+    xs = [FRAME.to_enu(p.position.lat, p.position.lon, p.position.alt)[0] for p in ap.photos]
+    assert 4 <= len(xs) <= 6
+    assert all(1.8 < b - a < 2.3 for a, b in zip(xs, xs[1:]))

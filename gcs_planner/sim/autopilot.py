@@ -11,7 +11,6 @@ ArduCopter would send, so the server need not send the reason itself.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 from typing import Sequence
 
 import numpy as np
@@ -19,43 +18,25 @@ import numpy as np
 from gcs_planner.geo import GeoPoint, LocalFrame, heading_to_yaw
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.sim import do_commands
-from gcs_planner.sim.camera import Camera, Gimbal, GimbalParams, PhotoCaptured
+from gcs_planner.sim.camera import Camera, Gimbal, PhotoCaptured
 from gcs_planner.sim.control import CascadeController, Setpoint
 from gcs_planner.sim.dynamics import QuadDynamics
 from gcs_planner.sim.events import (
     SEVERITY_CRITICAL, SEVERITY_INFO, SEVERITY_WARNING, Armed, Event, FlightMode, Landed,
-    MissionCurrent, ModeChanged, StatusText,
+    MissionCurrent, MissionItemReached, ModeChanged, StatusText,
 )
 from gcs_planner.sim.guidance import Guidance, Task
 from gcs_planner.sim.mission_exec import MissionExecutor
-from gcs_planner.sim.params import ControlParams, ParamTable, VehicleParams
-from gcs_planner.sim.state import BatteryModel, BatteryParams, VehicleState, make_state
-from gcs_planner.sim.wind import WindModel, WindParams
+from gcs_planner.sim.params import ParamTable
+from gcs_planner.sim.simconfig import SimConfig
+from gcs_planner.sim.state import BatteryModel, VehicleState, make_state
+from gcs_planner.sim.wind import WindModel
 
 __all__ = [
     "Armed", "Autopilot", "Event", "FlightMode", "Landed", "MissionCurrent",
     "MissionItemReached", "ModeChanged", "PhotoCaptured", "SimConfig", "StatusText",
     "VehicleState",
 ]
-from gcs_planner.sim.events import MissionItemReached  # noqa: E402  (re-export)
-
-
-@dataclass(frozen=True)
-class SimConfig:
-    """Everything that defines a simulated vehicle apart from its home and seed."""
-
-    physics_rate_hz: int = 400  # Hz, RK4 step rate (inner attitude/rate loop too)
-    control_rate_hz: int = 100  # Hz, position/velocity loop, guidance and mission logic
-    vehicle: VehicleParams = field(default_factory=VehicleParams)
-    control: ControlParams = field(default_factory=ControlParams)
-    wind: WindParams = field(default_factory=WindParams)
-    gimbal: GimbalParams = field(default_factory=GimbalParams)
-    battery: BatteryParams = field(default_factory=BatteryParams)
-    ekf_ready_after_s: float = 5.0  # s of sim time until the position estimate is ready
-    disarm_delay_s: float = 10.0  # s, initial DISARM_DELAY
-    initial_heading_deg: float = 0.0  # deg clockwise from north
-    prearm_interval_s: float = 30.0  # s between repeated "PreArm:" messages
-    land_detect_s: float = 0.5  # s on the ground while descending before "landed"
 
 
 class Autopilot:
@@ -106,8 +87,6 @@ class Autopilot:
         self._next_prearm = 1.0
         self._idle_since = 0.0
         self._ground_since: float | None = None
-        self._trigger_dist = 0.0
-        self._trigger_from: tuple[float, float, float] | None = None
         self._state_cache: tuple[int, VehicleState] | None = None
 
     # -- time -----------------------------------------------------------------
@@ -208,15 +187,8 @@ class Autopilot:
                             if self.armed else 0.0)
 
     def _camera_tick(self, now: float) -> None:
-        if self.camera.due(now):
+        if self.camera.due(now, self.position, self.flying):
             self.take_photo()
-        if self._trigger_dist > 0.0 and self.flying:
-            here = self.position
-            if self._trigger_from is None:
-                self._trigger_from = here
-            elif math.dist(here, self._trigger_from) >= self._trigger_dist:
-                self._trigger_from = here
-                self.take_photo()
 
     # -- state ----------------------------------------------------------------------
     @property
@@ -422,19 +394,6 @@ class Autopilot:
         photo = self.camera.capture(self.time_s, st.geodetic, st.heading_deg, self.gimbal)
         self.emit(photo)
         return photo
-
-    def set_trigger_distance(self, metres: float) -> None:
-        """Photo every ``metres`` travelled (0 stops)."""
-        self._trigger_dist = metres
-        self._trigger_from = None
-
-    def point_gimbal_at(self, target: tuple[float, float, float]) -> None:
-        """Pitch the gimbal toward an ENU point (the vehicle yaws to face it)."""
-        here = self.position
-        dist = math.hypot(target[0] - here[0], target[1] - here[1])
-        pitch = math.degrees(math.atan2(target[2] - here[2], max(dist, 1e-6)))
-        if self.mount_configured:
-            self.gimbal.point(pitch, 0.0)
 
     # -- parameters -------------------------------------------------------------------------------
     def set_param(self, name: str, value: float) -> bool:

@@ -77,6 +77,13 @@ class Gimbal:
         self.pitch += _clamp(self.pitch_target - self.pitch, -dp, dp)
         self.yaw += _clamp(self.yaw_target - self.yaw, -dy, dy)
 
+    def look_at(self, here: tuple[float, float, float],
+                target: tuple[float, float, float]) -> bool:
+        """Pitch toward ENU ``target`` from ``here``, yaw straight ahead (the vehicle yaws)."""
+        dist = math.hypot(target[0] - here[0], target[1] - here[1])
+        pitch = math.degrees(math.atan2(target[2] - here[2], max(dist, 1e-6)))
+        return self.point(pitch, 0.0)
+
     @property
     def settled(self) -> bool:
         """True when both axes are at their targets (within 0.5 deg)."""
@@ -90,13 +97,21 @@ def _rate(asked: float, default: float) -> float:
 
 
 class Camera:
-    """Takes single photos on demand and timed series (IMAGE_START_CAPTURE)."""
+    """Single photos on demand, timed series (IMAGE_START_CAPTURE) and distance
+    triggering (DO_SET_CAM_TRIGG_DIST)."""
 
     def __init__(self) -> None:
         self.photos: list[PhotoCaptured] = []
         self._interval = 0.0
         self._remaining = 0  # photos left in a series; -1 = until stopped
         self._next_time = 0.0
+        self._trigger_dist = 0.0  # m, 0 = off
+        self._trigger_from: tuple[float, float, float] | None = None
+
+    def set_trigger_distance(self, metres: float) -> None:
+        """A photo every ``metres`` travelled while flying (0 stops)."""
+        self._trigger_dist = max(0.0, metres)
+        self._trigger_from = None
 
     def start_series(self, now: float, interval_s: float, count: int) -> None:
         """Photos every ``interval_s`` s, ``count`` of them (0 = until stopped)."""
@@ -108,13 +123,27 @@ class Camera:
         """Stop a timed series (IMAGE_STOP_CAPTURE)."""
         self._remaining = 0
 
-    def due(self, now: float) -> bool:
-        """True when a timed series wants a photo at ``now``; advances the series."""
+    def due(self, now: float, here: tuple[float, float, float], flying: bool) -> bool:
+        """True when a series or the distance trigger wants a photo now (and advances it)."""
+        return self._series_due(now) | (flying and self._distance_due(here))
+
+    def _series_due(self, now: float) -> bool:
         if self._remaining == 0 or now < self._next_time:
             return False
         self._next_time += self._interval
         if self._remaining > 0:
             self._remaining -= 1
+        return True
+
+    def _distance_due(self, here: tuple[float, float, float]) -> bool:
+        if self._trigger_dist <= 0.0:
+            return False
+        if self._trigger_from is None:
+            self._trigger_from = here
+            return False
+        if math.dist(here, self._trigger_from) < self._trigger_dist:
+            return False
+        self._trigger_from = here
         return True
 
     def capture(self, time_s: float, position: GeoPoint, heading_deg: float,

@@ -57,7 +57,8 @@ def _roi(ap: "Autopilot", item: MissionItem, ex: MissionExecutor) -> None:
     if item.z == 0.0:
         roi = (roi[0], roi[1], 0.0)
     ap.guidance.set_roi(roi)
-    ap.point_gimbal_at(roi)
+    if ap.mount_configured:
+        ap.gimbal.look_at(ap.position, roi)
 
 
 def _roi_none(ap: "Autopilot", item: MissionItem, ex: MissionExecutor) -> None:
@@ -107,7 +108,7 @@ def _image_stop(ap: "Autopilot", item: MissionItem, ex: MissionExecutor) -> None
 
 def _trigger_distance(ap: "Autopilot", item: MissionItem, ex: MissionExecutor) -> None:
     """DO_SET_CAM_TRIGG_DIST: param1 distance (m, 0 stops), param3 = 1 shoots now."""
-    ap.set_trigger_distance(max(0.0, item.param1))
+    ap.camera.set_trigger_distance(item.param1 if math.isfinite(item.param1) else 0.0)
     if item.param3 == 1:
         ap.take_photo()
 
