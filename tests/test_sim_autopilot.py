@@ -290,3 +290,18 @@ def test_distance_trigger_takes_a_photo_every_few_metres() -> None:
     xs = [FRAME.to_enu(p.position.lat, p.position.lon, p.position.alt)[0] for p in ap.photos]
     assert 4 <= len(xs) <= 6
     assert all(1.8 < b - a < 2.3 for a, b in zip(xs, xs[1:]))
+
+
+def test_mission_without_a_home_item_starts_at_seq_0() -> None:
+    ap = quick_vehicle()
+    ap.set_mission([TAKEOFF, wp(3.0, 0.0, 5.0), RTL], has_home_item=False)
+    ap.advance(1.5)
+    ap.set_mode(FlightMode.GUIDED)
+    ap.arm()
+    assert ap.start_mission() == (True, "")
+    reached = []
+    while ap.armed and ap.time_s < 60.0:
+        ap.advance(0.1)
+        reached += [e.seq for e in ap.drain_events() if isinstance(e, MissionItemReached)]
+    assert reached == [0, 1, 2]
+    assert ap.state.landed

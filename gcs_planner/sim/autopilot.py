@@ -351,6 +351,8 @@ class Autopilot:
         """Fly to a point in GUIDED (SET_POSITION_TARGET_GLOBAL_INT, DO_REPOSITION)."""
         if self.mode is not FlightMode.GUIDED or not self.flying:
             return False, "Guided: not flying in GUIDED"
+        if not (abs(lat) <= 90.0 and abs(lon) <= 180.0 and math.isfinite(rel_alt)):
+            return False, "Guided: bad location"
         enu = self.frame.to_enu(lat, lon, self.home.alt)
         self.guidance.set_yaw_default()
         self.guidance.goto((float(enu[0]), float(enu[1]), rel_alt))

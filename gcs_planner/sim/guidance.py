@@ -74,10 +74,12 @@ class Guidance:
     def limits(self) -> NavLimits:
         """Leg limits from the parameter table and any DO_CHANGE_SPEED overrides."""
         P = self.params
+        xy = self.speed_xy if self.speed_xy is not None else P.si("WPNAV_SPEED")
+        up = self.speed_up if self.speed_up is not None else P.si("WPNAV_SPEED_UP")
+        dn = self.speed_dn if self.speed_dn is not None else P.si("WPNAV_SPEED_DN")
+        # ArduPilot's lower bounds (WPNAV_SPEED >= 20 cm/s, climb/descent >= 10 cm/s).
         return NavLimits(
-            speed_xy=self.speed_xy if self.speed_xy is not None else P.si("WPNAV_SPEED"),
-            speed_up=self.speed_up if self.speed_up is not None else P.si("WPNAV_SPEED_UP"),
-            speed_dn=self.speed_dn if self.speed_dn is not None else P.si("WPNAV_SPEED_DN"),
+            speed_xy=max(0.2, xy), speed_up=max(0.1, up), speed_dn=max(0.1, abs(dn)),
             accel_xy=max(0.5, P.si("WPNAV_ACCEL")),
             accel_z=max(0.5, P.si("WPNAV_ACCEL_Z")),
             leash=self.leash,
