@@ -338,3 +338,13 @@ def test_nan_params_do_not_stop_the_vehicle(make_sim):
                     C.MAV_CMD_REQUEST_MESSAGE, C.MAV_CMD_SET_MESSAGE_INTERVAL):
         assert client.command(command, nan, nan, nan, nan, nan, nan, nan) is not None
     assert client.wait("HEARTBEAT", 3.0) is not None
+
+
+def test_lost_final_ack_is_sent_again_for_a_repeated_last_item(make_sim):
+    _, client, _ = make_sim("px4")
+    items = [wp(0), wp(1)]
+    assert upload(client, items)[0].type == C.MAV_MISSION_ACCEPTED
+    client.mav.mission_item_int_send(1, 1, *items[1])  # as if the ACK had been lost
+    assert client.wait("MISSION_ACK", 3.0).type == C.MAV_MISSION_ACCEPTED
+    client.mav.mission_item_int_send(1, 1, *items[0])  # not the last item: ignored
+    assert client.wait("MISSION_ACK", 1.0) is None

@@ -114,6 +114,7 @@ class MissionServer:
         self.wall = wall
         self.lists: dict[int, list[MissionItem]] = {int(t): [] for t in MissionType}
         self._upload: _Upload | None = None
+        self._finished: tuple[_Upload, int] | None = None  # the last upload and its result
         self.handlers: dict[str, Callable] = {
             "MISSION_COUNT": self._on_count,
             "MISSION_ITEM_INT": self._on_item,
@@ -181,6 +182,7 @@ class MissionServer:
             self._ack(peer, mission_type, mavlink.MAV_MISSION_ACCEPTED)
             return
         self._upload = _Upload(mission_type, msg.count, peer)
+        self._finished = None
         self._request(self._upload)
 
     def _request(self, up: _Upload) -> None:
@@ -192,8 +194,11 @@ class MissionServer:
     def _on_item(self, msg) -> None:
         up = self._upload
         mission_type = getattr(msg, "mission_type", 0)
-        if up is None or mission_type != up.mission_type:
-            return  # not part of a transfer: ignore, as the spec says
+        if up is None:
+            self._ack_again(msg, mission_type)
+            return
+        if mission_type != up.mission_type:
+            return  # not part of this transfer: ignore, as the spec says
         if msg.seq != up.next_seq:
             if msg.seq > up.next_seq:
                 self._ack(up.peer, mission_type, mavlink.MAV_MISSION_INVALID_SEQUENCE)
@@ -228,8 +233,18 @@ class MissionServer:
             item = replace(item, param2=0.0)
         return item
 
+    def _ack_again(self, msg, mission_type: int) -> None:
+        """The final ACK was lost and the client sent its last item again: ACK it again."""
+        if self._finished is None:
+            return
+        up, result = self._finished
+        peer = (msg.get_srcSystem(), msg.get_srcComponent())
+        if (peer, mission_type, msg.seq) == (up.peer, up.mission_type, up.count - 1):
+            self._ack(peer, mission_type, result)
+
     def _finish(self, up: _Upload, result: int) -> None:
         self._upload = None
+        self._finished = (up, result) if result == mavlink.MAV_MISSION_ACCEPTED else None
         self._publish(up.mission_type)
         self._ack(up.peer, up.mission_type, result)
 
