@@ -1,0 +1,98 @@
+"""Everything one report shows, loaded from a mission folder (and a site and a flight log).
+
+:func:`load_report_data` reads ``mission.plan`` (required), ``summary.json`` and
+``mission.geojson`` (optional), rebuilds the :class:`~gcs_planner.route.Route`
+(:mod:`gcs_planner.report.route_files`), places the site's towers and wires when the
+site is known (argument, or ``summary.json``'s ``"site_path"``), and reads the flight
+log when given. What could not be shown is listed in :attr:`ReportData.notes`.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from gcs_planner.config import Site
+from gcs_planner.errors import MissionError
+from gcs_planner.mission.model import Mission
+from gcs_planner.report.flight import FlightData, flight_data
+from gcs_planner.report.route_files import read_json, route_from_files
+from gcs_planner.report.scene_geometry import SceneGeometry, scene_geometry
+from gcs_planner.route import Route
+
+SiteArg = Site | str | os.PathLike | None
+
+
+@dataclass(frozen=True)
+class ReportData:
+    """The inputs of one report, all in the mission's ENU frame."""
+
+    title: str
+    mission_dir: Path
+    mission: Mission
+    route: Route
+    summary: dict[str, Any]
+    site: Site | None = None
+    scene: SceneGeometry | None = None
+    flight: FlightData | None = None
+    flight_info: dict[str, Any] = field(default_factory=dict)  #: flight.json next to the log
+    notes: tuple[str, ...] = ()
+
+
+def mission_folder(path: str | os.PathLike) -> Path:
+    """The folder holding mission.plan: ``path`` itself or its ``mission/`` (a fly output)."""
+    p = Path(path)
+    for candidate in (p, p / "mission"):
+        if (candidate / "mission.plan").is_file():
+            return candidate
+    raise MissionError(f"{p}: expected a mission folder with mission.plan (from gcs-planner plan)")
+
+
+def _resolve_site(site: SiteArg, summary: dict[str, Any], folder: Path) -> tuple[Site | None, str | None]:
+    """The site object and, when there is none, why."""
+    if isinstance(site, Site):
+        return site, None
+    from gcs_planner.config import load_site
+
+    if site is not None:
+        return load_site(site), None
+    recorded = summary.get("site_path")
+    if not recorded:
+        return None, "no site given (--site) and summary.json records none: towers and wires are not drawn"
+    for p in (Path(recorded), folder / recorded):
+        if p.is_file():
+            return load_site(p), None
+    return None, f"site file {recorded} (from summary.json) not found: towers and wires are not drawn"
+
+
+def _flight_info(log: Path) -> dict[str, Any]:
+    try:
+        return read_json(log.parent / "flight.json") or {}
+    except MissionError:
+        return {}
+
+
+def load_report_data(mission_dir: str | os.PathLike, telemetry: str | os.PathLike | None = None,
+                     site: SiteArg = None) -> ReportData:
+    """Load a mission folder, optionally with its site and a flight log (.csv or .tlog).
+
+    Raises MissionError for a missing or broken mission, ConfigError for a bad site,
+    LinkError for an unreadable log.
+    """
+    from gcs_planner.mission.formats import read_plan
+
+    folder = mission_folder(mission_dir)
+    mission = read_plan(folder / "mission.plan")
+    summary = read_json(folder / "summary.json") or {}
+    notes = [] if summary else ["no summary.json: legs are split at the viewpoints, planner unknown"]
+    route = route_from_files(mission, summary, read_json(folder / "mission.geojson"))
+    site_obj, why = _resolve_site(site, summary, folder)
+    notes += [why] if why else []
+    scene = scene_geometry(site_obj, route.frame) if site_obj is not None else None
+    flight = flight_data(Path(telemetry), mission) if telemetry is not None else None
+    title = str(summary.get("site") or (site_obj.name if site_obj else folder.name))
+    return ReportData(title, folder, mission, route, summary, site_obj, scene, flight,
+                      _flight_info(Path(telemetry)) if telemetry is not None else {}, tuple(notes))
+

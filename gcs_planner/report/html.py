@@ -1,0 +1,92 @@
+"""The self-contained HTML report: one file, plotly.js inside, no network request at all.
+
+Page: title and notes, the interactive 3-D view (plotly, WebGL), the tables of
+:mod:`gcs_planner.report.tables`, and the matplotlib figures as inline base64 PNGs.
+plotly.js is embedded (``include_plotlyjs=True``), MathJax is off, fonts are the
+browser's own ``sans-serif``, images are ``data:`` URLs. After ``Plotly.newPlot``
+resolves, the page sets ``window.reportReady = true`` (the browser test waits on it).
+"""
+
+from __future__ import annotations
+
+import html
+import os
+from pathlib import Path
+
+import plotly.io as pio
+
+from gcs_planner.report.data import ReportData, SiteArg, load_report_data
+from gcs_planner.report.plot3d import scene_3d
+from gcs_planner.report.pngs import png_data_url, report_figures
+from gcs_planner.report.tables import (Table, legs_table, metrics_table, mission_items_tables,
+                                       towers_table, viewpoints_table)
+
+READY_SCRIPT = "window.reportReady = true; document.body.setAttribute('data-plot-ready', '1');"
+CSS = """
+body { font-family: sans-serif; margin: 1.5em; color: #222; }
+h1 { margin-bottom: 0.2em; } h2 { margin-top: 1.6em; border-bottom: 1px solid #ccc; }
+nav a { margin-right: 1em; }
+table { border-collapse: collapse; font-size: 0.85em; margin: 0.5em 0; }
+th, td { border: 1px solid #ddd; padding: 2px 6px; text-align: right; white-space: nowrap; }
+th { background: #f2f2f2; } td:nth-child(2), td:last-child { text-align: left; }
+.notes { color: #8a5a00; } .scroll { max-height: 32em; overflow: auto; }
+img { max-width: 100%; display: block; margin: 0.5em 0; }
+"""
+
+
+def table_html(table: Table) -> str:
+    """A <table> with escaped cells."""
+    head = "".join(f"<th>{html.escape(h)}</th>" for h in table.headers)
+    body = "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>" for row in table.rows)
+    return (f'<h2 id="{table.key}">{html.escape(table.title)}</h2><div class="scroll">'
+            f'<table id="table-{table.key}"><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table></div>')
+
+
+def plot_div(data: ReportData) -> str:
+    """The 3-D view as a <div> with plotly.js inline."""
+    fig = scene_3d(data.route, data.scene, data.flight)
+    return pio.to_html(fig, full_html=False, include_plotlyjs=True, include_mathjax=False,
+                       div_id="scene3d", post_script=READY_SCRIPT,
+                       config={"displaylogo": False, "responsive": True})
+
+
+def report_html(data: ReportData, figures: bool = True) -> str:
+    """The whole page."""
+    tables = [towers_table(data), viewpoints_table(data), legs_table(data), metrics_table(data),
+              *mission_items_tables(data)]
+    figs = report_figures(data) if figures else []
+    nav = " ".join(f'<a href="#{t.key}">{html.escape(t.title)}</a>' for t in tables)
+    notes = "".join(f'<p class="notes">{html.escape(n)}</p>' for n in data.notes)
+    imgs = "".join(f'<figure><img alt="{html.escape(c)}" src="{png_data_url(f)}"><figcaption>'
+                   f"{html.escape(c)}</figcaption></figure>" for c, f in figs)
+    title = html.escape(f"Inspection report: {data.title}")
+    return (f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8"><title>{title}</title>'
+            f'<meta name="viewport" content="width=device-width, initial-scale=1"><style>{CSS}</style></head>'
+            f"<body><h1>{title}</h1><p>mission {html.escape(str(data.mission_dir))}"
+            f"{_flight_line(data)}</p>{notes}<nav>{nav} <a href=\"#figures\">Figures</a></nav>"
+            f'<h2 id="view3d">3-D view</h2>{plot_div(data)}'
+            f'{"".join(table_html(t) for t in tables)}<h2 id="figures">Figures</h2>{imgs}</body></html>\n')
+
+
+def _flight_line(data: ReportData) -> str:
+    return f"; flight {html.escape(str(data.flight.source))}" if data.flight is not None else ""
+
+
+def write_report(mission_dir: str | os.PathLike, out_path: str | os.PathLike,
+                 telemetry: str | os.PathLike | None = None, site: SiteArg = None) -> Path:
+    """Write the HTML report of a mission folder (and flight log) to ``out_path`` atomically.
+
+    ``site`` is a :class:`~gcs_planner.config.Site` or a site YAML path; default: the
+    ``site_path`` that summary.json records, else no towers are drawn (noted on the page).
+    Returns the path written. Raises the loaders' GcsPlannerError subclasses.
+    """
+    return write_page(load_report_data(mission_dir, telemetry, site), out_path)
+
+
+def write_page(data: ReportData, out_path: str | os.PathLike) -> Path:
+    """Write :func:`report_html` of ``data`` to ``out_path`` atomically; the path."""
+    from gcs_planner.mission.atomic import write_text_atomic
+
+    out = Path(out_path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    return Path(write_text_atomic(out, report_html(data)))

@@ -1,0 +1,61 @@
+"""The report's static figures: which ones, as PNG files or as inline ``data:`` URLs."""
+
+from __future__ import annotations
+
+import base64
+import io
+import os
+import re
+import tempfile
+from pathlib import Path
+
+from matplotlib.figure import Figure
+
+from gcs_planner.report import figures as F
+from gcs_planner.report.data import ReportData
+
+PNG_DPI = 90
+
+
+def report_figures(data: ReportData) -> list[tuple[str, Figure]]:
+    """(caption, figure) for every static figure of the report (flight ones with a flight)."""
+    figs = [("Scene and route in 3-D", F.scene_figure(data.route, data.scene, data.flight)),
+            ("Projections", F.projections_figure(data.route, data.scene)),
+            ("Altitude profile", F.altitude_profile_figure(data.route, data.scene))]
+    if data.flight is not None:
+        figs += [("Planned and flown x, y, z", F.flight_xyz_figure(data.flight)),
+                 ("Cross-track error", F.cross_track_figure(data.flight))]
+    return figs
+
+
+def png_bytes(fig: Figure, dpi: int = PNG_DPI) -> bytes:
+    """A figure rendered as PNG."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    return buf.getvalue()
+
+
+def png_data_url(fig: Figure) -> str:
+    """A figure as a ``data:image/png;base64`` URL."""
+    return "data:image/png;base64," + base64.b64encode(png_bytes(fig)).decode("ascii")
+
+
+def slug(caption: str) -> str:
+    """"Planned and flown x, y, z" -> "planned-and-flown-x-y-z"."""
+    return re.sub(r"[^a-z0-9]+", "-", caption.lower()).strip("-")
+
+
+def write_pngs(data: ReportData, folder: str | os.PathLike, dpi: int = 110) -> list[Path]:
+    """Write every figure as ``<folder>/<slug>.png`` (each atomically); the paths."""
+    out = Path(folder)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for caption, fig in report_figures(data):
+        path = out / f"{slug(caption)}.png"
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=out)
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(png_bytes(fig, dpi))
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+        paths.append(path)
+    return paths

@@ -1,0 +1,168 @@
+"""Rebuild the planned :class:`~gcs_planner.route.Route` from a mission folder's files.
+
+A mission folder holds ``mission.plan`` (items, fence, rally, photo points),
+``mission.geojson`` (viewpoints with target point, standoff and kind) and
+``summary.json`` (per-leg planner, length, vertex count). Every route vertex is one
+NAV_WAYPOINT of the mission (:mod:`gcs_planner.mission.flavours`), so the vertices come
+back from the items, and the legs from the summary's vertex counts (legs share their
+end vertices). Without a usable summary each piece between two viewpoints is one leg.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from gcs_planner.analysis.tracking import RELATIVE_FRAMES, item_enu
+from gcs_planner.errors import MissionError
+from gcs_planner.geo import LocalFrame
+from gcs_planner.mission.model import Mission
+from gcs_planner.route import Leg, Route, RouteWaypoint, Viewpoint
+
+_WAYPOINT = mavlink.MAV_CMD_NAV_WAYPOINT
+_TAKEOFF = mavlink.MAV_CMD_NAV_TAKEOFF
+
+
+def read_json(path: Path) -> dict[str, Any] | None:
+    """A JSON object from ``path``, None when the file is missing; MissionError if broken."""
+    if not path.is_file():
+        return None
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise MissionError(f"{path}: not readable JSON ({exc})") from None
+    if not isinstance(data, dict):
+        raise MissionError(f"{path}: expected a JSON object")
+    return data
+
+
+def _enu(frame: LocalFrame, lon_lat_alt: list[float]) -> tuple[float, float, float]:
+    lon, lat, alt = (float(v) for v in lon_lat_alt[:3])
+    return tuple(float(v) for v in frame.to_enu(lat, lon, alt))  # type: ignore[return-value]
+
+
+def _viewpoint_from_feature(frame: LocalFrame, f: dict[str, Any]) -> tuple[int | None, Viewpoint]:
+    p = f["properties"]
+    pos = _enu(frame, f["geometry"]["coordinates"])
+    target = _enu(frame, p["target_point"]) if p.get("target_point") else pos
+    tower, _, name = str(p["label"]).partition("/")
+    vp = Viewpoint(
+        tower_id=str(p.get("tower", tower)), target=str(p.get("target", name)),
+        kind=str(p.get("target_kind", "")), position=pos, target_point=target,
+        heading_deg=float(p["heading_deg"]), gimbal_pitch_deg=float(p["gimbal_pitch_deg"]),
+        standoff=float(p["standoff_m"]) if p.get("standoff_m") is not None else math.nan,
+        hold_s=float(p.get("hold_s", 0.0)), photo=bool(p.get("photo", True)))
+    return p.get("nav_seq"), vp
+
+
+def viewpoints_by_seq(mission: Mission, geojson: dict[str, Any] | None) -> dict[int, Viewpoint]:
+    """Viewpoints keyed by the seq of their NAV_WAYPOINT (GeoJSON first, else the .plan)."""
+    frame = LocalFrame(mission.home)
+    points = mission.viewpoint_items()
+    out: dict[int, Viewpoint] = {}
+    for f in (geojson or {}).get("features", []):
+        if f.get("properties", {}).get("kind") == "viewpoint":
+            seq, vp = _viewpoint_from_feature(frame, f)
+            if seq is None:
+                seq = next((s for s, p in points.items() if p.label == vp.label), None)
+            if seq is not None:
+                out[int(seq)] = vp
+    for seq, p in points.items():
+        if seq not in out:
+            out[seq] = _viewpoint_from_plan(mission, frame, seq, p)
+    return out
+
+
+def _viewpoint_from_plan(mission: Mission, frame: LocalFrame, seq: int, p: Any) -> Viewpoint:
+    pos = tuple(float(v) for v in item_enu(mission.items[seq], frame))
+    tower, _, name = p.label.partition("/")
+    return Viewpoint(tower, name, "", pos, pos, p.heading_deg, p.gimbal_pitch_deg,  # type: ignore[arg-type]
+                     math.nan, p.hold_s, p.photo_seq is not None)
+
+
+def _leg_sizes(summary: dict[str, Any] | None, n_vertices: int) -> list[int] | None:
+    """Vertex count of each leg from summary.json, if they add up to the route."""
+    rows = (summary or {}).get("per_leg") or []
+    sizes = [int(r.get("vertices", 0)) for r in rows]
+    if sizes and all(s >= 2 for s in sizes) and 1 + sum(s - 1 for s in sizes) == n_vertices:
+        return sizes
+    return None
+
+
+def _split_at_viewpoints(is_vp: list[bool]) -> list[int]:
+    """Leg vertex counts when each stretch between viewpoints is taken as one leg."""
+    sizes, run = [], 1
+    for flag in is_vp[1:]:
+        run += 1
+        if flag:
+            sizes.append(run)
+            run = 1
+    if run > 1:
+        sizes.append(run)
+    return sizes or [len(is_vp)]
+
+
+def _legs(points: np.ndarray, labels: list[str], sizes: list[int],
+          rows: list[dict[str, Any]]) -> tuple[Leg, ...]:
+    legs, k = [], 0
+    for i, size in enumerate(sizes):
+        path = points[k:k + size]
+        row = rows[i] if i < len(rows) else {}
+        clear = row.get("min_clearance_m", math.nan)
+        legs.append(Leg(
+            index=i, start_label=str(row.get("from", labels[k])),
+            end_label=str(row.get("to", labels[k + size - 1])),
+            path=tuple(tuple(float(v) for v in q) for q in path),  # type: ignore[misc]
+            length_m=float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum()),
+            planner=str(row.get("planner", "unknown")),
+            planning_time_s=float(row.get("planning_time_s", math.nan)),
+            min_clearance_m=math.inf if clear is None else float(clear)))  # null: no obstacle
+        k += size - 1
+    return tuple(legs)
+
+
+def route_from_files(mission: Mission, summary: dict[str, Any] | None,
+                     geojson: dict[str, Any] | None) -> Route:
+    """The Route behind ``mission`` (see the module docstring)."""
+    frame = LocalFrame(mission.home)
+    by_seq = viewpoints_by_seq(mission, geojson)
+    seqs = [s for s, it in enumerate(mission.items) if it.command == _WAYPOINT
+            and not (s == 0 and mission.flavour.has_home_item)]
+    if not seqs:
+        raise MissionError("the mission has no NAV_WAYPOINT to draw")
+    points = np.array([item_enu(mission.items[s], frame) for s in seqs], float)
+    vps = [by_seq.get(s) for s in seqs]
+    labels = [vp.label if vp else f"#{s}" for s, vp in zip(seqs, vps)]
+    sizes = _leg_sizes(summary, len(seqs))
+    rows = list((summary or {}).get("per_leg") or []) if sizes else []
+    sizes = sizes or _split_at_viewpoints([v is not None for v in vps])
+    legs = _legs(points, labels, sizes, rows)
+    leg_of = np.repeat(np.arange(len(sizes)), [s - 1 for s in sizes])
+    waypoints = tuple(RouteWaypoint(tuple(points[i]), int(leg_of[i - 1]) if i else 0, vps[i])  # type: ignore[arg-type]
+                      for i in range(len(seqs)))
+    return Route(frame=frame, waypoints=waypoints, legs=legs, takeoff_alt=_takeoff_alt(mission),
+                 cruise_speed=mission.cruise_speed, fence=_fence_xy(mission, frame),
+                 fence_max_alt=float(mission.fence_max_alt or 0.0), rally=_rally(mission, frame),
+                 ground_alt_spread=0.0, dropped=tuple((summary or {}).get("dropped", ())))
+
+
+def _takeoff_alt(mission: Mission) -> float:
+    for item in mission.items:
+        if item.command == _TAKEOFF:
+            return float(item.z if item.frame in RELATIVE_FRAMES else item.z - mission.home.alt)
+    return 0.0
+
+
+def _fence_xy(mission: Mission, frame: LocalFrame) -> tuple[tuple[float, float], ...]:
+    pts = [frame.to_enu(i.lat, i.lon, mission.home.alt) for i in mission.fence
+           if i.command == mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION]
+    return tuple((float(p[0]), float(p[1])) for p in pts)
+
+
+def _rally(mission: Mission, frame: LocalFrame) -> tuple[tuple[float, float, float], ...]:
+    return tuple(tuple(float(v) for v in item_enu(i, frame)) for i in mission.rally)  # type: ignore[misc]

@@ -1,0 +1,231 @@
+"""Report: route rebuilt from mission files, figures' artists, tables, the HTML page, CLI."""
+
+from __future__ import annotations
+
+import json
+import re
+
+import numpy as np
+import pytest
+from matplotlib.collections import PathCollection
+
+from gcs_planner.cli import main
+from gcs_planner.errors import LinkError, MissionError
+from gcs_planner.mission.samples import sample_route
+from gcs_planner.report import figures as F
+from gcs_planner.report.data import load_report_data, mission_folder
+from gcs_planner.report.html import report_html, write_report
+from gcs_planner.report.plot3d import scene_3d
+from gcs_planner.report.tables import (legs_table, metrics_table, mission_items_tables, towers_table,
+                                       viewpoints_table)
+from report_samples import write_sample_flight, write_sample_mission_dir, write_sample_site
+
+
+@pytest.fixture(scope="module")
+def folder(tmp_path_factory):
+    root = tmp_path_factory.mktemp("report")
+    site = write_sample_site(root / "site.yaml")
+    mission_dir = write_sample_mission_dir(root / "mission", site_path=str(site))
+    return mission_dir
+
+
+@pytest.fixture(scope="module")
+def data(folder):
+    probe = load_report_data(folder)
+    csv = write_sample_flight(folder.parent / "telemetry.csv", probe.mission)
+    return load_report_data(folder, telemetry=csv)
+
+
+def _gids(artists, gid):
+    return [a for a in artists if a.get_gid() == gid]
+
+
+# ------------------------------------------------------------------ loading
+def test_route_from_files_matches_the_planned_route(data):
+    planned = sample_route()
+    assert [v.label for v in data.route.viewpoints] == [v.label for v in planned.viewpoints]
+    got = np.array([w.position for w in data.route.waypoints])
+    want = np.array([w.position for w in planned.waypoints])
+    np.testing.assert_allclose(got, want, atol=0.02)  # MISSION_ITEM_INT: 1e-7 deg ~ 1 cm
+    assert len(data.route.legs) == len(planned.legs)
+    assert [v.standoff for v in data.route.viewpoints] == [v.standoff for v in planned.viewpoints]
+    assert data.route.takeoff_alt == pytest.approx(planned.takeoff_alt)
+
+
+def test_without_summary_legs_split_at_viewpoints(tmp_path):
+    d = load_report_data(write_sample_mission_dir(tmp_path, with_summary=False))
+    # vp, vp, transit, vp, vp: the transit vertex lies inside the second leg
+    assert [len(leg.path) for leg in d.route.legs] == [2, 3, 2]
+    assert d.scene is None and any("summary.json" in n for n in d.notes)
+    assert any("towers and wires are not drawn" in n for n in d.notes)
+
+
+def test_site_comes_from_summary_site_path(data):
+    assert data.scene is not None
+    assert [t.id for t in data.scene.towers] == ["T1", "T2"]
+    base = np.array([t.base for t in data.scene.towers])
+    np.testing.assert_allclose(base[:, :2], [[0.0, 20.0], [0.0, 80.0]], atol=0.01)
+
+
+def test_fly_output_folder_is_accepted_and_missing_plan_is_an_error(tmp_path, folder):
+    assert mission_folder(folder.parent) == folder.parent / "mission"
+    with pytest.raises(MissionError, match="mission.plan"):
+        mission_folder(tmp_path)
+
+
+def test_flight_csv_is_compared_with_the_plan(data):
+    f = data.flight
+    assert f.track.enu.shape == f.planned_enu.shape
+    assert 0.1 < f.report.cross_track_rms_m < 1.0  # the sample flight's 0.3 m noise per axis
+    assert f.report.photos_taken == f.report.photos_planned - 1
+    assert np.all(f.cross_track_m >= 0) and len(f.cross_track_m) == len(f.track.t)
+    assert f.in_mission.any() and not f.in_mission.all()
+
+
+def test_not_a_telemetry_csv_is_a_link_error(folder, tmp_path):
+    bad = tmp_path / "x.csv"
+    bad.write_text("a,b\n1,2\n")
+    with pytest.raises(LinkError, match="missing columns"):
+        load_report_data(folder, telemetry=bad)
+
+
+# ------------------------------------------------------------------ figures
+def test_scene_figure_artists(data):
+    fig = F.scene_figure(data.route, data.scene, data.flight)
+    ax = fig.axes[0]
+    assert len(_gids(ax.lines, "leg")) == len(data.route.legs)
+    assert len(_gids(ax.collections, "viewpoint")) == len(data.route.viewpoints)
+    assert len(_gids(ax.collections, "tower")) == 2
+    assert len(_gids(ax.lines, "wire")) == len(data.scene.wires)
+    assert len(_gids(ax.lines, "fence")) == 2  # floor and ceiling rings
+    assert len(_gids(ax.lines, "flown")) == 1
+    photos = _gids(ax.collections, "photos")[0]
+    assert isinstance(photos, PathCollection)
+    assert len(photos.get_offsets()) == sum(v.photo for v in data.route.viewpoints)
+
+
+def test_frustum_points_along_heading_and_pitch():
+    vp = sample_route().viewpoints[0]  # heading 90 (east), pitch -21.8
+    seg = F.frustum_segments(vp, depth=2.0)
+    assert seg.shape == (8, 2, 3)
+    np.testing.assert_allclose(seg[:4, 0], np.tile(vp.position, (4, 1)))
+    mean_ray = (seg[:4, 1] - seg[:4, 0]).mean(axis=0)
+    mean_ray /= np.linalg.norm(mean_ray)
+    np.testing.assert_allclose(mean_ray, F.view_direction(90.0, -21.8), atol=1e-9)
+    assert F.view_direction(90.0, -21.8)[0] > 0.9 and F.view_direction(0.0, 0.0)[1] == 1.0
+
+
+def test_projection_and_profile_figures(data):
+    proj = F.projections_figure(data.route, data.scene)
+    assert len(proj.axes) == 3
+    for ax in proj.axes:
+        assert len(_gids(ax.lines, "leg")) == len(data.route.legs)
+        (marks,) = _gids(ax.lines, "viewpoint")
+        assert len(marks.get_xdata()) == len(data.route.viewpoints)
+    prof = F.altitude_profile_figure(data.route, data.scene).axes[0]
+    legs = _gids(prof.lines, "leg")
+    assert len(legs) == len(data.route.legs)
+    assert max(legs[-1].get_xdata()) == pytest.approx(sum(leg.length_m for leg in data.route.legs), rel=1e-6)
+
+
+def test_flight_figures(data):
+    fig = F.flight_xyz_figure(data.flight)
+    assert len(fig.axes) == 3
+    for k, ax in enumerate(fig.axes):
+        (flown,) = _gids(ax.lines, "flown")
+        np.testing.assert_allclose(flown.get_ydata(), data.flight.track.enu[:, k])
+        assert len(_gids(ax.lines, "planned")) == 1
+        assert _gids(ax.patches, "outside_mission")
+    (xte,) = _gids(F.cross_track_figure(data.flight).axes[0].lines, "cross_track")
+    np.testing.assert_allclose(xte.get_ydata(), data.flight.cross_track_m)
+
+
+def test_tree_path_figure():
+    nodes = np.array([[0, 0, 0], [1, 0, 0.3], [2, 0, 0.6], [1, 1, 0.3]], float)
+    fig = F.tree_path_figure(nodes, np.array([-1, 0, 1, 0]), nodes[:3], start=nodes[0], goal=nodes[2],
+                             obstacles=[np.array([[0, 2, 0], [0, 2, 3]], float)])
+    fig.canvas.draw()  # 3-D collections hold their projected segments after a draw
+    ax3d = fig.axes[0]
+    (tree,) = _gids(ax3d.collections, "tree")
+    assert len(tree.get_segments()) == 3
+    assert len(_gids(ax3d.lines, "path")) == 1 and len(_gids(ax3d.collections, "obstacle")) == 1
+    assert [a.get_title() for a in fig.axes[1:]] == ["tree and path, XZ projection", "tree and path, YZ projection"]
+
+
+# ------------------------------------------------------------------ tables
+def test_mission_items_table_like_qgc(data):
+    items, fence, rally = mission_items_tables(data)
+    m = data.mission
+    assert len(items.rows) == len(m.items) and len(fence.rows) == len(m.fence) and len(rally.rows) == len(m.rally)
+    commands = [r[1] for r in items.rows]
+    assert "NAV_WAYPOINT" in commands and "DO_DIGICAM_CONTROL" in commands and commands[-1] == "NAV_RETURN_TO_LAUNCH"
+    wp = next(r for r, i in zip(items.rows, m.items) if i.command == 16 and i.seq > 0)
+    assert wp[2] == "GLOBAL_RELATIVE_ALT_INT"
+    item = m.items[int(wp[0])]
+    assert wp[7] == f"{item.lat:.7f}" and wp[8] == f"{item.lon:.7f}"
+
+
+def test_viewpoints_table_says_which_photos_were_taken(data):
+    t = viewpoints_table(data)
+    taken = [r[t.headers.index("photo taken")] for r in t.rows]
+    assert taken == ["yes", "yes", "yes", "no"]
+    assert {r[t.headers.index("standoff (m)")] for r in t.rows} == {"5.00"}
+
+
+def test_legs_towers_metrics_tables(data):
+    legs = legs_table(data)
+    assert len(legs.rows) == len(data.route.legs)
+    assert all(float(r[legs.headers.index("flight time (s)")]) > 0 for r in legs.rows)
+    assert [r[legs.headers.index("tree nodes")] for r in legs.rows] == ["10", "20", "30", "40"]
+    towers = towers_table(data)
+    assert [(r[0], r[1], r[-2]) for r in towers.rows] == [("T1", "ZM", "2"), ("T2", "ZM", "2")]
+    metrics = dict(metrics_table(data).rows)
+    assert metrics["flight: cross-track RMS (m)"] == f"{data.flight.report.cross_track_rms_m:.2f}"
+    assert metrics["planner"] == "direct"
+
+
+# ------------------------------------------------------------------ page and CLI
+def test_plotly_figure_has_one_trace_per_leg(data):
+    fig = scene_3d(data.route, data.scene, data.flight)
+    metas = [t.meta for t in fig.data]
+    assert metas.count("leg") == len(data.route.legs)
+    assert metas.count("tower") == 2 and "viewpoints" in metas and "flown" in metas and "ground" in metas
+
+
+def test_page_is_self_contained(data):
+    page = report_html(data, figures=False)
+    # plotly.js holds URL strings (logo link, map tiles) it never loads for 3-D plots;
+    # the browser test checks no request is made, here the markup outside scripts
+    markup = re.sub(r"<script\b.*?</script>", "", page, flags=re.S)
+    assert "<script src" not in page and "<link" not in markup
+    assert not re.search(r"""(src|href)\s*=\s*["']?(https?:)?//""", markup)
+    assert "MathJax.Hub" not in page.split("<body>")[0]
+    assert "window.reportReady = true" in page
+    for key in ("towers", "viewpoints", "legs", "metrics", "items", "fence", "rally"):
+        assert f'id="table-{key}"' in page
+    assert len(page) > 3_000_000  # plotly.js is inside
+
+
+def test_report_command_and_write_report(folder, tmp_path, capsys):
+    out = tmp_path / "r.html"
+    with pytest.raises(SystemExit) as exc:
+        main(["report", str(folder), "-o", str(out), "--png", str(tmp_path / "png")])
+    assert exc.value.code == 0
+    assert out.is_file() and out.read_text().count('<img alt=') == 3
+    assert len(list((tmp_path / "png").glob("*.png"))) == 3
+    again = write_report(folder, tmp_path / "w.html")
+    assert again.read_text().count('id="table-') == 7
+
+
+def test_report_command_bad_folder_is_one_line_error(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["report", str(tmp_path), "-o", str(tmp_path / "r.html")])
+    assert exc.value.code == MissionError.exit_code
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "mission.plan" in err[0]
+    assert not (tmp_path / "r.html").exists()
+
+
+def test_summary_json_is_read_as_written(folder):
+    summary = json.loads((folder / "summary.json").read_text())
+    assert load_report_data(folder).summary == summary
