@@ -348,3 +348,13 @@ def test_lost_final_ack_is_sent_again_for_a_repeated_last_item(make_sim):
     assert client.wait("MISSION_ACK", 3.0).type == C.MAV_MISSION_ACCEPTED
     client.mav.mission_item_int_send(1, 1, *items[0])  # not the last item: ignored
     assert client.wait("MISSION_ACK", 1.0) is None
+
+
+def test_set_current_by_message_and_by_command(make_sim):
+    _, client, pilot = make_sim("ardupilot")
+    upload(client, [wp(0), wp(1), wp(2), wp(3)])
+    client.mav.mission_set_current_send(1, 1, 2)
+    assert client.wait("MISSION_CURRENT", 3.0, lambda m: m.seq == 2) is not None
+    ack = client.command(C.MAV_CMD_DO_SET_MISSION_CURRENT, 3)
+    assert ack.result == C.MAV_RESULT_ACCEPTED and pilot.state.mission_seq == 3
+    assert client.command(C.MAV_CMD_DO_SET_MISSION_CURRENT, 9).result == C.MAV_RESULT_FAILED

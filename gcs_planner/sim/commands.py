@@ -219,8 +219,9 @@ class CommandHandler:
         return ACCEPTED
 
     def set_mission_current(self, c: Command) -> int:
-        ok = self.v.ap.set_current(as_int(c.params[0], -1))
-        self.v.send_after_ack(self.v.send_mission_current)
+        seq = as_int(c.params[0], -1)
+        ok = self.v.ap.set_current(seq)
+        self.v.send_after_ack(lambda: self.v.send_mission_current(seq if ok else None))
         return ACCEPTED if ok else FAILED
 
 

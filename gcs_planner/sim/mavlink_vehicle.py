@@ -114,10 +114,17 @@ class MavlinkVehicle:
         self._acked(lambda: self.commands.handle(cmd), cmd.command, cmd.source)
 
     def _acked(self, run, command: int, source: tuple[int, int]) -> int:
-        """Run a command, ACK it, then send what it produced (as ArduPilot queues it)."""
+        """Run a command, ACK it, then send what it produced (as ArduPilot queues it).
+
+        A command whose handler fails is acknowledged MAV_RESULT_FAILED (and logged).
+        """
         self._after_ack = []
         try:
             result = run()
+        except Exception:  # noqa: BLE001 - the client still gets its ACK
+            self.stats.handler_errors += 1
+            _log.exception("simulated vehicle: command %d failed", command)
+            result = FAILED
         finally:
             held, self._after_ack = self._after_ack, None
         self.mav.command_ack_send(command, result, 0, 0, source[0], source[1])
@@ -216,9 +223,14 @@ class MavlinkVehicle:
             p.capabilities, p.flight_sw_version, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8,
             0x1209, 0x5741, 0x5347 + self.sysid, uid2)
 
-    def send_mission_current(self) -> None:
-        """MISSION_CURRENT with the total and the mission state."""
+    def send_mission_current(self, seq: int | None = None) -> None:
+        """MISSION_CURRENT with the total and the mission state.
+
+        ``seq`` overrides the state snapshot's, which is taken once per physics tick and
+        so does not yet show a change made in this one.
+        """
         s = self.ap.state
+        seq = s.mission_seq if seq is None else seq
         total = self._mission_total()
         if total == 0:
             state = _MISSION_STATE_NONE
@@ -226,7 +238,7 @@ class MavlinkVehicle:
             state = _MISSION_STATE_ACTIVE
         else:
             state = _MISSION_STATE_NOT_STARTED
-        self.mav.mission_current_send(s.mission_seq, total, state, 0)
+        self.mav.mission_current_send(seq, total, state, 0)
 
     def _mission_total(self) -> int:
         n = self.missions.count(MissionType.MISSION)
@@ -256,7 +268,7 @@ class MavlinkVehicle:
             elif kind == "MissionItemReached":
                 reached = event.seq  # one slot per link: only the last of a tick goes out
             elif kind == "MissionCurrent":
-                self.send_mission_current()
+                self.send_mission_current(event.seq)
             elif kind == "PhotoCaptured":
                 self._photo(event)
         if reached is not None:
@@ -290,7 +302,7 @@ class MavlinkVehicle:
 
     def _set_current(self, seq: int) -> bool:
         ok = bool(self.ap.set_current(seq))
-        self.send_mission_current()
+        self.send_mission_current(seq if ok else None)
         return ok
 
 
