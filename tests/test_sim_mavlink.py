@@ -358,3 +358,17 @@ def test_set_current_by_message_and_by_command(make_sim):
     ack = client.command(C.MAV_CMD_DO_SET_MISSION_CURRENT, 3)
     assert ack.result == C.MAV_RESULT_ACCEPTED and pilot.state.mission_seq == 3
     assert client.command(C.MAV_CMD_DO_SET_MISSION_CURRENT, 9).result == C.MAV_RESULT_FAILED
+
+
+def test_gimbal_status_streams_on_request(make_sim):
+    _, client, pilot = make_sim("ardupilot")
+    pilot.state.gimbal_pitch_deg = -45.0
+    assert client.wait("GIMBAL_DEVICE_ATTITUDE_STATUS", 0.5) is None  # off by default
+    mount = client.wait("MOUNT_STATUS", 3.0)
+    assert mount.pointing_a == -4500  # centidegrees
+    ack = client.command(C.MAV_CMD_SET_MESSAGE_INTERVAL,
+                         C.MAVLINK_MSG_ID_GIMBAL_DEVICE_ATTITUDE_STATUS, 100_000)
+    assert ack.result == C.MAV_RESULT_ACCEPTED
+    status = client.wait("GIMBAL_DEVICE_ATTITUDE_STATUS", 3.0)
+    w, _, y, _ = status.q
+    assert math.degrees(2 * math.atan2(y, w)) == pytest.approx(-45.0, abs=0.01)

@@ -133,3 +133,17 @@ def test_signing_key_file_raw_hex_and_bad(tmp_path):
         load_signing_key(tmp_path / "bad")
     with pytest.raises(SimError, match="cannot read"):
         load_signing_key(tmp_path / "missing")
+
+
+def test_camera_quaternion_points_the_optical_axis():
+    import numpy as np
+
+    from gcs_planner.sim.telemetry import camera_quaternion
+
+    w, x, y, z = camera_quaternion(90.0, -30.0)  # east, 30 degrees down
+    # rotate the body x axis (forward) by q: NED result should be (0, cos30, sin30)
+    r = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                  [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                  [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+    assert r[:, 0] == pytest.approx([0.0, math.cos(math.radians(30)), math.sin(math.radians(30))],
+                                    abs=1e-9)

@@ -25,6 +25,7 @@ DEFAULT_RATES_HZ: dict[str, float] = {
     "EXTENDED_SYS_STATE": 1.0,
     "MISSION_CURRENT": 1.0,
     "MOUNT_STATUS": 1.0,
+    "GIMBAL_DEVICE_ATTITUDE_STATUS": 0.0,  # off unless asked for (SET_MESSAGE_INTERVAL)
 }
 
 #: REQUEST_DATA_STREAM group -> the streams in it (ArduPilot's grouping)

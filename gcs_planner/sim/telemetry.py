@@ -152,6 +152,16 @@ def _mount_status(ctx: TelemetryContext, s):
                                        mavlink.MAV_MOUNT_MODE_MAVLINK_TARGETING)
 
 
+def _gimbal_device_attitude_status(ctx: TelemetryContext, s):
+    """The gimbal's attitude, yaw relative to the nose (the autopilot's integrated mount)."""
+    flags = (mavlink.GIMBAL_DEVICE_FLAGS_ROLL_LOCK | mavlink.GIMBAL_DEVICE_FLAGS_PITCH_LOCK
+             | mavlink.GIMBAL_DEVICE_FLAGS_YAW_IN_VEHICLE_FRAME)
+    q = camera_quaternion(s.gimbal_yaw_deg, s.gimbal_pitch_deg)
+    nan = float("nan")
+    return ctx.mav.gimbal_device_attitude_status_encode(
+        0, 0, boot_ms(s), flags, q, nan, nan, nan, 0, nan, nan, 1)
+
+
 def camera_quaternion(heading_deg: float, pitch_deg: float) -> list[float]:
     """Camera attitude (w, x, y, z) in NED: yaw then pitch, no roll."""
     cy, sy = math.cos(math.radians(heading_deg) / 2), math.sin(math.radians(heading_deg) / 2)
@@ -182,4 +192,5 @@ ENCODERS: dict[str, Callable] = {
     "HOME_POSITION": _home_position,
     "EXTENDED_SYS_STATE": _extended_sys_state,
     "MOUNT_STATUS": _mount_status,
+    "GIMBAL_DEVICE_ATTITUDE_STATUS": _gimbal_device_attitude_status,
 }
