@@ -6,7 +6,9 @@ its two endpoints (``margin`` on every side, clipped to the scene bounds and kep
 the ground clearance), with the steer step and the layer step scaled to the box:
 ``step = clamp(extent / STEP_DIVISOR, MIN_STEP, MAX_STEP)``. The article's 0.3 m step
 suits its 36 m workspace; a 400 m span would need ~10^6 steps at that size. A failed
-attempt is retried once with twice the margin, a fresh seed and twice the budget.
+attempt is retried once with twice the margin, a fresh seed and twice the budget. The
+budget is counted in iterations (:data:`LEG_ITERATIONS`), so plans are reproducible
+whatever the machine's load; wall-clock time is only a safety cap.
 Route legs always turn on the straight connection to the goal
 (``PlannerParams.connect_goal``): without it the article's tree reaches a 3-D goal
 only by landing within the goal tolerance by chance.
@@ -31,6 +33,12 @@ from gcs_planner.types import CollisionChecker, Points, Vec3
 STEP_DIVISOR = 100.0
 MIN_STEP = 0.3  #: m, the article's step: the finest we go
 MAX_STEP = 5.0  #: m
+#: iterations of a leg's first attempt (the second gets twice as many): the budget that
+#: decides success, so that results do not depend on the machine's load
+LEG_ITERATIONS = 25_000
+#: wall-clock cap per attempt, in multiples of PlannerParams.time_budget: a safety net
+#: only (a run that hits it is no longer reproducible, which the summary shows)
+TIME_CAP_FACTOR = 4.0
 MIN_MARGIN = 10.0  #: m, smallest box margin around a blocked leg's endpoints
 MARGIN_FACTOR = 0.25  #: margin grows with the leg's length
 
@@ -97,8 +105,8 @@ def plan_leg(a: Vec3, b: Vec3, seed: int, space: LegSpace, label: str) -> Planne
     status = result.status.value if result is not None else "not run"
     raise PlanningError(
         f"{label}: planner {space.planner.name!r} found no path within its budget "
-        f"({status} after 2 attempts of {space.params.time_budget:g} s and "
-        f"{space.params.time_budget * 2:g} s)"
+        f"({status} after 2 attempts of {min(space.params.max_iterations, LEG_ITERATIONS)} "
+        f"and twice as many iterations)"
     )
 
 
@@ -115,12 +123,14 @@ def _search(
         connect_goal=True,
         seed=seed,
         time_budget=space.params.time_budget * attempt,
+        max_iterations=min(space.params.max_iterations, LEG_ITERATIONS) * attempt,
     )
     problem = PlanningProblem(
         start=a, goal=b, bounds_min=lo, bounds_max=hi, checker=space.checker,
         uav_radius=space.uav_radius, goal_tolerance=params.goal_tolerance, params=params,
     )
-    budget = Budget(time_s=params.time_budget, iterations=params.max_iterations * attempt)
+    iterations = min(space.params.max_iterations, LEG_ITERATIONS) * attempt
+    budget = Budget(time_s=TIME_CAP_FACTOR * params.time_budget, iterations=iterations)
     return space.planner.solve(problem, budget, np.random.default_rng(seed)), step
 
 

@@ -25,6 +25,7 @@ from gcs_planner.config import Site
 from gcs_planner.errors import PlanningError
 from gcs_planner.inspection import PlacementRules, TowerViewpoints, tower_viewpoints
 from gcs_planner.legs import LegSpace
+from gcs_planner.limited_checker import LimitedChecker
 from gcs_planner.plan_summary import build_summary
 from gcs_planner.route import Route
 from gcs_planner.route_check import LimitSpec
@@ -132,8 +133,10 @@ def _space(site: Site, view: SiteView, planner_name: str) -> LegSpace:
         planner = get_planner(planner_name)
     except ValueError as exc:
         raise PlanningError(str(exc)) from None
+    limited = LimitedChecker(view.checker, view.ground_z, site.safety.ground_clearance,
+                             site.safety.max_altitude_agl)
     return LegSpace(
-        checker=view.checker,
+        checker=limited,
         uav_radius=site.uav.radius,
         bounds_min=np.asarray(view.bounds_min, float),
         bounds_max=np.asarray(view.bounds_max, float),

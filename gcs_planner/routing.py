@@ -34,11 +34,11 @@ from gcs_planner.legs import LegSpace, PlannedLeg, plan_leg
 from gcs_planner.ordering import FreeTest, order_viewpoints
 from gcs_planner.route import Leg, Route, RouteWaypoint, Viewpoint
 from gcs_planner.route_check import LegCheck, LimitSpec, recheck
+from gcs_planner.types import CollisionChecker
 
 FENCE_HEADROOM = 10.0  #: m, fence ceiling above the route's highest point
-#: m above ground clearance + radius where the take-off check starts: the first metres
-#: are the take-off itself (and FCL's capsule-vs-terrain test is ~1 m conservative)
-LIFTOFF_HEIGHT = 2.0
+LIFTOFF_SEARCH = 10.0  #: m above the ground: the take-off column starts below this
+LIFTOFF_STEP = 0.5  #: m
 
 
 @dataclass(frozen=True)
@@ -57,8 +57,8 @@ class RouteRequest:
 
     frame: LocalFrame
     towers: tuple[TowerStops, ...]
-    #: ENU z of the highest conductor point on the way to tower i (i = 0: around the
-    #: first tower), and (last entry) on the way back home; None where there are none.
+    #: ENU z of the highest wire point on the way to tower i (i = 0: around the first
+    #: tower); None where there are none.
     conductor_tops: tuple[float | None, ...]
     transit_clearance: float
     tower_margin: float  #: m, clearance to steel incl. positioning uncertainty
@@ -91,10 +91,10 @@ class RoutePlan:
 
 
 def transit_altitudes(req: RouteRequest) -> tuple[float, ...]:
-    """ENU z of each crossing: to tower 0 .. n-1, then back home (n + 1 values)."""
+    """ENU z of each crossing: from home to tower 0, from tower i - 1 to tower i."""
     tops = [t.top_z for t in req.towers]
     out = []
-    for i in range(len(tops) + 1):
+    for i in range(len(tops)):
         near = [tops[j] for j in (i - 1, i) if 0 <= j < len(tops)]
         z = max(near) + req.tower_margin + req.uav_radius
         cond = req.conductor_tops[i] if i < len(req.conductor_tops) else None
@@ -126,11 +126,21 @@ def build_stops(
         for i in order:
             vp = tower.viewpoints[i]
             _add(stops, Stop(vp.label, vp.position, vp))
-    z = transit_z[-1]
-    last = stops[-1].position
-    _add(stops, Stop("climb to return", (last[0], last[1], z)))
-    _add(stops, Stop("return", (hx, hy, z)))
+    _add_return(stops, req, transit_z)
     return stops
+
+
+def _add_return(stops: list[Stop], req: RouteRequest, transit_z: Sequence[float]) -> None:
+    """Back along the line: over tower k at the altitude of span k..k+1, then home."""
+    visited = [k for k, t in enumerate(req.towers) if t.viewpoints]
+    last_k = visited[-1] if visited else 0
+    last = stops[-1].position
+    _add(stops, Stop("climb to return", (last[0], last[1], transit_z[last_k])))
+    for k in range(last_k, 0, -1):  # cross span k-1..k at its altitude transit_z[k]
+        x, y = req.towers[k - 1].xy
+        _add(stops, Stop(f"return over {req.towers[k - 1].tower_id}", (x, y, transit_z[k])))
+        _add(stops, Stop(f"return over {req.towers[k - 1].tower_id}", (x, y, transit_z[k - 1])))
+    _add(stops, Stop("return", (req.home[0], req.home[1], transit_z[0])))
 
 
 def _add(stops: list[Stop], stop: Stop) -> None:
@@ -171,33 +181,43 @@ def plan_route(
 def _check_transit(req: RouteRequest, transit_z: Sequence[float]) -> None:
     """PlanningError if a crossing is above the altitude limit."""
     for i, z in enumerate(transit_z):
-        agl = z - req.limits.ground_z(*_crossing_xy(req, i))
+        agl = z - min(req.limits.ground_z(*xy) for xy in _crossing_ends(req, i))
         if agl > req.limits.max_agl + 1e-6:
-            where = req.towers[i].tower_id if i < len(req.towers) else "return"
+            where = req.towers[i].tower_id
             raise PlanningError(
                 f"{where}: transit altitude {agl:.1f} m AGL above the limit "
                 f"safety.max_altitude_agl = {req.limits.max_agl:g} m"
             )
 
 
-def _crossing_xy(req: RouteRequest, i: int) -> tuple[float, float]:
-    if i < len(req.towers):
-        return req.towers[i].xy
-    return (req.home[0], req.home[1])
+def _crossing_ends(req: RouteRequest, i: int) -> list[tuple[float, float]]:
+    """The two ends of crossing ``i``: tower i - 1 (home for i = 0) and tower i."""
+    start = (req.home[0], req.home[1]) if i == 0 else req.towers[i - 1].xy
+    return [start, req.towers[i].xy]
+
+
+def liftoff_point(
+    checker: CollisionChecker, x: float, y: float, ground: float, radius: float, min_agl: float
+) -> np.ndarray | None:
+    """The lowest free point over (x, y) from ``min_agl`` up to :data:`LIFTOFF_SEARCH` m.
+
+    The ground is an obstacle inflated by the scene's ground margin; the vehicle is
+    airborne, and the take-off column starts, at the first free point above it.
+    """
+    for dz in np.arange(min_agl, LIFTOFF_SEARCH + 1e-9, LIFTOFF_STEP):
+        p = np.array([x, y, ground + dz])
+        if checker.point_free(p, radius):
+            return p
+    return None
 
 
 def _check_start(req: RouteRequest, start: Stop, space: LegSpace) -> None:
-    """PlanningError unless the vertical take-off climb over home is free.
-
-    The column starts :data:`LIFTOFF_HEIGHT` above the ground clearance (the ground
-    itself is an obstacle inflated by that clearance) and ends at the take-off point.
-    """
+    """PlanningError unless the vertical take-off climb over home is free."""
     hx, hy, _ = req.home
-    bottom = req.limits.ground_z(hx, hy) + req.limits.min_agl + req.uav_radius + LIFTOFF_HEIGHT
-    low = np.array([hx, hy, min(bottom, start.position[2])])
+    ground = req.limits.ground_z(hx, hy)
+    low = liftoff_point(space.checker, hx, hy, ground, space.uav_radius, req.limits.min_agl)
     top = np.array(start.position, float)
-    if not (space.checker.point_free(low, space.uav_radius)
-            and space.checker.segment_free(low, top, space.uav_radius)):
+    if low is None or not space.checker.segment_free(low, top, space.uav_radius):
         raise PlanningError(
             f"takeoff: start at home ({hx:.1f}, {hy:.1f}) is inside an obstacle or its "
             f"vertical climb to {top[2]:.1f} m is blocked; move site.home away from the towers"

@@ -6,9 +6,8 @@ then any tower on no line), the ground, the bounds and the highest conductor poi
 around every crossing, so the routing code sees plain numbers and a checker.
 
 Crossings (see :mod:`gcs_planner.routing`): index 0 is the take-off toward the first
-tower (the conductors of the first tower's spans), index i the span from tower i - 1
-to tower i, and the last index the flight home, which may cross every span (all
-conductors).
+tower (the wires of the first tower's span), index i the span from tower i - 1 to
+tower i (its conductors, ground wires and the jumpers of its end towers).
 """
 
 from __future__ import annotations
@@ -118,7 +117,6 @@ def _conductor_tops(scene: Any, towers: tuple[TowerView, ...]) -> tuple[float | 
     spans = [_highest(scene, a, b) for a, b in zip(towers[:-1], towers[1:])]
     tops: list[float | None] = [_max(spans[:1])]
     tops.extend(spans)
-    tops.append(_max(spans))
     return tuple(tops)
 
 

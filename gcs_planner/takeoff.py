@@ -21,7 +21,7 @@ import numpy as np
 
 from gcs_planner.config import Site
 from gcs_planner.geo import GeoPoint, heading_vector
-from gcs_planner.routing import LIFTOFF_HEIGHT
+from gcs_planner.routing import liftoff_point
 from gcs_planner.site_view import SiteView
 
 RING_STEP = 5.0  #: m between candidate rings
@@ -42,9 +42,11 @@ def home_is_default(site: Site) -> bool:
 def column_free(view: SiteView, site: Site, x: float, y: float, top_z: float) -> bool:
     """True if a vertical climb at (x, y) from just over the ground to ``top_z`` is free."""
     r = site.uav.radius
-    low = np.array([x, y, view.ground_z(x, y) + site.safety.ground_clearance + r + LIFTOFF_HEIGHT])
+    low = liftoff_point(view.checker, x, y, view.ground_z(x, y), r, site.safety.ground_clearance)
+    if low is None:
+        return False
     high = np.array([x, y, max(top_z, low[2])])
-    return bool(view.checker.point_free(low, r) and view.checker.segment_free(low, high, r))
+    return bool(view.checker.segment_free(low, high, r))
 
 
 def find_takeoff_spot(view: SiteView, site: Site) -> tuple[float, float] | None:

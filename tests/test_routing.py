@@ -179,7 +179,7 @@ def _vp(tid, name, pos):
     return Viewpoint(tid, name, "head", pos, (pos[0], pos[1] - 5, pos[2]), 180.0, 0.0, 5.0)
 
 
-def _request(towers, tops=(None, None, None)):
+def _request(towers, tops=(None, None)):
     return RouteRequest(
         frame=LocalFrame(GeoPoint(30.0, 114.0, 50.0)), towers=towers, conductor_tops=tops,
         transit_clearance=10.0, tower_margin=5.0, uav_radius=0.3, cruise_speed=5.0,
@@ -194,20 +194,28 @@ TOWERS = (
 
 
 def test_transit_above_conductors_and_towers():
-    z = transit_altitudes(_request(TOWERS, (28.0, 40.0, 28.0)))
-    assert z == (38.0, 50.0, 38.0)  # conductor top + 10 m clearance where it is higher
+    z = transit_altitudes(_request(TOWERS, (28.0, 40.0)))
+    assert z == (38.0, 50.0)  # conductor top + 10 m clearance where it is higher
     assert transit_altitudes(_request(TOWERS))[0] == pytest.approx(30.0 + 5.0 + 0.3)  # tower top
 
 
 def test_stops_climb_cross_and_descend_between_towers():
-    req = _request(TOWERS, (None, 40.0, None))
+    req = _request(TOWERS, (None, 40.0))
     z = transit_altitudes(req)
-    labels = [s.label for s in build_stops(req, z)]
-    assert labels[0] == "takeoff" and labels[-1] == "return"
+    stops = build_stops(req, z)
+    labels = [s.label for s in stops]
+    assert labels[0] == "takeoff"
     i = labels.index("T2/a")
     assert labels[i - 2 : i] == ["climb to T2", "over T2/a"]
-    stops = build_stops(req, z)
     assert stops[i - 2].position[2] == stops[i - 1].position[2] == 50.0
+    # back along the line: span T1-T2 at its altitude, then down over T1, then home
+    back = [(s.label, s.position) for s in stops[i + 1 :]]
+    assert back == [
+        ("climb to return", (250.0, 5.0, 50.0)),
+        ("return over T1", (50.0, 0.0, 50.0)),
+        ("return over T1", (50.0, 0.0, 35.3)),
+        ("return", (0.0, 0.0, 35.3)),
+    ]
 
 
 def test_route_is_stitched_rechecked_and_fenced():
@@ -239,6 +247,6 @@ def test_start_inside_an_obstacle_is_a_planning_error():
 
 
 def test_transit_above_the_altitude_limit_names_the_tower():
-    req = _request(TOWERS, (None, 200.0, None))
+    req = _request(TOWERS, (None, 200.0))
     with pytest.raises(PlanningError, match=r"T2: transit altitude 210\.0 m AGL above the limit"):
         plan_route(req, _space(FreeSpace(), DetourPlanner()), seed=0)

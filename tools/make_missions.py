@@ -32,12 +32,20 @@ def golden(output: PlanOutput) -> PlanOutput:
     return replace(output, summary=summary)
 
 
+#: sites with more towers are batch inputs, not examples (a 100-tower line plans for minutes)
+MAX_EXAMPLE_TOWERS = 12
+
+
 def targets(site_files: list[Path]) -> list[tuple[Path, str, str]]:
     """(site file, autopilot, output folder name) for every example to write."""
     out = []
     for path in site_files:
+        n = len(load_site(path).towers)
+        if n > MAX_EXAMPLE_TOWERS:
+            print(f"{path.name}: {n} towers, more than {MAX_EXAMPLE_TOWERS}: no example")
+            continue
         out.append((path, "ardupilot", path.stem))
-        if len(load_site(path).towers) > 1:
+        if n > 1:
             out.append((path, "px4", f"{path.stem}-px4"))
     return out
 

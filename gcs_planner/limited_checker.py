@@ -1,0 +1,66 @@
+"""A checker that also enforces the route's altitude band above the terrain.
+
+Leg planners search with this wrapper so that they respect the same rules as the
+re-check (:mod:`gcs_planner.route_check`): a point is free only if the scene says so
+and its height above ``ground_z`` is within [``min_agl``, ``max_agl``]; a segment is
+tested at its ends and every :data:`AGL_SAMPLE` m along it. Without it a planner can
+cut below a sloping terrain surface wherever the collision mesh and ``ground_z``
+differ, and the re-check would then reject the whole plan.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Callable
+
+import numpy as np
+
+from gcs_planner.types import CollisionChecker, Points, Vec3
+
+AGL_SAMPLE = 1.0  #: m between altitude samples along a segment
+
+
+class LimitedChecker:
+    """``inner`` plus an altitude band over the ground (implements CollisionChecker)."""
+
+    def __init__(self, inner: CollisionChecker, ground_z: Callable[[float, float], float],
+                 min_agl: float, max_agl: float) -> None:
+        self.inner = inner
+        self.ground_z = ground_z
+        self.min_agl = min_agl
+        self.max_agl = max_agl
+
+    def _agl_ok(self, p: Vec3) -> bool:
+        agl = float(p[2]) - self.ground_z(float(p[0]), float(p[1]))
+        return self.min_agl - 1e-9 <= agl <= self.max_agl + 1e-9
+
+    def point_free(self, p: Vec3, radius: float) -> bool:  # noqa: D102
+        return self._agl_ok(p) and bool(self.inner.point_free(p, radius))
+
+    def segment_free(self, p: Vec3, q: Vec3, radius: float) -> bool:  # noqa: D102
+        p, q = np.asarray(p, float), np.asarray(q, float)
+        if not all(self._agl_ok(p + t * (q - p)) for t in _ts(p, q)):
+            return False
+        return bool(self.inner.segment_free(p, q, radius))
+
+    def segments_free(self, P: Points, Q: Points, radius: float) -> np.ndarray:
+        """Vectorised :meth:`segment_free` (altitude in Python, collision batched)."""
+        P, Q = np.asarray(P, float), np.asarray(Q, float)
+        ok = np.array([all(self._agl_ok(p + t * (q - p)) for t in _ts(p, q)) for p, q in zip(P, Q)],
+                      dtype=bool)
+        if ok.any():
+            batch = getattr(self.inner, "segments_free", None)
+            idx = np.flatnonzero(ok)
+            if batch is not None:
+                ok[idx] = batch(P[idx], Q[idx], radius)
+            else:
+                ok[idx] = [self.inner.segment_free(P[i], Q[i], radius) for i in idx]
+        return ok
+
+    def clearance(self, p: Vec3) -> float:  # noqa: D102
+        return float(self.inner.clearance(p))
+
+
+def _ts(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    n = max(1, math.ceil(float(np.linalg.norm(q - p)) / AGL_SAMPLE))
+    return np.linspace(0.0, 1.0, n + 1)
