@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.installed
 DEMO_SITE ?= configs/sites/line-220kv.yaml
 DEMO_OUT  ?= out/demo
 
-.PHONY: venv test demo missions bench clean
+.PHONY: venv browser test demo missions bench clean
 
 venv: $(STAMP)
 
@@ -17,7 +17,13 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install -q -e '.[dev]'
 	touch $(STAMP)
 
-test: $(STAMP)
+# headless Chromium for tests/test_report_browser.py (Debian's package; needs root to install)
+browser:
+	@command -v chromium >/dev/null 2>&1 || { \
+	  if [ "$$(id -u)" = 0 ]; then apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; \
+	  else echo "chromium missing: run 'sudo apt-get install -y chromium'" >&2; fi; }
+
+test: $(STAMP) browser
 	$(PY) -m pytest -q
 
 demo: $(STAMP)
