@@ -24,14 +24,15 @@ def make_sim():
     started = []
 
     def make(personality="ardupilot", speedup=10.0, key=None, ready_after_s=1.0,
-             client_key="same"):
+             client_key="same", transport="udp"):
         pilots = []
 
         def factory(config):
             pilots.append(StandinAutopilot(config.home, ready_after_s))
             return pilots[-1]
 
-        handle = start_sim(personality, speedup, key, in_thread=True, autopilot_factory=factory)
+        handle = start_sim(personality, speedup, key, transport=transport, in_thread=True,
+                           autopilot_factory=factory)
         client = MavClient(handle.url, key if client_key == "same" else client_key)
         started.append((handle, client))
         assert client.wait("HEARTBEAT", 3.0) is not None
@@ -372,3 +373,17 @@ def test_gimbal_status_streams_on_request(make_sim):
     status = client.wait("GIMBAL_DEVICE_ATTITUDE_STATUS", 3.0)
     w, _, y, _ = status.q
     assert math.degrees(2 * math.atan2(y, w)) == pytest.approx(-45.0, abs=0.01)
+
+
+def test_tcp_serves_every_connected_client(make_sim):
+    handle, first, _ = make_sim("ardupilot", transport="tcp")
+    assert handle.url.startswith("tcp:127.0.0.1:")
+    second = MavClient(handle.url, sysid=254)
+    try:
+        assert second.wait("HEARTBEAT", 3.0) is not None
+        assert first.wait("HEARTBEAT", 3.0) is not None
+        ack = second.command(C.MAV_CMD_REQUEST_MESSAGE, C.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
+        assert ack.result == C.MAV_RESULT_ACCEPTED
+    finally:
+        second.close()
+    assert first.wait("ATTITUDE", 3.0) is not None  # a client leaving does not stop others

@@ -21,6 +21,9 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from gcs_planner.errors import SimError
 
+#: bytes of TCP output a slow client may fall behind by before it is dropped
+MAX_PENDING = 1 << 20
+
 #: seconds between 2015-01-01 and the Unix epoch; the signing timestamp counts 10 us from it
 _SIGNING_EPOCH = 1420070400
 
@@ -116,6 +119,7 @@ class Endpoint:
         self.mav.file = _Sink(self)
         self._udp_peer: tuple[str, int] | None = None
         self._clients: dict[socket.socket, mavlink.MAVLink] = {}
+        self._pending: dict[socket.socket, bytearray] = {}  # TCP output not yet taken
         self._udp_parser = _make_mav(sysid, compid, signing_key, sign=False)
         self.rejected_unsigned = 0
         self.bytes_in = self.bytes_out = 0
@@ -145,7 +149,11 @@ class Endpoint:
 
     def poll(self, timeout_s: float) -> list:
         """Wait up to ``timeout_s`` for input; return the decoded, accepted messages."""
-        readable, _, _ = select.select([self.sock, *self._clients], [], [], max(0.0, timeout_s))
+        waiting = [c for c, buf in self._pending.items() if buf]
+        readable, writable, _ = select.select([self.sock, *self._clients], waiting, [],
+                                              max(0.0, timeout_s))
+        for client in writable:
+            self._flush(client)
         messages: list = []
         for sock in readable:
             if sock is self.sock and self.sock.type == socket.SOCK_STREAM:
@@ -176,6 +184,7 @@ class Endpoint:
         client.setblocking(False)
         client.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         self._clients[client] = _make_mav(self._sysid, self._compid, self._key, sign=False)
+        self._pending[client] = bytearray()
 
     def _read_tcp(self, client: socket.socket) -> list:
         try:
@@ -191,6 +200,7 @@ class Endpoint:
 
     def _drop(self, client: socket.socket) -> None:
         parser = self._clients.pop(client, None)
+        self._pending.pop(client, None)
         if parser is not None:
             self._closed_rejects += parser.signing.reject_count
         client.close()
@@ -217,13 +227,28 @@ class Endpoint:
                     pass  # the peer went away; UDP does not care
             return
         for client in list(self._clients):
-            try:
-                client.sendall(buf)
-            except (BlockingIOError, OSError):
-                self._drop(client)
+            self._pending[client] += buf
+            self._flush(client)
+
+    def _flush(self, client: socket.socket) -> None:
+        """Send what the kernel takes; a client more than MAX_PENDING behind is dropped."""
+        buf = self._pending.get(client)
+        if not buf:
+            return
+        try:
+            sent = client.send(buf)
+        except (BlockingIOError, InterruptedError):
+            sent = 0
+        except OSError:
+            self._drop(client)
+            return
+        del buf[:sent]
+        if len(buf) > MAX_PENDING:
+            self._drop(client)
 
     def close(self) -> None:
-        """Close every socket."""
+        """Close every socket (after a last try to hand over pending TCP output)."""
         for client in list(self._clients):
+            self._flush(client)
             self._drop(client)
         self.sock.close()
