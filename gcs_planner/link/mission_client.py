@@ -12,9 +12,10 @@ vehicle now holds. Nothing partial is ever reported as success.
 
 from __future__ import annotations
 
+import statistics
 import threading
 import time
-from collections import Counter
+from collections import Counter, deque
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -37,30 +38,27 @@ class TransferTimeouts:
 
 
 class RetryTimer:
-    """Adaptive re-send timeout (RFC 6298 style) under the spec's per-item ceiling.
+    """Adaptive re-send timeout under the spec's per-item ceiling (250 ms).
 
     On a fast link a lost message is re-sent after a few round trips instead of the
-    full 250 ms; each further retry doubles the wait, up to the ceiling. Round trips
-    are only sampled from exchanges that needed no re-send (Karn's rule).
+    full 250 ms; each further retry doubles the wait, up to the ceiling. The base is
+    3x the median of the last 16 round trips, so the samples a lost request inflates
+    (the vehicle re-asks only after its own timer) do not drag it up; only exchanges
+    without a re-send of ours are sampled (Karn's rule).
     """
 
     def __init__(self, ceiling: float, floor: float = 0.02) -> None:
         self.ceiling, self.floor = ceiling, min(floor, ceiling)
-        self.srtt: float | None = None
-        self.rttvar = 0.0
+        self.samples: deque[float] = deque(maxlen=16)
 
     def sample(self, rtt: float) -> None:
-        if self.srtt is None:
-            self.srtt, self.rttvar = rtt, rtt / 2
-        else:
-            self.rttvar = 0.75 * self.rttvar + 0.25 * abs(self.srtt - rtt)
-            self.srtt = 0.875 * self.srtt + 0.125 * rtt
+        self.samples.append(rtt)
 
     def timeout(self, attempt: int) -> float:
         """Seconds to wait before re-send number ``attempt + 1``."""
-        if self.srtt is None:
+        if len(self.samples) < 3:
             return self.ceiling
-        base = max(self.floor, self.srtt + 4 * self.rttvar)
+        base = max(self.floor, 3.0 * statistics.median(self.samples))
         return min(self.ceiling, base * 2**attempt)
 
 

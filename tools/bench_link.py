@@ -1,0 +1,179 @@
+#!/usr/bin/env python3
+"""Mission upload benchmark: our pymavlink client vs MAVSDK MissionRaw, same run.
+
+For each mission size (100, 500, 1000 items) and loss rate (0, 10, 30 % of datagrams
+dropped in each direction by tools/lossy_relay.py), and each seed, a fresh scripted
+vehicle (tests/fake_vehicle.py, ArduPilot-like: legacy MISSION_REQUEST, re-requests
+after 0.1 s) and a fresh relay are started as separate processes, then each backend
+uploads and verifies by read-back (``upload_verified``, which restarts a transfer
+that fell silent once). Reported: median upload time (upload calls only), median
+total time (upload + read-back), verified fraction, and ours/MAVSDK ratios.
+
+    .venv/bin/python tools/bench_link.py [--seeds 3] [--sizes 100 500 1000] [--loss 0 0.1 0.3]
+
+Writes docs/bench/link.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from gcs_planner.errors import LinkError  # noqa: E402
+from gcs_planner.link.connection import LinkOptions, connect  # noqa: E402
+from gcs_planner.link.mission_client import MissionClient  # noqa: E402
+from gcs_planner.link.verify import upload_verified  # noqa: E402
+from gcs_planner.mission.items import MissionItem  # noqa: E402
+
+BACKENDS = ("native", "mavsdk")
+
+
+def make_items(n: int) -> list[MissionItem]:
+    """Home, take-off, then waypoints with a speed change every 10 (like an inspection)."""
+    items = [MissionItem(0, 6, 16, x=473977420, y=85455940), MissionItem(1, 6, 22, z=20.0)]
+    for seq in range(2, n):
+        if seq % 10 == 0:
+            items.append(MissionItem(seq, 2, 178, param1=1.0, param2=3.0 + seq % 4))
+        else:
+            items.append(MissionItem(seq, 6, 16, param1=float(seq % 3), x=473977420 + 53 * seq,
+                                     y=85455940 + 31 * (seq % 97), z=20.0 + 0.5 * (seq % 40)))
+    return items
+
+
+@contextlib.contextmanager
+def process(args: list[str]) -> Iterator[str]:
+    """Start a helper that prints ``READY URL``; yield the URL; terminate it after."""
+    err = tempfile.TemporaryFile()
+    proc = subprocess.Popen([sys.executable, *args], stdout=subprocess.PIPE, stderr=err, text=True,
+                            cwd=REPO, env=dict(os.environ, PYTHONPATH=str(REPO)))
+    try:
+        line = proc.stdout.readline()  # type: ignore[union-attr]
+        if not line.startswith("READY "):
+            err.seek(0)
+            raise RuntimeError(f"{args[0]} did not start: {err.read().decode()[-500:]}")
+        yield line.split()[1]
+    finally:
+        proc.terminate()
+        proc.wait(timeout=10)
+        err.close()
+
+
+class TimedTransport:
+    """Wraps a transport to add up the time spent in upload() calls."""
+
+    def __init__(self, inner) -> None:  # noqa: ANN001
+        self.inner, self.upload_s = inner, 0.0
+        self.autopilot = inner.autopilot
+
+    def upload(self, items, mission_type=0):  # noqa: ANN001, ANN201
+        start = time.monotonic()
+        try:
+            return self.inner.upload(items, mission_type)
+        finally:
+            self.upload_s += time.monotonic() - start
+
+    def download(self, mission_type=0):  # noqa: ANN001, ANN201
+        return self.inner.download(mission_type)
+
+    def clear(self, mission_type=0):  # noqa: ANN001, ANN201
+        return self.inner.clear(mission_type)
+
+
+@contextlib.contextmanager
+def open_backend(backend: str, url: str) -> Iterator[object]:
+    if backend == "native":
+        with connect(url, LinkOptions(heartbeat_timeout=10)) as link:
+            yield MissionClient(link)
+    else:
+        from gcs_planner.link.mavsdk_backend import MavsdkMissionTransport
+
+        with MavsdkMissionTransport(url, timeout=10) as transport:
+            yield transport
+
+
+def one_run(backend: str, n: int, loss: float, seed: int) -> dict:
+    items = make_items(n)
+    with process(["tests/fake_vehicle.py"]) as vehicle_url:
+        port = vehicle_url.rsplit(":", 1)[1]
+        relay_args = ["tools/lossy_relay.py", "--vehicle", f"127.0.0.1:{port}", "--drop", str(loss),
+                      "--seed", str(seed)]
+        with process(relay_args) as url, open_backend(backend, url) as transport:
+            timed = TimedTransport(transport)
+            start = time.monotonic()
+            try:
+                upload_verified(timed, items, transport.autopilot)
+                verified, error = True, ""
+            except LinkError as exc:
+                verified, error = False, str(exc)[:160]
+            return {"backend": backend, "items": n, "loss": loss, "seed": seed, "verified": verified,
+                    "upload_s": timed.upload_s, "total_s": time.monotonic() - start, "error": error}
+
+
+def summarise(runs: list[dict]) -> list[dict]:
+    rows = []
+    keys = sorted({(r["items"], r["loss"]) for r in runs})
+    for n, loss in keys:
+        row: dict = {"items": n, "loss": loss}
+        for backend in BACKENDS:
+            sel = [r for r in runs if (r["items"], r["loss"], r["backend"]) == (n, loss, backend)]
+            row[backend] = {
+                "median_upload_s": statistics.median(r["upload_s"] for r in sel),
+                "median_total_s": statistics.median(r["total_s"] for r in sel),
+                "verified": sum(r["verified"] for r in sel) / len(sel),
+                "runs": len(sel),
+            }
+        row["upload_ratio_ours_vs_mavsdk"] = row["native"]["median_upload_s"] / max(row["mavsdk"]["median_upload_s"], 1e-9)
+        row["total_ratio_ours_vs_mavsdk"] = row["native"]["median_total_s"] / max(row["mavsdk"]["median_total_s"], 1e-9)
+        rows.append(row)
+    return rows
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=3)
+    parser.add_argument("--sizes", type=int, nargs="+", default=[100, 500, 1000])
+    parser.add_argument("--loss", type=float, nargs="+", default=[0.0, 0.1, 0.3])
+    parser.add_argument("--out", type=Path, default=REPO / "docs" / "bench" / "link.json")
+    args = parser.parse_args()
+    runs = []
+    for n in args.sizes:
+        for loss in args.loss:
+            for seed in range(args.seeds):
+                for backend in BACKENDS:
+                    runs.append(one_run(backend, n, loss, seed))
+                    r = runs[-1]
+                    print(f"  {backend:7s} n={n:5d} loss={loss:.0%} seed={seed}: upload {r['upload_s']:.2f} s, "
+                          f"total {r['total_s']:.2f} s, {'verified' if r['verified'] else 'FAILED ' + r['error']}",
+                          flush=True)
+    rows = summarise(runs)
+    print(f"\n{'items':>6} {'loss':>5} | {'ours up s':>9} {'mavsdk up s':>11} {'ratio':>6} | "
+          f"{'ours tot s':>10} {'mavsdk tot s':>12} | {'ours ok':>7} {'mavsdk ok':>9}")
+    for row in rows:
+        o, m = row["native"], row["mavsdk"]
+        print(f"{row['items']:6d} {row['loss']:5.0%} | {o['median_upload_s']:9.3f} {m['median_upload_s']:11.3f} "
+              f"{row['upload_ratio_ours_vs_mavsdk']:6.2f} | {o['median_total_s']:10.3f} {m['median_total_s']:12.3f} | "
+              f"{o['verified']:7.0%} {m['verified']:9.0%}")
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = args.out.with_suffix(".json.tmp")
+    meta = {"vehicle": "tests/fake_vehicle.py (ArduPilot-like, re-requests after 0.1 s)",
+            "relay": "tools/lossy_relay.py, drop each direction", "seeds": args.seeds,
+            "statistic": "median over seeds", "verify": "upload_verified: read-back compared item by item"}
+    tmp.write_text(json.dumps({"meta": meta, "summary": rows, "runs": runs}, indent=2) + "\n")
+    os.replace(tmp, args.out)
+    print(f"\nwrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()
