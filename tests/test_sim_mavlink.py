@@ -387,3 +387,19 @@ def test_tcp_serves_every_connected_client(make_sim):
     finally:
         second.close()
     assert first.wait("ATTITUDE", 3.0) is not None  # a client leaving does not stop others
+
+
+def test_lost_item_is_re_requested_and_upload_completes(make_sim):
+    _, client, pilot = make_sim("ardupilot")
+    items = [wp(0), wp(1), wp(2, alt=30.0), wp(3)]
+    client.mav.mission_count_send(1, 1, len(items), 0)
+    dropped, requests = False, []
+    while (msg := client.wait(["MISSION_REQUEST", "MISSION_ACK"], 3.0)).get_type() != "MISSION_ACK":
+        requests.append(msg.seq)
+        if msg.seq == 2 and not dropped:
+            dropped = True  # this reply "gets lost"
+            continue
+        client.mav.mission_item_int_send(1, 1, *items[msg.seq])
+    assert msg.type == C.MAV_MISSION_ACCEPTED
+    assert requests == [0, 1, 2, 2, 3]
+    assert [it.z for it in pilot.mission] == [10.0, 10.0, 30.0, 10.0]
