@@ -54,9 +54,11 @@ def route_traces(route: Route) -> list:
     out: list = []
     for leg in route.legs:
         p = np.asarray(leg.path, float)
-        out.append(_line(p[:, 0], p[:, 1], p[:, 2], f"leg {leg.index}: {leg.start_label} -> {leg.end_label}",
-                         "leg", PALETTE[leg.index % len(PALETTE)], 5.0, legendgroup="route",
-                         showlegend=leg.index == 0, legendgrouptitle_text="route"))
+        label = f"leg {leg.index}: {leg.start_label} -> {leg.end_label} ({leg.planner}, {leg.length_m:.1f} m)"
+        out.append(go.Scatter3d(x=p[:, 0], y=p[:, 1], z=p[:, 2], mode="lines", name=f"route ({len(route.legs)} legs)",
+                                meta="leg", line={"color": PALETTE[leg.index % len(PALETTE)], "width": 5.0},
+                                hovertext=label, hoverinfo="text", legendgroup="route",
+                                showlegend=leg.index == 0))
     vps = route.viewpoints
     if vps:
         pos = np.array([v.position for v in vps], float)
