@@ -147,3 +147,15 @@ def test_camera_quaternion_points_the_optical_axis():
                   [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
     assert r[:, 0] == pytest.approx([0.0, math.cos(math.radians(30)), math.sin(math.radians(30))],
                                     abs=1e-9)
+
+
+def test_signing_timestamp_keeps_up_with_the_wall_clock():
+    from gcs_planner.sim.transport import Endpoint, signing_timestamp
+
+    endpoint = Endpoint(parse_listen("udp:127.0.0.1:0"), signing_key=bytes(32))
+    try:
+        endpoint.mav.signing.timestamp -= 100_000 * 120  # two minutes behind
+        endpoint.poll(0.0)
+        assert endpoint.mav.signing.timestamp >= signing_timestamp() - 100_000
+    finally:
+        endpoint.close()

@@ -142,6 +142,15 @@ class Endpoint:
         sock.setblocking(False)
         return sock
 
+    def sync_signing_clock(self) -> None:
+        """Keep the outgoing signing timestamp at least the wall clock.
+
+        pymavlink adds one (10 us) per packet sent, far slower than time passes; a
+        client joining later with its clock at "now" would reject a timestamp more than
+        a minute behind, so the timestamp is pulled up to the wall clock.
+        """
+        self.mav.signing.timestamp = max(self.mav.signing.timestamp, signing_timestamp())
+
     @property
     def has_peer(self) -> bool:
         """Whether anyone is there to send to."""
@@ -149,6 +158,8 @@ class Endpoint:
 
     def poll(self, timeout_s: float) -> list:
         """Wait up to ``timeout_s`` for input; return the decoded, accepted messages."""
+        if self._key is not None:
+            self.sync_signing_clock()
         waiting = [c for c, buf in self._pending.items() if buf]
         readable, writable, _ = select.select([self.sock, *self._clients], waiting, [],
                                               max(0.0, timeout_s))
