@@ -1,6 +1,7 @@
 """The article's figures for one run: tree, path and obstacles in 3-D, XZ and YZ views.
 
-Matplotlib (Agg) is imported here only, so planning itself never needs it.
+Matplotlib is imported only when a figure is drawn (the figure itself is
+:func:`gcs_planner.report.figures.tree_path_figure`), so planning never needs it.
 """
 
 from __future__ import annotations
@@ -40,46 +41,17 @@ def _tower_segments(scenario: Scenario) -> list[Points]:
     return segs
 
 
-def _tree_segments(result: PlanResult) -> np.ndarray:
-    nodes, parents = result.tree_nodes, result.tree_parents
-    child = np.flatnonzero(parents >= 0)
-    return np.stack([nodes[parents[child]], nodes[child]], axis=1)
-
-
 def plot_result(out: str, scenario: Scenario, result: PlanResult, path: Points) -> None:
-    """Write a PNG with the 3-D view (tree, path, obstacles) and the XZ and YZ projections."""
-    import matplotlib
+    """Write a PNG with the 3-D view (tree, path, obstacles) and the XZ and YZ projections.
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    The figure is :func:`gcs_planner.report.figures.tree_path_figure` (no pyplot state).
+    """
+    from gcs_planner.report.figures import tree_path_figure
 
     obstacles = [e for lo, hi in scenario.boxes for e in _box_edges(lo, hi)] + _tower_segments(scenario)
-    tree = _tree_segments(result)
-    fig = plt.figure(figsize=(15, 5))
-    ax = fig.add_subplot(1, 3, 1, projection="3d")
-    for seg in obstacles:
-        ax.plot(*seg.T, color="0.45", lw=0.6)
-    for seg in tree[:: max(1, len(tree) // 4000)]:
-        ax.plot(*seg.T, color="tab:green", lw=0.3, alpha=0.5)
-    if len(path):
-        ax.plot(*np.asarray(path).T, color="tab:red", lw=2)
-    ax.scatter(*scenario.start, color="tab:blue", s=30)
-    if scenario.goal is not None:
-        ax.scatter(*scenario.goal, color="tab:orange", marker="*", s=80)
-    ax.set(xlabel="x (m)", ylabel="y (m)", zlabel="z (m)",
-           title=f"{result.planner}: {result.status.value}, {result.stats.nodes} nodes")
-    for k, (axis, label) in enumerate(((0, "x"), (1, "y")), start=2):
-        sub = fig.add_subplot(1, 3, k)
-        nodes = result.tree_nodes
-        sub.scatter(nodes[:, axis], nodes[:, 2], s=0.5, color="tab:green", alpha=0.3)
-        if len(path):
-            p = np.asarray(path)
-            sub.plot(p[:, axis], p[:, 2], color="tab:red", marker=".", ms=3)
-        sub.set(xlabel=f"{label} (m)", ylabel="z (m)", title=f"tree and path, {label.upper()}Z projection")
-        sub.grid(True, alpha=0.3)
-    fig.tight_layout()
+    fig = tree_path_figure(result.tree_nodes, result.tree_parents, path, scenario.start, scenario.goal,
+                           obstacles, title=f"{result.planner}: {result.status.value}, {result.stats.nodes} nodes")
     _save_atomic(fig, out)
-    plt.close(fig)
 
 
 def _save_atomic(fig: Any, out: str) -> None:
