@@ -73,6 +73,11 @@ class SimHandle:
         return f"{scheme}:127.0.0.1:{self.port}"
 
     @property
+    def url_for_client(self) -> str:
+        """Alias of :attr:`url` (the pymavlink connection string)."""
+        return self.url
+
+    @property
     def mavsdk_url(self) -> str:
         scheme = "udpout" if self.listen.startswith("udp") else "tcpout"
         return f"{scheme}://127.0.0.1:{self.port}"

@@ -45,6 +45,7 @@ def _mavsdk_fly(url: str, personality: str) -> dict:
     from mavsdk.plugins.action import Action
     from mavsdk.plugins.mavlink_direct import MavlinkDirect, MavlinkMessage
     from mavsdk.plugins.mission_raw import MissionItem, MissionRaw
+    from mavsdk.plugins.param import Param
     from mavsdk.plugins.telemetry import Telemetry
 
     sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
@@ -53,6 +54,8 @@ def _mavsdk_fly(url: str, personality: str) -> dict:
         system = sdk.first_autopilot(10.0)
         assert system is not None, "MAVSDK found no autopilot"
         mission, action, telemetry = MissionRaw(system), Action(system), Telemetry(system)
+        radius = "WPNAV_RADIUS" if personality == "ardupilot" else "NAV_ACC_RAD"
+        radius_value = Param(system).get_param_float(radius)  # cm on ArduPilot, m on PX4
         items = [MissionItem(*row, 0) for row in small_mission(personality == "ardupilot")]
         mission.upload_mission(items)
         downloaded = mission.download_mission()
@@ -65,7 +68,8 @@ def _mavsdk_fly(url: str, personality: str) -> dict:
             ack = MavlinkDirect(system).send_command(
                 MavlinkMessage("COMMAND_LONG", 0, 0, 1, 1, json.dumps(fields)))
             assert json.loads(ack.fields_json)["result"] == C.MAV_RESULT_ACCEPTED
-        return _watch_mission(mission, telemetry, len(items), downloaded)
+        flown = _watch_mission(mission, telemetry, len(items), downloaded)
+        return {**flown, "radius": radius_value}
     finally:
         sdk.destroy()
 
@@ -81,6 +85,7 @@ def _watch_mission(mission, telemetry, total: int, downloaded) -> dict:
         time.sleep(0.05)
     return {"best": best, "flew": flew, "armed": telemetry.armed(),
             "downloaded": len(downloaded), "total": total}
+
 
 
 def _wait(predicate, timeout_s: float, what: str) -> None:
@@ -107,6 +112,7 @@ def test_mavsdk_flies_a_mission_raw_mission(personality):
     with start_sim(personality, speedup=20) as sim:
         result = _mavsdk_fly(sim.mavsdk_url, personality)
     assert result["downloaded"] == result["total"]
+    assert result["radius"] == (200.0 if personality == "ardupilot" else 2.0)
     assert result["flew"], "the vehicle never left the ground"
     assert result["best"] >= result["total"] - 1, result  # the last item (RTL) ran
     assert result["armed"] is False  # landed and disarmed at home
