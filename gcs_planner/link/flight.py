@@ -83,6 +83,21 @@ class _Progress:
                 f"elapsed {elapsed:.0f} s, ~{eta:.0f} s left (vehicle time)")
 
 
+@dataclass
+class _Watch:
+    """What the monitor remembers between looks."""
+
+    start: float
+    progress: _Progress
+    t0: float | None = None
+    elapsed: float = 0.0
+    seq: int = 0
+    last_print: float = 0.0
+    lost_since: float | None = None
+    battery_warned: bool = False
+    failsafe: bool = False
+
+
 class MissionFlight:
     """Fly the mission already uploaded (and verified) on ``link``'s vehicle."""
 
@@ -165,50 +180,67 @@ class MissionFlight:
     # ------------------------------------------------------------- monitor
     def monitor(self) -> FlightResult:
         """Follow the flight until the vehicle disarms (or the link is lost for good)."""
-        start, progress = time.monotonic(), _Progress(self.mission)
-        t0: float | None = None
-        last_print, lost_since, warned_battery, failsafe = 0.0, None, False, False
-        seq = 0
-        while True:
-            now = time.monotonic()
-            hb = self.link.latest("HEARTBEAT")
-            pos = self.link.latest("GLOBAL_POSITION_INT")
-            cur = self.link.latest("MISSION_CURRENT")
-            seq = cur.seq if cur is not None else seq
-            if pos is not None:
-                t0 = pos.time_boot_ms / 1e3 if t0 is None else t0
-            elapsed = pos.time_boot_ms / 1e3 - t0 if pos is not None and t0 is not None else 0.0
-            age = self.link.heartbeat_age()
-            if age > self.options.link_timeout:
-                if lost_since is None:
-                    lost_since = now
-                    self._event(f"link lost: no heartbeat for {age:.1f} s; waiting for it to come back")
-                if now - lost_since > self.options.reconnect_timeout:
-                    return self._result(FlightOutcome.LINK_LOST, start, elapsed, seq)
-                time.sleep(0.1)
-                continue
-            if lost_since is not None:
-                self._event(f"link regained after {now - lost_since:.1f} s")
-                lost_since = None
-            mode = mode_name(self.link.autopilot, hb.custom_mode)
-            if mode != self._our_mode and self._our_mode == "AUTO" and not self._normal_end(mode, seq):
-                failsafe = True
-                self._event(f"FAILSAFE: the vehicle switched to {mode} by itself (last: {self.texts[-1:]})")
-                self._our_mode = mode
-            if not is_armed(hb):
-                outcome = FlightOutcome.FAILSAFE if failsafe else FlightOutcome.COMPLETED
-                self._event(f"landed and disarmed: {outcome.value}")
-                return self._result(outcome, start, elapsed, seq)
-            sys_status = self.link.latest("SYS_STATUS")
-            if sys_status is not None and 0 <= sys_status.battery_remaining <= self.options.battery_low_pct and not warned_battery:
-                warned_battery = True
-                self._event(f"battery low: {sys_status.battery_remaining} %")
-            if now - start > self.options.max_duration:
-                return self._result(FlightOutcome.TIMEOUT, start, elapsed, seq)
-            if pos is not None and now - last_print >= self.options.progress_period:
-                last_print = now
-                self.echo(progress.line(seq, pos, elapsed))
+        watch = _Watch(time.monotonic(), _Progress(self.mission))
+        while (outcome := self._step(watch)) is None:
             time.sleep(0.05)
+        return self._result(outcome, watch.start, watch.elapsed, watch.seq)
+
+    def _step(self, w: "_Watch") -> FlightOutcome | None:
+        """One look at the latest telemetry; an outcome when the flight is over."""
+        self._update_clock(w)
+        if not self._link_alive(w):
+            assert w.lost_since is not None
+            too_long = time.monotonic() - w.lost_since > self.options.reconnect_timeout
+            return FlightOutcome.LINK_LOST if too_long else None
+        hb = self.link.latest("HEARTBEAT")
+        self._check_mode(w, self._mode(hb))
+        if not is_armed(hb):
+            outcome = FlightOutcome.FAILSAFE if w.failsafe else FlightOutcome.COMPLETED
+            self._event(f"landed and disarmed: {outcome.value}")
+            return outcome
+        self._check_battery(w)
+        if time.monotonic() - w.start > self.options.max_duration:
+            return FlightOutcome.TIMEOUT
+        pos = self.link.latest("GLOBAL_POSITION_INT")
+        if pos is not None and time.monotonic() - w.last_print >= self.options.progress_period:
+            w.last_print = time.monotonic()
+            self.echo(w.progress.line(w.seq, pos, w.elapsed))
+        return None
+
+    def _update_clock(self, w: "_Watch") -> None:
+        """Current item and elapsed vehicle time (time_boot_ms runs with the sim's speed-up)."""
+        cur = self.link.latest("MISSION_CURRENT")
+        w.seq = cur.seq if cur is not None else w.seq
+        pos = self.link.latest("GLOBAL_POSITION_INT")
+        if pos is not None:
+            w.t0 = pos.time_boot_ms / 1e3 if w.t0 is None else w.t0
+            w.elapsed = pos.time_boot_ms / 1e3 - w.t0
+
+    def _link_alive(self, w: "_Watch") -> bool:
+        """Report a silent link once, and its return; False while it is silent."""
+        age = self.link.heartbeat_age()
+        if age > self.options.link_timeout:
+            if w.lost_since is None:
+                w.lost_since = time.monotonic()
+                self._event(f"link lost: no heartbeat for {age:.1f} s; waiting for it to come back")
+            return False
+        if w.lost_since is not None:
+            self._event(f"link regained after {time.monotonic() - w.lost_since:.1f} s")
+            w.lost_since = None
+        return True
+
+    def _check_mode(self, w: "_Watch", mode: str) -> None:
+        if mode != self._our_mode and self._our_mode == "AUTO" and not self._normal_end(mode, w.seq):
+            w.failsafe = True
+            self._event(f"FAILSAFE: the vehicle switched to {mode} by itself (last: {self.texts[-1:]})")
+            self._our_mode = mode
+
+    def _check_battery(self, w: "_Watch") -> None:
+        status = self.link.latest("SYS_STATUS")
+        low = status is not None and 0 <= status.battery_remaining <= self.options.battery_low_pct
+        if low and not w.battery_warned:
+            w.battery_warned = True
+            self._event(f"battery low: {status.battery_remaining} %")
 
     def _normal_end(self, mode: str, seq: int) -> bool:
         """PX4 switches to RTL/LAND itself at a final RTL/LAND item: not a failsafe."""
