@@ -140,9 +140,9 @@ class MavsdkMissionTransport:
 
     def clear(self, mission_type: int = MissionType.MISSION) -> TransferReport:
         if mission_type != MissionType.MISSION:
-            # MissionRaw clears only the mission list: clear others by an empty upload
-            report = self.upload([], mission_type)
-            return TransferReport("clear", int(mission_type), 0, report.seconds, backend=Backend.MAVSDK)
+            # MissionRaw has no clear for these, and refuses an empty upload
+            raise LinkError(f"MAVSDK MissionRaw cannot clear the {MissionType(mission_type).name.lower()} "
+                            "list; use --backend native")
         start = time.monotonic()
         self._call("mission clear", self._raw.clear_mission)
         return TransferReport("clear", int(mission_type), 0, time.monotonic() - start, backend=Backend.MAVSDK)
