@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import csv
 import json
+import struct
 from pathlib import Path
 
 import numpy as np
@@ -54,25 +55,29 @@ def write_sample_mission_dir(folder: Path, with_summary: bool = True, site_path:
     return folder
 
 
-def write_sample_flight(path: Path, mission: Mission, seed: int = 1, speed: float = 4.0,
-                        rate_hz: float = 4.0) -> Path:
-    """A telemetry CSV flying the mission's NAV items, all photos but the last."""
+def sample_flight(mission: Mission, seed: int = 1, speed: float = 4.0, rate_hz: float = 4.0):
+    """(t, ENU position, mission seq, is_photo) samples flying the mission's NAV items."""
     rng = np.random.default_rng(seed)
     seqs, pts = planned_route(mission)
     pts = np.vstack([np.zeros((1, 3)), pts])  # lift-off at home
     photo_at = {p.nav_seq for p in mission.photo_points if p.photo_seq is not None}
     last_photo = max(photo_at)
-    rows, t = [], 0.0
-    frame_home = mission.home
+    out, t = [], 0.0
     for k, seq in enumerate(seqs):
         a, b = pts[k], pts[k + 1]
         n = max(2, int(np.linalg.norm(b - a) / speed * rate_hz))
         for s in np.linspace(0.0, 1.0, n, endpoint=False):
-            p = a + s * (b - a) + rng.normal(0.0, 0.3, 3)
-            rows.append(_row(t, p, seq, frame_home, ""))
+            out.append((t, a + s * (b - a) + rng.normal(0.0, 0.3, 3), seq, False))
             t += 1.0 / rate_hz
         if seq in photo_at and seq != last_photo:
-            rows.append(_row(t, b, seq, frame_home, f"photo {len(rows)}"))
+            out.append((t, b, seq, True))
+    return out
+
+
+def write_sample_flight(path: Path, mission: Mission, **kwargs) -> Path:
+    """A telemetry CSV (the link's columns) of :func:`sample_flight`: all photos but the last."""
+    rows = [_row(t, p, seq, mission.home, f"photo {i}" if photo else "")
+            for i, (t, p, seq, photo) in enumerate(sample_flight(mission, **kwargs))]
     with open(path, "w", newline="", encoding="utf-8") as fh:
         writer = csv.writer(fh)
         writer.writerow(COLUMNS)
@@ -80,6 +85,26 @@ def write_sample_flight(path: Path, mission: Mission, seed: int = 1, speed: floa
     return path
 
 
+def write_sample_tlog(path: Path, mission: Mission, **kwargs) -> Path:
+    """The same flight as a .tlog (8-byte microsecond stamp + MAVLink 2 packet per message)."""
+    from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    h = mission.home
+    with open(path, "wb") as fh:
+        for i, (t, p, seq, photo) in enumerate(sample_flight(mission, **kwargs)):
+            lat, lon, alt = pymap3d.enu2geodetic(p[0], p[1], p[2], h.lat, h.lon, h.alt)
+            ms, ll = int(t * 1000), (int(round(lat * 1e7)), int(round(lon * 1e7)))
+            msgs = [mavlink.MAVLink_mission_current_message(seq)]
+            if photo:
+                msgs.append(mavlink.MAVLink_camera_image_captured_message(
+                    ms, 0, 0, ll[0], ll[1], int(alt * 1000), int(p[2] * 1000), [1, 0, 0, 0], i, 1, b""))
+            else:
+                msgs.append(mavlink.MAVLink_global_position_int_message(
+                    ms, ll[0], ll[1], int(alt * 1000), int(p[2] * 1000), 0, 0, 0, 4500))
+            for m in msgs:
+                fh.write(struct.pack(">Q", int(t * 1e6)) + m.pack(mav))
+    return path
 def _row(t: float, p: np.ndarray, seq: int, home, event: str) -> list:
     lat, lon, alt = pymap3d.enu2geodetic(p[0], p[1], p[2], home.lat, home.lon, home.alt)
     return [f"{t:.3f}", f"{lat:.7f}", f"{lon:.7f}", f"{alt:.2f}", f"{p[2]:.2f}", f"{p[0]:.2f}",

@@ -18,7 +18,8 @@ from gcs_planner.report.html import report_html, write_report
 from gcs_planner.report.plot3d import scene_3d
 from gcs_planner.report.tables import (legs_table, metrics_table, mission_items_tables, towers_table,
                                        viewpoints_table)
-from report_samples import write_sample_flight, write_sample_mission_dir, write_sample_site
+from report_samples import (write_sample_flight, write_sample_mission_dir, write_sample_site,
+                            write_sample_tlog)
 
 
 @pytest.fixture(scope="module")
@@ -80,6 +81,14 @@ def test_flight_csv_is_compared_with_the_plan(data):
     assert f.report.photos_taken == f.report.photos_planned - 1
     assert np.all(f.cross_track_m >= 0) and len(f.cross_track_m) == len(f.track.t)
     assert f.in_mission.any() and not f.in_mission.all()
+
+
+def test_flight_tlog_reads_like_the_csv(folder, data, tmp_path):
+    tlog = write_sample_tlog(tmp_path / "flight.tlog", data.mission)
+    f = load_report_data(folder, telemetry=tlog).flight
+    np.testing.assert_allclose(f.track.enu, data.flight.track.enu, atol=0.05)  # CSV: 1 cm digits
+    assert f.report.photos_taken == data.flight.report.photos_taken
+    assert f.report.cross_track_rms_m == pytest.approx(data.flight.report.cross_track_rms_m, abs=0.01)
 
 
 def test_not_a_telemetry_csv_is_a_link_error(folder, tmp_path):

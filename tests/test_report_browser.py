@@ -113,6 +113,7 @@ def test_no_network_requests(loaded):
 
 def test_canvas_is_not_blank(loaded):
     _, _, rect, shot, bare = loaded
+    assert rect is not None, "no WebGL canvas in the 3-D view"
     box = tuple(int(round(v)) for v in rect)
     a = np.asarray(shot.crop(box), int)
     b = np.asarray(bare.crop(box), int)
