@@ -119,3 +119,19 @@ def test_canvas_is_not_blank(loaded):
     b = np.asarray(bare.crop(box), int)
     changed = (np.abs(a - b).sum(axis=2) > 30).mean()
     assert changed > MIN_CANVAS_PIXELS, f"the WebGL canvas draws only {changed:.1%} of its area"
+
+
+def test_the_checks_can_fail(loaded, tmp_path):
+    """A page that fetches from the network and logs an error is caught by the same
+    recording (runs last: it navigates away from the report)."""
+    page = loaded[0]
+    bad = tmp_path / "bad.html"
+    bad.write_text('<html><body><img src="http://127.0.0.1:9/x.png">'
+                   '<script>console.error("boom")</script></body></html>')
+    page.events.clear()
+    page.send("Page.navigate", url=bad.as_uri())
+    assert page.wait_for("document.readyState === 'complete'", 10)
+    page.evaluate("1")  # drain the events sent meanwhile
+    urls = [e["params"]["request"]["url"] for e in page.events if e["method"] == "Network.requestWillBeSent"]
+    assert "http://127.0.0.1:9/x.png" in urls
+    assert any(e["method"] == "Runtime.consoleAPICalled" and e["params"]["type"] == "error" for e in page.events)
