@@ -23,6 +23,7 @@ FRUSTUM_DEPTH = 3.0  #: m, how far the drawn camera frustum reaches
 FRUSTUM_HALF_FOV = math.radians(25.0)  #: half the drawn field of view
 WIRE_COLOURS = {"conductor": "#ff7f0e", "jumper": "#ff7f0e", "ground_wire": "#595959"}  #: hex: plotly too
 _AXES = "xyz"
+MAX_TREE_EDGES = 4000  #: tree edges drawn at most (evenly thinned)
 
 
 def view_direction(heading_deg: float, pitch_deg: float) -> np.ndarray:
@@ -250,8 +251,6 @@ def tree_path_figure(nodes: np.ndarray, parents: np.ndarray, path: Sequence, sta
         ax.grid(True, alpha=0.3)
     return fig
 
-
-MAX_TREE_EDGES = 4000
 
 
 def _tree_3d(ax, edges, path, start, goal, obstacles, title) -> None:

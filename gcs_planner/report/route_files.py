@@ -143,7 +143,7 @@ def route_from_files(mission: Mission, summary: dict[str, Any] | None,
     sizes = sizes or _split_at_viewpoints([v is not None for v in vps])
     legs = _legs(points, labels, sizes, rows)
     leg_of = np.repeat(np.arange(len(sizes)), [s - 1 for s in sizes])
-    waypoints = tuple(RouteWaypoint(tuple(points[i]), int(leg_of[i - 1]) if i else 0, vps[i])  # type: ignore[arg-type]
+    waypoints = tuple(RouteWaypoint(tuple(float(v) for v in points[i]), int(leg_of[i - 1]) if i else 0, vps[i])  # type: ignore[arg-type]
                       for i in range(len(seqs)))
     return Route(frame=frame, waypoints=waypoints, legs=legs, takeoff_alt=_takeoff_alt(mission),
                  cruise_speed=mission.cruise_speed, fence=_fence_xy(mission, frame),

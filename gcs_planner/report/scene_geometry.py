@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import pymap3d
 
 from gcs_planner.config import Site
 from gcs_planner.geo import LocalFrame
@@ -63,8 +64,6 @@ def _mover(src: LocalFrame, dst: LocalFrame):
     def move(p: np.ndarray) -> np.ndarray:
         pts = np.asarray(p, float)
         g = src.points_to_geodetic(pts.reshape(-1, 3))
-        import pymap3d
-
         o = dst.origin
         e, n, u = pymap3d.geodetic2enu(g[:, 0], g[:, 1], g[:, 2], o.lat, o.lon, o.alt)
         return np.column_stack([e, n, u]).reshape(pts.shape)
