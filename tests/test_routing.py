@@ -250,3 +250,18 @@ def test_transit_above_the_altitude_limit_names_the_tower():
     req = _request(TOWERS, (None, 200.0))
     with pytest.raises(PlanningError, match=r"T2: transit altitude 210\.0 m AGL above the limit"):
         plan_route(req, _space(FreeSpace(), DetourPlanner()), seed=0)
+
+
+def test_limited_checker_keeps_planners_inside_the_altitude_band():
+    from gcs_planner.limited_checker import LimitedChecker
+
+    hill = LimitedChecker(FreeSpace(), lambda x, y: max(0.0, 15.0 - 0.75 * abs(x - 20.0)), 2.0, 120.0)
+    assert hill.point_free(np.array([0.0, 0.0, 3.0]), 0.3)
+    assert not hill.point_free(np.array([20.0, 0.0, 16.0]), 0.3)  # 1 m above the hill top
+    assert not hill.point_free(np.array([0.0, 0.0, 125.0]), 0.3)
+    # both ends high enough, the middle of the segment cuts into the hill
+    a, b = np.array([0.0, 0.0, 10.0]), np.array([40.0, 0.0, 10.0])
+    assert not hill.segment_free(a, b, 0.3)
+    c = np.array([5.0, 0.0, 10.0])
+    assert hill.segment_free(a, c, 0.3)
+    np.testing.assert_array_equal(hill.segments_free(np.array([a, a]), np.array([b, c]), 0.3), [False, True])
