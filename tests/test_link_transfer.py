@@ -59,8 +59,12 @@ LOSSY = [
 ]
 
 
-@pytest.mark.parametrize("up,down", LOSSY)
-@pytest.mark.parametrize("backend", BACKENDS)
+# MAVSDK at 30 % loss spends ~15 s in its own timeouts: measured in tools/bench_link.py instead
+CASES = [(b, *p.values) for b in BACKENDS for p in LOSSY if not (b == "mavsdk" and p.id == "loss30")]
+IDS = [f"{b}-{p.id}" for b in BACKENDS for p in LOSSY if not (b == "mavsdk" and p.id == "loss30")]
+
+
+@pytest.mark.parametrize("backend,up,down", CASES, ids=IDS)
 def test_lossy_upload_verifies_or_fails_clearly(backend: str, up: Impairment, down: Impairment) -> None:
     items = sample_items(16)
     outcomes = []

@@ -6,8 +6,9 @@ dropped in each direction by tools/lossy_relay.py), and each seed, a fresh scrip
 vehicle (tests/fake_vehicle.py, ArduPilot-like: legacy MISSION_REQUEST, re-requests
 after 0.1 s) and a fresh relay are started as separate processes, then each backend
 uploads and verifies by read-back (``upload_verified``, which restarts a transfer
-that fell silent once). Reported: median upload time (upload calls only), median
-total time (upload + read-back), verified fraction, and ours/MAVSDK ratios.
+that fell silent once). Reported: median upload time (the first upload transfer,
+MISSION_COUNT to final ACK or failure), median total time (all attempts, uploads and
+read-backs, until verified or given up), verified fraction, and ours/MAVSDK ratios.
 
     .venv/bin/python tools/bench_link.py [--seeds 3] [--sizes 100 500 1000] [--loss 0 0.1 0.3]
 
@@ -74,7 +75,7 @@ class TimedTransport:
     """Wraps a transport to add up the time spent in upload() calls."""
 
     def __init__(self, inner) -> None:  # noqa: ANN001
-        self.inner, self.upload_s = inner, 0.0
+        self.inner, self.uploads = inner, []
         self.autopilot = inner.autopilot
 
     def upload(self, items, mission_type=0):  # noqa: ANN001, ANN201
@@ -82,7 +83,7 @@ class TimedTransport:
         try:
             return self.inner.upload(items, mission_type)
         finally:
-            self.upload_s += time.monotonic() - start
+            self.uploads.append(time.monotonic() - start)
 
     def download(self, mission_type=0):  # noqa: ANN001, ANN201
         return self.inner.download(mission_type)
@@ -118,7 +119,8 @@ def one_run(backend: str, n: int, loss: float, seed: int) -> dict:
             except LinkError as exc:
                 verified, error = False, str(exc)[:160]
             return {"backend": backend, "items": n, "loss": loss, "seed": seed, "verified": verified,
-                    "upload_s": timed.upload_s, "total_s": time.monotonic() - start, "error": error}
+                    "upload_s": timed.uploads[0], "attempts": len(timed.uploads),
+                    "total_s": time.monotonic() - start, "error": error}
 
 
 def summarise(runs: list[dict]) -> list[dict]:

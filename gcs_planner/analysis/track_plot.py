@@ -22,7 +22,7 @@ def plot_track(mission: Mission, track: FlownTrack, path: Path) -> Path:
         top.plot(track.enu[:, 0], track.enu[:, 1], "C0", lw=1.2, label="flown")
         side.plot(track.t - track.t[0], track.enu[:, 2], "C0", lw=1.2, label="flown altitude")
     if len(track.photos_enu):
-        top.plot(track.photos_enu[:, 0], track.photos_enu[:, 1], "C3.", ms=8, label="photos")
+        top.plot(track.photos_enu[:, 0], track.photos_enu[:, 1], "o", mec="C3", mfc="none", ms=7, label="photos")
     top.set_xlabel("east (m)")
     top.set_ylabel("north (m)")
     top.set_aspect("equal", adjustable="datalim")
