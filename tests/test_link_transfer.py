@@ -86,3 +86,14 @@ def test_lossy_upload_verifies_or_fails_clearly(backend: str, up: Impairment, do
             assert time.monotonic() - start < 40.0
     if up.drop <= 0.1 and backend == "native":
         assert outcomes == ["verified"] * len(seeds)
+
+
+def test_set_current_waits_for_mission_current() -> None:
+    from gcs_planner.link.mission_client import MissionClient
+
+    with fake_vehicle(VehicleConfig()) as vehicle, transport("native", vehicle.url) as client:
+        assert isinstance(client, MissionClient)
+        client.upload(sample_items(6))
+        client.set_current(3)
+        assert vehicle.current == 3
+        assert client.link.latest("MISSION_CURRENT").seq == 3
