@@ -64,6 +64,7 @@ class VehicleConfig:
     heartbeat_s: float = 0.2
     signing_key: bytes | None = None
     home: tuple[int, int, float] = (473977420, 85455940, 488.0)
+    arm_refusals: int = 0  # refuse this many arm commands ("Arm: Need Position Estimate")
 
 
 @dataclass
@@ -90,6 +91,7 @@ class FakeVehicle:
         self.counts_seen = 0
         self.current = 0
         self.gcs = (255, 190)  # who to address: the last ground station that spoke
+        self.arm_refused = 0
         self.received: list[str] = []
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._loop, daemon=True)
@@ -129,6 +131,24 @@ class FakeVehicle:
         autopilot = mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA if self.config.autopilot == "ardupilot" else mavlink.MAV_AUTOPILOT_PX4
         self.send(self.conn.mav.heartbeat_encode(mavlink.MAV_TYPE_QUADROTOR, autopilot, 0, 0, mavlink.MAV_STATE_STANDBY))
         self.send(self.conn.mav.mission_current_encode(self.current))
+        lat, lon, alt = self.config.home
+        self.send(self.conn.mav.gps_raw_int_encode(0, 3, lat, lon, int(alt * 1000), 80, 120, 0, 0, 12))
+        self.send(self.conn.mav.home_position_encode(lat, lon, int(alt * 1000), 0, 0, 0, [1, 0, 0, 0], 0, 0, 0))
+        self.send(self.conn.mav.statustext_encode(mavlink.MAV_SEVERITY_CRITICAL, b"PreArm: Need Position Estimate")
+                  if self.arm_refused < self.config.arm_refusals else self.conn.mav.system_time_encode(0, 0))
+
+    def _on_command(self, msg: Any) -> None:
+        """Arming (refused ``arm_refusals`` times, with ArduPilot's reason) and mode changes."""
+        result = mavlink.MAV_RESULT_ACCEPTED
+        if msg.command == mavlink.MAV_CMD_COMPONENT_ARM_DISARM and msg.param1 == 1:
+            if self.arm_refused < self.config.arm_refusals:
+                self.arm_refused += 1
+                self.send(self.conn.mav.statustext_encode(mavlink.MAV_SEVERITY_CRITICAL, b"Arm: Need Position Estimate"))
+                result = mavlink.MAV_RESULT_FAILED
+        elif msg.command not in (mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL,
+                                 mavlink.MAV_CMD_REQUEST_MESSAGE, mavlink.MAV_CMD_COMPONENT_ARM_DISARM):
+            result = mavlink.MAV_RESULT_UNSUPPORTED
+        self.send(self.conn.mav.command_ack_encode(msg.command, result, 0, 0, *self.gcs))
 
     def _handle(self, msg: Any) -> None:
         handler = {
@@ -140,6 +160,7 @@ class FakeVehicle:
             "MISSION_REQUEST": self._on_request,
             "MISSION_CLEAR_ALL": self._on_clear,
             "MISSION_SET_CURRENT": self._on_set_current,
+            "COMMAND_LONG": self._on_command,
         }.get(msg.get_type())
         if handler is not None:
             handler(msg)

@@ -118,3 +118,25 @@ def test_wrong_key_against_signing_sim(personality: str) -> None:
     with start_sim(personality, speedup=20, signing_key=KEY) as sim:
         with pytest.raises(LinkError, match="does not answer signed traffic"):
             connect(sim.url, LinkOptions(signing_key=bytes(32), heartbeat_timeout=1.5))
+
+
+def test_arming_is_retried_and_prearm_reasons_shown() -> None:
+    from fake_vehicle import VehicleConfig, fake_vehicle
+
+    lines: list[str] = []
+    with fake_vehicle(VehicleConfig(arm_refusals=3)) as vehicle, connect(vehicle.url) as link:
+        flight = MissionFlight(link, sample_mission("ardupilot"), FlightOptions(ready_timeout=10), lines.append)
+        flight.wait_ready()
+    assert vehicle.arm_refused == 3 and lines[-1] == "armed"
+    assert "vehicle: Arm: Need Position Estimate" in lines
+    assert "vehicle: PreArm: Need Position Estimate" in lines
+
+
+def test_never_ready_reports_the_vehicles_reasons() -> None:
+    from fake_vehicle import VehicleConfig, fake_vehicle
+    from gcs_planner.errors import FlightError
+
+    with fake_vehicle(VehicleConfig(arm_refusals=1000)) as vehicle, connect(vehicle.url) as link:
+        flight = MissionFlight(link, sample_mission("ardupilot"), FlightOptions(ready_timeout=1.5), lambda _: None)
+        with pytest.raises(FlightError, match="arming refused \\(FAILED\\) for 1.5 s: .*Arm: Need Position Estimate"):
+            flight.wait_ready()
