@@ -60,6 +60,7 @@ def _save_atomic(fig: Any, out: str) -> None:
     os.close(fd)
     try:
         fig.savefig(tmp, dpi=110)
+        os.chmod(tmp, 0o644)  # mkstemp makes it private
         os.replace(tmp, out)
     finally:
         if os.path.exists(tmp):
