@@ -31,23 +31,28 @@ class LimitedChecker:
         self.max_agl = max_agl
 
     def _agl_ok(self, p: Vec3) -> bool:
-        agl = float(p[2]) - self.ground_z(float(p[0]), float(p[1]))
+        agl = float(p[2]) - float(self.ground_z(float(p[0]), float(p[1])))
         return self.min_agl - 1e-9 <= agl <= self.max_agl + 1e-9
+
+    def _band_ok(self, p: Vec3, q: Vec3) -> bool:
+        """Altitude band at the ends and every AGL_SAMPLE m of p -> q (one ground call)."""
+        pts = p + _ts(p, q)[:, None] * (q - p)
+        agl = pts[:, 2] - ground_many(self.ground_z, pts[:, 0], pts[:, 1])
+        return bool(np.all((agl >= self.min_agl - 1e-9) & (agl <= self.max_agl + 1e-9)))
 
     def point_free(self, p: Vec3, radius: float) -> bool:  # noqa: D102
         return self._agl_ok(p) and bool(self.inner.point_free(p, radius))
 
     def segment_free(self, p: Vec3, q: Vec3, radius: float) -> bool:  # noqa: D102
         p, q = np.asarray(p, float), np.asarray(q, float)
-        if not all(self._agl_ok(p + t * (q - p)) for t in _ts(p, q)):
+        if not self._band_ok(p, q):
             return False
         return bool(self.inner.segment_free(p, q, radius))
 
     def segments_free(self, P: Points, Q: Points, radius: float) -> np.ndarray:
         """Vectorised :meth:`segment_free` (altitude in Python, collision batched)."""
         P, Q = np.asarray(P, float), np.asarray(Q, float)
-        ok = np.array([all(self._agl_ok(p + t * (q - p)) for t in _ts(p, q)) for p, q in zip(P, Q)],
-                      dtype=bool)
+        ok = np.array([self._band_ok(p, q) for p, q in zip(P, Q)], dtype=bool)
         if ok.any():
             batch = getattr(self.inner, "segments_free", None)
             idx = np.flatnonzero(ok)
@@ -59,6 +64,18 @@ class LimitedChecker:
 
     def clearance(self, p: Vec3) -> float:  # noqa: D102
         return float(self.inner.clearance(p))
+
+
+def ground_many(ground_z: Callable, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+    """``ground_z`` at many points: one vectorised call when it takes arrays, else a loop."""
+    xs, ys = np.asarray(xs, float), np.asarray(ys, float)
+    try:
+        z = np.asarray(ground_z(xs, ys), float)
+    except (TypeError, ValueError):  # a scalar-only function
+        z = None
+    if z is None or z.shape not in ((), xs.shape):
+        z = np.array([float(ground_z(float(x), float(y))) for x, y in zip(xs, ys)])
+    return np.broadcast_to(z, xs.shape)
 
 
 def _ts(p: np.ndarray, q: np.ndarray) -> np.ndarray:

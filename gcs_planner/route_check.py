@@ -21,6 +21,7 @@ import numpy as np
 
 from gcs_planner.analysis.path import check_path, densify
 from gcs_planner.errors import PlanningError
+from gcs_planner.limited_checker import ground_many
 from gcs_planner.types import CollisionChecker, Points
 
 SAMPLE_STEP = 0.05  #: m between re-check samples
@@ -71,7 +72,7 @@ def recheck(
     """Re-check one leg densely; PlanningError naming the leg and the failed rule."""
     t0 = time.perf_counter()
     pts = samples_along(path)
-    agl = np.array([p[2] - limits.ground_z(float(p[0]), float(p[1])) for p in pts])
+    agl = pts[:, 2] - ground_many(limits.ground_z, pts[:, 0], pts[:, 1])
     low, high = int(np.argmin(agl)), int(np.argmax(agl))
     if agl[low] < limits.min_agl - 1e-6:
         raise PlanningError(_at(name, pts[low], f"{agl[low]:.2f} m above ground, "

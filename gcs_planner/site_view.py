@@ -42,7 +42,7 @@ class SiteView:
     frame: LocalFrame
     checker: CollisionChecker
     towers: tuple[TowerView, ...]
-    ground_z: Callable[[float, float], float]
+    ground_z: Callable  #: (x, y) -> ENU z of the ground; scalars or arrays
     bounds_min: tuple[float, float, float]
     bounds_max: tuple[float, float, float]
     floor_z: float  #: lowest ground z in the bounds
@@ -71,10 +71,10 @@ def site_view(site: Site) -> SiteView:
         frame=scene.frame,
         checker=scene,
         towers=towers,
-        ground_z=lambda x, y: float(ground(x, y)),
+        ground_z=ground,  # takes scalars or arrays
         bounds_min=tuple(float(v) for v in lo),
         bounds_max=tuple(float(v) for v in hi),
-        floor_z=min(float(ground(t.xy[0], t.xy[1])) for t in towers) if towers else 0.0,
+        floor_z=min(float(ground(*t.xy)) for t in towers) if towers else 0.0,
         conductor_tops=_conductor_tops(scene, towers),
         simplify=_simplifier(),
         scene=scene,

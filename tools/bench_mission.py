@@ -73,7 +73,11 @@ def main(argv: list[str] | None = None) -> int:
     seeds.update({k: int(v) for k, v in (s.split("=") for s in args.seeds_for)})
     results = {}
     for name in args.planners:
-        runs = [run_once(site, name, seed) for seed in range(seeds[name])]
+        runs = []
+        for seed in range(seeds[name]):
+            runs.append(run_once(site, name, seed))
+            print(f"  {name} seed {seed}: {runs[-1]['total_s']:.1f} s "
+                  f"{'ok' if runs[-1]['ok'] else 'FAILED'}", file=sys.stderr, flush=True)
         results[name] = summarise(runs, towers)
     baseline = args.planners[0]
     base = results[baseline]["median_total_s"]
