@@ -144,6 +144,9 @@ def markdown(report: dict) -> str:
     """The tables for docs/benchmarks.md."""
     lines = [f"Run: {report['date']}, budget {report['budget_s']} s, seeds {report['seeds']} "
              f"({report['slow_seeds']} for {', '.join(sorted(SLOW))}), {report['wall_s']:.0f} s wall.", ""]
+    if report.get("merged_from"):
+        lines[0] += (f" The planners of that run were rerun interleaved seed by seed; the others'"
+                     f" runs are kept from the run of {report['merged_from']}.")
     for sc, data in report["scenarios"].items():
         base = data["summary"].get("ompl-rrtconnect", {}).get("time_median_s", math.nan)
         lines += [f"### {sc}", "",
@@ -213,6 +216,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--json", type=Path, default=REPO / "docs/bench/planners.json")
     ap.add_argument("--doc", type=Path, default=REPO / "docs/benchmarks.md")
     ap.add_argument("--render", action="store_true", help="only re-summarise --json into --doc")
+    ap.add_argument("--merge", action="store_true", help="keep the other planners' runs of --json")
     args = ap.parse_args(argv)
     if args.render:
         render(args.json, args.doc)
@@ -227,23 +231,34 @@ def main(argv: list[str] | None = None) -> None:
         write_atomic(args.json, json.dumps(report, indent=1, default=float))
         update_doc(markdown(report), args.doc)
 
-    if args.growth_seeds:
+    if args.growth_seeds and not args.merge:
         problem = problem_from_scenario(load_scenario(REPO / f"configs/scenarios/{GROWTH}.yaml"))
         for name in ["rrt", "layered", "layered-collisionfail"]:
             report["growth"][name] = [growth_run(name, problem, 2000, s) for s in range(args.growth_seeds)]
         save()
+    if args.merge and args.json.exists():
+        old = json.loads(args.json.read_text())
+        report["merged_from"] = old.get("date")
+        report["growth"] = report["growth"] or old.get("growth", {})
+        report["scenarios"] = old.get("scenarios", {})
     for sc in args.scenarios:
         problem = problem_from_scenario(load_scenario(REPO / f"configs/scenarios/{sc}.yaml"))
         dz_min = abs(float(problem.goal[2] - problem.start[2]))
-        runs: dict[str, list[dict]] = {}
-        for name in args.planners:
-            n = slow_seeds if name in SLOW else args.seeds
-            runs[name] = [run_one(name, problem, args.budget, s) for s in range(n)]
-            print(f"{sc} {name}: {sum(r['success'] for r in runs[name])}/{n} "
-                  f"({time.perf_counter() - t0:.0f} s)", flush=True)
-            report["scenarios"][sc] = {"summary": {k: summarise(v, args.budget, dz_min) for k, v in runs.items()},
-                                       "dz_min": dz_min, "runs": runs}
+        kept = {k: v for k, v in report["scenarios"].get(sc, {}).get("runs", {}).items() if k not in args.planners}
+        runs: dict[str, list[dict]] = {name: [] for name in args.planners}
+        counts = {name: slow_seeds if name in SLOW else args.seeds for name in args.planners}
+        # seeds outside, planners inside: a change of machine load hits every planner alike
+        for seed in range(max(counts.values(), default=0)):
+            for name in args.planners:
+                if seed < counts[name]:
+                    runs[name].append(run_one(name, problem, args.budget, seed))
+            both = {**kept, **runs}
+            every = {k: both[k] for k in OURS + list(OMPL_PLANNERS) if k in both}
+            report["scenarios"][sc] = {"summary": {k: summarise(v, args.budget, dz_min) for k, v in every.items() if v},
+                                       "dz_min": dz_min, "runs": every}
             save()
+        print(f"{sc}: " + ", ".join(f"{k} {sum(r['success'] for r in v)}/{len(v)}" for k, v in runs.items())
+              + f" ({time.perf_counter() - t0:.0f} s)", flush=True)
     print(markdown(report))
 
 
