@@ -1,0 +1,76 @@
+"""Where batch jobs run: a local process pool or a Dask cluster, behind one interface.
+
+Both are ``concurrent.futures`` executors (Dask's through ``Client.get_executor``), so
+the batch loop is the same whatever runs it, and results cannot depend on it: each
+job carries its own seed.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+from concurrent.futures import Executor, ProcessPoolExecutor
+from dataclasses import dataclass
+from typing import Iterator
+
+from gcs_planner.errors import GcsPlannerError
+
+
+@dataclass(frozen=True)
+class ExecutorChoice:
+    """How to run: ``workers`` local processes, a Dask scheduler, or a local Dask cluster."""
+
+    workers: int = 1
+    scheduler: str | None = None  #: e.g. "tcp://10.0.0.5:8786"
+    dask_local: int | None = None  #: start a LocalCluster with this many workers
+
+    @property
+    def label(self) -> str:
+        """Human description for progress lines and summaries."""
+        if self.scheduler:
+            return f"dask cluster at {self.scheduler}"
+        if self.dask_local:
+            return f"dask LocalCluster ({self.dask_local} workers)"
+        return f"process pool ({self.workers} workers)"
+
+
+@contextlib.contextmanager
+def open_executor(choice: ExecutorChoice) -> Iterator[Executor]:
+    """Yield a running executor; shut it (and any cluster it started) down on exit."""
+    if choice.scheduler or choice.dask_local:
+        with _dask_executor(choice) as ex:
+            yield ex
+        return
+    workers = max(1, min(choice.workers, os.cpu_count() or 1, 64))
+    ex = ProcessPoolExecutor(max_workers=workers)
+    try:
+        yield ex
+    finally:
+        ex.shutdown(wait=True, cancel_futures=True)
+
+
+@contextlib.contextmanager
+def _dask_executor(choice: ExecutorChoice) -> Iterator[Executor]:
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError as exc:  # pragma: no cover - distributed is a dependency
+        raise GcsPlannerError(f"Dask is not installed: {exc}") from None
+    cluster = None
+    try:
+        if choice.scheduler:
+            client = Client(choice.scheduler, timeout="20s")
+        else:
+            # Loopback only, no dashboard: a batch run must not open ports to the network.
+            cluster = LocalCluster(
+                n_workers=choice.dask_local, threads_per_worker=1, processes=True,
+                host="127.0.0.1", dashboard_address=None, silence_logs=40,
+            )
+            client = Client(cluster)
+    except OSError as exc:
+        raise GcsPlannerError(f"cannot reach Dask scheduler {choice.scheduler}: {exc}") from None
+    try:
+        yield client.get_executor(pure=False)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()

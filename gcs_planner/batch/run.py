@@ -1,0 +1,154 @@
+"""Run a batch: plan each job in a worker, write its folder on the client, summarise.
+
+A job's folder is complete when its ``job.json`` (written last, holding the job's
+settings) matches the job; such a job is skipped unless ``force``. Folders are written
+to a temporary sibling and renamed, so an interrupted run leaves only complete folders.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+import time
+from concurrent.futures import Future, as_completed
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Callable
+
+from gcs_planner.batch.executors import ExecutorChoice, open_executor
+from gcs_planner.batch.spec import BatchJob, BatchSpec
+from gcs_planner.errors import GcsPlannerError
+
+JOB_MARKER = "job.json"
+
+
+@dataclass(frozen=True)
+class JobResult:
+    """The outcome of one job, as the summary reports it."""
+
+    name: str
+    status: str  #: "ok", "failed" or "skipped" (already complete)
+    site: str
+    towers: int = 0
+    viewpoints: int = 0
+    dropped: int = 0
+    legs: int = 0
+    length_m: float = 0.0
+    flight_time_s: float = 0.0
+    min_clearance_m: float | None = None
+    planning_time_s: float = 0.0
+    error: str = ""
+    files: dict[str, bytes] = field(default_factory=dict, repr=False, compare=False)
+
+    def summary_row(self) -> dict:
+        """The summary fields (no file contents)."""
+        row = asdict(self)
+        row.pop("files")
+        return row
+
+
+def job_settings(job: BatchJob) -> dict:
+    """What identifies a job's output: the job itself, as JSON reads it back."""
+    return json.loads(json.dumps(asdict(job)))
+
+
+def is_complete(folder: Path, job: BatchJob) -> bool:
+    """True if ``folder`` holds a finished run of exactly this job."""
+    try:
+        return json.loads((folder / JOB_MARKER).read_text()) == job_settings(job)
+    except (OSError, ValueError):
+        return False
+
+
+def run_job(job: BatchJob) -> JobResult:
+    """Plan one job (runs in a worker process): never raises for a job's own failure."""
+    from gcs_planner.batch.worker import plan_job  # heavy imports stay in the worker
+
+    t0 = time.perf_counter()
+    try:
+        return plan_job(job)
+    except GcsPlannerError as exc:
+        return JobResult(job.name, "failed", job.site, error=str(exc),
+                         planning_time_s=time.perf_counter() - t0)
+    except Exception as exc:  # a bug in one job must not stop the others
+        return JobResult(job.name, "failed", job.site, error=f"{type(exc).__name__}: {exc}",
+                         planning_time_s=time.perf_counter() - t0)
+
+
+def write_job_folder(out: Path, result: JobResult, job: BatchJob) -> None:
+    """Write a job's files to ``out/<name>`` atomically (temp folder, then rename)."""
+    out.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{job.name}.", dir=out))
+    try:
+        for name, data in result.files.items():
+            (tmp / name).parent.mkdir(parents=True, exist_ok=True)
+            (tmp / name).write_bytes(data)
+        summary = result.summary_row()
+        (tmp / "job-result.json").write_text(json.dumps(summary, indent=2) + "\n")
+        (tmp / JOB_MARKER).write_text(json.dumps(job_settings(job), indent=2) + "\n")
+        final = out / job.name
+        if final.exists():
+            trash = Path(tempfile.mkdtemp(prefix=f".{job.name}.old.", dir=out))
+            os.replace(final, trash / "old")
+            os.replace(tmp, final)
+            shutil.rmtree(trash, ignore_errors=True)
+        else:
+            os.replace(tmp, final)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _skipped(out: Path, job: BatchJob) -> JobResult:
+    """The result recorded by an earlier run of a complete job."""
+    try:
+        row = json.loads((out / job.name / "job-result.json").read_text())
+        return replace(JobResult(**row), status="skipped")
+    except (OSError, ValueError, TypeError):
+        return JobResult(job.name, "skipped", job.site)
+
+
+def run_batch(
+    spec: BatchSpec,
+    out: Path,
+    choice: ExecutorChoice = ExecutorChoice(),
+    *,
+    force: bool = False,
+    on_result: Callable[[JobResult, int, int], None] | None = None,
+) -> list[JobResult]:
+    """Run every job of ``spec``; results in the spec's job order.
+
+    Failed jobs are reported, never raised. On KeyboardInterrupt the pending jobs are
+    cancelled, finished folders stay, and the interrupt propagates.
+    """
+    out.mkdir(parents=True, exist_ok=True)
+    results: dict[str, JobResult] = {}
+    todo = []
+    for job in spec.jobs:
+        if not force and is_complete(out / job.name, job):
+            results[job.name] = _skipped(out, job)
+        else:
+            todo.append(job)
+    total, done = len(spec.jobs), len(results)
+    for r in results.values():
+        if on_result:
+            on_result(r, done, total)
+    if todo:
+        with open_executor(choice) as ex:
+            futures: dict[Future, BatchJob] = {ex.submit(run_job, job): job for job in todo}
+            try:
+                for fut in as_completed(futures):
+                    job = futures[fut]
+                    result = fut.result()
+                    if result.status == "ok":
+                        write_job_folder(out, result, job)
+                    results[job.name] = result
+                    done += 1
+                    if on_result:
+                        on_result(result, done, total)
+            except KeyboardInterrupt:
+                for fut in futures:
+                    fut.cancel()
+                raise
+    return [results[j.name] for j in spec.jobs]

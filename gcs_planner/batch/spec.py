@@ -1,0 +1,157 @@
+"""The batch YAML: jobs with per-job overrides over batch-wide defaults.
+
+Example::
+
+    output: out/line-100          # optional; the CLI's -o wins
+    defaults: {planner: layered-connect, seed: 0, autopilot: ardupilot, standoff: 5.0}
+    jobs:
+      - site: ../sites/line-220kv.yaml            # a whole site
+      - site: ../sites/line-100.yaml              # or a slice of a line's towers
+        towers: 1-40                              # 1-based, inclusive
+        name: line-100-part1
+        seed: 3
+
+Paths are relative to the batch file.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, fields, replace
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from gcs_planner.errors import ConfigError
+
+_OVERRIDES = {"planner": str, "seed": int, "autopilot": str, "standoff": float, "fly_sim": bool}
+_AUTOPILOTS = ("ardupilot", "px4")
+_NAME_RE = re.compile(r"^[A-Za-z0-9._-]+$")
+
+
+@dataclass(frozen=True)
+class BatchJob:
+    """One job: a site file, optionally a slice of its towers, and its overrides."""
+
+    name: str
+    site: str  #: absolute path of the site YAML
+    towers: tuple[int, int] | None = None  #: 1-based inclusive slice of the towers
+    planner: str | None = None  #: None: the site's own planner
+    seed: int = 0
+    autopilot: str = "ardupilot"
+    standoff: float | None = None  #: m; None: the site's own
+    fly_sim: bool = False
+
+
+@dataclass(frozen=True)
+class BatchSpec:
+    """A validated batch file."""
+
+    source: str
+    jobs: tuple[BatchJob, ...]
+    output: str | None = None
+
+
+def load_batch(path: str | Path) -> BatchSpec:
+    """Read and validate a batch YAML file (ConfigError names file and key)."""
+    path = Path(path)
+    src = str(path)
+    try:
+        raw = yaml.safe_load(path.read_text())
+    except FileNotFoundError:
+        raise ConfigError(src, None, "file not found") from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
+        raise ConfigError(src, None, f"malformed YAML: {where}{getattr(exc, 'problem', exc)}") from None
+    if not isinstance(raw, dict):
+        raise ConfigError(src, None, "expected a mapping with a 'jobs' list")
+    _check_keys(src, "", raw, {"jobs", "defaults", "output"})
+    defaults = _overrides(src, "defaults", raw.get("defaults") or {})
+    jobs_raw = raw.get("jobs")
+    if not isinstance(jobs_raw, list) or not jobs_raw:
+        raise ConfigError(src, "jobs", "expected a non-empty list of jobs")
+    jobs = tuple(_job(src, path.parent, i, j, defaults) for i, j in enumerate(jobs_raw))
+    names = [j.name for j in jobs]
+    dupes = sorted({n for n in names if names.count(n) > 1})
+    if dupes:
+        raise ConfigError(src, "jobs", f"job names must be unique; repeated: {', '.join(dupes)}")
+    output = raw.get("output")
+    if output is not None and not isinstance(output, str):
+        raise ConfigError(src, "output", "expected a folder path string")
+    out = str((path.parent / output).resolve()) if output else None
+    return BatchSpec(source=src, jobs=jobs, output=out)
+
+
+def _check_keys(src: str, where: str, raw: dict, allowed: set[str]) -> None:
+    unknown = sorted(set(raw) - allowed)
+    if unknown:
+        key = f"{where}.{unknown[0]}" if where else unknown[0]
+        raise ConfigError(src, key, f"unknown key; expected one of: {', '.join(sorted(allowed))}")
+
+
+def _overrides(src: str, where: str, raw: Any) -> dict[str, Any]:
+    """Validate a mapping of per-job overrides (also used for ``defaults``)."""
+    if not isinstance(raw, dict):
+        raise ConfigError(src, where, "expected a mapping")
+    out: dict[str, Any] = {}
+    for key, value in raw.items():
+        if key not in _OVERRIDES:
+            continue
+        kind = _OVERRIDES[key]
+        ok = isinstance(value, kind) and not (kind is int and isinstance(value, bool))
+        if kind is float and isinstance(value, int) and not isinstance(value, bool):
+            value, ok = float(value), True
+        if not ok:
+            raise ConfigError(src, f"{where}.{key}", f"expected {kind.__name__}, got {value!r}")
+        out[key] = value
+    if "autopilot" in out and out["autopilot"] not in _AUTOPILOTS:
+        raise ConfigError(src, f"{where}.autopilot", f"expected one of {', '.join(_AUTOPILOTS)}")
+    if "standoff" in out and out["standoff"] <= 0:
+        raise ConfigError(src, f"{where}.standoff", "expected a positive distance in metres")
+    return out
+
+
+def _job(src: str, base: Path, i: int, raw: Any, defaults: dict[str, Any]) -> BatchJob:
+    where = f"jobs[{i}]"
+    if not isinstance(raw, dict):
+        raise ConfigError(src, where, "expected a mapping with a 'site' key")
+    _check_keys(src, where, raw, {"site", "line", "towers", "name"} | set(_OVERRIDES))
+    site = raw.get("site", raw.get("line"))
+    if not isinstance(site, str):
+        raise ConfigError(src, f"{where}.site", "expected the path of a site YAML file")
+    site_path = (base / site).resolve()
+    towers = _slice(src, f"{where}.towers", raw.get("towers"))
+    name = raw.get("name") or site_path.stem + (f"-t{towers[0]}-{towers[1]}" if towers else "")
+    if not isinstance(name, str) or not _NAME_RE.match(name):
+        raise ConfigError(src, f"{where}.name", "expected a folder-safe name (letters, digits, . _ -)")
+    values = {**defaults, **_overrides(src, where, raw)}
+    return BatchJob(name=name, site=str(site_path), towers=towers, **values)
+
+
+def _slice(src: str, key: str, raw: Any) -> tuple[int, int] | None:
+    """Parse ``"1-40"``, ``[1, 40]`` or ``7`` into a 1-based inclusive range."""
+    if raw is None:
+        return None
+    if isinstance(raw, int) and not isinstance(raw, bool):
+        lo = hi = raw
+    elif isinstance(raw, str) and re.fullmatch(r"\s*\d+\s*-\s*\d+\s*", raw):
+        lo, hi = (int(v) for v in raw.split("-"))
+    elif isinstance(raw, list) and len(raw) == 2 and all(isinstance(v, int) for v in raw):
+        lo, hi = raw
+    else:
+        raise ConfigError(src, key, f"expected a tower range like '1-40', got {raw!r}")
+    if lo < 1 or hi < lo:
+        raise ConfigError(src, key, f"expected 1 <= first <= last, got {lo}-{hi}")
+    return (lo, hi)
+
+
+def job_fields() -> tuple[str, ...]:
+    """Names of the BatchJob fields (for summaries)."""
+    return tuple(f.name for f in fields(BatchJob))
+
+
+def with_output(spec: BatchSpec, output: str | None) -> BatchSpec:
+    """The spec with its output folder replaced when ``output`` is given."""
+    return replace(spec, output=str(Path(output).resolve())) if output else spec

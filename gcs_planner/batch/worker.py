@@ -1,0 +1,79 @@
+"""The worker side of a batch job: load, slice, override, plan, and return the files.
+
+Runs inside a process-pool or Dask worker; it writes only to a private temporary
+folder and returns the files' bytes, so the client owns the output folder.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from dataclasses import replace
+from pathlib import Path
+
+from gcs_planner.batch.run import JobResult
+from gcs_planner.batch.spec import BatchJob
+from gcs_planner.config import Site, TowerSpec, load_site
+from gcs_planner.errors import ConfigError
+from gcs_planner.geo import GeoPoint, LocalFrame, heading_vector
+
+
+def job_site(job: BatchJob) -> Site:
+    """The job's site: its tower slice (lines cut to it) and its standoff override."""
+    site = load_site(job.site)
+    if job.towers is not None:
+        site = slice_towers(site, *job.towers)
+    if job.standoff is not None:
+        site = replace(site, inspection=replace(site.inspection, standoff=job.standoff))
+    return site
+
+
+def slice_towers(site: Site, first: int, last: int) -> Site:
+    """Towers ``first``..``last`` (1-based, inclusive, in file order) and their lines."""
+    n = len(site.towers)
+    if last > n:
+        raise ConfigError(site.source, "towers", f"slice {first}-{last} is past the last tower ({n})")
+    towers = site.towers[first - 1:last]
+    keep = {t.id for t in towers}
+    lines = []
+    for line in site.lines:
+        ids = tuple(t for t in line.towers if t in keep)
+        if len(ids) >= 2:
+            lines.append(replace(line, towers=ids))
+    home = site.home if first == 1 else _home_beside(towers[0])
+    return replace(site, name=f"{site.name} towers {first}-{last}", home=home,
+                   towers=towers, lines=tuple(lines))
+
+
+def _home_beside(tower: TowerSpec, offset_m: float = 40.0) -> GeoPoint:
+    """A take-off point ``offset_m`` to the right of a tower, on its ground altitude.
+
+    A slice further down a line is flown from its own first tower: the crew drives
+    there, so the home point of the whole line would be kilometres away.
+    """
+    frame = LocalFrame(GeoPoint(tower.lat, tower.lon, tower.ground_alt))
+    right = heading_vector(tower.heading + 90.0) * offset_m
+    p = frame.to_geodetic(right)
+    return GeoPoint(p.lat, p.lon, tower.ground_alt)
+
+
+def plan_job(job: BatchJob) -> JobResult:
+    """Plan one job and return its result with the mission files as bytes."""
+    from gcs_planner.pipeline import plan_site, write_plan_outputs
+
+    t0 = time.perf_counter()
+    site = job_site(job)
+    output = plan_site(site, autopilot=job.autopilot, planner=job.planner, seed=job.seed)
+    planning_time = time.perf_counter() - t0
+    with tempfile.TemporaryDirectory(prefix="gcs-batch-") as tmp:
+        folder = write_plan_outputs(output, Path(tmp) / job.name)
+        files = {p.relative_to(folder).as_posix(): p.read_bytes()
+                 for p in sorted(folder.rglob("*")) if p.is_file()}
+    s = output.summary
+    return JobResult(
+        name=job.name, status="ok", site=job.site, towers=len(site.towers),
+        viewpoints=int(s.get("viewpoints_planned", 0)), dropped=int(s.get("viewpoints_dropped", 0)),
+        legs=int(s.get("legs", 0)), length_m=float(s.get("total_length_m", 0.0)),
+        flight_time_s=float(s.get("estimated_flight_time_s", 0.0)),
+        min_clearance_m=s.get("min_clearance_m"), planning_time_s=planning_time, files=files,
+    )

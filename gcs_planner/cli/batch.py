@@ -1,0 +1,76 @@
+"""``gcs-planner batch``: plan many jobs on a process pool or a Dask cluster."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import click
+
+from gcs_planner.errors import ConfigError, PlanningError
+
+
+@click.command()
+@click.argument("batch_file", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("-o", "--output", type=click.Path(file_okay=False, path_type=Path),
+              help="Output folder (default: the batch file's 'output').")
+@click.option("--workers", type=click.IntRange(1, 256), default=1, show_default=True,
+              help="Local worker processes.")
+@click.option("--scheduler", metavar="tcp://HOST:8786",
+              help="Run on an existing Dask cluster (dask.distributed scheduler address).")
+@click.option("--dask-local", type=click.IntRange(1, 256), metavar="N",
+              help="Start a Dask LocalCluster of N workers on 127.0.0.1.")
+@click.option("--force", is_flag=True, help="Redo jobs whose outputs are already complete.")
+@click.option("--no-progress", is_flag=True, help="No progress bar.")
+def batch(batch_file: Path, output: Path | None, workers: int, scheduler: str | None,
+          dask_local: int | None, force: bool, no_progress: bool) -> None:
+    """Plan every job of BATCH_FILE; write each job's mission files and summaries."""
+    from gcs_planner.batch import load_batch, run_batch
+    from gcs_planner.batch.executors import ExecutorChoice
+    from gcs_planner.batch.summary import totals, write_summaries
+
+    if scheduler and dask_local:
+        raise click.UsageError("give --scheduler or --dask-local, not both")
+    spec = load_batch(batch_file)
+    out = output or (Path(spec.output) if spec.output else None)
+    if out is None:
+        raise ConfigError(str(batch_file), "output", "no output folder: give -o or set 'output'")
+    choice = ExecutorChoice(workers=workers, scheduler=scheduler, dask_local=dask_local)
+    click.echo(f"batch: {len(spec.jobs)} jobs on {choice.label} -> {out}", err=True)
+    bar = _Progress(len(spec.jobs), enabled=not no_progress)
+    try:
+        results = run_batch(spec, out, choice, force=force, on_result=bar.update)
+    except KeyboardInterrupt:
+        bar.close()
+        click.echo("batch: interrupted; finished jobs are complete, the others were not written",
+                   err=True)
+        sys.exit(130)
+    bar.close()
+    write_summaries(out, results, title=f"gcs-planner batch: {batch_file.name}", executor=choice.label)
+    t = totals(results)
+    click.echo(f"batch: {t['ok']} planned, {t['skipped']} skipped (complete), {t['failed']} failed; "
+               f"summary in {out / 'summary.csv'}, {out / 'index.html'}")
+    for r in results:
+        if r.status == "failed":
+            click.echo(f"  failed: {r.name}: {r.error}", err=True)
+    if t["failed"]:
+        raise PlanningError(f"{t['failed']} of {t['jobs']} jobs failed (see {out / 'summary.csv'})")
+
+
+class _Progress:
+    """A tqdm bar that shows jobs done, failed and the ETA."""
+
+    def __init__(self, total: int, enabled: bool) -> None:
+        from tqdm import tqdm
+
+        self.failed = 0
+        self.bar = tqdm(total=total, unit="job", disable=not enabled, file=sys.stderr,
+                        dynamic_ncols=True)
+
+    def update(self, result, done: int, total: int) -> None:
+        self.failed += result.status == "failed"
+        self.bar.set_postfix(failed=self.failed, last=result.name, refresh=False)
+        self.bar.update(1)
+
+    def close(self) -> None:
+        self.bar.close()

@@ -1,0 +1,124 @@
+"""Batch runs: identical files on a process pool and a Dask LocalCluster, failures
+isolated, reruns skip complete jobs, --force redoes them."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+from click.testing import CliRunner
+
+from gcs_planner.batch import load_batch, run_batch
+from gcs_planner.batch.executors import ExecutorChoice
+from gcs_planner.batch.worker import slice_towers
+from gcs_planner.cli import cli, main
+from gcs_planner.config import load_site
+from gcs_planner.errors import ConfigError
+
+REPO = Path(__file__).resolve().parents[1]
+MISSION_FILES = ("mission.plan", "mission.waypoints", "mission.geojson")
+
+
+@pytest.fixture(scope="module")
+def line_site(tmp_path_factory) -> Path:
+    """A generated 4-tower line restricted to two inspection targets (fast to plan)."""
+    folder = tmp_path_factory.mktemp("line")
+    path = folder / "line4.yaml"
+    subprocess.run([sys.executable, str(REPO / "tools" / "make_line.py"), "4", "-o", str(path),
+                    "--seed", "5"], check=True, capture_output=True)
+    data = yaml.safe_load(path.read_text())
+    data["inspection"] = {"targets": ["whole", "plate"]}
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def _batch(folder: Path, site: Path, broken: bool = False) -> Path:
+    jobs = [
+        {"site": str(site), "towers": "1-1", "name": "t1"},
+        {"site": str(site), "towers": "2-2", "name": "t2", "seed": 1},
+        {"site": str(site), "towers": "3-3", "name": "t3", "autopilot": "px4"},
+        {"site": str(site), "towers": "4-4", "name": "t4", "standoff": 6.0},
+        {"site": str(site), "towers": "1-2", "name": "t12"},
+        {"site": str(site), "towers": "3-4", "name": "t34", "seed": 2},
+    ]
+    if broken:  # three jobs, the middle one broken: enough to show isolation and reruns
+        bad = folder / "broken.yaml"
+        bad.write_text("towers: [\n")
+        jobs = [jobs[0], {"site": str(bad), "name": "broken"}, jobs[2]]
+    path = folder / "batch.yaml"
+    path.write_text(yaml.safe_dump({"defaults": {"seed": 0}, "jobs": jobs}))
+    return path
+
+
+def _files(out: Path) -> dict[str, bytes]:
+    return {p.relative_to(out).as_posix(): p.read_bytes()
+            for p in sorted(out.rglob("*")) if p.name in MISSION_FILES}
+
+
+def test_pool_and_dask_give_identical_missions(tmp_path, line_site):
+    spec = load_batch(_batch(tmp_path, line_site))
+    pool = run_batch(spec, tmp_path / "pool", ExecutorChoice(workers=2))
+    dask = run_batch(spec, tmp_path / "dask", ExecutorChoice(dask_local=2))
+    assert [r.status for r in pool] == ["ok"] * 6, [r.error for r in pool]
+    assert [r.status for r in dask] == ["ok"] * 6, [r.error for r in dask]
+    a, b = _files(tmp_path / "pool"), _files(tmp_path / "dask")
+    assert len(a) == 18 and a == b
+
+
+def test_broken_job_fails_alone_and_rerun_skips(tmp_path, line_site):
+    batch = _batch(tmp_path, line_site, broken=True)
+    out = tmp_path / "out"
+    with pytest.raises(SystemExit) as exit_info:
+        main(["batch", str(batch), "-o", str(out), "--workers", "2", "--no-progress"])
+    assert exit_info.value.code == 3  # PlanningError: some jobs failed
+    runner = CliRunner()
+    summary = json.loads((out / "summary.json").read_text())
+    status = {j["name"]: j["status"] for j in summary["jobs"]}
+    assert status.pop("broken") == "failed" and set(status.values()) == {"ok"}
+    broken = next(j for j in summary["jobs"] if j["name"] == "broken")
+    assert "broken.yaml" in broken["error"] and "line 2" in broken["error"]
+    assert not (out / "broken").exists()
+    assert "t1/mission.plan" in (out / "index.html").read_text()
+    stamp = (out / "t1" / "mission.plan").stat().st_mtime_ns
+
+    again = runner.invoke(cli, ["batch", str(batch), "-o", str(out), "--no-progress"])
+    summary = json.loads((out / "summary.json").read_text())
+    assert {j["name"]: j["status"] for j in summary["jobs"]}["t1"] == "skipped", again.output
+    assert (out / "t1" / "mission.plan").stat().st_mtime_ns == stamp
+
+    forced = runner.invoke(cli, ["batch", str(batch), "-o", str(out), "--force", "--no-progress"])
+    summary = json.loads((out / "summary.json").read_text())
+    assert {j["name"]: j["status"] for j in summary["jobs"]}["t1"] == "ok", forced.output
+    assert (out / "t1" / "mission.plan").stat().st_mtime_ns != stamp
+
+
+def test_slice_keeps_lines_and_moves_home(line_site):
+    site = load_site(line_site)
+    part = slice_towers(site, 2, 3)
+    assert [t.id for t in part.towers] == ["T2", "T3"]
+    assert [line.towers for line in part.lines] == [("T2", "T3")]
+    assert part.home != site.home
+    with pytest.raises(ConfigError, match=r"towers.*past the last tower \(4\)"):
+        slice_towers(site, 3, 9)
+
+
+@pytest.mark.parametrize(
+    "text, match",
+    [
+        ("jobs: []\n", r"batch.yaml: jobs: expected a non-empty list"),
+        ("jobs:\n  - {site: a.yaml, towers: 'x-y'}\n", r"jobs\[0\]\.towers: expected a tower range"),
+        ("jobs:\n  - {site: a.yaml, autopilot: inav}\n", r"jobs\[0\]\.autopilot: expected one of"),
+        ("jobs:\n  - {site: a.yaml, colour: red}\n", r"jobs\[0\]\.colour: unknown key"),
+        ("jobs:\n  - {site: a.yaml}\n  - {site: a.yaml}\n", r"job names must be unique"),
+        ("jobs: [\n", r"malformed YAML: line 2"),
+    ],
+)
+def test_bad_batch_files(tmp_path, text, match):
+    path = tmp_path / "batch.yaml"
+    path.write_text(text)
+    with pytest.raises(ConfigError, match=match):
+        load_batch(path)
