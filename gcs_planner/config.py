@@ -120,7 +120,9 @@ class PlannerParams:
     every field of this dataclass by its type, so a new field is configurable at once.
     """
 
-    planner: str = "layered"  #: name in gcs_planner.planning's registry
+    #: name in gcs_planner.planning's registry; ours by default: the article's literal
+    #: "layered" fails most narrow problems (docs/benchmarks.md), select it by name.
+    planner: str = "layered-batch"
     max_heading_angle: float = 90.0  #: deg, phi
     step: float = 0.3  #: m, steer step
     dh: float = 0.3  #: m, layer step
