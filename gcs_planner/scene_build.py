@@ -122,6 +122,27 @@ def line_conductors(site, placed: Sequence[PlacedTower]) -> list[Conductor]:
     return out
 
 
+def _corridor_edges(site, placed: Sequence[PlacedTower]) -> list[tuple[int, int]]:
+    """Index pairs into [towers..., home]: each line's spans, and home to its nearest tower.
+
+    Towers on no line are joined to their nearest tower too, so every known height is
+    on some edge.
+    """
+    index = {t.id: i for i, t in enumerate(placed)}
+    edges = [(index[a], index[b]) for line in site.lines for a, b in zip(line.towers, line.towers[1:])
+             if a in index and b in index]
+    on_edge = {i for e in edges for i in e}
+    towers_xy = np.array([t.origin[:2] for t in placed], dtype=float).reshape(-1, 2)
+    loose = [(k, towers_xy[k]) for k in range(len(placed)) if k not in on_edge]
+    for i, p in loose + [(len(placed), np.zeros(2))]:  # home is index len(placed), at (0, 0)
+        d = np.linalg.norm(towers_xy - p, axis=1)
+        if i < len(placed):
+            d[i] = np.inf
+        if np.isfinite(d).any():
+            edges.append((i, int(np.argmin(d))))
+    return edges
+
+
 def _site_bounds(site, placed: Sequence[PlacedTower]) -> tuple[np.ndarray, np.ndarray]:
     o = np.array([t.origin for t in placed] + [(0.0, 0.0, 0.0)])
     reach = max((max(t.model.height / 2, 10.0) for t in placed), default=10.0)
@@ -154,7 +175,7 @@ def build_scene(site) -> Scene:
             parts += wire_parts(c, radius, safety.conductor_clearance_for(c.voltage_kv))
     lo, hi = _site_bounds(site, placed)
     o = np.array([t.origin for t in placed] + [(0.0, 0.0, 0.0)])
-    terrain = Terrain(o[:, :2], o[:, 2])
+    terrain = Terrain(o[:, :2], o[:, 2], edges=_corridor_edges(site, placed))
     spacing = max(10.0, math.sqrt((hi[0] - lo[0]) * (hi[1] - lo[1]) / 8000.0))
     grid = terrain.grid(lo[:2], hi[:2], spacing)
     verts, faces = grid.mesh()

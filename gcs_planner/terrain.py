@@ -1,6 +1,10 @@
 """Ground surface through a few known ground heights (towers' bases and home).
 
-Inside the convex hull of the known points the ground is the linear interpolant over
+With ``edges`` (the spans of the lines, and home to its nearest tower) the ground at a
+point is the height interpolated along the nearest edge: a corridor model. Known
+heights lie along a line, so a Delaunay triangulation of them is made of long thin
+triangles whose heights, a few metres beside the line, come from towers kilometres
+away (it put conductors of a 100-tower line "below ground"). Without edges: inside the convex hull of the known points the ground is the linear interpolant over
 their Delaunay triangulation; outside it is extended flat: the height of the nearest
 point of the hull's boundary. With fewer than three points, or all on one line, the
 ground is interpolated along that line and extended flat across and beyond it.
@@ -27,14 +31,16 @@ def _nearest_on_edges(q: np.ndarray, a: np.ndarray, b: np.ndarray, za: np.ndarra
 class Terrain:
     """Ground height z(x, y) in the local frame (m)."""
 
-    def __init__(self, xy, z) -> None:
+    def __init__(self, xy, z, edges=None) -> None:
         self.xy = np.atleast_2d(np.asarray(xy, float))
         self.z = np.asarray(z, float).ravel()
         if len(self.xy) != len(self.z) or len(self.z) == 0:
             raise ValueError("terrain needs one height per (x, y) point, at least one")
         self._interp = None
         self._edges = None
-        if len(self.z) >= 3:
+        if edges is not None and len(edges):
+            self._edges = np.asarray(edges, dtype=int).reshape(-1, 2)
+        elif len(self.z) >= 3:
             try:
                 tri = Delaunay(self.xy)
             except QhullError:
