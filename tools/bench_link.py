@@ -123,23 +123,63 @@ def one_run(backend: str, n: int, loss: float, seed: int) -> dict:
                     "total_s": time.monotonic() - start, "error": error}
 
 
+def upload_ok(run: dict) -> bool:
+    """The first upload transfer completed (verified, or only its read-back failed)."""
+    return run["verified"] or run["error"].startswith("upload done but the read-back failed")
+
+
+def _median(values: list[float]) -> float | None:
+    return statistics.median(values) if values else None
+
+
 def summarise(runs: list[dict]) -> list[dict]:
+    """Medians per (items, loss, backend); upload time only over completed uploads."""
     rows = []
-    keys = sorted({(r["items"], r["loss"]) for r in runs})
-    for n, loss in keys:
+    for n, loss in sorted({(r["items"], r["loss"]) for r in runs}):
         row: dict = {"items": n, "loss": loss}
         for backend in BACKENDS:
             sel = [r for r in runs if (r["items"], r["loss"], r["backend"]) == (n, loss, backend)]
             row[backend] = {
-                "median_upload_s": statistics.median(r["upload_s"] for r in sel),
+                "median_upload_s": _median([r["upload_s"] for r in sel if upload_ok(r)]),
+                "uploads_completed": sum(upload_ok(r) for r in sel) / len(sel),
                 "median_total_s": statistics.median(r["total_s"] for r in sel),
                 "verified": sum(r["verified"] for r in sel) / len(sel),
                 "runs": len(sel),
             }
-        row["upload_ratio_ours_vs_mavsdk"] = row["native"]["median_upload_s"] / max(row["mavsdk"]["median_upload_s"], 1e-9)
+        ours, theirs = row["native"]["median_upload_s"], row["mavsdk"]["median_upload_s"]
+        row["upload_ratio_ours_vs_mavsdk"] = ours / theirs if ours and theirs else None
         row["total_ratio_ours_vs_mavsdk"] = row["native"]["median_total_s"] / max(row["mavsdk"]["median_total_s"], 1e-9)
         rows.append(row)
     return rows
+
+
+def _fmt(value: float | None, spec: str) -> str:
+    return format(value, spec) if value is not None else format("n/a", ">" + spec.split(".")[0] + "s")
+
+
+def print_table(rows: list[dict]) -> None:
+    print(f"\n{'items':>6} {'loss':>5} | {'ours up s':>9} {'mavsdk up s':>11} {'ratio':>6} | "
+          f"{'ours tot s':>10} {'mavsdk tot s':>12} | {'ours ok':>7} {'mavsdk ok':>9}")
+    for row in rows:
+        o, m = row["native"], row["mavsdk"]
+        print(f"{row['items']:6d} {row['loss']:5.0%} | {_fmt(o['median_upload_s'], '9.3f')} "
+              f"{_fmt(m['median_upload_s'], '11.3f')} {_fmt(row['upload_ratio_ours_vs_mavsdk'], '6.2f')} | "
+              f"{o['median_total_s']:10.3f} {m['median_total_s']:12.3f} | {o['verified']:7.0%} {m['verified']:9.0%}")
+
+
+def meta_for(seeds: int) -> dict:
+    return {"vehicle": "tests/fake_vehicle.py (ArduPilot-like, re-requests after 0.1 s), own process",
+            "relay": "tools/lossy_relay.py (own process), drop each direction", "seeds": seeds,
+            "statistic": "median over seeds; upload time over completed first uploads only",
+            "verify": "upload_verified: read-back compared item by item, one restart after a silent vehicle"}
+
+
+def write_json(path: Path, meta: dict, rows: list[dict], runs: list[dict]) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps({"meta": meta, "summary": rows, "runs": runs}, indent=2) + "\n")
+    os.replace(tmp, path)
+    print(f"\nwrote {path}")
 
 
 def main() -> None:
@@ -148,7 +188,14 @@ def main() -> None:
     parser.add_argument("--sizes", type=int, nargs="+", default=[100, 500, 1000])
     parser.add_argument("--loss", type=float, nargs="+", default=[0.0, 0.1, 0.3])
     parser.add_argument("--out", type=Path, default=REPO / "docs" / "bench" / "link.json")
+    parser.add_argument("--resummarise", type=Path, help="recompute the summary of an existing JSON")
     args = parser.parse_args()
+    if args.resummarise:
+        data = json.loads(args.resummarise.read_text())
+        rows = summarise(data["runs"])
+        print_table(rows)
+        write_json(args.resummarise, meta_for(data["meta"]["seeds"]), rows, data["runs"])
+        return
     runs = []
     for n in args.sizes:
         for loss in args.loss:
@@ -160,21 +207,8 @@ def main() -> None:
                           f"total {r['total_s']:.2f} s, {'verified' if r['verified'] else 'FAILED ' + r['error']}",
                           flush=True)
     rows = summarise(runs)
-    print(f"\n{'items':>6} {'loss':>5} | {'ours up s':>9} {'mavsdk up s':>11} {'ratio':>6} | "
-          f"{'ours tot s':>10} {'mavsdk tot s':>12} | {'ours ok':>7} {'mavsdk ok':>9}")
-    for row in rows:
-        o, m = row["native"], row["mavsdk"]
-        print(f"{row['items']:6d} {row['loss']:5.0%} | {o['median_upload_s']:9.3f} {m['median_upload_s']:11.3f} "
-              f"{row['upload_ratio_ours_vs_mavsdk']:6.2f} | {o['median_total_s']:10.3f} {m['median_total_s']:12.3f} | "
-              f"{o['verified']:7.0%} {m['verified']:9.0%}")
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = args.out.with_suffix(".json.tmp")
-    meta = {"vehicle": "tests/fake_vehicle.py (ArduPilot-like, re-requests after 0.1 s)",
-            "relay": "tools/lossy_relay.py, drop each direction", "seeds": args.seeds,
-            "statistic": "median over seeds", "verify": "upload_verified: read-back compared item by item"}
-    tmp.write_text(json.dumps({"meta": meta, "summary": rows, "runs": runs}, indent=2) + "\n")
-    os.replace(tmp, args.out)
-    print(f"\nwrote {args.out}")
+    print_table(rows)
+    write_json(args.out, meta_for(args.seeds), rows, runs)
 
 
 if __name__ == "__main__":
