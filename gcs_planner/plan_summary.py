@@ -53,6 +53,18 @@ def _finite(x: float) -> float | None:
     return None if not math.isfinite(x) else round(float(x), 3)
 
 
+def _planner_totals(stats: list[dict[str, Any]]) -> dict[str, int]:
+    """Sums of the planner counters over the searched legs."""
+    searched = [s for s in stats if s.get("attempts", 0) > 0]
+    return {
+        "legs_searched": len(searched),
+        "retries": sum(s["attempts"] - 1 for s in searched),
+        "iterations": sum(s["iterations"] for s in searched),
+        "nodes": sum(s["nodes"] for s in searched),
+        "recheck_samples": sum(s.get("recheck_samples", 0) for s in stats),
+    }
+
+
 def build_summary(
     site_name: str,
     autopilot: str,
@@ -84,6 +96,7 @@ def build_summary(
         "max_alt_m": round(max(w.position[2] for w in route.waypoints), 3),
         "min_clearance_m": _finite(min(clear)) if clear else None,
         "recheck_passed": True,
+        "planner_stats": _planner_totals(leg_stats),
         "per_leg": leg_table(route, leg_stats),
         "timing": {k: round(v, 4) for k, v in timing.items()},
     }

@@ -56,6 +56,9 @@ def test_summary_is_consistent_with_the_route(output):
     assert s["min_clearance_m"] == pytest.approx(min(leg.min_clearance_m for leg in route.legs), abs=1e-3)
     assert s["min_clearance_m"] > 0.45  # never closer to steel than the airframe's radius
     assert set(s["timing"]) >= {"planning_s", "checking_s", "total_s"}
+    ps = s["planner_stats"]
+    assert ps["legs_searched"] == s["legs_planned"] == sum(1 for r in s["per_leg"] if r["planner"] != "direct")
+    assert ps["iterations"] == sum(r["iterations"] for r in s["per_leg"]) > 0
 
 
 def test_outputs_are_written_atomically(output, tmp_path):

@@ -58,6 +58,17 @@ def summarise(runs: list[dict], towers: int) -> dict:
     }
 
 
+def _json_safe(obj):
+    """NaN (no successful run) becomes null: strict JSON has no NaN."""
+    if isinstance(obj, float) and obj != obj:
+        return None
+    if isinstance(obj, dict):
+        return {k: _json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_json_safe(v) for v in obj]
+    return obj
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--site", type=Path, default=REPO / "configs" / "sites" / "line-220kv.yaml")
@@ -93,6 +104,7 @@ def main(argv: list[str] | None = None) -> int:
               f"{100 * rest:>8.1f}{ratio:>12.2f}{r['failures']:>6}")
     doc = {"site": args.site.name, "towers": towers, "seeds": seeds,
            "baseline": baseline, "target_per_tower_s": 5.0, "planners": results}
+    doc = _json_safe(doc)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     tmp = args.out.with_suffix(".json.tmp")
     tmp.write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
