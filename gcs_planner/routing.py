@@ -113,10 +113,12 @@ def build_stops(
     """
     hx, hy, _ = req.home
     stops = [Stop("takeoff", (hx, hy, transit_z[0]))]
+    done = -1  # last tower flown; skipped towers' spans are crossed in one go
     for k, tower in enumerate(req.towers):
         if not tower.viewpoints:
             continue
-        z = transit_z[k]
+        z = max(transit_z[done + 1 : k + 1])
+        done = k
         prev = stops[-1].position
         pts = np.array([v.position for v in tower.viewpoints])
         order = order_viewpoints(np.array([prev[0], prev[1], z]), pts, free)

@@ -218,6 +218,16 @@ def test_stops_climb_cross_and_descend_between_towers():
     ]
 
 
+def test_a_tower_with_nothing_to_inspect_is_crossed_at_the_higher_span_altitude():
+    empty = TowerStops("T2", (150.0, 0.0), 30.0, ())
+    towers = (TOWERS[0], empty, TowerStops("T3", (250.0, 0.0), 30.0, (_vp("T3", "a", (250, 5, 20.0)),)))
+    req = _request(towers, (None, 60.0, 40.0))
+    stops = build_stops(req, transit_altitudes(req))
+    assert not any(s.label.startswith("T2/") for s in stops)
+    climb = next(s for s in stops if s.label == "climb to T3")
+    assert climb.position[2] == 70.0  # span T1-T2 (60 + 10), not only T2-T3 (40 + 10)
+
+
 def test_route_is_stitched_rechecked_and_fenced():
     # a post between T1/a and T1/b; the detour passes it sideways within the 45 deg limit
     obstacle = BoxWorld([(np.array([59.0, 4.0, 0.0]), np.array([61.0, 6.0, 30.0]))])
