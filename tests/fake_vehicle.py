@@ -61,7 +61,7 @@ class VehicleConfig:
     fault: Fault = Fault.NONE
     commit_on_ack: bool = False  # PX4-like: the new list replaces the old only when complete
     rerequest_s: float = 0.1  # re-ask for an item after this much silence
-    heartbeat_s: float = 0.2
+    heartbeat_s: float = 0.05  # fast, so a test connects at once
     signing_key: bytes | None = None
     home: tuple[int, int, float] = (473977420, 85455940, 488.0)
     arm_refusals: int = 0  # refuse this many arm commands ("Arm: Need Position Estimate")
