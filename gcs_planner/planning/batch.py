@@ -31,6 +31,11 @@ class BatchOptions(ConnectOptions):
     batch: int = 16  #: samples per round
     tries: int = 4  #: connection sweeps per new node at most
     connect_cap: int = 8  #: connection sweeps per batch at most, shortest first
+    #: check a tree edge (at most one step long) by one sphere of radius
+    #: sqrt(r^2 + (step / 2)^2) at its new end instead of a capsule sweep: the capsule of
+    #: radius r lies in the union of two such spheres at its ends, and the old end's was
+    #: checked when it was added (edges from a root are still swept). Conservative.
+    point_edges: bool = False
 
 
 class LayeredBatch(LayeredConnect):
@@ -72,10 +77,21 @@ class LayeredBatch(LayeredConnect):
         ok &= dist > 1e-9
         rows = np.flatnonzero(ok.any(axis=1))
         cols = np.argmax(ok[rows], axis=1)
-        free = self.check.segments_free(q_near[rows, cols], q_new[rows, cols])
+        free = self._edges_free(q_near[rows, cols], q_new[rows, cols], cand[rows, cols])
         self._count(side, len(Q), rows, free)
         keep = rows[free]
         return tree.add_many(q_new[keep, cols[free]], cand[keep, cols[free]])
+
+    def _edges_free(self, P: Points, Q: Points, parents: np.ndarray) -> np.ndarray:
+        """Tree edges P -> Q free: capsule sweeps, or spheres at Q (``point_edges``)."""
+        if not self.options.point_edges:
+            return self.check.segments_free(P, Q)
+        root = parents == 0
+        free = np.empty(len(P), dtype=bool)
+        free[root] = self.check.segments_free(P[root], Q[root])
+        radius = float(np.hypot(self.problem_radius, 0.5 * self.params.step))
+        free[~root] = self.check.points_free(Q[~root], radius)
+        return free
 
     def _count(self, side: _Side, n: int, rows: np.ndarray, free: np.ndarray) -> None:
         """Feed the layer counters every outcome in sample order."""
@@ -90,6 +106,7 @@ class LayeredBatch(LayeredConnect):
         """Try straight connections from all new nodes to their nearest legal partners."""
         fwd, bwd = (side, other) if side.forward else (other, side)
         cand = other.tree.k_nearest_many(side.tree.nodes[new], self.options.candidates)
+        self._last_candidates = cand  # subclasses reuse them (one KD query per batch)
         mine = np.broadcast_to(new[:, None], cand.shape)
         a_idx, b_idx = (mine, cand) if side.forward else (cand, mine)
         ok = self._junction_ok(fwd.tree, a_idx.ravel(), bwd.tree, b_idx.ravel()).reshape(cand.shape)

@@ -47,6 +47,11 @@ class CountedChecker:
         self._counters.collision_checks += 1
         return bool(self._checker.segment_free(p, q, self._radius))
 
+    def points_free(self, P: Points, radius: float) -> np.ndarray:
+        """Spheres of ``radius`` (not the UAV's: callers inflate it) at the rows of ``P``."""
+        self._counters.collision_checks += len(P)
+        return np.fromiter((self._checker.point_free(p, radius) for p in np.asarray(P, float).tolist()), bool, len(P))
+
     def segments_free(self, P: Points, Q: Points) -> np.ndarray:
         """Many sweeps at once; uses the checker's vectorised query when it has one."""
         self._counters.collision_checks += len(P)

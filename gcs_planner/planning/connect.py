@@ -52,6 +52,9 @@ class ConnectOptions:
     tries: int = 2  #: at most this many connection sweeps per new node
     alpha: int | None = 10  #: layer thresholds; None keeps PlannerParams' (Table 3)
     beta: int | None = 20
+    #: also move the layer once this many nodes were added in it, failures or not (ours:
+    #: in open space almost nothing fails, so the article's f < 1 would pin the layer)
+    advance_after: int | None = None
 
 
 @dataclass
@@ -62,13 +65,15 @@ class _Side:
     layer: LayerState
     target_z: float
     forward: bool
+    advance_after: int | None = None
 
     def record(self, added: bool) -> bool:
         """Article's counters, but the layer only moves toward ``target_z``."""
         lay = self.layer
         lay.added += int(added)
         lay.failed += int(not added)
-        if evaluate(lay.added, lay.failed, lay.alpha, lay.beta, lay.gamma) < 1.0:
+        full = self.advance_after is not None and lay.added >= self.advance_after
+        if not full and evaluate(lay.added, lay.failed, lay.alpha, lay.beta, lay.gamma) < 1.0:
             return False
         lay.added = lay.failed = 0
         gap = self.target_z - lay.height
@@ -203,6 +208,7 @@ class LayeredConnect:
         self.rng = rng
         self.counters = Counters()
         self.check = CountedChecker(problem, self.counters)
+        self.problem_radius = float(problem.uav_radius)
         self.lo = np.asarray(problem.bounds_min, float)
         self.hi = np.asarray(problem.bounds_max, float)
         self.max_turn = self.params.max_turn_rad
@@ -212,7 +218,7 @@ class LayeredConnect:
 
     def _side(self, root: Vec3, target_z: float, forward: bool) -> _Side:
         layer = LayerState.from_params(self.params, float(root[2]), float(self.lo[2]), float(self.hi[2]))
-        return _Side(Tree(root), layer, float(target_z), forward)
+        return _Side(Tree(root), layer, float(target_z), forward, self.options.advance_after)
 
     def _nodes(self) -> int:
         return self.sides[0].tree.size + self.sides[1].tree.size
