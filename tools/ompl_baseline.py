@@ -16,7 +16,10 @@ import numpy as np
 
 from gcs_planner.planning.base import PlanningProblem
 
-OMPL_PLANNERS = {"ompl-rrt": "RRT", "ompl-rrtconnect": "RRTConnect", "ompl-rrtstar": "RRTstar", "ompl-bitstar": "BITstar"}
+OMPL_PLANNERS = {"ompl-rrt": "RRT", "ompl-rrtconnect": "RRTConnect", "ompl-rrtstar": "RRTstar", "ompl-bitstar": "BITstar",
+                 "ompl-rrtconnect-step2": "RRTConnect"}
+#: planners run with a range other than the problem's step (m): the same step as ours
+OMPL_RANGE = {"ompl-rrtconnect-step2": 2.0}
 
 
 @dataclass(frozen=True)
@@ -72,7 +75,7 @@ def solve_ompl(name: str, problem: PlanningProblem, time_s: float, seed: int) ->
     ss.setOptimizationObjective(objective)
     planner = getattr(og, OMPL_PLANNERS[name])(si)
     if hasattr(planner, "setRange"):
-        planner.setRange(float(problem.params.step))
+        planner.setRange(float(OMPL_RANGE.get(name, problem.params.step)))
     ss.setPlanner(planner)
     t0 = time.perf_counter()
     status = ss.solve(time_s)

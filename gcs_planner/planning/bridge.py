@@ -14,12 +14,13 @@ one is free.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from gcs_planner.planning.base import register
+from gcs_planner.planning.base import PlanningProblem, register
 from gcs_planner.planning.batch import BatchOptions, LayeredBatch
 from gcs_planner.planning.connect import _Side
 from gcs_planner.planning.heading import headings_ok
@@ -33,6 +34,10 @@ class BridgeOptions(BatchOptions):
 
     reach: float = 0.5  #: the bridge vertex continues an end by this share of the gap
     bridge_cap: int = 4  #: bridges swept per batch at most, shortest first
+    #: steer step of this planner (m); None keeps PlannerParams.step (the article's 0.3).
+    #: Every edge is still swept as a capsule and turn-checked, so a longer step costs no
+    #: safety; measured: 2 m needs 2-4x fewer sweeps than 0.3 m on the tower scenes
+    step: float | None = 2.0
     corner: bool = False  #: also try the vertex splitting the turn between a, m and b (measured: more sweeps)
 
 
@@ -43,6 +48,11 @@ class LayeredBridge(LayeredBatch):
 
     def __init__(self, name: str | None = None, options: BridgeOptions | None = None, **overrides: Any) -> None:
         super().__init__(name, options or BridgeOptions(), **overrides)
+
+    def _setup(self, problem: PlanningProblem, rng: np.random.Generator) -> None:
+        super()._setup(problem, rng)
+        if self.options.step is not None:
+            self.params = dataclasses.replace(self.params, step=float(self.options.step))
 
     def _connect_batch(self, side: _Side, new: np.ndarray, other: _Side) -> Points | None:
         """Straight connections first (as LayeredBatch), then bridges."""
@@ -122,3 +132,10 @@ def _unit_or(v: Points, fallback: Points) -> Points:
 @register("layered-bridge")
 def _layered_bridge() -> LayeredBridge:
     return LayeredBridge()
+
+
+@register("layered-bridge-step03")
+def _layered_bridge_article_step() -> LayeredBridge:
+    # the same search with the article's (and the problem's) step: the like-for-like
+    # comparison with OMPL at its default range
+    return LayeredBridge("layered-bridge-step03", BridgeOptions(step=None))
