@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import sys
 from collections.abc import Iterator
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
@@ -28,6 +29,7 @@ class FlyRequest:
     speedup: float = 10.0
     autopilot: Autopilot = Autopilot.ARDUPILOT  #: for --sim and for planning a site
     flight: FlightOptions = FlightOptions()
+    report: bool = True  #: write report.html (plan, flown track, photos) at the end
 
 
 def load_or_plan(target: Path, autopilot: Autopilot, out_dir: Path, echo: Echo) -> Mission:
@@ -38,7 +40,7 @@ def load_or_plan(target: Path, autopilot: Autopilot, out_dir: Path, echo: Echo) 
     from gcs_planner.pipeline import plan_site, write_plan_outputs
 
     echo(f"planning {target} for {autopilot.value} ...")
-    output = plan_site(load_site(target), autopilot=autopilot.value)
+    output = plan_site(load_site(target), autopilot=autopilot.value, progress=sys.stderr.isatty())
     write_plan_outputs(output, out_dir / "mission")
     return output.mission
 
@@ -71,6 +73,8 @@ def fly(request: FlyRequest, echo: Echo = print) -> FlightResult:
                 upload_mission(transport, mission, echo)
         result = _fly_native(settings, mission, request, echo)
     _write_outputs(out, mission, result, echo)
+    if request.report:
+        _write_report(request, echo)
     if result.outcome is not FlightOutcome.COMPLETED:
         raise FlightError(f"flight ended {result.outcome.value} at item {result.last_item} of "
                           f"{result.items_total - 1}; logs in {out}")
@@ -90,6 +94,22 @@ def _fly_native(settings: LinkSettings, mission: Mission, request: FlyRequest, e
             return MissionFlight(link, mission, request.flight, echo).fly()
         finally:
             recorder.close()
+
+
+def _write_report(request: FlyRequest, echo: Echo) -> None:
+    """The HTML report of the plan and the flight; a report failure never fails the flight."""
+    from gcs_planner.errors import GcsPlannerError
+    from gcs_planner.report import write_report
+
+    out = request.out_dir
+    site = None if request.target.is_dir() or request.target.suffix in (".plan", ".waypoints") else request.target
+    mission_dir = out / "mission" if site is not None else request.target
+    try:
+        path = write_report(mission_dir, out / "report.html", telemetry=out / "telemetry.csv", site=site)
+    except (GcsPlannerError, OSError, ValueError) as exc:
+        echo(f"no report: {exc}")
+        return
+    echo(f"report: {path}")
 
 
 def _write_outputs(out: Path, mission: Mission, result: FlightResult, echo: Echo) -> None:
