@@ -50,7 +50,7 @@ def _batch(folder: Path, site: Path, broken: bool = False) -> Path:
         bad.write_text("towers: [\n")
         jobs = [jobs[0], {"site": str(bad), "name": "broken"}, jobs[2]]
     path = folder / "batch.yaml"
-    path.write_text(yaml.safe_dump({"defaults": {"seed": 0}, "jobs": jobs}))
+    path.write_text(yaml.safe_dump({"defaults": {"seed": 0, "report": False}, "jobs": jobs}))
     return path
 
 
@@ -96,6 +96,24 @@ def test_broken_job_fails_alone_and_rerun_skips(tmp_path, line_site):
     assert (out / "t1" / "mission.plan").stat().st_mtime_ns != stamp
 
 
+def test_fly_sim_job_records_flight_report_and_track(tmp_path, line_site):
+    batch = tmp_path / "batch.yaml"
+    batch.write_text(yaml.safe_dump({"jobs": [
+        {"site": str(line_site), "towers": "2-2", "name": "flown", "fly_sim": True, "speedup": 40.0},
+    ]}))
+    out = tmp_path / "out"
+    result = CliRunner().invoke(cli, ["batch", str(batch), "-o", str(out), "--no-progress"])
+    assert result.exit_code == 0, result.output
+    job = json.loads((out / "summary.json").read_text())["jobs"][0]
+    assert job["flight"] == "completed", job
+    assert job["photos_taken"] == job["viewpoints"] > 0
+    assert job["cross_track_rms_m"] < 1.0
+    for name in ("report.html", "flight/flight.tlog", "flight/telemetry.csv", "flight/track.json",
+                 "flight/report.html"):
+        assert (out / "flown" / name).is_file(), name
+    assert "simulated flight" in (out / "index.html").read_text()
+
+
 def test_slice_keeps_lines_and_moves_home(line_site):
     site = load_site(line_site)
     part = slice_towers(site, 2, 3)
@@ -112,6 +130,8 @@ def test_slice_keeps_lines_and_moves_home(line_site):
         ("jobs: []\n", r"batch.yaml: jobs: expected a non-empty list"),
         ("jobs:\n  - {site: a.yaml, towers: 'x-y'}\n", r"jobs\[0\]\.towers: expected a tower range"),
         ("jobs:\n  - {site: a.yaml, autopilot: inav}\n", r"jobs\[0\]\.autopilot: expected one of"),
+        ("jobs:\n  - {site: a.yaml, fly_sim: 3}\n", r"jobs\[0\]\.fly_sim: expected bool"),
+        ("defaults: {speedup: -1}\njobs:\n  - {site: a.yaml}\n", r"defaults\.speedup: expected a positive"),
         ("jobs:\n  - {site: a.yaml, colour: red}\n", r"jobs\[0\]\.colour: unknown key"),
         ("jobs:\n  - {site: a.yaml}\n  - {site: a.yaml}\n", r"job names must be unique"),
         ("jobs: [\n", r"malformed YAML: line 2"),

@@ -39,6 +39,9 @@ class JobResult:
     flight_time_s: float = 0.0
     min_clearance_m: float | None = None
     planning_time_s: float = 0.0
+    flight: str = ""  #: "", or the simulated flight's outcome with --fly-sim
+    cross_track_rms_m: float | None = None
+    photos_taken: int | None = None
     error: str = ""
     files: dict[str, bytes] = field(default_factory=dict, repr=False, compare=False)
 

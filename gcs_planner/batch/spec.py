@@ -25,7 +25,8 @@ import yaml
 
 from gcs_planner.errors import ConfigError
 
-_OVERRIDES = {"planner": str, "seed": int, "autopilot": str, "standoff": float, "fly_sim": bool}
+_OVERRIDES = {"planner": str, "seed": int, "autopilot": str, "standoff": float, "fly_sim": bool,
+              "report": bool, "speedup": float}
 _AUTOPILOTS = ("ardupilot", "px4")
 _NAME_RE = re.compile(r"^[A-Za-z0-9._-]+$")
 
@@ -41,7 +42,9 @@ class BatchJob:
     seed: int = 0
     autopilot: str = "ardupilot"
     standoff: float | None = None  #: m; None: the site's own
-    fly_sim: bool = False
+    fly_sim: bool = False  #: also fly the mission on the built-in simulated vehicle
+    report: bool = True  #: write report.html into the job's folder
+    speedup: float = 30.0  #: simulated-vehicle speed-up for ``fly_sim``
 
 
 @dataclass(frozen=True)
@@ -108,8 +111,9 @@ def _overrides(src: str, where: str, raw: Any) -> dict[str, Any]:
         out[key] = value
     if "autopilot" in out and out["autopilot"] not in _AUTOPILOTS:
         raise ConfigError(src, f"{where}.autopilot", f"expected one of {', '.join(_AUTOPILOTS)}")
-    if "standoff" in out and out["standoff"] <= 0:
-        raise ConfigError(src, f"{where}.standoff", "expected a positive distance in metres")
+    for key in ("standoff", "speedup"):
+        if key in out and out[key] <= 0:
+            raise ConfigError(src, f"{where}.{key}", "expected a positive number")
     return out
 
 
@@ -152,6 +156,6 @@ def job_fields() -> tuple[str, ...]:
     return tuple(f.name for f in fields(BatchJob))
 
 
-def with_output(spec: BatchSpec, output: str | None) -> BatchSpec:
-    """The spec with its output folder replaced when ``output`` is given."""
-    return replace(spec, output=str(Path(output).resolve())) if output else spec
+def with_overrides(spec: BatchSpec, **values: Any) -> BatchSpec:
+    """The spec with the given job fields set on every job (CLI flags over the file)."""
+    return replace(spec, jobs=tuple(replace(j, **values) for j in spec.jobs)) if values else spec

@@ -15,7 +15,8 @@ from gcs_planner.batch.run import JobResult
 
 COLUMNS = (
     "name", "status", "towers", "viewpoints", "dropped", "legs", "length_m",
-    "flight_time_s", "min_clearance_m", "planning_time_s", "error", "site",
+    "flight_time_s", "min_clearance_m", "planning_time_s", "flight", "cross_track_rms_m",
+    "photos_taken", "error", "site",
 )
 
 
@@ -64,14 +65,18 @@ def index_html(results: Sequence[JobResult], title: str) -> str:
                 if r.status != "failed" else html.escape(r.name))
         files = " ".join(
             f'<a href="{html.escape(r.name)}/{f}">{f}</a>'
-            for f in ("mission.plan", "mission.waypoints", "mission.geojson", "summary.json", "report.html")
+            for f in ("mission.plan", "mission.waypoints", "mission.geojson", "summary.json", "report.html",
+                      "flight/report.html", "flight/track.png")
             if r.status != "failed" and (r.files == {} or f in r.files)
         )
         clr = "" if r.min_clearance_m is None else f"{r.min_clearance_m:.2f}"
+        flown = "" if not r.flight else (
+            f"{r.flight}, photos {r.photos_taken}, RMS {r.cross_track_rms_m:.2f} m"
+            if r.cross_track_rms_m is not None else r.flight)
         rows.append(
             f'<tr class="{r.status}"><td>{link}</td><td>{r.status}</td><td>{r.towers}</td>'
             f"<td>{r.viewpoints}</td><td>{r.length_m:.0f}</td><td>{r.flight_time_s / 60:.1f}</td>"
-            f"<td>{clr}</td><td>{r.planning_time_s:.1f}</td><td>{files}</td>"
+            f"<td>{clr}</td><td>{r.planning_time_s:.1f}</td><td>{html.escape(flown)}</td><td>{files}</td>"
             f"<td>{html.escape(r.error)}</td></tr>"
         )
     return f"""<!doctype html>
@@ -84,7 +89,8 @@ tr.skipped{{color:#555}}</style></head><body>
 {t['towers']} towers, {t['viewpoints']} viewpoints, {t['length_m'] / 1000:.2f} km,
 {t['flight_time_s'] / 60:.1f} min of flight.</p>
 <table><tr><th>job</th><th>status</th><th>towers</th><th>viewpoints</th><th>length (m)</th>
-<th>flight (min)</th><th>min clearance (m)</th><th>planning (s)</th><th>files</th><th>error</th></tr>
+<th>flight (min)</th><th>min clearance (m)</th><th>planning (s)</th><th>simulated flight</th>
+<th>files</th><th>error</th></tr>
 {chr(10).join(rows)}
 </table></body></html>
 """

@@ -58,15 +58,22 @@ def _home_beside(tower: TowerSpec, offset_m: float = 40.0) -> GeoPoint:
 
 
 def plan_job(job: BatchJob) -> JobResult:
-    """Plan one job and return its result with the mission files as bytes."""
+    """Plan one job (and optionally fly it on the simulator); return its files as bytes."""
     from gcs_planner.pipeline import plan_site, write_plan_outputs
 
     t0 = time.perf_counter()
     site = job_site(job)
     output = plan_site(site, autopilot=job.autopilot, planner=job.planner, seed=job.seed)
     planning_time = time.perf_counter() - t0
+    flown: dict = {}
     with tempfile.TemporaryDirectory(prefix="gcs-batch-") as tmp:
         folder = write_plan_outputs(output, Path(tmp) / job.name)
+        if job.report:
+            from gcs_planner.report import write_report
+
+            write_report(folder, folder / "report.html", site=site)
+        if job.fly_sim:
+            flown = _fly(job, folder)
         files = {p.relative_to(folder).as_posix(): p.read_bytes()
                  for p in sorted(folder.rglob("*")) if p.is_file()}
     s = output.summary
@@ -76,4 +83,34 @@ def plan_job(job: BatchJob) -> JobResult:
         legs=int(s.get("legs", 0)), length_m=float(s.get("total_length_m", 0.0)),
         flight_time_s=float(s.get("estimated_flight_time_s", 0.0)),
         min_clearance_m=s.get("min_clearance_m"), planning_time_s=planning_time, files=files,
+        **flown,
     )
+
+
+def _fly(job: BatchJob, folder: Path) -> dict:
+    """Fly the planned mission on the built-in simulated vehicle into ``folder/flight``.
+
+    A failed flight is recorded in the result (its logs are kept), not raised: the
+    mission itself was planned and is valid.
+    """
+    import json
+
+    from gcs_planner.errors import GcsPlannerError
+    from gcs_planner.link.connection import Autopilot
+    from gcs_planner.link.fly_run import FlyRequest, fly
+
+    out = folder / "flight"
+    request = FlyRequest(target=folder, out_dir=out, sim=True, speedup=job.speedup,
+                         autopilot=Autopilot(job.autopilot), report=job.report)
+    log: list[str] = []
+    try:
+        outcome = fly(request, echo=log.append).outcome.value
+    except GcsPlannerError as exc:
+        outcome = f"failed: {exc}"
+    (out / "fly.log").write_text("\n".join(log) + "\n")
+    try:
+        track = json.loads((out / "track.json").read_text())
+    except (OSError, ValueError):
+        return {"flight": outcome}
+    return {"flight": outcome, "cross_track_rms_m": track.get("cross_track_rms_m"),
+            "photos_taken": track.get("photos_taken")}

@@ -21,17 +21,23 @@ from gcs_planner.errors import ConfigError, PlanningError
 @click.option("--dask-local", type=click.IntRange(1, 256), metavar="N",
               help="Start a Dask LocalCluster of N workers on 127.0.0.1.")
 @click.option("--force", is_flag=True, help="Redo jobs whose outputs are already complete.")
+@click.option("--fly-sim", is_flag=True,
+              help="Also fly each job's mission on the built-in simulated vehicle.")
+@click.option("--no-report", is_flag=True, help="Do not write each job's report.html.")
 @click.option("--no-progress", is_flag=True, help="No progress bar.")
 def batch(batch_file: Path, output: Path | None, workers: int, scheduler: str | None,
-          dask_local: int | None, force: bool, no_progress: bool) -> None:
+          dask_local: int | None, force: bool, fly_sim: bool, no_report: bool,
+          no_progress: bool) -> None:
     """Plan every job of BATCH_FILE; write each job's mission files and summaries."""
     from gcs_planner.batch import load_batch, run_batch
     from gcs_planner.batch.executors import ExecutorChoice
+    from gcs_planner.batch.spec import with_overrides
     from gcs_planner.batch.summary import totals, write_summaries
 
     if scheduler and dask_local:
         raise click.UsageError("give --scheduler or --dask-local, not both")
-    spec = load_batch(batch_file)
+    flags = {**({"fly_sim": True} if fly_sim else {}), **({"report": False} if no_report else {})}
+    spec = with_overrides(load_batch(batch_file), **flags)
     out = output or (Path(spec.output) if spec.output else None)
     if out is None:
         raise ConfigError(str(batch_file), "output", "no output folder: give -o or set 'output'")
