@@ -9,13 +9,12 @@ bounds and the objects, so anyone can check a mission against the same world.
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 import trimesh
 
+from gcs_planner.fileio import write_atomic
 from gcs_planner.scene_parts import Block, Rod, Surface
 
 AXES = "ENU: x east, y north, z up; metres; origin at the site's home point, alt AMSL"
@@ -98,18 +97,6 @@ def sidecar(scene, objects: dict[str, trimesh.Trimesh]) -> dict:
     }
 
 
-def _write_atomic(path: Path, data: bytes) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.chmod(tmp, 0o644)  # mkstemp creates 0600; an export is meant to be shared
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def export_scene(scene, path: str | Path) -> Path:
     """Write ``path`` (.glb or .stl) and ``<path>.json``; returns the sidecar's path.
 
@@ -130,7 +117,7 @@ def export_scene(scene, path: str | Path) -> Path:
         data = tm.export(file_type="glb")
     else:
         data = trimesh.util.concatenate(list(objects.values())).export(file_type="stl")
-    _write_atomic(path, data)
+    write_atomic(path, data)
     side = path.with_name(path.name + ".json")
-    _write_atomic(side, json.dumps(sidecar(scene, objects), indent=2).encode())
+    write_atomic(side, json.dumps(sidecar(scene, objects), indent=2).encode())
     return side

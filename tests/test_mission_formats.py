@@ -191,8 +191,8 @@ def test_failed_write_keeps_the_old_file_and_leaves_no_temporary(tmp_path, monke
     def boom(src, dst):
         raise OSError("disk full")
 
-    monkeypatch.setattr("gcs_planner.mission.atomic.os.replace", boom)
-    with pytest.raises(OSError, match="disk full"):
+    monkeypatch.setattr("gcs_planner.fileio.os.replace", boom)
+    with pytest.raises(MissionError, match="mission.plan: cannot write: disk full"):
         write_plan(sample_mission("px4"), target)
     assert target.read_text() == "old"
     assert [p.name for p in tmp_path.iterdir()] == ["mission.plan"]

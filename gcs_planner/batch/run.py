@@ -8,9 +8,7 @@ to a temporary sibling and renamed, so an interrupted run leaves only complete f
 from __future__ import annotations
 
 import json
-import os
 import shutil
-import tempfile
 import time
 from concurrent.futures import Future, as_completed
 from dataclasses import asdict, dataclass, field, replace
@@ -20,6 +18,7 @@ from typing import Callable
 from gcs_planner.batch.executors import ExecutorChoice, open_executor
 from gcs_planner.batch.spec import BatchJob, BatchSpec
 from gcs_planner.errors import GcsPlannerError
+from gcs_planner.fileio import make_temp_dir, swap_dir
 
 JOB_MARKER = "job.json"
 
@@ -82,8 +81,8 @@ def run_job(job: BatchJob) -> JobResult:
 
 def write_job_folder(out: Path, result: JobResult, job: BatchJob) -> None:
     """Write a job's files to ``out/<name>`` atomically (temp folder, then rename)."""
-    out.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{job.name}.", dir=out))
+    final = out / job.name
+    tmp = make_temp_dir(final)
     try:
         for name, data in result.files.items():
             (tmp / name).parent.mkdir(parents=True, exist_ok=True)
@@ -91,14 +90,7 @@ def write_job_folder(out: Path, result: JobResult, job: BatchJob) -> None:
         summary = result.summary_row()
         (tmp / "job-result.json").write_text(json.dumps(summary, indent=2) + "\n")
         (tmp / JOB_MARKER).write_text(json.dumps(job_settings(job), indent=2) + "\n")
-        final = out / job.name
-        if final.exists():
-            trash = Path(tempfile.mkdtemp(prefix=f".{job.name}.old.", dir=out))
-            os.replace(final, trash / "old")
-            os.replace(tmp, final)
-            shutil.rmtree(trash, ignore_errors=True)
-        else:
-            os.replace(tmp, final)
+        swap_dir(tmp, final)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 

@@ -6,25 +6,17 @@ import csv
 import html
 import io
 import json
-import os
-import tempfile
 from pathlib import Path
 from typing import Sequence
 
 from gcs_planner.batch.run import JobResult
+from gcs_planner.fileio import write_atomic
 
 COLUMNS = (
     "name", "status", "towers", "viewpoints", "dropped", "legs", "length_m",
     "flight_time_s", "min_clearance_m", "planning_time_s", "flight", "cross_track_rms_m",
     "photos_taken", "error", "site",
 )
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    with os.fdopen(fd, "w", newline="") as f:
-        f.write(text)
-    os.replace(tmp, path)
 
 
 def summary_csv(results: Sequence[JobResult]) -> str:
@@ -98,8 +90,8 @@ tr.skipped{{color:#555}}</style></head><body>
 
 def write_summaries(out: Path, results: Sequence[JobResult], title: str, executor: str) -> None:
     """Write summary.csv, summary.json and index.html into ``out`` (each atomically)."""
-    _atomic_write(out / "summary.csv", summary_csv(results))
+    write_atomic(out / "summary.csv", summary_csv(results))
     doc = {"title": title, "executor": executor, "totals": totals(results),
            "jobs": [_rounded(r.summary_row()) for r in results]}
-    _atomic_write(out / "summary.json", json.dumps(doc, indent=2) + "\n")
-    _atomic_write(out / "index.html", index_html(results, title))
+    write_atomic(out / "summary.json", json.dumps(doc, indent=2) + "\n")
+    write_atomic(out / "index.html", index_html(results, title))

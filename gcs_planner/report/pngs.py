@@ -6,11 +6,11 @@ import base64
 import io
 import os
 import re
-import tempfile
 from pathlib import Path
 
 from matplotlib.figure import Figure
 
+from gcs_planner.fileio import write_atomic
 from gcs_planner.report import figures as F
 from gcs_planner.report.data import ReportData
 
@@ -52,10 +52,6 @@ def write_pngs(data: ReportData, folder: str | os.PathLike, dpi: int = 110) -> l
     paths = []
     for caption, fig in report_figures(data):
         path = out / f"{slug(caption)}.png"
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=out)
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(png_bytes(fig, dpi))
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
+        write_atomic(path, png_bytes(fig, dpi))
         paths.append(path)
     return paths

@@ -1,0 +1,57 @@
+"""Atomic writes: readers see the old file (or folder) or the new one, never half of it.
+
+One implementation for the whole package: a temporary sibling, then ``os.replace``.
+Temporary files are made private by ``tempfile``; outputs are for sharing, so they get
+the permissions an ordinary ``open()`` would give under the current umask.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def write_atomic(path: str | os.PathLike[str], data: str | bytes, *, fsync: bool = False) -> Path:
+    """Write ``data`` (text as UTF-8) to ``path`` atomically; the parent must exist."""
+    target = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data.encode("utf-8") if isinstance(data, str) else data)
+            if fsync:
+                f.flush()
+                os.fsync(f.fileno())
+        os.chmod(tmp, 0o666 & ~_umask())
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return target
+
+
+def make_temp_dir(final: Path) -> Path:
+    """A new empty folder next to ``final`` (same file system), to fill then :func:`swap_dir`."""
+    final.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{final.name}.tmp-", dir=final.parent))
+    os.chmod(tmp, 0o777 & ~_umask())
+    return tmp
+
+
+def swap_dir(tmp: Path, final: Path) -> Path:
+    """Move the filled folder ``tmp`` to ``final``, replacing an existing one whole."""
+    old = None
+    if final.exists():
+        old = Path(tempfile.mkdtemp(prefix=f".{final.name}.old-", dir=final.parent))
+        os.replace(final, old / final.name)
+    os.replace(tmp, final)
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
+    return final
