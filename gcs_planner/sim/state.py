@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cached_property, lru_cache
 from typing import TYPE_CHECKING
 
-from gcs_planner.geo import GeoPoint, yaw_to_heading
+from gcs_planner.geo import GeoPoint, LocalFrame, yaw_to_heading
 from gcs_planner.sim.events import FlightMode
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -61,6 +62,9 @@ class VehicleState:
     pitch positive NOSE-DOWN (MAVLink's NED pitch is ``-pitch_rad``), yaw ENU
     counter-clockwise from east (``heading_deg`` is the compass heading). ``body_rates``
     are FLU rates (p, q, r) in rad/s; MAVLink's FRD rates are (p, -q, -r).
+    ``geodetic`` is computed from ``position`` in ``frame`` on first use only: the
+    pymap3d conversion costs more than the rest of the snapshot, and most telemetry
+    messages never need it.
     """
 
     time_s: float
@@ -84,12 +88,17 @@ class VehicleState:
     battery_current_a: float
     position_ok: bool
     home: GeoPoint
-    geodetic: GeoPoint
     ground_speed: float
     climb_rate: float
     throttle_pct: int
     photo_count: int
     wind: tuple[float, float, float]
+    frame: LocalFrame = field(repr=False, compare=False, kw_only=True)
+
+    @cached_property
+    def geodetic(self) -> GeoPoint:
+        """Geodetic position (deg, deg, m AMSL), computed once per snapshot."""
+        return _enu_to_geodetic(self.frame, self.position)
 
     @property
     def relative_alt(self) -> float:
@@ -126,10 +135,17 @@ def make_state(ap: "Autopilot") -> VehicleState:
         battery_current_a=ap.battery.current_a,
         position_ok=ap.position_ok,
         home=ap.home,
-        geodetic=ap.frame.to_geodetic(s[:3]),
         ground_speed=math.hypot(s[3], s[4]),
         climb_rate=s[5],
         throttle_pct=int(round(100 * min(1.0, d.thrust / V.max_thrust))),
         photo_count=len(ap.camera.photos),
         wind=ap.wind.velocity,
+        frame=ap.frame,
     )
+
+
+@lru_cache(maxsize=4)
+def _enu_to_geodetic(frame: LocalFrame, position: tuple[float, float, float]) -> GeoPoint:
+    """``frame.to_geodetic``, remembered for the last few positions (a vehicle at rest
+    on the ground, or several snapshots at one tick, convert once)."""
+    return frame.to_geodetic(position)
