@@ -17,9 +17,9 @@ import numpy as np
 from gcs_planner.planning.base import PlanningProblem
 
 OMPL_PLANNERS = {"ompl-rrt": "RRT", "ompl-rrtconnect": "RRTConnect", "ompl-rrtstar": "RRTstar", "ompl-bitstar": "BITstar",
-                 "ompl-rrtconnect-step2": "RRTConnect"}
-#: planners run with a range other than the problem's step (m): the same step as ours
-OMPL_RANGE = {"ompl-rrtconnect-step2": 2.0}
+                 "ompl-rrtconnect-step6": "RRTConnect"}
+#: planners run with a range other than the problem's step (m): layered-bridge's own step
+OMPL_RANGE = {"ompl-rrtconnect-step6": 6.0}
 
 
 @dataclass(frozen=True)

@@ -36,8 +36,9 @@ class BridgeOptions(BatchOptions):
     bridge_cap: int = 4  #: bridges swept per batch at most, shortest first
     #: steer step of this planner (m); None keeps PlannerParams.step (the article's 0.3).
     #: Every edge is still swept as a capsule and turn-checked, so a longer step costs no
-    #: safety; measured: 2 m needs 2-4x fewer sweeps than 0.3 m on the tower scenes
-    step: float | None = 2.0
+    #: safety (a sample nearer than the step is reached exactly). Measured sweeps per
+    #: solution on the tension tower: 1616 at 0.3 m, 448 at 2, 276 at 4, 206 at 6, 286 at 8
+    step: float | None = 6.0
     corner: bool = False  #: also try the vertex splitting the turn between a, m and b (measured: more sweeps)
 
 
