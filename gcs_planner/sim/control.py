@@ -55,6 +55,7 @@ class CascadeController:
     yaw_rate_ff: float = 0.0  #: rad/s, rate of the yaw reference (feed-forward)
     force: tuple[float, float, float] = (0.0, 0.0, 0.0)  #: N, desired thrust vector (ENU)
     integ: _Integrators = field(default_factory=_Integrators)
+    _inner_cache: tuple | None = field(default=None, init=False, repr=False, compare=False)
 
     def reset(self, yaw: float) -> None:
         """Forget integrators; hold the current heading."""
@@ -124,9 +125,13 @@ class CascadeController:
         xd = (yd[1] * zd[2] - yd[2] * zd[1], yd[2] * zd[0] - yd[0] * zd[2],
               yd[0] * zd[1] - yd[1] * zd[0])
         # e_R = 1/2 vee(Rd^T R - R^T Rd), body frame.
-        ex = 0.5 * (_dot(zd, yb) - _dot(yd, zb))
-        ey = 0.5 * (_dot(xd, zb) - _dot(zd, xb))
-        ez = 0.5 * (_dot(yd, xb) - _dot(xd, yb))
+        # (dot products written out: this runs at every physics step)
+        ex = 0.5 * ((zd[0] * yb[0] + zd[1] * yb[1] + zd[2] * yb[2])
+                    - (yd[0] * zb[0] + yd[1] * zb[1] + yd[2] * zb[2]))
+        ey = 0.5 * ((xd[0] * zb[0] + xd[1] * zb[1] + xd[2] * zb[2])
+                    - (zd[0] * xb[0] + zd[1] * xb[1] + zd[2] * xb[2]))
+        ez = 0.5 * ((yd[0] * xb[0] + yd[1] * xb[1] + yd[2] * xb[2])
+                    - (xd[0] * yb[0] + xd[1] * yb[1] + xd[2] * yb[2]))
         thrust = max(0.0, fx * zb[0] + fy * zb[1] + fz * zb[2])
         return self._rates_and_mix(s, ex, ey, ez, thrust, idle)
 
@@ -134,19 +139,31 @@ class CascadeController:
                        thrust: float, idle: float) -> list[float]:
         """Body-rate loop, torque demand, and mixing into motor speeds."""
         G, V = self.gains, self.vehicle
-        rmax, ymax = math.radians(G.max_rate_rp_dps), math.radians(G.max_rate_yaw_dps)
-        pc = max(-rmax, min(rmax, -G.att_p * ex))
-        qc = max(-rmax, min(rmax, -G.att_p * ey))
-        rc = max(-ymax, min(ymax, self.yaw_rate_ff - G.att_yaw_p * ez))
+        rmax, ymax, mixer = self._inner_constants(idle)
+        # clamps as conditionals, each the exact equivalent of max(-lim, min(lim, x))
+        pc, qc = -G.att_p * ex, -G.att_p * ey
+        rc = self.yaw_rate_ff - G.att_yaw_p * ez
+        pc = pc if pc < rmax else rmax
+        pc = pc if pc > -rmax else -rmax
+        qc = qc if qc < rmax else rmax
+        qc = qc if qc > -rmax else -rmax
+        rc = rc if rc < ymax else ymax
+        rc = rc if rc > -ymax else -ymax
         p, q, r = s[10], s[11], s[12]
         tx = V.ixx * G.rate_p * (pc - p) + (V.izz - V.iyy) * q * r
         ty = V.iyy * G.rate_p * (qc - q) + (V.ixx - V.izz) * r * p
         tz = V.izz * G.rate_yaw_p * (rc - r)
-        return mix(V, thrust, tx, ty, tz, idle)
+        return _mix(mixer, thrust, tx, ty, tz)
 
-
-def _dot(a: tuple[float, float, float], b: tuple[float, float, float]) -> float:
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+    def _inner_constants(self, idle: float) -> tuple[float, float, "_Mixer"]:
+        """Rate limits (rad/s) and mixer constants, recomputed only when the gains, the
+        airframe or the idle speed change (they are fixed in flight)."""
+        G, V, c = self.gains, self.vehicle, self._inner_cache
+        if c is None or c[0] is not G or c[1] is not V or c[2] != idle:
+            c = (G, V, idle, math.radians(G.max_rate_rp_dps), math.radians(G.max_rate_yaw_dps),
+                 _Mixer.of(V, idle))
+            self._inner_cache = c
+        return c[3], c[4], c[5]
 
 
 def mix(v: VehicleParams, thrust: float, tx: float, ty: float, tz: float,
@@ -156,15 +173,33 @@ def mix(v: VehicleParams, thrust: float, tx: float, ty: float, tz: float,
     Yaw gets what headroom remains after thrust, roll and pitch (as ArduPilot's
     mixer does); each motor is kept between the idle speed ``idle`` and full speed.
     """
-    k = v.k_thrust
-    d4 = 2.0 * math.sqrt(2.0) * v.arm_length  # 4 d, d = arm / sqrt 2
-    c4 = 4.0 * v.k_torque / k
-    tmin, tmax = k * idle * idle, k * v.omega_max * v.omega_max
+    return _mix(_Mixer.of(v, idle), thrust, tx, ty, tz)
+
+
+@dataclass(frozen=True)
+class _Mixer:
+    """The mixer's constants for one airframe and idle speed."""
+
+    k: float  # k_thrust
+    d4: float  # 4 d, d = arm / sqrt 2
+    c4: float  # 4 k_torque / k_thrust
+    tmin: float  # N, one motor at idle
+    tmax: float  # N, one motor at full speed
+
+    @staticmethod
+    def of(v: VehicleParams, idle: float) -> "_Mixer":
+        k = v.k_thrust
+        return _Mixer(k, 2.0 * math.sqrt(2.0) * v.arm_length, 4.0 * v.k_torque / k,
+                      k * idle * idle, k * v.omega_max * v.omega_max)
+
+
+def _mix(m: _Mixer, thrust: float, tx: float, ty: float, tz: float) -> list[float]:
+    k, tmin, tmax = m.k, m.tmin, m.tmax
     base = thrust * 0.25
     base = tmin if base < tmin else (tmax if base > tmax else base)
-    a, b = tx / d4, ty / d4
+    a, b = tx / m.d4, ty / m.d4
     room = min(base - tmin, tmax - base) - abs(a) - abs(b)
-    e = tz / c4
+    e = tz / m.c4
     if room <= 0.0:
         e = 0.0
     elif e > room:
