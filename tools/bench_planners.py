@@ -145,8 +145,10 @@ def markdown(report: dict) -> str:
     lines = [f"Run: {report['date']}, budget {report['budget_s']} s, seeds {report['seeds']} "
              f"({report['slow_seeds']} for {', '.join(sorted(SLOW))}), {report['wall_s']:.0f} s wall.", ""]
     if report.get("merged_from"):
-        lines[0] += (f" The planners of that run were rerun interleaved seed by seed; the others'"
-                     f" runs are kept from the run of {report['merged_from']}.")
+        rerun = ", ".join(report.get("rerun", [])) or "that run's planners"
+        lines[0] = (f"Run: {report['date']}, budget {report['budget_s']} s, {report['seeds']} seeds for "
+                    f"{rerun} (interleaved seed by seed), {report['wall_s']:.0f} s wall; the other planners'"
+                    f" runs (see the runs column) are kept from the file of {report['merged_from']}.")
     for sc, data in report["scenarios"].items():
         base = data["summary"].get("ompl-rrtconnect", {}).get("time_median_s", math.nan)
         lines += [f"### {sc}", "",
@@ -239,6 +241,7 @@ def main(argv: list[str] | None = None) -> None:
     if args.merge and args.json.exists():
         old = json.loads(args.json.read_text())
         report["merged_from"] = old.get("date")
+        report["rerun"] = list(args.planners)
         report["growth"] = report["growth"] or old.get("growth", {})
         report["scenarios"] = old.get("scenarios", {})
     for sc in args.scenarios:
