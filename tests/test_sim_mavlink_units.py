@@ -159,3 +159,35 @@ def test_signing_timestamp_keeps_up_with_the_wall_clock():
         assert endpoint.mav.signing.timestamp >= signing_timestamp() - 100_000
     finally:
         endpoint.close()
+
+
+def test_batch_packs_a_slice_into_few_datagrams_every_packet_intact():
+    import socket
+
+    from gcs_planner.sim.transport import MAX_DATAGRAM, Endpoint
+
+    endpoint = Endpoint(parse_listen("udp:127.0.0.1:0"))
+    client = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        client.settimeout(2.0)
+        gcs = C.MAVLink(None, 255, 190)
+        client.sendto(gcs.heartbeat_encode(6, 8, 0, 0, 0).pack(gcs),
+                      ("127.0.0.1", endpoint.address.port))
+        endpoint.poll(1.0)  # learn the peer
+        n = 60  # 60 ATTITUDE packets of 40 bytes: more than one datagram holds
+        with endpoint.batch():
+            for i in range(n):
+                endpoint.mav.attitude_send(i, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6)  # no zero trim
+        parser = C.MAVLink(None)
+        datagrams, got = [], []
+        while len(got) < n:
+            data = client.recv(65535)
+            datagrams.append(len(data))
+            got += parser.parse_buffer(data) or []
+        assert [m.time_boot_ms for m in got] == list(range(n))
+        assert 1 < len(datagrams) < n and max(datagrams) <= MAX_DATAGRAM
+        endpoint.mav.attitude_send(99, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # unbatched: at once
+        assert parser.parse_buffer(client.recv(65535))[0].time_boot_ms == 99
+    finally:
+        client.close()
+        endpoint.close()

@@ -173,12 +173,12 @@ class SimRunner:
         pacer = Pacer(self.config.speedup)
         pacer.start(self.autopilot.time_s)
         wall0, sim0, slices = time.monotonic(), self.autopilot.time_s, 0
-        self.vehicle.after_slice()  # the first heartbeat goes out at boot
+        self._after_slice()  # the first heartbeat goes out at boot
         try:
             while not stop.is_set():
                 if self.autopilot.time_s + self.slice_s <= pacer.due(self.autopilot.time_s) + 1e-9:
                     self.autopilot.advance(self.slice_s)
-                    self.vehicle.after_slice()
+                    self._after_slice()
                     slices += 1
                     wait = 0.0
                 else:
@@ -187,6 +187,10 @@ class SimRunner:
         finally:
             stats = self._finish(pacer, wall0, sim0, slices)
         return stats
+
+    def _after_slice(self) -> None:
+        with self.endpoint.batch():  # a slice's events and streams in one datagram
+            self.vehicle.after_slice()
 
     def _serve(self, wait_s: float) -> None:
         for msg in self.endpoint.poll(wait_s):

@@ -15,6 +15,8 @@ import ipaddress
 import select
 import socket
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
@@ -23,6 +25,10 @@ from gcs_planner.errors import SimError
 
 #: bytes of TCP output a slow client may fall behind by before it is dropped
 MAX_PENDING = 1 << 20
+
+#: bytes a batched UDP datagram may hold (several MAVLink packets, as an autopilot's
+#: telemetry port sends them; under a 1500-byte Ethernet MTU)
+MAX_DATAGRAM = 1200
 
 #: seconds between 2015-01-01 and the Unix epoch; the signing timestamp counts 10 us from it
 _SIGNING_EPOCH = 1420070400
@@ -124,6 +130,7 @@ class Endpoint:
         self.rejected_unsigned = 0
         self.bytes_in = self.bytes_out = 0
         self._closed_rejects = 0
+        self._batch: bytearray | None = None  # output held by :meth:`batch`
         self.sock = self._open(address)
         self.address = ListenAddress(address.scheme, address.host, self.sock.getsockname()[1])
 
@@ -227,9 +234,35 @@ class Endpoint:
         live = sum(p.signing.reject_count for p in self._clients.values())
         return self._udp_parser.signing.reject_count + live + self._closed_rejects
 
+    @contextmanager
+    def batch(self) -> Iterator[None]:
+        """Hold what is written inside and send it together: one UDP datagram (of at
+        most :data:`MAX_DATAGRAM` bytes) or one TCP send for a slice's telemetry instead
+        of one per message. Every MAVLink client parses several packets a datagram."""
+        if self._batch is not None:
+            yield  # nested: the outer batch sends
+            return
+        self._batch = bytearray()
+        try:
+            yield
+        finally:
+            held, self._batch = self._batch, None
+            if held:
+                self._send(bytes(held))
+
     def write(self, buf: bytes) -> None:
         """Send raw bytes to the current peer(s); silently dropped when nobody is there."""
         self.bytes_out += len(buf)
+        held = self._batch
+        if held is None:
+            self._send(buf)
+            return
+        if held and len(held) + len(buf) > MAX_DATAGRAM:
+            self._send(bytes(held))
+            held.clear()
+        held += buf
+
+    def _send(self, buf: bytes) -> None:
         if self.sock.type == socket.SOCK_DGRAM:
             if self._udp_peer is not None:
                 try:
