@@ -51,8 +51,11 @@ class QuadDynamics:
         self._d = params.arm_length / math.sqrt(2.0)
         self._c = params.k_torque / params.k_thrust
         p = params
-        self._k = (1.0 / p.mass, p.drag_linear, p.drag_quadratic, p.drag_linear_z, p.drag_rot,
-                   p.ixx, p.iyy, p.izz)
+        im = 1.0 / p.mass
+        # Products hoisted out of _deriv, grouped as its expressions evaluate (left to
+        # right: ``a * b * c`` is ``(a * b) * c``), so the numbers stay bit for bit.
+        self._k = (im, p.drag_linear, p.drag_quadratic, p.drag_linear_z * im, p.drag_rot,
+                   p.ixx, p.iyy, p.izz, p.izz - p.iyy, p.ixx - p.izz, p.iyy - p.ixx)
         self._wrench_of: list[float] | None = None
         self._wrench_end = (0.0, 0.0, 0.0, 0.0)
 
@@ -74,23 +77,24 @@ class QuadDynamics:
     def _deriv(self, s: State, wr: tuple[float, float, float, float],
                wind: Sequence[float]) -> State:
         """Time derivative of the rigid-body state under wrench ``wr`` and ``wind``."""
-        im, dl, dq, dz, kr, ixx, iyy, izz = self._k
+        im, dl, dq, dzim, kr, ixx, iyy, izz, dzy, dxz, dyx = self._k
         _, _, _, vx, vy, vz, qw, qx, qy, qz, p, q, r = s
         thrust, tx, ty, tz = wr
         ux, uy, uz = vx - wind[0], vy - wind[1], vz - wind[2]
         kxy = (dl + dq * math.sqrt(ux * ux + uy * uy)) * im
         tm = thrust * im
+        tm2 = tm * 2.0
         return [vx, vy, vz,
-                tm * 2.0 * (qx * qz + qw * qy) - kxy * ux,
-                tm * 2.0 * (qy * qz - qw * qx) - kxy * uy,
-                tm * (1.0 - 2.0 * (qx * qx + qy * qy)) - dz * im * uz - GRAVITY,
+                tm2 * (qx * qz + qw * qy) - kxy * ux,
+                tm2 * (qy * qz - qw * qx) - kxy * uy,
+                tm * (1.0 - 2.0 * (qx * qx + qy * qy)) - dzim * uz - GRAVITY,
                 0.5 * (-qx * p - qy * q - qz * r),
                 0.5 * (qw * p + qy * r - qz * q),
                 0.5 * (qw * q - qx * r + qz * p),
                 0.5 * (qw * r + qx * q - qy * p),
-                (tx - (izz - iyy) * q * r - kr * p) / ixx,
-                (ty - (ixx - izz) * r * p - kr * q) / iyy,
-                (tz - (iyy - ixx) * p * q - kr * r) / izz]
+                (tx - dzy * q * r - kr * p) / ixx,
+                (ty - dxz * r * p - kr * q) / iyy,
+                (tz - dyx * p * q - kr * r) / izz]
 
     def step(self, omega_cmd: Sequence[float], wind: Sequence[float] = (0.0, 0.0, 0.0)) -> None:
         """Advance one step with motor speed commands (rad/s) and wind (ENU m/s)."""
