@@ -18,7 +18,7 @@ from gcs_planner.planning.base import PlanningProblem
 
 OMPL_PLANNERS = {"ompl-rrt": "RRT", "ompl-rrtconnect": "RRTConnect", "ompl-rrtstar": "RRTstar", "ompl-bitstar": "BITstar",
                  "ompl-rrtconnect-step6": "RRTConnect"}
-#: planners run with a range other than the problem's step (m): layered-bridge's own step
+#: planners run with a range other than the problem's step (m): layered-bridge-step6's own step
 OMPL_RANGE = {"ompl-rrtconnect-step6": 6.0}
 
 

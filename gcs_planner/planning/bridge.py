@@ -34,11 +34,13 @@ class BridgeOptions(BatchOptions):
 
     reach: float = 0.5  #: the bridge vertex continues an end by this share of the gap
     bridge_cap: int = 4  #: bridges swept per batch at most, shortest first
-    #: steer step of this planner (m); None keeps PlannerParams.step (the article's 0.3).
-    #: Every edge is still swept as a capsule and turn-checked, so a longer step costs no
-    #: safety (a sample nearer than the step is reached exactly). Measured sweeps per
-    #: solution on the tension tower: 1616 at 0.3 m, 448 at 2, 276 at 4, 206 at 6, 286 at 8
-    step: float | None = 6.0
+    #: steer step of this planner (m); None keeps PlannerParams.step (the problem's:
+    #: the article's 0.3 m, or the route's step scaled to a leg's box). Every edge is
+    #: still swept as a capsule and turn-checked, so a longer step costs no safety.
+    #: Measured sweeps per solution on the tension tower: 1616 at 0.3 m, 448 at 2,
+    #: 276 at 4, 206 at 6, 286 at 8 (``layered-bridge-step6``); but on the route's small
+    #: leg boxes a fixed 6 m step needs more sweeps than the leg's own step
+    step: float | None = None
     corner: bool = False  #: also try the vertex splitting the turn between a, m and b (measured: more sweeps)
 
 
@@ -135,8 +137,8 @@ def _layered_bridge() -> LayeredBridge:
     return LayeredBridge()
 
 
-@register("layered-bridge-step03")
-def _layered_bridge_article_step() -> LayeredBridge:
-    # the same search with the article's (and the problem's) step: the like-for-like
-    # comparison with OMPL at its default range
-    return LayeredBridge("layered-bridge-step03", BridgeOptions(step=None))
+@register("layered-bridge-step6")
+def _layered_bridge_long_step() -> LayeredBridge:
+    # its own 6 m steer step whatever the problem's: fastest on the benchmark scenes
+    # (36-40 m boxes), slower than the problem's step on the route's small leg boxes
+    return LayeredBridge("layered-bridge-step6", BridgeOptions(step=6.0))
