@@ -22,6 +22,7 @@ from __future__ import annotations
 import enum
 import os
 import queue
+import select
 import struct
 import threading
 import time
@@ -167,23 +168,46 @@ class Subscription:
 
 
 class TlogWriter:
-    """Append messages as pymavlink's .tlog does: 8-byte big-endian usec + raw bytes."""
+    """Append messages as pymavlink's .tlog does: 8-byte big-endian usec + raw bytes.
 
-    def __init__(self, path: Path) -> None:
+    Buffered (an unbuffered write is one syscall per message, on the path that answers
+    the vehicle); :meth:`flush_if_due` pushes the buffer to the OS at least every
+    ``flush_s`` seconds, so a dropped link or a killed process loses at most that much.
+    """
+
+    def __init__(self, path: Path, flush_s: float = 0.5) -> None:
         path.parent.mkdir(parents=True, exist_ok=True)
         self.path = path
-        self._fh = open(path, "ab", buffering=0)  # unbuffered: a crash keeps all so far
+        self.flush_s = flush_s
+        self._fh = open(path, "ab", buffering=1 << 16)
         self._lock = threading.Lock()
+        self._flushed = time.monotonic()
 
     def write(self, raw: bytes, when: float | None = None) -> None:
         usec = int((time.time() if when is None else when) * 1e6)
         with self._lock:
             if not self._fh.closed:
-                self._fh.write(struct.pack(">Q", usec) + raw)
+                self._fh.write(_USEC.pack(usec) + raw)
+
+    def flush_if_due(self, now: float) -> None:
+        """Flush when the last flush is ``flush_s`` old (called by the receive loop)."""
+        if now - self._flushed >= self.flush_s:
+            self.flush()
+
+    def flush(self) -> None:
+        with self._lock:
+            if not self._fh.closed:
+                self._fh.flush()
+            self._flushed = time.monotonic()
 
     def close(self) -> None:
         with self._lock:
             self._fh.close()
+
+
+_USEC = struct.Struct(">Q")
+#: how long the receive loop blocks for data before it looks at its stop flag
+RX_POLL_S = 0.02
 
 
 class VehicleLink:
@@ -207,7 +231,7 @@ class VehicleLink:
         self._conn.WIRE_PROTOCOL_VERSION = "2.0"
         self.mav.WIRE_PROTOCOL_VERSION = "2.0"
         self._send_lock = threading.Lock()
-        self._subs: list[Subscription] = []
+        self._subs: tuple[Subscription, ...] = ()
         self._subs_lock = threading.Lock()
         self._latest: dict[str, Any] = {}
         self._stop = threading.Event()
@@ -229,19 +253,41 @@ class VehicleLink:
 
     # ----------------------------------------------------------------- threads
     def _receive_loop(self) -> None:
+        udp = isinstance(self._conn, mavutil.mavudp)
         while not self._stop.is_set():
             try:
-                with self._send_lock:
-                    msg = self._conn.recv_msg()
+                if udp:
+                    self._receive_datagrams()
+                else:
+                    self._receive_stream()
             except (OSError, ValueError):
-                msg = None
                 time.sleep(0.05)
-            if msg is None:
-                try:
-                    self._conn.select(0.02)
-                except (OSError, ValueError):
-                    time.sleep(0.02)
-                continue
+            if self.tlog is not None:
+                self.tlog.flush_if_due(time.monotonic())
+
+    def _receive_datagrams(self) -> None:
+        """UDP: block in select, read one datagram, parse it whole.
+
+        pymavlink's recv_msg costs a failing recvfrom (an exception) per message before
+        the select; here a request is answered with one select and one recvfrom.
+        """
+        if not select.select([self._conn.port], [], [], RX_POLL_S)[0]:
+            return
+        data = self._conn.recv()  # keeps udpin's client list; "" if nothing after all
+        if not data:
+            return
+        with self._send_lock:  # the parser shares signing state with the sender
+            msgs = self.mav.parse_buffer(data)
+        for msg in msgs or ():
+            self._dispatch(msg)
+
+    def _receive_stream(self) -> None:
+        """TCP / serial: pymavlink's own framing, select between bursts."""
+        with self._send_lock:
+            msg = self._conn.recv_msg()
+        if msg is None:
+            self._conn.select(RX_POLL_S)
+        else:
             self._dispatch(msg)
 
     def _dispatch(self, msg: Any) -> None:
@@ -251,9 +297,9 @@ class VehicleLink:
                 self.bad_signatures += 1
             return
         self.received += 1
-        if self.tlog is not None:
-            self.tlog.write(msg.get_msgbuf())
         raw = msg.get_msgbuf()
+        if self.tlog is not None:
+            self.tlog.write(raw)
         if len(raw) > 2 and raw[0] == 0xFD and raw[2] & 0x01:  # MAVLink 2 incompat flag SIGNED
             self.signed_seen = True
         if mtype == "HEARTBEAT":
@@ -261,10 +307,9 @@ class VehicleLink:
         elif self.target_system and msg.get_srcSystem() != self.target_system:
             return  # another system on a shared bus
         self._latest[mtype] = msg
-        with self._subs_lock:
-            subs = [s for s in self._subs if mtype in s.types]
-        for sub in subs:
-            sub.offer(msg)
+        for sub in self._subs:  # a tuple, replaced (not mutated) under _subs_lock
+            if mtype in sub.types:
+                sub.offer(msg)
 
     def _on_heartbeat(self, msg: Any) -> None:
         if msg.type in NON_VEHICLE_TYPES or msg.autopilot == mavlink.MAV_AUTOPILOT_INVALID:
@@ -303,13 +348,12 @@ class VehicleLink:
         """Start queueing received messages of ``types`` (names such as "MISSION_ACK")."""
         sub = Subscription(self, frozenset(types), callback)
         with self._subs_lock:
-            self._subs.append(sub)
+            self._subs = (*self._subs, sub)
         return sub
 
     def _unsubscribe(self, sub: Subscription) -> None:
         with self._subs_lock:
-            if sub in self._subs:
-                self._subs.remove(sub)
+            self._subs = tuple(s for s in self._subs if s is not sub)
 
     def latest(self, mtype: str) -> Any | None:
         """The last message of a type received from the vehicle, or None."""

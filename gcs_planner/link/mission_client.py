@@ -136,21 +136,36 @@ class _Upload:
         self._in_row = 0
         self._sent_at = 0.0  # when the last item went out, None after a re-send
         self.timer = client.timer
+        self._encoded: dict[int, Any] = {}  # seq -> MISSION_ITEM_INT, encoded ahead
 
     def _on_message(self, msg: Any) -> bool:
-        """Receive thread: answer a request at once; queue ACKs and errors."""
-        if not self.client._for_us(msg, self.mission_type) or msg.get_type() == "MISSION_ACK":
-            return not self.client._for_us(msg, self.mission_type)
+        """Receive thread: answer a request at once; queue ACKs and errors.
+
+        The answer goes out before any bookkeeping, and the next item is encoded after
+        it, while the vehicle is busy: the round trip holds only decode and send.
+        """
+        if not self.client._for_us(msg, self.mission_type):
+            return True  # another list or another GCS: drop
+        if msg.get_type() == "MISSION_ACK":
+            return False
+        received = time.monotonic()
         with self._lock:
-            now = time.monotonic()
-            if self._sent_at is not None and self._last.get_type() == "MISSION_ITEM_INT":
-                self.timer.sample(now - self._sent_at)
+            sent_at, last = self._sent_at, self._last
             try:
                 self._last = self._answer(msg.seq)
             except LinkError as exc:
                 return not self._fail(exc)
-            self._activity, self._in_row, self._sent_at = now, 0, time.monotonic()
+            if sent_at is not None and last.get_type() == "MISSION_ITEM_INT":
+                self.timer.sample(received - sent_at)
+            self._activity, self._in_row = received, 0
+            self._sent_at = time.monotonic()
+            self._prepare(msg.seq + 1)
         return True
+
+    def _prepare(self, seq: int) -> None:
+        """Encode item ``seq`` ahead of its request (the usual next one)."""
+        if seq < len(self.items) and seq not in self._encoded:
+            self._encoded[seq] = item_to_msg(self.link, self.items[seq], seq)
 
     def _fail(self, exc: LinkError) -> bool:
         self._error = exc
@@ -165,6 +180,7 @@ class _Upload:
                 self._last = self._count_msg()
                 self.link.send(self._last)
                 self._activity = time.monotonic()
+                self._prepare(0)
             while True:
                 if self._error is not None:
                     raise self._error
@@ -212,7 +228,7 @@ class _Upload:
                 + vehicle_holds(self.link.autopilot, max(self.highest, 0), len(self.items))
             )
         self.highest = max(self.highest, seq)
-        msg = item_to_msg(self.link, self.items[seq], seq)
+        msg = self._encoded.get(seq) or item_to_msg(self.link, self.items[seq], seq)
         self.link.send(msg)
         self.sent[seq] += 1
         return msg
