@@ -3,15 +3,19 @@
 the round trip of a COMMAND_LONG.
 
 * ``physics``: the Autopilot alone (400 Hz RK4 + control) flying a square mission with
-  gusts, advanced in the runner's 8-step slices: simulated seconds per wall second.
+  gusts, advanced in the runner's 8-step slices: simulated seconds per wall second, and
+  per CPU second of this process.
 * ``served``: the same flight in a ``gcs-planner sim`` subprocess asked to run 1000x
   (so it runs flat out), with every default stream on and a pymavlink client in this
-  process draining them; the rate is the vehicle's own stats.json figure.
+  process draining them; the rates are the vehicle's own stats.json figures (sim
+  seconds per wall second, and per CPU second of the vehicle process).
 * ``rtt``: 200 COMMAND_LONG (GET_MESSAGE_INTERVAL) -> COMMAND_ACK round trips on
   loopback UDP, at speedup 1 and 20: median and 90th percentile, ms.
 
 Medians over seeds; the served rate is also given as a ratio to the physics-only rate
-measured in the same run. Prints a table and writes docs/bench/sim.json.
+measured in the same run. Per CPU second is the figure to compare between runs on a
+shared machine ("x real time on one core"): wall rates swing 2x with the other load.
+Prints a table and writes docs/bench/sim.json.
 
 Usage: ``.venv/bin/python tools/bench_sim.py [--seeds 3] [--sim-seconds 60]``
 """
@@ -56,8 +60,8 @@ def square_mission() -> list[MissionItem]:
     return items
 
 
-def bench_physics(seed: int, sim_seconds: float) -> float:
-    """Sim seconds per wall second of the Autopilot alone, flying the square."""
+def bench_physics(seed: int, sim_seconds: float) -> tuple[float, float]:
+    """Sim seconds per wall second and per CPU second of the Autopilot alone."""
     from dataclasses import replace
 
     from gcs_planner.sim.autopilot import Autopilot, FlightMode, SimConfig
@@ -70,11 +74,12 @@ def bench_physics(seed: int, sim_seconds: float) -> float:
     assert ap.arm()[0] and ap.start_mission()[0], "the vehicle refused the bench mission"
     ap.drain_events()
     dt = SLICE_STEPS / ap.config.physics_rate_hz
-    start_sim_t, t0 = ap.time_s, time.perf_counter()
+    start_sim_t, t0, c0 = ap.time_s, time.perf_counter(), time.process_time()
     while ap.time_s - start_sim_t < sim_seconds:
         ap.advance(dt)
         ap.drain_events()
-    return (ap.time_s - start_sim_t) / (time.perf_counter() - t0)
+    sim = ap.time_s - start_sim_t
+    return sim / (time.perf_counter() - t0), sim / (time.process_time() - c0)
 
 
 def _upload(client: MavClient, items: list[MissionItem]) -> None:
@@ -89,8 +94,8 @@ def _upload(client: MavClient, items: list[MissionItem]) -> None:
                                          it.param2, it.param3, it.param4, it.x, it.y, it.z, 0)
 
 
-def bench_served(seed: int, sim_seconds: float) -> float:
-    """Sim seconds per wall second of ``gcs-planner sim`` running flat out while serving."""
+def bench_served(seed: int, sim_seconds: float) -> tuple[float, float]:
+    """Sim seconds per wall and per CPU second of ``gcs-planner sim`` flat out, serving."""
     with tempfile.TemporaryDirectory() as log:
         with start_sim("ardupilot", speedup=1000, seed=seed, wind=WIND, log_dir=Path(log)) as sim:
             client = MavClient(sim.url)
@@ -105,7 +110,7 @@ def bench_served(seed: int, sim_seconds: float) -> float:
                 pass
             client.close()
         stats = json.loads((Path(log) / "stats.json").read_text())
-    return float(stats["achieved_speedup"])
+    return float(stats["achieved_speedup"]), float(stats["sim_per_cpu_s"])
 
 
 def bench_rtt(speedup: float, n: int = 200) -> dict[str, float]:
@@ -125,9 +130,33 @@ def bench_rtt(speedup: float, n: int = 200) -> dict[str, float]:
             "n": n}
 
 
+def _median(runs: list[tuple[float, float]], k: int) -> float:
+    return statistics.median(r[k] for r in runs)
+
+
+def _rates(name: str, runs: list[tuple[float, float]]) -> dict:
+    """``NAME_x`` (sim s per wall s) and ``NAME_per_cpu_x`` (per CPU s): median and runs."""
+    return {f"{name}_x": {"median": _median(runs, 0), "runs": [r[0] for r in runs]},
+            f"{name}_per_cpu_x": {"median": _median(runs, 1), "runs": [r[1] for r in runs]}}
+
+
+def _print_table(r: dict) -> None:
+    print(f"{'case':40s} {'median':>9s}  runs")
+    for key, label in (("physics_only_x", "physics only, sim s / wall s"),
+                       ("physics_only_per_cpu_x", "physics only, sim s / CPU s"),
+                       ("served_x", "served, streams on, sim s / wall s"),
+                       ("served_per_cpu_x", "served, streams on, sim s / CPU s")):
+        runs = " ".join(f"{v:.1f}" for v in r[key]["runs"])
+        print(f"{label:40s} {r[key]['median']:8.1f}x  {runs}")
+    print(f"{'served / physics (wall; CPU)':40s} {r['served_over_physics']:9.2f}"
+          f"  {r['served_over_physics_cpu']:.2f}")
+    for name, v in r["command_long_rtt"].items():
+        print(f"{'COMMAND_LONG RTT ' + name:40s} {v['median_ms']:7.2f}ms  p90 {v['p90_ms']:.2f} ms")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--seeds", type=int, default=3)
+    parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--sim-seconds", type=float, default=60.0)
     parser.add_argument("--out", type=Path, default=REPO / "docs" / "bench" / "sim.json")
     args = parser.parse_args()
@@ -138,19 +167,12 @@ def main() -> None:
     result = {
         "physics_rate_hz": 400, "sim_seconds_per_run": args.sim_seconds, "seeds": seeds,
         "wind_gusts_ms": WIND, "cpu_count": os.cpu_count(),
-        "physics_only_x": {"median": statistics.median(physics), "runs": physics},
-        "served_x": {"median": statistics.median(served), "runs": served},
-        "served_over_physics": statistics.median(served) / statistics.median(physics),
+        **_rates("physics_only", physics), **_rates("served", served),
+        "served_over_physics": _median(served, 0) / _median(physics, 0),
+        "served_over_physics_cpu": _median(served, 1) / _median(physics, 1),
         "target_x": 50.0, "command_long_rtt": rtt,
     }
-    print(f"{'case':34s} {'median':>10s}  runs")
-    print(f"{'physics only (sim s / wall s)':34s} {result['physics_only_x']['median']:9.1f}x  "
-          + " ".join(f"{v:.1f}" for v in physics))
-    print(f"{'served, streams on (sim s / wall s)':34s} {result['served_x']['median']:9.1f}x  "
-          + " ".join(f"{v:.1f}" for v in served))
-    print(f"{'served / physics':34s} {result['served_over_physics']:10.2f}")
-    for name, r in rtt.items():
-        print(f"{'COMMAND_LONG RTT ' + name:34s} {r['median_ms']:8.2f}ms  p90 {r['p90_ms']:.2f} ms")
+    _print_table(result)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     tmp = args.out.with_suffix(".json.tmp")
     tmp.write_text(json.dumps(result, indent=2) + "\n")

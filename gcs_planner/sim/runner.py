@@ -80,6 +80,8 @@ class RunStats:
     wall_time_s: float = 0.0
     achieved_speedup: float = 0.0
     requested_speedup: float = 1.0
+    cpu_time_s: float = 0.0  #: CPU seconds of this process over the run
+    sim_per_cpu_s: float = 0.0  #: sim seconds per CPU second (speed on one free core)
     physics_steps: int = 0
     backlog_dropped_s: float = 0.0
     messages_received: int = 0
@@ -154,6 +156,7 @@ class SimRunner:
         self.slice_s = SLICE_STEPS / rate
         self.physics_rate_hz = rate
         self.stop_event = threading.Event()
+        self._cpu0 = time.process_time()  # reset when run() starts
 
     @property
     def url(self) -> str:
@@ -173,6 +176,7 @@ class SimRunner:
         pacer = Pacer(self.config.speedup)
         pacer.start(self.autopilot.time_s)
         wall0, sim0, slices = time.monotonic(), self.autopilot.time_s, 0
+        self._cpu0 = time.process_time()
         self._after_slice()  # the first heartbeat goes out at boot
         try:
             while not stop.is_set():
@@ -189,8 +193,14 @@ class SimRunner:
         return stats
 
     def _after_slice(self) -> None:
-        with self.endpoint.batch():  # a slice's events and streams in one datagram
+        # a slice's events and streams in one datagram (hold/release: this runs 50 times
+        # a sim second, a context manager would cost more than the sendto it saves)
+        outer = self.endpoint.hold()
+        try:
             self.vehicle.after_slice()
+        finally:
+            if outer:
+                self.endpoint.release()
 
     def _serve(self, wait_s: float) -> None:
         for msg in self.endpoint.poll(wait_s):
@@ -212,11 +222,13 @@ class SimRunner:
     def stats(self, pacer: Pacer, wall0: float, sim0: float, slices: int) -> RunStats:
         """The counters of this run so far."""
         wall = max(time.monotonic() - wall0, 1e-9)
+        cpu = max(time.process_time() - self._cpu0, 1e-9)
         sim = self.autopilot.time_s - sim0
         v = self.vehicle.stats
         return RunStats(
             personality=self.personality.kind.value, listen=self.url, sim_time_s=sim,
             wall_time_s=wall, achieved_speedup=sim / wall, requested_speedup=self.config.speedup,
+            cpu_time_s=cpu, sim_per_cpu_s=sim / cpu,
             physics_steps=slices * SLICE_STEPS, backlog_dropped_s=pacer.dropped_s,
             messages_received=v.received, commands=v.commands,
             packets_sent=self.endpoint.mav.total_packets_sent,

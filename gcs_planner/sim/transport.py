@@ -234,21 +234,31 @@ class Endpoint:
         live = sum(p.signing.reject_count for p in self._clients.values())
         return self._udp_parser.signing.reject_count + live + self._closed_rejects
 
+    def hold(self) -> bool:
+        """Start holding output (see :meth:`batch`); False when already holding."""
+        if self._batch is not None:
+            return False
+        self._batch = bytearray()
+        return True
+
+    def release(self) -> None:
+        """Stop holding output and send what was held."""
+        held, self._batch = self._batch, None
+        if held:
+            self._send(bytes(held))
+
     @contextmanager
     def batch(self) -> Iterator[None]:
         """Hold what is written inside and send it together: one UDP datagram (of at
         most :data:`MAX_DATAGRAM` bytes) or one TCP send for a slice's telemetry instead
-        of one per message. Every MAVLink client parses several packets a datagram."""
-        if self._batch is not None:
-            yield  # nested: the outer batch sends
-            return
-        self._batch = bytearray()
+        of one per message. Every MAVLink client parses several packets a datagram.
+        Nested batches send with the outermost."""
+        outer = self.hold()
         try:
             yield
         finally:
-            held, self._batch = self._batch, None
-            if held:
-                self._send(bytes(held))
+            if outer:
+                self.release()
 
     def write(self, buf: bytes) -> None:
         """Send raw bytes to the current peer(s); silently dropped when nobody is there."""
