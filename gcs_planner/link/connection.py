@@ -253,7 +253,11 @@ class VehicleLink:
 
     # ----------------------------------------------------------------- threads
     def _receive_loop(self) -> None:
+        from gcs_planner.link.fastpath import decode_request  # imports this module
+
         udp = isinstance(self._conn, mavutil.mavudp)
+        # a mission request is decoded by hand, unless signing needs pymavlink's checks
+        self._fast_decode = decode_request if self.options.signing_key is None else None
         while not self._stop.is_set():
             try:
                 if udp:
@@ -275,6 +279,10 @@ class VehicleLink:
             return
         data = self._conn.recv()  # keeps udpin's client list; "" if nothing after all
         if not data:
+            return
+        request = self._fast_decode(data) if self._fast_decode is not None else None
+        if request is not None:
+            self._dispatch(request)
             return
         with self._send_lock:  # the parser shares signing state with the sender
             msgs = self.mav.parse_buffer(data)
@@ -343,6 +351,25 @@ class VehicleLink:
                 return  # a dead socket shows up as silence; callers time out
         if self.tlog is not None:
             self.tlog.write(msg.get_msgbuf())
+
+    def send_template(self, template: Any) -> None:
+        """Send a :class:`~gcs_planner.link.fastpath.FrameTemplate` (an upload's items):
+        the same bytes as :meth:`send` without re-packing; signed links use :meth:`send`."""
+        if self.mav.signing.sign_outgoing:
+            self.send(template.msg)
+            return
+        mav = self.mav
+        with self._send_lock:
+            buf = template.frame(mav.seq, mav.srcSystem, mav.srcComponent)
+            try:
+                self._conn.write(buf)
+            except OSError:
+                return  # as in send: silence, then the caller's timeout
+            mav.seq = (mav.seq + 1) % 256
+            mav.total_packets_sent += 1
+            mav.total_bytes_sent += len(buf)
+        if self.tlog is not None:
+            self.tlog.write(buf)
 
     def subscribe(self, types: Iterable[str], callback: Callable[[Any], bool] | None = None) -> Subscription:
         """Start queueing received messages of ``types`` (names such as "MISSION_ACK")."""

@@ -22,6 +22,7 @@ from typing import Any
 
 from gcs_planner.errors import LinkError
 from gcs_planner.link.connection import Autopilot, VehicleLink, mavlink
+from gcs_planner.link.fastpath import FrameTemplate
 from gcs_planner.link.results import MissionResult, TransferReport, TransferTimeout, describe_result
 from gcs_planner.mission.items import MissionItem, MissionType
 
@@ -136,7 +137,7 @@ class _Upload:
         self._in_row = 0
         self._sent_at = 0.0  # when the last item went out, None after a re-send
         self.timer = client.timer
-        self._encoded: dict[int, Any] = {}  # seq -> MISSION_ITEM_INT, encoded ahead
+        self._encoded: dict[int, FrameTemplate] = {}  # seq -> MISSION_ITEM_INT, packed ahead
 
     def _on_message(self, msg: Any) -> bool:
         """Receive thread: answer a request at once; queue ACKs and errors.
@@ -165,7 +166,7 @@ class _Upload:
     def _prepare(self, seq: int) -> None:
         """Encode item ``seq`` ahead of its request (the usual next one)."""
         if seq < len(self.items) and seq not in self._encoded:
-            self._encoded[seq] = item_to_msg(self.link, self.items[seq], seq)
+            self._encoded[seq] = FrameTemplate(self.link.mav, item_to_msg(self.link, self.items[seq], seq))
 
     def _fail(self, exc: LinkError) -> bool:
         self._error = exc
@@ -228,8 +229,10 @@ class _Upload:
                 + vehicle_holds(self.link.autopilot, max(self.highest, 0), len(self.items))
             )
         self.highest = max(self.highest, seq)
-        msg = self._encoded.get(seq) or item_to_msg(self.link, self.items[seq], seq)
-        self.link.send(msg)
+        self._prepare(seq)
+        template = self._encoded[seq]
+        self.link.send_template(template)
+        msg = template.msg
         self.sent[seq] += 1
         return msg
 

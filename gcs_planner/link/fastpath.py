@@ -1,0 +1,78 @@
+"""A lean decoder for the one message an upload waits on, MISSION_REQUEST(_INT).
+
+During an upload each item costs one request decode on the vehicle-to-us leg of the
+round trip; pymavlink's general parser spends most of its time on buffering and table
+lookups around the few bytes that matter. :func:`decode_request` handles only an
+unsigned MAVLink 2 datagram that holds exactly one MISSION_REQUEST or
+MISSION_REQUEST_INT with a good CRC, and returns None for anything else, which then
+goes through pymavlink as before (so signing, bad data and every other message keep
+pymavlink's handling).
+"""
+
+from __future__ import annotations
+
+import struct
+from typing import Any
+
+from gcs_planner.link.connection import mavlink
+
+_HEADER = 10  # MAVLink 2 header length
+_PAYLOAD = struct.Struct("<HBBB")  # seq, target_system, target_component, mission_type
+_TYPES = {
+    mavlink.MAVLINK_MSG_ID_MISSION_REQUEST: mavlink.MAVLink_mission_request_message,
+    mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_INT: mavlink.MAVLink_mission_request_int_message,
+}
+assert all(cls.unpacker.format == _PAYLOAD.format for cls in _TYPES.values())
+
+
+def decode_request(data: bytes) -> Any | None:
+    """The request in ``data`` as a pymavlink message, or None (use the full parser)."""
+    n = len(data)
+    if n < _HEADER + 2 or data[0] != 0xFD or data[2] != 0 or n != _HEADER + 2 + data[1]:
+        return None  # not MAVLink 2, signed / unknown incompat flags, or not one frame
+    cls = _TYPES.get(data[7] | data[8] << 8 | data[9] << 16)
+    if cls is None or data[1] > _PAYLOAD.size:
+        return None
+    crcbuf = bytearray(data[1:-2])
+    crcbuf.append(cls.crc_extra)
+    crc = data[-2] | data[-1] << 8
+    if mavlink.x25crc(crcbuf).crc != crc:
+        return None  # the full parser reports it as bad data
+    payload = data[_HEADER:-2]
+    seq, target_system, target_component, mission_type = _PAYLOAD.unpack(
+        payload + bytes(_PAYLOAD.size - len(payload))  # MAVLink 2 trims trailing zeros
+    )
+    msg = cls(target_system, target_component, seq, mission_type)
+    msg._signed = False
+    msg._msgbuf = bytearray(data)
+    msg._payload = msg._msgbuf[6:-2]  # as pymavlink's decode sets it
+    msg._crc = crc
+    msg._header = mavlink.MAVLink_header(cls.id, 0, data[3], data[1], data[4], data[5], data[6])
+    return msg
+
+
+_V2_HEADER = struct.Struct("<BBBBBBBHB")
+_CRC = struct.Struct("<H")
+
+
+class FrameTemplate:
+    """A message packed once; :meth:`frame` stamps sequence and source per send.
+
+    The bytes equal what pymavlink's unsigned MAVLink 2 ``send`` puts on the wire
+    (payload zero-trimmed, CRC with CRC_EXTRA); a signed link must not use it.
+    """
+
+    __slots__ = ("msg", "payload", "_tail", "_msgid")
+
+    def __init__(self, mav: Any, msg: Any) -> None:
+        msg.pack(mav)  # sets msg._payload, trimmed as pymavlink sends it
+        self.msg = msg
+        self.payload = bytes(msg._payload)
+        self._tail = self.payload + bytes((msg.crc_extra,))
+        self._msgid = msg.id
+
+    def frame(self, seq: int, src_system: int, src_component: int) -> bytes:
+        head = _V2_HEADER.pack(0xFD, len(self.payload), 0, 0, seq, src_system, src_component,
+                               self._msgid & 0xFFFF, self._msgid >> 16)
+        crc = mavlink.x25crc(head[1:] + self._tail).crc
+        return head + self.payload + _CRC.pack(crc)
