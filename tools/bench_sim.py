@@ -9,6 +9,9 @@ the round trip of a COMMAND_LONG.
   (so it runs flat out), with every default stream on and a pymavlink client in this
   process draining them; the rates are the vehicle's own stats.json figures (sim
   seconds per wall second, and per CPU second of the vehicle process).
+* ``server cost``: the served loop in this process (the Autopilot, the MAVLink vehicle
+  and its socket, a silent UDP peer): CPU ms per sim second spent in the physics and in
+  serving (events, streams, sockets), the split the two rates above can only hint at.
 * ``rtt``: 200 COMMAND_LONG (GET_MESSAGE_INTERVAL) -> COMMAND_ACK round trips on
   loopback UDP, at speedup 1 and 20: median and 90th percentile, ms.
 
@@ -25,6 +28,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import socket
 import statistics
 import sys
 import tempfile
@@ -60,8 +64,8 @@ def square_mission() -> list[MissionItem]:
     return items
 
 
-def bench_physics(seed: int, sim_seconds: float) -> tuple[float, float]:
-    """Sim seconds per wall second and per CPU second of the Autopilot alone."""
+def _flying_autopilot(seed: int):
+    """The bench Autopilot with gusts, airborne in its square mission."""
     from dataclasses import replace
 
     from gcs_planner.sim.autopilot import Autopilot, FlightMode, SimConfig
@@ -73,6 +77,12 @@ def bench_physics(seed: int, sim_seconds: float) -> tuple[float, float]:
     ap.set_mode(FlightMode.GUIDED)
     assert ap.arm()[0] and ap.start_mission()[0], "the vehicle refused the bench mission"
     ap.drain_events()
+    return ap
+
+
+def bench_physics(seed: int, sim_seconds: float) -> tuple[float, float]:
+    """Sim seconds per wall second and per CPU second of the Autopilot alone."""
+    ap = _flying_autopilot(seed)
     dt = SLICE_STEPS / ap.config.physics_rate_hz
     start_sim_t, t0, c0 = ap.time_s, time.perf_counter(), time.process_time()
     while ap.time_s - start_sim_t < sim_seconds:
@@ -113,6 +123,46 @@ def bench_served(seed: int, sim_seconds: float) -> tuple[float, float]:
     return float(stats["achieved_speedup"]), float(stats["sim_per_cpu_s"])
 
 
+def bench_server_cost(seed: int, sim_seconds: float) -> tuple[float, float]:
+    """CPU ms per sim second in the physics and in serving, the runner's loop in-process."""
+    from gcs_planner.sim.mavlink_vehicle import MavlinkVehicle
+    from gcs_planner.sim.personality import get_personality
+    from gcs_planner.sim.transport import Endpoint, parse_listen
+
+    ap = _flying_autopilot(seed)
+    endpoint = Endpoint(parse_listen("udp:127.0.0.1:0"))
+    vehicle = MavlinkVehicle(ap, endpoint, get_personality("ardupilot"), sysid=1)
+    peer = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    peer.setblocking(False)
+    gcs = C.MAVLink(None, 255, 190)
+    peer.sendto(gcs.heartbeat_encode(6, 8, 0, 0, 0).pack(gcs), ("127.0.0.1", endpoint.address.port))
+    endpoint.poll(1.0)  # learns the peer
+    physics = serving = 0.0
+    for i in range(int(round(sim_seconds * ap.config.physics_rate_hz / SLICE_STEPS))):
+        c0 = time.process_time()
+        ap.advance(SLICE_STEPS / ap.config.physics_rate_hz)
+        c1 = time.process_time()
+        endpoint.hold()  # as SimRunner does: a slice's output in one datagram
+        vehicle.after_slice()
+        endpoint.release()
+        for msg in endpoint.poll(0.0):
+            vehicle.handle(msg)
+        vehicle.tick()
+        physics, serving = physics + c1 - c0, serving + time.process_time() - c1
+        _drain(peer)
+    endpoint.close()
+    peer.close()
+    return physics * 1e3 / sim_seconds, serving * 1e3 / sim_seconds
+
+
+def _drain(sock: socket.socket) -> None:
+    try:
+        while sock.recv(65535):
+            pass
+    except BlockingIOError:
+        pass
+
+
 def bench_rtt(speedup: float, n: int = 200) -> dict[str, float]:
     """COMMAND_LONG -> COMMAND_ACK round trip on loopback UDP, ms."""
     with start_sim("ardupilot", speedup=speedup) as sim:
@@ -150,6 +200,9 @@ def _print_table(r: dict) -> None:
         print(f"{label:40s} {r[key]['median']:8.1f}x  {runs}")
     print(f"{'served / physics (wall; CPU)':40s} {r['served_over_physics']:9.2f}"
           f"  {r['served_over_physics_cpu']:.2f}")
+    c = r["server_cost_cpu_ms_per_sim_s"]
+    print(f"{'CPU ms per sim s: physics; serving':40s} {c['physics']:9.2f}  {c['serving']:.2f}"
+          f"  (serving / physics {c['serving_over_physics']:.2f})")
     for name, v in r["command_long_rtt"].items():
         print(f"{'COMMAND_LONG RTT ' + name:40s} {v['median_ms']:7.2f}ms  p90 {v['p90_ms']:.2f} ms")
 
@@ -163,6 +216,7 @@ def main() -> None:
     seeds = list(range(args.seeds))
     physics = [bench_physics(s, args.sim_seconds) for s in seeds]
     served = [bench_served(s, args.sim_seconds) for s in seeds]
+    cost = [bench_server_cost(s, args.sim_seconds) for s in seeds]
     rtt = {f"speedup_{k:g}": bench_rtt(k) for k in (1.0, 20.0)}
     result = {
         "physics_rate_hz": 400, "sim_seconds_per_run": args.sim_seconds, "seeds": seeds,
@@ -170,6 +224,10 @@ def main() -> None:
         **_rates("physics_only", physics), **_rates("served", served),
         "served_over_physics": _median(served, 0) / _median(physics, 0),
         "served_over_physics_cpu": _median(served, 1) / _median(physics, 1),
+        "server_cost_cpu_ms_per_sim_s": {
+            "physics": _median(cost, 0), "serving": _median(cost, 1),
+            "serving_over_physics": _median(cost, 1) / _median(cost, 0),
+            "runs": [list(c) for c in cost]},
         "target_x": 50.0, "command_long_rtt": rtt,
     }
     _print_table(result)
