@@ -122,7 +122,7 @@ class PlannerParams:
 
     #: name in gcs_planner.planning's registry; ours by default: the article's literal
     #: "layered" fails most narrow problems (docs/benchmarks.md), select it by name.
-    planner: str = "layered-batch"
+    planner: str = "layered-bridge"
     max_heading_angle: float = 90.0  #: deg, phi
     step: float = 0.3  #: m, steer step
     dh: float = 0.3  #: m, layer step
@@ -156,6 +156,9 @@ class InspectionParams:
     targets: tuple[str, ...] = ()  #: target kinds to inspect; empty: every target
     hold_time: float = 2.0  #: s at each viewpoint
     transit_clearance: float = 10.0  #: m above the conductors' highest point between towers
+    #: ids of the towers to photograph; empty: every tower. The others stay in the
+    #: scene as obstacles (with their conductors) and are crossed, not inspected.
+    towers: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)

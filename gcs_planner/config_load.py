@@ -186,6 +186,7 @@ def _check_site(site: Site, data: dict, root: Where) -> None:
             )
         ids[tower.id] = i
     _check_lines(site, data, root)
+    _check_inspected_towers(site, data, root)
     _check_uav(site.uav, data, root)
     frame = LocalFrame(site.home)
     xy = np.array([frame.to_enu(t.lat, t.lon, t.ground_alt)[:2] for t in site.towers])
@@ -225,6 +226,17 @@ def _check_line(
             )
     if line.sag is None and line.tension is None:
         raise where.error("neither sag nor tension given, expected one of them")
+
+
+def _check_inspected_towers(site: Site, data: dict, root: Where) -> None:
+    ids = {t.id for t in site.towers}
+    for j, tid in enumerate(site.inspection.towers):
+        if tid not in ids:
+            section = root.key("inspection", data)
+            where = section.key("towers", data["inspection"]).index(j, data["inspection"]["towers"])
+            raise where.error(
+                f"unknown tower {tid!r}, expected one of the tower ids: {', '.join(sorted(ids))}"
+            )
 
 
 def _check_uav(uav: UavSpec, data: dict, root: Where) -> None:

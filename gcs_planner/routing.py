@@ -133,12 +133,16 @@ def build_stops(
 
 
 def _add_return(stops: list[Stop], req: RouteRequest, transit_z: Sequence[float]) -> None:
-    """Back along the line: over tower k at the altitude of span k..k+1, then home."""
+    """Back along the line to the tower nearest home, over tower k at the altitude of
+    span k..k+1, then home. (Towers beyond it, e.g. the obstacle-only neighbours of a
+    batch slice, are not flown over.)"""
     visited = [k for k, t in enumerate(req.towers) if t.viewpoints]
     last_k = visited[-1] if visited else 0
+    xy = np.array([t.xy for t in req.towers], dtype=float).reshape(-1, 2)
+    home_k = int(np.argmin(np.linalg.norm(xy - np.asarray(req.home[:2]), axis=1))) if len(xy) else 0
     last = stops[-1].position
     _add(stops, Stop("climb to return", (last[0], last[1], transit_z[last_k])))
-    for k in range(last_k, 0, -1):  # cross span k-1..k at its altitude transit_z[k]
+    for k in range(last_k, home_k, -1):  # cross span k-1..k at its altitude transit_z[k]
         x, y = req.towers[k - 1].xy
         _add(stops, Stop(f"return over {req.towers[k - 1].tower_id}", (x, y, transit_z[k])))
         _add(stops, Stop(f"return over {req.towers[k - 1].tower_id}", (x, y, transit_z[k - 1])))

@@ -117,9 +117,12 @@ def test_fly_sim_job_records_flight_report_and_track(tmp_path, line_site):
 def test_slice_keeps_lines_and_moves_home(line_site):
     site = load_site(line_site)
     part = slice_towers(site, 2, 3)
-    assert [t.id for t in part.towers] == ["T2", "T3"]
-    assert [line.towers for line in part.lines] == [("T2", "T3")]
+    assert part.inspection.towers == ("T2", "T3")
+    assert [t.id for t in part.towers] == ["T1", "T2", "T3", "T4"]  # neighbours stay as obstacles
+    assert [line.towers for line in part.lines] == [("T1", "T2", "T3", "T4")]
     assert part.home != site.home
+    end = slice_towers(site, 4, 4)
+    assert [t.id for t in end.towers] == ["T3", "T4"] and end.inspection.towers == ("T4",)
     with pytest.raises(ConfigError, match=r"towers.*past the last tower \(4\)"):
         slice_towers(site, 3, 9)
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import itertools
 import math
 
@@ -226,6 +228,16 @@ def test_a_tower_with_nothing_to_inspect_is_crossed_at_the_higher_span_altitude(
     assert not any(s.label.startswith("T2/") for s in stops)
     climb = next(s for s in stops if s.label == "climb to T3")
     assert climb.position[2] == 70.0  # span T1-T2 (60 + 10), not only T2-T3 (40 + 10)
+
+
+def test_return_stops_at_the_tower_nearest_home():
+    # a batch slice: T1 is an obstacle-only neighbour, home is beside T2
+    towers = (TowerStops("T1", (-350.0, 0.0), 30.0, ()), TowerStops("T2", (0.0, 0.0), 30.0, ()),
+              TowerStops("T3", (400.0, 0.0), 30.0, (_vp("T3", "a", (400, 5, 20.0)),)))
+    req = replace(_request(towers, (None, None, None)), home=(0.0, 40.0, 0.0))
+    stops = build_stops(req, transit_altitudes(req))
+    assert {s.label for s in stops if s.label.startswith("return over")} == {"return over T2"}
+    assert not any("T1" in s.label for s in stops)
 
 
 def test_route_is_stitched_rechecked_and_fenced():

@@ -29,20 +29,30 @@ def job_site(job: BatchJob) -> Site:
 
 
 def slice_towers(site: Site, first: int, last: int) -> Site:
-    """Towers ``first``..``last`` (1-based, inclusive, in file order) and their lines."""
+    """Inspect towers ``first``..``last`` (1-based, inclusive, in file order).
+
+    The towers just outside the slice stay in the site as obstacles, not inspected:
+    the conductors of the slice's end towers run to them, and a slice cut at its own
+    ends would plan next to live wires it cannot see.
+    """
     n = len(site.towers)
     if last > n:
         raise ConfigError(site.source, "towers", f"slice {first}-{last} is past the last tower ({n})")
-    towers = site.towers[first - 1:last]
+    inspected = site.towers[first - 1:last]
+    towers = site.towers[max(first - 2, 0):min(last + 1, n)]
     keep = {t.id for t in towers}
     lines = []
     for line in site.lines:
         ids = tuple(t for t in line.towers if t in keep)
         if len(ids) >= 2:
             lines.append(replace(line, towers=ids))
-    home = site.home if first == 1 else _home_beside(towers[0])
+    home = site.home if first == 1 else _home_beside(inspected[0])
+    ids = tuple(t.id for t in inspected)
+    if site.inspection.towers:  # the site's own choice, within the slice
+        ids = tuple(t for t in ids if t in site.inspection.towers)
+    inspection = replace(site.inspection, towers=ids)
     return replace(site, name=f"{site.name} towers {first}-{last}", home=home,
-                   towers=towers, lines=tuple(lines))
+                   towers=towers, lines=tuple(lines), inspection=inspection)
 
 
 def _home_beside(tower: TowerSpec, offset_m: float = 40.0) -> GeoPoint:
