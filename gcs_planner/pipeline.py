@@ -13,7 +13,6 @@ import json
 import os
 import shutil
 import sys
-import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,6 +22,7 @@ import numpy as np
 
 from gcs_planner.config import Site
 from gcs_planner.errors import PlanningError
+from gcs_planner.fileio import make_temp_dir, swap_dir
 from gcs_planner.inspection import PlacementRules, TowerViewpoints, tower_viewpoints
 from gcs_planner.legs import LegSpace
 from gcs_planner.limited_checker import LimitedChecker
@@ -82,6 +82,7 @@ def plan_site(
     summary = build_summary(site.name, autopilot, name, seed, plan.route,
                             [t.tower_id for t in per_tower], _leg_stats(plan), timing)
     summary["home"] = {"lat": site.home.lat, "lon": site.home.lon, "alt": site.home.alt}
+    summary["site_file"] = Path(site.source).name  # a name, not a path: golden files stay portable
     warnings = ((moved,) if moved else ()) + tuple(d for t in per_tower for d in t.dropped)
     return PlanOutput(site, autopilot, plan.route, mission, summary, warnings, plan)
 
@@ -91,7 +92,11 @@ def _all_viewpoints(site: Site, view: SiteView, progress: bool) -> list[TowerVie
     rules = PlacementRules(view.checker, site.uav.radius, view.ground_z,
                            site.safety.ground_clearance)
     out = []
+    chosen = set(site.inspection.towers)
     for tower in _bar("towers", progress)(iter(view.towers), len(view.towers)):
+        if chosen and tower.id not in chosen:  # context only: an obstacle, crossed
+            out.append(TowerViewpoints(tower.id, (), (), ()))
+            continue
         tv = tower_viewpoints(tower.id, tower.model, tower.to_world, tower.heading,
                               site.inspection, rules)
         if not tv.viewpoints and tv.dropped:
@@ -183,25 +188,13 @@ def write_plan_outputs(output: PlanOutput, out_dir: str | os.PathLike) -> Path:
     from gcs_planner.mission import write_mission_files
 
     out = Path(out_dir)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
+    tmp = make_temp_dir(out)
     try:
         write_mission_files(output.mission, tmp, route=output.route)
         text = json.dumps(output.summary, indent=2, sort_keys=False) + "\n"
         (tmp / SUMMARY_FILE).write_text(text, encoding="utf-8")
-        _swap_in(tmp, out)
+        swap_dir(tmp, out)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     return out
-
-
-def _swap_in(tmp: Path, out: Path) -> None:
-    """Rename ``tmp`` to ``out``; an existing ``out`` is moved aside first, then removed."""
-    old = None
-    if out.exists():
-        old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))
-        os.replace(out, old / out.name)
-    os.replace(tmp, out)
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)

@@ -28,12 +28,13 @@ def _run(argv, capsys):
     return exc.value.code, out, err
 
 
-def test_plan_writes_the_four_files(repo_root, tmp_path, capsys):
+def test_plan_writes_the_four_files_and_the_report(repo_root, tmp_path, capsys):
     site = _site_file(repo_root, tmp_path, inspection={"targets": ["head"]})
     code, out, err = _run(["plan", str(site), "-o", str(tmp_path / "out"), "--no-progress",
                            "--autopilot", "px4", "--planner", "layered-connect", "--seed", "3"], capsys)
     assert code == 0, err
-    assert {p.name for p in (tmp_path / "out").iterdir()} == FILES
+    assert {p.name for p in (tmp_path / "out").iterdir()} == FILES | {"report.html"}
+    assert "plotly" in (tmp_path / "out" / "report.html").read_text()[:6_000_000]
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert (summary["autopilot"], summary["planner"], summary["seed"]) == ("px4", "layered-connect", 3)
     assert summary["recheck_passed"] is True

@@ -17,9 +17,11 @@ from gcs_planner.errors import ConfigError
               help="Planner name (default: the site's planner.planner).")
 @click.option("--seed", type=int, default=None, help="Random seed (default: planner.seed).")
 @click.option("--no-progress", is_flag=True, help="No progress bars on stderr.")
+@click.option("--no-report", is_flag=True, help="Do not write report.html.")
 def plan(site_file: str, out_dir: str, autopilot: str, planner: str | None,
-         seed: int | None, no_progress: bool) -> None:
-    """Plan SITE's inspection route and write mission.plan, .waypoints, .geojson, summary.json.
+         seed: int | None, no_progress: bool, no_report: bool) -> None:
+    """Plan SITE's inspection route and write mission.plan, .waypoints, .geojson,
+    summary.json and report.html.
 
     Exits 0 only if every leg passed the dense re-check; 3 when planning failed
     (nothing is written), 2 for a bad site file or option.
@@ -35,6 +37,10 @@ def plan(site_file: str, out_dir: str, autopilot: str, planner: str | None,
     for warning in output.warnings:
         click.echo(f"warning: {warning}", err=True)
     path = write_plan_outputs(output, out_dir)
+    if not no_report:
+        from gcs_planner.report import write_report
+
+        write_report(path, path / "report.html", site=site)
     s = output.summary
     click.echo(
         f"{path}: {s['viewpoints_planned']} viewpoints on {len(s['towers'])} towers, "
