@@ -38,7 +38,7 @@ safety:
   geofence_margin: 30.0
 
 planner:
-  planner: layered-batch   # ours; "layered" is the article's literal method
+  planner: layered-bridge   # ours; "layered" is the article's literal method
   step: 0.3
   dh: 0.3
   alpha: 40
