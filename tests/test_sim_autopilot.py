@@ -305,3 +305,15 @@ def test_mission_without_a_home_item_starts_at_seq_0() -> None:
         reached += [e.seq for e in ap.drain_events() if isinstance(e, MissionItemReached)]
     assert reached == [0, 1, 2]
     assert ap.state.landed
+
+
+def test_snapshot_geodetic_is_the_frame_conversion_of_its_position_made_once() -> None:
+    ap = quick_vehicle()
+    fly(ap, [TAKEOFF, wp(12.0, -7.0, 5.0)], limit_s=8.0)  # somewhere off home, in the air
+    state = ap.state
+    g = state.geodetic
+    assert g == FRAME.to_geodetic(state.position)  # the same pymap3d conversion, exactly
+    assert state.position[2] > 1.0 and abs(g.alt - (HOME.alt + state.position[2])) < 0.01
+    assert state.geodetic is g  # converted once per snapshot
+    ap.advance(1.0)
+    assert ap.state.geodetic != g  # a later snapshot converts its own position

@@ -68,6 +68,7 @@ def test_ready_line_and_sigint_exit_cleanly(tmp_path):
     assert out == ""  # exactly one line in all
     stats = json.loads((tmp_path / "stats.json").read_text())
     assert stats["personality"] == "px4" and stats["sim_time_s"] > 0
+    assert 0 < stats["cpu_time_s"] and stats["sim_per_cpu_s"] > 0
     assert json.loads((tmp_path / "photos.json").read_text()) == []
 
 
