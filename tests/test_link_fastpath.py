@@ -7,7 +7,7 @@ import time
 import pytest
 
 from gcs_planner.link.connection import TlogWriter, mavlink
-from gcs_planner.link.fastpath import FrameTemplate, decode_request
+from gcs_planner.link.fastpath import decode_request, item_int_template
 
 
 class _Sink:
@@ -74,7 +74,8 @@ def test_decode_request_leaves_everything_else_to_pymavlink() -> None:
 def test_frame_template_equals_pymavlink_send(fields: tuple) -> None:
     gcs = mavlink.MAVLink(_Sink(), 255, 190)
     msg = gcs.mission_item_int_encode(*fields)
-    template = FrameTemplate(gcs, msg)
+    template = item_int_template(fields, lambda: msg)
+    assert template.msg is msg and template.seq == fields[2]
     for _ in range(3):
         frame = template.frame(gcs.seq, gcs.srcSystem, gcs.srcComponent)
         assert _packed(gcs, msg) == frame

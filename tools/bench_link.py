@@ -11,6 +11,7 @@ MISSION_COUNT to final ACK or failure), median total time (all attempts, uploads
 read-backs, until verified or given up), verified fraction, and ours/MAVSDK ratios.
 
     .venv/bin/python tools/bench_link.py [--seeds 3] [--sizes 100 500 1000] [--loss 0 0.1 0.3]
+    .venv/bin/python tools/bench_link.py --seeds 9 --loss 0 --merge --label COMMIT  # redo some points
 
 Writes docs/bench/link.json.
 """
@@ -167,7 +168,7 @@ def print_table(rows: list[dict]) -> None:
               f"{o['median_total_s']:10.3f} {m['median_total_s']:12.3f} | {o['verified']:7.0%} {m['verified']:9.0%}")
 
 
-def meta_for(seeds: int) -> dict:
+def meta_for(seeds: int | str) -> dict:
     return {"vehicle": "tests/fake_vehicle.py (ArduPilot-like, re-requests after 0.1 s), own process",
             "relay": "tools/lossy_relay.py (own process), drop each direction", "seeds": seeds,
             "statistic": "median over seeds; upload time over completed first uploads only",
@@ -189,6 +190,9 @@ def main() -> None:
     parser.add_argument("--loss", type=float, nargs="+", default=[0.0, 0.1, 0.3])
     parser.add_argument("--out", type=Path, default=REPO / "docs" / "bench" / "link.json")
     parser.add_argument("--resummarise", type=Path, help="recompute the summary of an existing JSON")
+    parser.add_argument("--merge", action="store_true",
+                        help="keep the runs in --out of the (items, loss) points not measured now")
+    parser.add_argument("--label", default="", help="recorded with each run (e.g. the commit measured)")
     args = parser.parse_args()
     if args.resummarise:
         data = json.loads(args.resummarise.read_text())
@@ -196,19 +200,25 @@ def main() -> None:
         print_table(rows)
         write_json(args.resummarise, meta_for(data["meta"]["seeds"]), rows, data["runs"])
         return
-    runs = []
+    runs: list[dict] = []
     for n in args.sizes:
         for loss in args.loss:
             for seed in range(args.seeds):
                 for backend in BACKENDS:
-                    runs.append(one_run(backend, n, loss, seed))
+                    runs.append({**one_run(backend, n, loss, seed), "label": args.label})
                     r = runs[-1]
                     print(f"  {backend:7s} n={n:5d} loss={loss:.0%} seed={seed}: upload {r['upload_s']:.2f} s, "
                           f"total {r['total_s']:.2f} s, {'verified' if r['verified'] else 'FAILED ' + r['error']}",
                           flush=True)
+    seeds = args.seeds
+    if args.merge and args.out.exists():
+        old = json.loads(args.out.read_text())
+        measured = {(r["items"], r["loss"]) for r in runs}
+        runs = [r for r in old["runs"] if (r["items"], r["loss"]) not in measured] + runs
+        seeds = f"{args.seeds} (this run); points not measured now kept from earlier runs, see each run's label"
     rows = summarise(runs)
     print_table(rows)
-    write_json(args.out, meta_for(args.seeds), rows, runs)
+    write_json(args.out, meta_for(seeds), rows, runs)
 
 
 if __name__ == "__main__":

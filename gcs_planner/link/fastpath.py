@@ -12,6 +12,7 @@ pymavlink's handling).
 from __future__ import annotations
 
 import struct
+from collections.abc import Callable
 from typing import Any
 
 from gcs_planner.link.connection import mavlink
@@ -59,20 +60,42 @@ class FrameTemplate:
     """A message packed once; :meth:`frame` stamps sequence and source per send.
 
     The bytes equal what pymavlink's unsigned MAVLink 2 ``send`` puts on the wire
-    (payload zero-trimmed, CRC with CRC_EXTRA); a signed link must not use it.
+    (payload zero-trimmed, CRC with CRC_EXTRA); a signed link sends :attr:`msg`
+    through pymavlink instead. ``seq`` is the mission item's, for the upload's books.
     """
 
-    __slots__ = ("msg", "payload", "_tail", "_msgid")
+    __slots__ = ("seq", "payload", "_tail", "_msgid", "_make")
 
-    def __init__(self, mav: Any, msg: Any) -> None:
-        msg.pack(mav)  # sets msg._payload, trimmed as pymavlink sends it
-        self.msg = msg
-        self.payload = bytes(msg._payload)
-        self._tail = self.payload + bytes((msg.crc_extra,))
-        self._msgid = msg.id
+    def __init__(self, cls: Any, payload: bytes, make: Callable[[], Any], seq: int = -1) -> None:
+        plen = len(payload)
+        while plen > 1 and payload[plen - 1] == 0:  # as pymavlink trims MAVLink 2 payloads
+            plen -= 1
+        self.seq = seq
+        self.payload = payload[:plen]
+        self._tail = self.payload + bytes((cls.crc_extra,))
+        self._msgid = cls.id
+        self._make = make
+
+    @property
+    def msg(self) -> Any:
+        """The pymavlink message (built on demand: re-sends over a signed link)."""
+        return self._make()
 
     def frame(self, seq: int, src_system: int, src_component: int) -> bytes:
         head = _V2_HEADER.pack(0xFD, len(self.payload), 0, 0, seq, src_system, src_component,
                                self._msgid & 0xFFFF, self._msgid >> 16)
         crc = mavlink.x25crc(head[1:] + self._tail).crc
         return head + self.payload + _CRC.pack(crc)
+
+
+_ITEM_INT = mavlink.MAVLink_mission_item_int_message
+
+
+def item_int_template(fields: tuple, make: Callable[[], Any]) -> FrameTemplate:
+    """MISSION_ITEM_INT from its fields in the encoder's order (target_system,
+    target_component, seq, frame, command, current, autocontinue, param1-4, x, y, z,
+    mission_type), packed straight from them: the upload packs every item up front."""
+    ts, tc, seq, frame, command, current, autocontinue, p1, p2, p3, p4, x, y, z, mtype = fields
+    payload = _ITEM_INT.unpacker.pack(p1, p2, p3, p4, x, y, z, seq, command, ts, tc, frame,
+                                      current, autocontinue, mtype)
+    return FrameTemplate(_ITEM_INT, payload, make, seq)

@@ -22,7 +22,7 @@ from typing import Any
 
 from gcs_planner.errors import LinkError
 from gcs_planner.link.connection import Autopilot, VehicleLink, mavlink
-from gcs_planner.link.fastpath import FrameTemplate
+from gcs_planner.link.fastpath import FrameTemplate, item_int_template
 from gcs_planner.link.results import MissionResult, TransferReport, TransferTimeout, describe_result
 from gcs_planner.mission.items import MissionItem, MissionType
 
@@ -67,13 +67,22 @@ def _type_name(mission_type: int) -> str:
     return MissionType(mission_type).name.lower()
 
 
-def item_to_msg(link: VehicleLink, item: MissionItem, seq: int) -> Any:
-    """Encode ``item`` as MISSION_ITEM_INT addressed to the link's vehicle."""
-    return link.mav.mission_item_int_encode(
+def _item_fields(link: VehicleLink, item: MissionItem, seq: int) -> tuple:
+    return (
         link.target_system, link.target_component, seq, item.frame, item.command,
         item.current, item.autocontinue, item.param1, item.param2, item.param3,
         item.param4, int(item.x), int(item.y), float(item.z), item.mission_type,
     )
+
+
+def item_to_msg(link: VehicleLink, item: MissionItem, seq: int) -> Any:
+    """Encode ``item`` as MISSION_ITEM_INT addressed to the link's vehicle."""
+    return link.mav.mission_item_int_encode(*_item_fields(link, item, seq))
+
+
+def item_template(link: VehicleLink, item: MissionItem, seq: int) -> FrameTemplate:
+    """``item`` as a MISSION_ITEM_INT frame template (same bytes as :func:`item_to_msg`)."""
+    return item_int_template(_item_fields(link, item, seq), lambda: item_to_msg(link, item, seq))
 
 
 def msg_to_item(msg: Any) -> MissionItem:
@@ -132,18 +141,19 @@ class _Upload:
         self.highest = -1  # highest seq the vehicle asked for
         self.notes: list[str] = []
         self._lock = threading.Lock()
-        self._last: Any = None  # the message to re-send after silence
+        self._last: Any = None  # to re-send after silence: COUNT, or an item's FrameTemplate
         self._activity = time.monotonic()
         self._in_row = 0
         self._sent_at = 0.0  # when the last item went out, None after a re-send
         self.timer = client.timer
-        self._encoded: dict[int, FrameTemplate] = {}  # seq -> MISSION_ITEM_INT, packed ahead
+        # every item packed once, up front: a tight loop costs less than one per request
+        self._encoded = [item_template(self.link, item, seq) for seq, item in enumerate(self.items)]
 
     def _on_message(self, msg: Any) -> bool:
         """Receive thread: answer a request at once; queue ACKs and errors.
 
-        The answer goes out before any bookkeeping, and the next item is encoded after
-        it, while the vehicle is busy: the round trip holds only decode and send.
+        The answer goes out before any bookkeeping; every item was packed before
+        MISSION_COUNT, so the round trip holds only a decode and a send.
         """
         if not self.client._for_us(msg, self.mission_type):
             return True  # another list or another GCS: drop
@@ -156,17 +166,11 @@ class _Upload:
                 self._last = self._answer(msg.seq)
             except LinkError as exc:
                 return not self._fail(exc)
-            if sent_at is not None and last.get_type() == "MISSION_ITEM_INT":
+            if sent_at is not None and isinstance(last, FrameTemplate):
                 self.timer.sample(received - sent_at)
             self._activity, self._in_row = received, 0
             self._sent_at = time.monotonic()
-            self._prepare(msg.seq + 1)
         return True
-
-    def _prepare(self, seq: int) -> None:
-        """Encode item ``seq`` ahead of its request (the usual next one)."""
-        if seq < len(self.items) and seq not in self._encoded:
-            self._encoded[seq] = FrameTemplate(self.link.mav, item_to_msg(self.link, self.items[seq], seq))
 
     def _fail(self, exc: LinkError) -> bool:
         self._error = exc
@@ -181,7 +185,6 @@ class _Upload:
                 self._last = self._count_msg()
                 self.link.send(self._last)
                 self._activity = time.monotonic()
-                self._prepare(0)
             while True:
                 if self._error is not None:
                     raise self._error
@@ -209,10 +212,12 @@ class _Upload:
 
     def _resend(self) -> None:
         self._sent_at = None
-        self.link.send(self._last)
-        self.retries, self._in_row = self.retries + 1, self._in_row + 1
-        if self._last.get_type() == "MISSION_ITEM_INT":
+        if isinstance(self._last, FrameTemplate):
+            self.link.send_template(self._last)
             self.sent[self._last.seq] += 1
+        else:
+            self.link.send(self._last)
+        self.retries, self._in_row = self.retries + 1, self._in_row + 1
         self._activity = time.monotonic()
 
     def _count_msg(self) -> Any:
@@ -220,7 +225,7 @@ class _Upload:
             self.link.target_system, self.link.target_component, len(self.items), self.mission_type
         )
 
-    def _answer(self, seq: int) -> Any:
+    def _answer(self, seq: int) -> FrameTemplate:
         if not 0 <= seq < len(self.items):
             self.link.send(self.client._ack(MissionResult.INVALID_SEQUENCE, self.mission_type))
             raise LinkError(
@@ -229,12 +234,10 @@ class _Upload:
                 + vehicle_holds(self.link.autopilot, max(self.highest, 0), len(self.items))
             )
         self.highest = max(self.highest, seq)
-        self._prepare(seq)
         template = self._encoded[seq]
         self.link.send_template(template)
-        msg = template.msg
         self.sent[seq] += 1
-        return msg
+        return template
 
     def _on_ack(self, msg: Any) -> bool:
         """True when the upload is complete; raise on a refusal."""
