@@ -26,9 +26,12 @@ browser:
 test: $(STAMP) browser
 	$(PY) -m pytest -q
 
+# The example line, one sortie per tower (the whole line is more than one battery and
+# more than ArduCopter's ~700 stored items): plan, fly on the built-in vehicle, report.
 demo: $(STAMP)
 	$(GCS) validate $(DEMO_SITE)
-	$(GCS) fly $(DEMO_SITE) --sim --speedup 20 -o $(DEMO_OUT)
+	$(GCS) batch configs/batch/line-220kv-sorties.yaml --fly-sim --workers 2 --force -o $(DEMO_OUT)
+	@echo "demo: open $(DEMO_OUT)/index.html: per tower the plan, the flight log, track and report.html"
 
 missions: $(STAMP)
 	$(PY) tools/make_missions.py

@@ -106,6 +106,7 @@ def test_fly_sim_job_records_flight_report_and_track(tmp_path, line_site):
     assert result.exit_code == 0, result.output
     job = json.loads((out / "summary.json").read_text())["jobs"][0]
     assert job["flight"] == "completed", job
+    assert job["towers"] == 1  # the inspected tower, not its obstacle-only neighbours
     assert job["photos_taken"] == job["viewpoints"] > 0
     assert job["cross_track_rms_m"] < 1.0
     for name in ("report.html", "flight/flight.tlog", "flight/telemetry.csv", "flight/track.json",

@@ -88,7 +88,8 @@ def plan_job(job: BatchJob) -> JobResult:
                  for p in sorted(folder.rglob("*")) if p.is_file()}
     s = output.summary
     return JobResult(
-        name=job.name, status="ok", site=job.site, towers=len(site.towers),
+        name=job.name, status="ok", site=job.site,
+        towers=len(site.inspection.towers or site.towers),  # inspected, not the neighbours
         viewpoints=int(s.get("viewpoints_planned", 0)), dropped=int(s.get("viewpoints_dropped", 0)),
         legs=int(s.get("legs", 0)), length_m=float(s.get("total_length_m", 0.0)),
         flight_time_s=float(s.get("estimated_flight_time_s", 0.0)),

@@ -6,6 +6,9 @@ import click
 
 from gcs_planner.errors import ConfigError
 
+#: items an ArduCopter stores in its on-board storage without an SD card (PX4: ~2000)
+TYPICAL_CAPACITY = 700
+
 
 @click.command("plan")
 @click.argument("site_file", metavar="SITE", type=click.Path(dir_okay=False))
@@ -36,6 +39,11 @@ def plan(site_file: str, out_dir: str, autopilot: str, planner: str | None,
                        progress=not no_progress)
     for warning in output.warnings:
         click.echo(f"warning: {warning}", err=True)
+    items = len(output.mission.items)
+    if items > TYPICAL_CAPACITY:
+        click.echo(f"warning: {items} mission items: an ArduCopter without an SD card stores about "
+                   f"{TYPICAL_CAPACITY}; fly the line in parts (gcs-planner batch with tower slices)",
+                   err=True)
     path = write_plan_outputs(output, out_dir)
     if not no_report:
         from gcs_planner.report import write_report
