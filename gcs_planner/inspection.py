@@ -41,6 +41,10 @@ WHOLE_TOWER_FRAMING = 1.1
 RELOCATE_STEP = 0.25
 #: the farthest a viewpoint may be moved, in multiples of its standoff.
 RELOCATE_MAX_FACTOR = 3.0
+#: deg: when no point along the view ray is free, the ray is raised by these angles
+#: in turn (the camera looks down at the target instead): a number plate 2.5 m up
+#: cannot be seen level from a height the ground margin allows.
+RAISE_STEPS_DEG = (15.0, 30.0, 45.0, 60.0)
 
 GroundZ = Callable[[float, float], float]
 ToWorld = Callable[[Points], Points]
@@ -119,6 +123,39 @@ def relocate(
     return None
 
 
+def raised_direction(direction: Vec3, degrees: float) -> Vec3 | None:
+    """``direction`` turned ``degrees`` up toward +z in its vertical plane (None past 85 deg)."""
+    horizontal = np.array([direction[0], direction[1], 0.0])
+    norm = float(np.linalg.norm(horizontal))
+    if norm < 1e-9:
+        return None
+    elevation = math.asin(max(-1.0, min(1.0, float(direction[2])))) + math.radians(degrees)
+    if elevation > math.radians(85.0):
+        return None
+    return math.cos(elevation) * horizontal / norm + np.array([0.0, 0.0, math.sin(elevation)])
+
+
+def place_camera(
+    point: Vec3, direction: Vec3, standoff: float, rules: PlacementRules
+) -> tuple[Vec3 | None, float]:
+    """The camera position for a target and the angle its view ray was raised by.
+
+    First along the view ray (:func:`relocate`), then along rays raised by
+    :data:`RAISE_STEPS_DEG`; (None, 0) if none has an allowed point.
+    """
+    cam = relocate(point + standoff * direction, direction, standoff, rules)
+    if cam is not None:
+        return cam, 0.0
+    for degrees in RAISE_STEPS_DEG:
+        d = raised_direction(direction, degrees)
+        if d is None:
+            break
+        cam = relocate(point + standoff * d, d, standoff, rules)
+        if cam is not None:
+            return cam, degrees
+    return None, 0.0
+
+
 def _world_dirs(to_world: ToWorld, point: np.ndarray, dirs: np.ndarray) -> np.ndarray:
     """Rotate tower-frame unit vectors to ENU through ``to_world`` (differences of points)."""
     base = to_world(point[None, :])[0]
@@ -162,13 +199,16 @@ def tower_viewpoints(
         for i, direction in enumerate(dirs_w):
             label = f"{tower_id}/{_view_label(target, i)}"
             wanted = point_w + standoff * direction
-            cam = relocate(wanted, direction, standoff, rules)
+            cam, raised = place_camera(point_w, direction, standoff, rules)
             if cam is None:
                 far = RELOCATE_MAX_FACTOR * standoff
-                dropped.append(f"{label}: no free point within {far:g} m")
+                dropped.append(f"{label}: no free point within {far:g} m, even looking down "
+                               f"from up to {RAISE_STEPS_DEG[-1]:g} deg higher")
                 continue
             shift = float(np.linalg.norm(cam - wanted))
-            if shift > 0:
+            if raised:
+                moved.append(f"{label}: view ray raised {raised:g} deg (looks down at the target)")
+            elif shift > 0:
                 moved.append(f"{label}: moved {shift:g} m out along its view ray")
             kept.append(_viewpoint(tower_id, target, i, cam, point_w, tower_heading, params))
     return TowerViewpoints(tower_id, tuple(kept), tuple(dropped), tuple(moved))

@@ -104,4 +104,20 @@ def test_unreachable_viewpoint_is_dropped_with_a_named_warning():
     params = InspectionParams(standoff=5.0, targets=("insulator",))
     tv = tower_viewpoints("T3", _model(), _placed(), 90.0, params, _rules(wall))
     assert [v.target for v in tv.viewpoints] == ["insulator_A_back"]
-    assert tv.dropped == ("T3/insulator_A_ahead: no free point within 15 m",)
+    assert tv.dropped == ("T3/insulator_A_ahead: no free point within 15 m, even looking down "
+                          "from up to 60 deg higher",)
+
+
+def test_a_low_target_is_seen_from_a_raised_ray_when_level_is_too_low():
+    from gcs_planner.inspection import PlacementRules, place_camera
+    from gcs_planner.types import FreeSpace
+
+    rules = PlacementRules(FreeSpace(), 0.3, lambda x, y: 0.0, 4.0)  # 4 m above ground at least
+    plate = np.array([0.0, 0.0, 2.5])
+    cam, raised = place_camera(plate, np.array([1.0, 0.0, 0.0]), 5.0, rules)
+    assert raised == 15.0 and cam[2] >= 4.0
+    d = cam - plate
+    assert np.degrees(np.arctan2(d[2], d[0])) == pytest.approx(15.0)  # on the raised ray
+    high = PlacementRules(FreeSpace(), 0.3, lambda x, y: 0.0, 1.0)
+    cam, raised = place_camera(plate, np.array([1.0, 0.0, 0.0]), 5.0, high)
+    assert raised == 0.0 and np.allclose(cam, [5.0, 0.0, 2.5])  # level when level is allowed
