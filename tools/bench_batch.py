@@ -27,7 +27,8 @@ def _spec(site: Path, n_towers: int, size: int, targets: str | None) -> BatchSpe
     jobs = []
     for first in range(1, n_towers + 1, size):
         last = min(first + size - 1, n_towers)
-        jobs.append(BatchJob(name=f"t{first:03d}-{last:03d}", site=str(site), towers=(first, last)))
+        jobs.append(BatchJob(name=f"t{first:03d}-{last:03d}", site=str(site), towers=(first, last),
+                             report=False))  # planning throughput: no HTML reports
     return BatchSpec(source="bench", jobs=tuple(jobs))
 
 
