@@ -55,6 +55,16 @@ def _dask_executor(choice: ExecutorChoice) -> Iterator[Executor]:
         from distributed import Client, LocalCluster
     except ImportError as exc:  # pragma: no cover - distributed is a dependency
         raise GcsPlannerError(f"Dask is not installed: {exc}") from None
+    import dask
+
+    # Dask's statistical profiler samples every worker thread every 10 ms, holding the
+    # GIL to walk their stacks: planning (pure Python) ran 1.75x slower under it.
+    # Its event-loop tick and memory monitor wake every 20 / 100 ms for the same cost.
+    dask.config.set({
+        "distributed.worker.profile.enabled": False,
+        "distributed.admin.tick.interval": "500ms",
+        "distributed.worker.memory.monitor-interval": "1s",
+    })
     cluster = None
     try:
         if choice.scheduler:
