@@ -99,20 +99,13 @@ def device_string(url: str) -> tuple[str, int]:
 
 
 def load_signing_key(path: str | os.PathLike[str]) -> bytes:
-    """Read a MAVLink 2 signing key: 32 raw bytes, or 64 hex digits (whitespace ignored)."""
+    """Read a MAVLink 2 signing key (see :func:`gcs_planner.signing_key.read_signing_key`)."""
+    from gcs_planner.signing_key import read_signing_key
+
     try:
-        raw = Path(path).read_bytes()
-    except OSError as exc:
-        raise LinkError(f"{path}: cannot read signing key ({exc.strerror})") from exc
-    if len(raw) == 32:
-        return raw
-    text = raw.decode("ascii", errors="replace").strip()
-    if len(text) == 64:
-        try:
-            return bytes.fromhex(text)
-        except ValueError:
-            pass
-    raise LinkError(f"{path}: signing key must be 32 raw bytes or 64 hex digits, got {len(raw)} bytes")
+        return read_signing_key(path)
+    except ValueError as exc:
+        raise LinkError(str(exc)) from None
 
 
 @dataclass(frozen=True)

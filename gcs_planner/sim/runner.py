@@ -93,27 +93,19 @@ class RunStats:
 
 
 def load_signing_key(path: str | os.PathLike) -> bytes:
-    """A signing key file: 32 raw bytes, or 64 hexadecimal characters (whitespace ignored).
+    """A signing key file (see :func:`gcs_planner.signing_key.read_signing_key`).
 
     Raises
     ------
     SimError
         When the file is missing or holds anything else.
     """
+    from gcs_planner.signing_key import read_signing_key
+
     try:
-        data = Path(path).read_bytes()
-    except OSError as exc:
-        raise SimError(f"{path}: cannot read signing key: {exc.strerror}") from exc
-    if len(data) == 32:
-        return data
-    text = data.decode("ascii", "replace").strip()
-    if len(text) == 64:
-        try:
-            return bytes.fromhex(text)
-        except ValueError:
-            pass
-    raise SimError(f"{path}: signing key must be 32 raw bytes or 64 hex characters, "
-                   f"got {len(data)} bytes")
+        return read_signing_key(path)
+    except ValueError as exc:
+        raise SimError(str(exc)) from None
 
 
 def default_autopilot(config: RunnerConfig):
