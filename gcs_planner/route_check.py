@@ -12,7 +12,6 @@ the pass/fail decision does not depend on it.
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass
 from typing import Callable

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from gcs_planner.errors import LinkError
-from gcs_planner.link.connection import Autopilot, VehicleLink, mavlink
+from gcs_planner.link.connection import Autopilot, VehicleLink
 from gcs_planner.link.fastpath import FrameTemplate, item_int_template
 from gcs_planner.link.results import MissionResult, TransferReport, TransferTimeout, describe_result
 from gcs_planner.mission.items import MissionItem, MissionType
