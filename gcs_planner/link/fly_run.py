@@ -32,9 +32,14 @@ class FlyRequest:
     report: bool = True  #: write report.html (plan, flown track, photos) at the end
 
 
+def is_mission(target: Path) -> bool:
+    """True for a mission folder or file; False for a site YAML to plan first."""
+    return target.is_dir() or target.suffix in (".plan", ".waypoints")
+
+
 def load_or_plan(target: Path, autopilot: Autopilot, out_dir: Path, echo: Echo) -> Mission:
     """Read a mission folder, or plan a site YAML into ``out_dir/mission``."""
-    if target.is_dir() or target.suffix in (".plan", ".waypoints"):
+    if is_mission(target):
         return read_mission_dir(target)
     from gcs_planner.config import load_site
     from gcs_planner.pipeline import plan_site, write_plan_outputs
@@ -102,7 +107,7 @@ def _write_report(request: FlyRequest, echo: Echo) -> None:
     from gcs_planner.report import write_report
 
     out = request.out_dir
-    site = None if request.target.is_dir() or request.target.suffix in (".plan", ".waypoints") else request.target
+    site = None if is_mission(request.target) else request.target
     mission_dir = out / "mission" if site is not None else request.target
     try:
         path = write_report(mission_dir, out / "report.html", telemetry=out / "telemetry.csv", site=site)
