@@ -61,12 +61,12 @@ class LayeredBatch(LayeredConnect):
 
     def _extend_batch(self, side: _Side, Q: Points) -> np.ndarray:
         """Extend toward every sample at once; returns the indices of the added nodes."""
-        tree, step = side.tree, self.params.step
-        cand = tree.k_nearest_many(Q, self.options.extend_candidates)  # (B, k)
+        tree, length = side.tree, self._extension_length()
+        cand = self._nearest(side, Q, self.options.extend_candidates)  # (B, k)
         q_near = tree.nodes[cand]
         d = Q[:, None, :] - q_near
         dist = np.linalg.norm(d, axis=2)
-        scale = np.minimum(1.0, step / np.maximum(dist, 1e-12))[..., None]
+        scale = np.minimum(1.0, length / np.maximum(dist, 1e-12))[..., None]
         q_new = q_near + d * scale
         par = tree.parents[cand]
         q_par = np.where((par >= 0)[..., None], tree.nodes[np.maximum(par, 0)], q_near)
@@ -77,10 +77,22 @@ class LayeredBatch(LayeredConnect):
         ok &= dist > 1e-9
         rows = np.flatnonzero(ok.any(axis=1))
         cols = np.argmax(ok[rows], axis=1)
-        free = self._edges_free(q_near[rows, cols], q_new[rows, cols], cand[rows, cols])
+        a, b, parents = q_near[rows, cols], q_new[rows, cols], cand[rows, cols]
+        free = self._edges_free(a, b, parents)
         self._count(side, len(Q), rows, free)
-        keep = rows[free]
-        return tree.add_many(q_new[keep, cols[free]], cand[keep, cols[free]])
+        return self._add_edges(tree, a[free], b[free], parents[free])
+
+    def _extension_length(self) -> float:
+        """How far one extension goes toward its sample (m): the steer step."""
+        return self.params.step
+
+    def _add_edges(self, tree, a: Points, b: Points, parents: np.ndarray) -> np.ndarray:
+        """Add the free edges a -> b (a is the node ``parents``); returns the new nodes."""
+        return tree.add_many(b, parents)
+
+    def _nearest(self, side: _Side, Q: Points, k: int) -> np.ndarray:
+        """(B, k') indices of the nodes of ``side``'s tree nearest each row of ``Q``."""
+        return side.tree.k_nearest_many(Q, k)
 
     def _edges_free(self, P: Points, Q: Points, parents: np.ndarray) -> np.ndarray:
         """Tree edges P -> Q free: capsule sweeps, or spheres at Q (``point_edges``)."""
@@ -105,7 +117,7 @@ class LayeredBatch(LayeredConnect):
     def _connect_batch(self, side: _Side, new: np.ndarray, other: _Side) -> Points | None:
         """Try straight connections from all new nodes to their nearest legal partners."""
         fwd, bwd = (side, other) if side.forward else (other, side)
-        cand = other.tree.k_nearest_many(side.tree.nodes[new], self.options.candidates)
+        cand = self._nearest(other, side.tree.nodes[new], self.options.candidates)
         self._last_candidates = cand  # subclasses reuse them (one KD query per batch)
         mine = np.broadcast_to(new[:, None], cand.shape)
         a_idx, b_idx = (mine, cand) if side.forward else (cand, mine)

@@ -67,13 +67,23 @@ class LayeredBridge(LayeredBatch):
 
     def _bridge_batch(self, side: _Side, new: np.ndarray, other: _Side) -> Points | None:
         fwd, bwd = (side, other) if side.forward else (other, side)
-        cand = self._last_candidates  # the straight attempt's k nearest, same batch
-        mine = np.broadcast_to(new[:, None], cand.shape)
-        a_idx, b_idx = ((mine, cand) if side.forward else (cand, mine))
-        a_idx, b_idx = a_idx.ravel(), b_idx.ravel()
-        a, b = fwd.tree.nodes[a_idx], bwd.tree.nodes[b_idx]
-        da = a - _parent_points(fwd.tree, a_idx)  # flight direction into a (0 at the root)
-        db = _parent_points(bwd.tree, b_idx) - b  # flight direction out of b (0 at the root)
+        a_idx, b_idx, a, b, da, db = junction_pairs(side, new, other, self._last_candidates)
+        pair, m = self._bridge_vertices(a, b, da, db)
+        if len(pair) == 0:
+            return None
+        cost = np.linalg.norm(m - a[pair], axis=1) + np.linalg.norm(b[pair] - m, axis=1)
+        for j in np.argsort(cost)[: self.options.bridge_cap]:
+            p = pair[j]
+            if self.check.segment_free(a[p], m[j]) and self.check.segment_free(m[j], b[p]):
+                return np.vstack([fwd.tree.path_to(int(a_idx[p])), m[j], bwd.tree.path_to(int(b_idx[p]))[::-1]])
+        return None
+
+
+    def _bridge_vertices(self, a: Points, b: Points, da: Points, db: Points) -> tuple[np.ndarray, Points]:
+        """(pair index, vertex) of every legal bridge a[i] -> m -> b[i].
+
+        Legal: inside the bounds and every turn (at a, m and b) within the limit.
+        """
         gap = np.linalg.norm(b - a, axis=1)
         ua, ub = _unit_or(da, b - a), _unit_or(db, b - a)
         reach = (self.options.reach * gap)[:, None]
@@ -89,15 +99,23 @@ class LayeredBridge(LayeredBatch):
               & headings_ok(B - mids, np.broadcast_to(db[:, None], mids.shape), self.max_turn)
               & np.all((mids >= self.lo) & (mids <= self.hi), axis=2))
         pair, which = np.nonzero(ok)
-        if len(pair) == 0:
-            return None
-        m = mids[pair, which]
-        cost = np.linalg.norm(m - a[pair], axis=1) + np.linalg.norm(b[pair] - m, axis=1)
-        for j in np.argsort(cost)[: self.options.bridge_cap]:
-            p = pair[j]
-            if self.check.segment_free(a[p], m[j]) and self.check.segment_free(m[j], b[p]):
-                return np.vstack([fwd.tree.path_to(int(a_idx[p])), m[j], bwd.tree.path_to(int(b_idx[p]))[::-1]])
-        return None
+        return pair, mids[pair, which]
+
+def junction_pairs(side: _Side, new: np.ndarray, other: _Side, cand: np.ndarray):
+    """Every (new node, candidate) pair as a start-tree node a and a goal-tree node b.
+
+    ``cand`` (B, k) holds ``other``'s candidates for each of ``side``'s ``new`` nodes.
+    Returns flat (a_idx, b_idx, a, b, da, db): da is the flight direction into a, db the
+    direction out of b (zero vectors at a root, which any turn may follow).
+    """
+    fwd, bwd = (side, other) if side.forward else (other, side)
+    mine = np.broadcast_to(new[:, None], cand.shape)
+    a_idx, b_idx = ((mine, cand) if side.forward else (cand, mine))
+    a_idx, b_idx = a_idx.ravel(), b_idx.ravel()
+    a, b = fwd.tree.nodes[a_idx], bwd.tree.nodes[b_idx]
+    da = a - _parent_points(fwd.tree, a_idx)
+    db = _parent_points(bwd.tree, b_idx) - b
+    return a_idx, b_idx, a, b, da, db
 
 
 def _corner(a: Points, u: Points, b: Points, v: Points) -> Points:

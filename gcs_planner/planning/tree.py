@@ -97,7 +97,7 @@ class Tree:
         Q = np.asarray(Q, float).reshape(-1, 3)
         k = min(k, self.size)
         if self._use_kd:
-            self._maybe_rebuild()
+            self._maybe_rebuild(len(Q))
         start = self._indexed if (self._use_kd and self._kd is not None) else 0
         tail = self._nodes[start : self.size]
         d2 = np.einsum("bij,bij->bi", Q[:, None, :] - tail[None], Q[:, None, :] - tail[None])
@@ -130,8 +130,10 @@ class Tree:
             index = int(self._parents[index])
         return self._nodes[chain[::-1]].copy()
 
-    def _maybe_rebuild(self) -> None:
+    def _maybe_rebuild(self, rows: int = 1) -> None:
+        # measured: brute force costs ~0.03 us per (query row, tail node), an unbalanced
+        # cKDTree build ~0.1 us per node, so a wide batch query rebuilds much sooner
         tail = self.size - self._indexed
-        if tail > max(_MIN_TAIL, self._indexed // 4):
-            self._kd = cKDTree(self._nodes[: self.size].copy())
+        if tail > max(_MIN_TAIL, self._indexed // 4) or (tail > 16 and rows * tail > 3 * self.size):
+            self._kd = cKDTree(self._nodes[: self.size].copy(), balanced_tree=False, compact_nodes=False)
             self._indexed = self.size
