@@ -35,10 +35,10 @@ from gcs_planner.planning.base import Budget, get_planner  # noqa: E402
 from gcs_planner.planning.scenario import problem_from_scenario  # noqa: E402
 from gcs_planner.planning.simplify import simplify  # noqa: E402
 
-OURS = ["layered-bridge-step6", "layered-bridge", "layered-batch", "layered-connect", "layered-goalbias", "layered", "layered-collisionfail", "rrt"]
+OURS = ["layered-wide", "layered-reach", "layered-bridge-step6", "layered-bridge", "layered-batch", "layered-connect", "layered-goalbias", "layered", "layered-collisionfail", "rrt"]
 #: planners that time out often (each failure costs the whole budget): run with --slow-seeds
 SLOW = {"layered", "layered-collisionfail", "layered-goalbias", "rrt"}
-BIDIRECTIONAL = {"layered-connect", "layered-batch", "layered-bridge", "layered-bridge-step6"}  #: their tree_nodes hold two trees
+BIDIRECTIONAL = {"layered-wide", "layered-reach", "layered-connect", "layered-batch", "layered-bridge", "layered-bridge-step6"}  #: their tree_nodes hold two trees
 GOAL_SCENARIOS = ["paper-open-start", "paper-narrow-start", "tension-both-sides", "crossarm-viewpoint"]
 GROWTH = "paper-free-growth"
 

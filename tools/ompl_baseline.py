@@ -17,9 +17,10 @@ import numpy as np
 from gcs_planner.planning.base import PlanningProblem
 
 OMPL_PLANNERS = {"ompl-rrt": "RRT", "ompl-rrtconnect": "RRTConnect", "ompl-rrtstar": "RRTstar", "ompl-bitstar": "BITstar",
-                 "ompl-rrtconnect-step6": "RRTConnect"}
-#: planners run with a range other than the problem's step (m): layered-bridge-step6's own step
-OMPL_RANGE = {"ompl-rrtconnect-step6": 6.0}
+                 "ompl-rrtconnect-step6": "RRTConnect", "ompl-rrtconnect-step12": "RRTConnect"}
+#: planners run with a range other than the problem's step (m): layered-bridge-step6's own
+#: step, and layered-wide's reach (40 steps of 0.3 m swept at once)
+OMPL_RANGE = {"ompl-rrtconnect-step6": 6.0, "ompl-rrtconnect-step12": 12.0}
 
 
 @dataclass(frozen=True)

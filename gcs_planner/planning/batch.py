@@ -111,6 +111,8 @@ class LayeredBatch(LayeredConnect):
         outcome[rows[free]] = True
         self.counters.heading_rejections += n - len(rows)
         self.counters.collision_rejections += int(np.count_nonzero(~free))
+        if side.quiet_after(int(np.count_nonzero(outcome)), n):
+            return  # f is monotone in both counts: no layer change anywhere in this batch
         for added in outcome:
             self.counters.layer_changes += int(side.record(bool(added)))
 

@@ -67,6 +67,19 @@ class _Side:
     forward: bool
     advance_after: int | None = None
 
+    def quiet_after(self, added: int, n: int) -> bool:
+        """Count ``added`` of ``n`` outcomes at once if none of them can move the layer.
+
+        True (and counted) when f stays below 1 and ``advance_after`` is not reached
+        even with all of them; False (nothing counted) otherwise.
+        """
+        lay = self.layer
+        a, f = lay.added + added, lay.failed + n - added
+        if (self.advance_after is not None and a >= self.advance_after) or evaluate(a, f, lay.alpha, lay.beta, lay.gamma) >= 1.0:
+            return False
+        lay.added, lay.failed = a, f
+        return True
+
     def record(self, added: bool) -> bool:
         """Article's counters, but the layer only moves toward ``target_z``."""
         lay = self.layer
@@ -199,12 +212,17 @@ class LayeredConnect:
 
     # -- setup ----------------------------------------------------------------------------
     def _setup(self, problem: PlanningProblem, rng: np.random.Generator) -> None:
-        self.params: PlannerParams = dataclasses.replace(problem.params, **self.overrides)
         opts = self.options
-        if opts.alpha is not None or opts.beta is not None:
-            self.params = dataclasses.replace(
-                self.params, alpha=opts.alpha or self.params.alpha, beta=opts.beta or self.params.beta
-            )
+        params: PlannerParams = problem.params
+        changes = dict(self.overrides)
+        if opts.alpha is not None and "alpha" not in changes:
+            changes["alpha"] = opts.alpha
+        if opts.beta is not None and "beta" not in changes:
+            changes["beta"] = opts.beta
+        # replace() costs ~10 us: skipped when nothing differs (a straight solve is ~100 us)
+        if any(getattr(params, k) != v for k, v in changes.items()):
+            params = dataclasses.replace(params, **changes)
+        self.params = params
         self.rng = rng
         self.counters = Counters()
         self.check = CountedChecker(problem, self.counters)

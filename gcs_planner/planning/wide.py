@@ -32,6 +32,9 @@ class WideOptions(ReachOptions):
     """:class:`ReachOptions` with wide rounds: more samples, all sweeps batched."""
 
     batch: int = 48
+    uniform_share: float = 0.3
+    candidates: int = 16
+    reach_steps: int = 40
     tries: int = 4  #: straight connections per new node at most
     connect_cap: int = 48  #: connections + bridges swept per round at most, cheapest first
 
