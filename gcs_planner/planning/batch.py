@@ -13,6 +13,7 @@ effect from the next batch on.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -36,6 +37,10 @@ class BatchOptions(ConnectOptions):
     #: radius r lies in the union of two such spheres at its ends, and the old end's was
     #: checked when it was added (edges from a root are still swept). Conservative.
     point_edges: bool = False
+    #: a sample none of whose k nearest nodes may turn toward it is not dropped: the
+    #: nearest node extends in the legal direction closest to the sample's (its turn
+    #: clamped just inside the limit), as a curvature-limited steering function does
+    clamp_turns: bool = False
 
 
 class LayeredBatch(LayeredConnect):
@@ -75,6 +80,12 @@ class LayeredBatch(LayeredConnect):
         else:
             ok = headings_ok(q_near - q_new, q_par - q_near, self.max_turn)
         ok &= dist > 1e-9
+        if self.options.clamp_turns:
+            stuck = np.flatnonzero(~ok.any(axis=1) & (dist[:, 0] > 1e-9))
+            q_new[stuck, 0] = q_near[stuck, 0] + clamp_turn(
+                q_near[stuck, 0] - q_par[stuck, 0], d[stuck, 0], self.max_turn * 0.999
+            ) * np.minimum(dist[stuck, 0], length)[:, None]
+            ok[stuck, 0] = True
         rows = np.flatnonzero(ok.any(axis=1))
         cols = np.argmax(ok[rows], axis=1)
         a, b, parents = q_near[rows, cols], q_new[rows, cols], cand[rows, cols]
@@ -137,6 +148,27 @@ class LayeredBatch(LayeredConnect):
             if self.check.segment_free(pa[j], pb[j]):
                 return self._join(fwd.tree, int(a[j]), bwd.tree, int(b[j]))
         return None
+
+
+def clamp_turn(axis: Points, want: Points, max_turn: float) -> Points:
+    """Unit directions closest to ``want`` within ``max_turn`` of ``axis`` (rows).
+
+    ``axis`` is a node's incoming edge (p - parent): in the goal tree, searched backwards,
+    the same vector bounds the reversed turn. A zero axis (a root) allows any direction.
+    """
+    w = want / np.maximum(np.linalg.norm(want, axis=1), 1e-12)[:, None]
+    na = np.linalg.norm(axis, axis=1)
+    u = axis / np.maximum(na, 1e-12)[:, None]
+    cos_t = np.einsum("ij,ij->i", u, w)
+    e = w - cos_t[:, None] * u
+    ne = np.linalg.norm(e, axis=1)
+    # straight back (e = 0): any perpendicular of u will do
+    perp = np.where((np.abs(u[:, :1]) < 0.9), np.array([[1.0, 0.0, 0.0]]), np.array([[0.0, 1.0, 0.0]]))
+    e = np.where((ne > 1e-9)[:, None], e, np.cross(u, perp))
+    e /= np.maximum(np.linalg.norm(e, axis=1), 1e-12)[:, None]
+    v = math.cos(max_turn) * u + math.sin(max_turn) * e
+    free = (na < 1e-12) | (cos_t >= math.cos(max_turn))
+    return np.where(free[:, None], w, v)
 
 
 @register("layered-batch")

@@ -99,6 +99,8 @@ class Tree:
         if self._use_kd:
             self._maybe_rebuild(len(Q))
         start = self._indexed if (self._use_kd and self._kd is not None) else 0
+        if start == self.size:  # all indexed: the KD answer is already sorted
+            return self._kd.query(Q, k=k)[1].reshape(len(Q), -1)
         tail = self._nodes[start : self.size]
         d2 = np.einsum("bij,bij->bi", Q[:, None, :] - tail[None], Q[:, None, :] - tail[None])
         idx = np.broadcast_to(np.arange(start, self.size), d2.shape)
