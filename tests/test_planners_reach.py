@@ -64,3 +64,16 @@ def test_wide_connection_takes_the_shortest_free_candidate() -> None:
     assert path is not None
     assert check_path(path, post, 0.2, LIMIT, (problem.bounds_min, problem.bounds_max)) == []
     assert not post.segment_free(np.array([2.0, 1.0, 1.0]), np.array([4.0, 1.0, 1.0]), 0.2)
+
+
+def test_clamped_turn_is_the_closest_legal_direction() -> None:
+    from gcs_planner.planning.batch import clamp_turn
+
+    axis = np.array([[1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    want = np.array([[1.0, 0.5, 0.0], [0.0, 3.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -2.0]])
+    v = clamp_turn(axis, want, LIMIT)
+    assert np.allclose(np.linalg.norm(v, axis=1), 1.0)
+    assert np.allclose(v[0], want[0] / np.linalg.norm(want[0]))  # already legal: unchanged
+    assert np.allclose(v[1], [np.cos(LIMIT), np.sin(LIMIT), 0.0])  # 90 deg -> 45 deg toward it
+    assert np.isclose(v[2] @ axis[2], np.cos(LIMIT))  # straight back: some 45 deg direction
+    assert np.allclose(v[3], [0.0, 0.0, -1.0])  # a root may leave in any direction
