@@ -37,6 +37,7 @@ from gcs_planner.scene_parts import (  # noqa: F401 - PlacedTower, Conductor re-
 from gcs_planner.types import Points, Vec3
 
 _PROBE = 1e-6  #: m, radius of the sphere that stands for a point in distance queries
+BATCH_MIN = 4  #: rows from which segments_free uses the batch sweeper (tools/bench_sweep.py)
 
 
 def _axis_quat(d: np.ndarray) -> np.ndarray:
@@ -306,24 +307,7 @@ class Scene:
         if length < 1e-9:
             self.counters.points -= 1  # counted as a segment query
             return self.point_free((px, py, pz), radius)
-        r = max(float(radius), 1e-6)
-        if r != self._cap_size[0] or length != self._cap_size[1]:
-            self._capsule.radius = r
-            self._capsule.lz = length
-            self._capsule.computeLocalAABB()
-            self._cap_size = (r, length)
-        w = 1.0 + dz / length
-        if w < 1e-9:
-            quat = (0.0, 1.0, 0.0, 0.0)
-        else:
-            ux, uy = dx / length, dy / length
-            n = math.sqrt(w * w + ux * ux + uy * uy)
-            quat = (w / n, -uy / n, ux / n, 0.0)
-        buf = self._centre
-        buf[0], buf[1], buf[2] = px + 0.5 * dx, py + 0.5 * dy, pz + 0.5 * dz
-        obj = self._capsule_obj
-        obj.setQuatRotation(quat)
-        obj.setTranslation(buf)
+        obj = self._posed_capsule(px, py, pz, dx, dy, dz, length, max(float(radius), 1e-6))
         hit = self._collides(obj)
         self.counters.collisions += hit
         return not hit
@@ -345,10 +329,74 @@ class Scene:
         return not any(fcl.collide(obj, o, self._request, fcl.CollisionResult()) for _, o in self._inflated[1])
 
     def segments_free(self, P: Points, Q: Points, radius: float) -> np.ndarray:
-        """Vectorised :meth:`segment_free` over rows of ``P`` and ``Q``: bool (N,)."""
-        P = np.asarray(P, float).tolist()
-        Q = np.asarray(Q, float).tolist()
-        return np.fromiter((self.segment_free(p, q, radius) for p, q in zip(P, Q)), bool, len(P))
+        """Vectorised :meth:`segment_free` over rows of ``P`` and ``Q``: bool (N,).
+
+        The same answers and counters as calling :meth:`segment_free` on each row.
+        From ``BATCH_MIN`` rows on, :class:`gcs_planner.scene_batch.BatchSweeper`
+        answers in a few numpy calls (closed-form distances; FCL only near contact
+        and for meshes); below that the per-row FCL loop is cheaper.
+        """
+        P, Q = np.asarray(P, float).reshape(-1, 3), np.asarray(Q, float).reshape(-1, 3)
+        if len(P) < BATCH_MIN:
+            return np.fromiter((self.segment_free(p, q, radius) for p, q in zip(P.tolist(), Q.tolist())),
+                               bool, len(P))
+        free, inside = self.batch_sweeper.segments_free(P, Q, radius)
+        self.counters.segments += len(P)
+        self.counters.collisions += int(np.count_nonzero(inside & ~free))
+        return free
+
+    @property
+    def batch_sweeper(self):
+        """The scene's :class:`gcs_planner.scene_batch.BatchSweeper` (built on first use)."""
+        sweeper = self.__dict__.get("_batch")
+        if sweeper is None:
+            from gcs_planner.scene_batch import BatchSweeper
+
+            sweeper = self._batch = BatchSweeper(
+                self.parts, self.bounds_min, self.bounds_max, self._sweep_hits,
+                ground=self._ground, ground_margin=self._ground_margin, solids=self._solids)
+        return sweeper
+
+    def _sweep_hits(self, p, q, radius: float, parts: Sequence[int]) -> bool:
+        """True if the query :meth:`segment_free` would pose for p -> q (a capsule, or
+        the sphere of :meth:`point_free` when p = q) touches one of these inflated
+        parts (indices into ``parts``): the batch sweeper's FCL fallback, one pair at a
+        time in the manager's argument order (scene object first)."""
+        px, py, pz = p
+        dx, dy, dz = q[0] - px, q[1] - py, q[2] - pz
+        length = math.sqrt(dx * dx + dy * dy + dz * dz)
+        r = max(float(radius), 1e-6)
+        if length < 1e-9:
+            obj, self._sphere_r = self._sphere_obj, r
+            self._sphere.radius = r
+            self._sphere.computeLocalAABB()
+            self._centre[:] = (px, py, pz)
+            obj.setTranslation(self._centre)
+        else:
+            obj = self._posed_capsule(px, py, pz, dx, dy, dz, length, r)
+        objs, request = self._inflated[1], self._request
+        return any(fcl.collide(objs[k][1], obj, request, fcl.CollisionResult()) for k in parts)
+
+    def _posed_capsule(self, px, py, pz, dx, dy, dz, length: float, r: float):
+        """The reused capsule object, sized and posed with segment_free's arithmetic."""
+        if r != self._cap_size[0] or length != self._cap_size[1]:
+            self._capsule.radius = r
+            self._capsule.lz = length
+            self._capsule.computeLocalAABB()
+            self._cap_size = (r, length)
+        w = 1.0 + dz / length
+        if w < 1e-9:
+            quat = (0.0, 1.0, 0.0, 0.0)
+        else:
+            ux, uy = dx / length, dy / length
+            n = math.sqrt(w * w + ux * ux + uy * uy)
+            quat = (w / n, -uy / n, ux / n, 0.0)
+        buf = self._centre
+        buf[0], buf[1], buf[2] = px + 0.5 * dx, py + 0.5 * dy, pz + 0.5 * dz
+        obj = self._capsule_obj
+        obj.setQuatRotation(quat)
+        obj.setTranslation(buf)
+        return obj
 
     def path_free(self, points: Points, radius: float) -> bool:
         """True if every segment of the polyline ``points`` is free."""

@@ -1,0 +1,186 @@
+"""Batch capsule sweep (gcs_planner.scene_batch): exactly Scene.segment_free's answers."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from gcs_planner.config_load import load_scenario, load_site
+from gcs_planner.scene import BATCH_MIN, Scene, build_scene, scene_from_scenario
+from gcs_planner.scene_batch_geom import segment_distance
+from gcs_planner.scene_parts import Block, Rod, Surface
+
+REPO = Path(__file__).resolve().parents[1]
+SCENARIOS = sorted((REPO / "configs/scenarios").glob("*.yaml"))
+SITES = [REPO / "configs/sites/single-tower.yaml", REPO / "configs/sites/line-220kv.yaml"]
+RADII = (0.05, 0.3, 1.0)
+PER_RADIUS = 7000  # x 3 radii: 21 000 segments per scene
+
+
+def _anchors(scene: Scene, rng) -> np.ndarray:
+    """Points on the obstacles (rod ends, box corners, mesh vertices) to aim near."""
+    pts = []
+    for part in scene.parts:
+        if isinstance(part, Rod):
+            pts += [part.p0, part.p1]
+        elif isinstance(part, Block):
+            pts += [part.lo, part.hi]
+        else:
+            v = np.asarray(part.vertices)
+            pts += list(v[rng.integers(len(v), size=min(len(v), 40))])
+    if not pts:
+        return rng.uniform(scene.bounds_min, scene.bounds_max, (20, 3))
+    return np.asarray(pts, float)
+
+
+def random_segments(scene: Scene, n: int, rng) -> tuple[np.ndarray, np.ndarray]:
+    """Segments of 0.05-30 m, most starting near an obstacle; some leave the bounds
+    (the box sampled is 4% larger than the workspace), 3% have zero length."""
+    lo, hi = scene.bounds_min, scene.bounds_max
+    anchors = _anchors(scene, rng)
+    near = anchors[rng.integers(len(anchors), size=n)] + rng.normal(size=(n, 3)) * rng.choice([0.3, 1.0, 3.0], (n, 1))
+    far = rng.uniform(lo - 0.02 * (hi - lo), hi + 0.02 * (hi - lo), (n, 3))
+    P = np.where(rng.random((n, 1)) < 0.6, near, far)
+    d = rng.normal(size=(n, 3))
+    d *= np.exp(rng.uniform(np.log(0.05), np.log(30.0), n))[:, None] / np.linalg.norm(d, axis=1)[:, None]
+    Q = P + d
+    zero = rng.random(n) < 0.03
+    Q[zero] = P[zero]
+    return P, Q
+
+
+def _reference(scene: Scene, P, Q, radius: float) -> np.ndarray:
+    return np.array([scene.segment_free(p, q, radius) for p, q in zip(P, Q)])
+
+
+def _assert_agrees(scene: Scene, P, Q, radius: float) -> None:
+    want = _reference(scene, P, Q, radius)
+    got = scene.segments_free(P, Q, radius)
+    bad = np.flatnonzero(want != got)
+    assert not len(bad), f"{len(bad)} of {len(P)} differ, first: {P[bad[0]]} -> {Q[bad[0]]} r={radius}"
+
+
+def _site_scene(path: Path) -> Scene:
+    return build_scene(load_site(path))
+
+
+SCENES = [pytest.param(lambda p=p: scene_from_scenario(load_scenario(p)), id=p.stem) for p in SCENARIOS]
+SCENES += [pytest.param(lambda p=p: _site_scene(p), id=p.stem) for p in SITES]
+
+
+@pytest.mark.parametrize("make", SCENES)
+def test_random_segments_agree_with_segment_free(make):
+    scene = make()
+    rng = np.random.default_rng(7)
+    for radius in RADII:
+        P, Q = random_segments(scene, PER_RADIUS, rng)
+        _assert_agrees(scene, P, Q, radius)
+
+
+def _tangent_segments(scene: Scene, radius: float, n: int, rng):
+    """Segments grazing the inflated rods and boxes at radius +- 1e-9..1e-3 m."""
+    rods = [p for p in scene.parts if isinstance(p, Rod)]
+    boxes = [p for p in scene.parts if isinstance(p, Block)]
+    gap = radius + rng.choice([-1.0, 1.0], n) * 10.0 ** rng.uniform(-9, -3, n)
+    P, Q = [], []
+    for k in range(n):
+        if rods and (not boxes or k % 2):
+            rod = rods[rng.integers(len(rods))]
+            a, b = np.asarray(rod.p0), np.asarray(rod.p1)
+            u = (b - a) / max(np.linalg.norm(b - a), 1e-12)
+            normal = np.cross(u, rng.normal(size=3))
+            normal /= np.linalg.norm(normal)
+            centre = a + rng.uniform(0.1, 0.9) * (b - a) + normal * (rod.radius + rod.margin + gap[k])
+            along = np.cross(normal, u) if rng.random() < 0.5 else u
+        else:
+            box = boxes[rng.integers(len(boxes))]
+            lo, hi = np.asarray(box.lo) - box.margin, np.asarray(box.hi) + box.margin
+            ax = rng.integers(3)
+            centre = rng.uniform(lo, hi)
+            centre[ax] = hi[ax] + gap[k]
+            normal = np.eye(3)[ax]
+            along = np.cross(normal, rng.normal(size=3))
+        along /= np.linalg.norm(along)
+        half = rng.uniform(0.05, 3.0)
+        P.append(centre - half * along)
+        Q.append(centre + half * along)
+    return np.array(P), np.array(Q)
+
+
+@pytest.mark.parametrize("name", ["tension-both-sides", "paper-narrow-start"])
+def test_grazing_segments_agree_near_contact(name):
+    scene = scene_from_scenario(load_scenario(REPO / f"configs/scenarios/{name}.yaml"))
+    rng = np.random.default_rng(11)
+    for radius in (0.3, 1.0):
+        P, Q = _tangent_segments(scene, radius, 1500, rng)
+        _assert_agrees(scene, P, Q, radius)
+    assert scene.batch_sweeper.stats.fallback_pairs > 0, "the contact band was never exercised"
+
+
+def _tetra(centre, size: float, margin: float) -> Surface:
+    v = np.asarray(centre) + size * np.array([[1.0, 1, 1], [1, -1, -1], [-1, 1, -1], [-1, -1, 1]])
+    faces = np.array([[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]])
+    return Surface(v, faces, margin, "tower", "tetra", convex=True)
+
+
+def _world(seed: int) -> Scene:
+    rng = np.random.default_rng(seed)
+    parts = [
+        Rod(tuple(rng.uniform(-3, 3, 3)), tuple(rng.uniform(-3, 3, 3)), rng.uniform(0.01, 0.3), rng.uniform(0, 0.5),
+            "capsule"),
+        Block(tuple(rng.uniform(-3, 0, 3)), tuple(rng.uniform(0.1, 3, 3)), rng.uniform(0, 0.5)),
+        _tetra(rng.uniform(-2, 2, 3), rng.uniform(0.3, 2.0), rng.uniform(0, 0.5)),
+    ]
+    return Scene.from_parts(parts, (-6, -6, -6), (6, 6, 6))
+
+
+coords = st.floats(-7, 7, allow_nan=False)
+point = st.tuples(coords, coords, coords)
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 10_000), ends=st.lists(st.tuples(point, point), min_size=BATCH_MIN, max_size=40),
+       radius=st.floats(0.0, 1.5))
+def test_small_worlds_agree(seed, ends, radius):
+    scene = _world(seed)
+    P = np.array([e[0] for e in ends])
+    Q = np.array([e[1] for e in ends])
+    _assert_agrees(scene, P, Q, radius)
+
+
+def test_counters_match_the_per_segment_loop():
+    make = lambda: scene_from_scenario(load_scenario(REPO / "configs/scenarios/tension-both-sides.yaml"))  # noqa: E731
+    loop, batch = make(), make()
+    P, Q = random_segments(loop, 3000, np.random.default_rng(3))
+    _reference(loop, P, Q, 0.3)
+    batch.segments_free(P, Q, 0.3)
+    assert dataclasses.asdict(batch.counters) == dataclasses.asdict(loop.counters)
+    assert 0 < loop.counters.collisions < loop.counters.segments
+
+
+def test_small_and_empty_batches():
+    scene = _world(1)
+    assert scene.segments_free(np.zeros((0, 3)), np.zeros((0, 3)), 0.3).shape == (0,)
+    P, Q = random_segments(scene, BATCH_MIN - 1, np.random.default_rng(0))
+    assert list(scene.segments_free(P, Q, 0.3)) == list(_reference(scene, P, Q, 0.3))
+    assert scene.batch_sweeper.stats.segments == 0  # the loop answered
+
+
+def test_segment_distance_cases():
+    p, q = np.array([[0.0, 0, 0]]), np.array([[1.0, 0, 0]])
+    cases = [
+        (np.array([[0.5, 1, 0]]), np.array([[0.5, 2, 0]]), 1.0),  # perpendicular
+        (np.array([[2.0, 1, 0]]), np.array([[3.0, 1, 0]]), np.sqrt(2)),  # parallel, disjoint
+        (np.array([[0.2, 1, 0]]), np.array([[0.8, 1, 0]]), 1.0),  # parallel, overlapping
+        (np.array([[0.5, 0, 3]]), np.array([[0.5, 0, 3]]), 3.0),  # a point
+        (np.array([[-1.0, -1, 0]]), np.array([[2.0, 2, 0]]), 0.0),  # crossing
+    ]
+    for a, b, want in cases:
+        assert segment_distance(p, q, a, b)[0] == pytest.approx(want, abs=1e-12)
+        assert segment_distance(a, b, p, q)[0] == pytest.approx(want, abs=1e-12)
+    assert segment_distance(p, p, p + 1.0, p + 1.0)[0] == pytest.approx(np.sqrt(3))
