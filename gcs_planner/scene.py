@@ -37,7 +37,7 @@ from gcs_planner.scene_parts import (  # noqa: F401 - PlacedTower, Conductor re-
 from gcs_planner.types import Points, Vec3
 
 _PROBE = 1e-6  #: m, radius of the sphere that stands for a point in distance queries
-BATCH_MIN = 4  #: rows from which segments_free uses the batch sweeper (tools/bench_sweep.py)
+BATCH_MIN = 64  #: rows from which segments_free uses the batch sweeper (tools/bench_sweep.py)
 
 
 def _axis_quat(d: np.ndarray) -> np.ndarray:
