@@ -59,10 +59,11 @@ def _reference(scene: Scene, P, Q, radius: float) -> np.ndarray:
 
 
 def _assert_agrees(scene: Scene, P, Q, radius: float) -> None:
+    """The sweeper itself (any batch size) and Scene.segments_free agree with the loop."""
     want = _reference(scene, P, Q, radius)
-    got = scene.segments_free(P, Q, radius)
-    bad = np.flatnonzero(want != got)
-    assert not len(bad), f"{len(bad)} of {len(P)} differ, first: {P[bad[0]]} -> {Q[bad[0]]} r={radius}"
+    for got in (scene.batch_sweeper.segments_free(P, Q, radius)[0], scene.segments_free(P, Q, radius)):
+        bad = np.flatnonzero(want != got)
+        assert not len(bad), f"{len(bad)} of {len(P)} differ, first: {P[bad[0]]} -> {Q[bad[0]]} r={radius}"
 
 
 def _site_scene(path: Path) -> Scene:
@@ -144,7 +145,7 @@ point = st.tuples(coords, coords, coords)
 
 
 @settings(max_examples=60, deadline=None)
-@given(seed=st.integers(0, 10_000), ends=st.lists(st.tuples(point, point), min_size=BATCH_MIN, max_size=40),
+@given(seed=st.integers(0, 10_000), ends=st.lists(st.tuples(point, point), min_size=1, max_size=40),
        radius=st.floats(0.0, 1.5))
 def test_small_worlds_agree(seed, ends, radius):
     scene = _world(seed)
@@ -169,6 +170,9 @@ def test_small_and_empty_batches():
     P, Q = random_segments(scene, BATCH_MIN - 1, np.random.default_rng(0))
     assert list(scene.segments_free(P, Q, 0.3)) == list(_reference(scene, P, Q, 0.3))
     assert scene.batch_sweeper.stats.segments == 0  # the loop answered
+    P, Q = random_segments(scene, BATCH_MIN, np.random.default_rng(0))
+    assert list(scene.segments_free(P, Q, 0.3)) == list(_reference(scene, P, Q, 0.3))
+    assert scene.batch_sweeper.stats.segments == BATCH_MIN  # the sweeper answered
 
 
 def test_segment_distance_cases():
