@@ -33,7 +33,7 @@ class Fault(enum.Enum):
     COUNT_NO_RESPONSE = "count_no_response"  # never answers MISSION_COUNT
     COUNT_FIRST_RESPONSE = "count_first_response"  # ignores only the first COUNT
     REQUEST0_NO_RESPONSE = "request0_no_response"  # item 0 never asked for
-    REQUEST1_NO_RESPONSE = "request1_no_response"  # stops after item 0
+    REQUEST1_NO_RESPONSE = "request1_no_response"  # falls silent after item 0 (ignores items too)
     REQUEST0_BAD_SEQ = "request0_bad_seq"  # asks for an item beyond the count
     REQUEST1_BAD_SEQ = "request1_bad_seq"
     REQUEST0_ERROR_ACK = "request0_error_ack"  # error ACK instead of asking for item 0
@@ -89,6 +89,7 @@ class FakeVehicle:
         self.lists: dict[int, list[Any]] = {0: [], 1: [], 2: []}
         self.transfer: _Transfer | None = None
         self.counts_seen = 0
+        self.reading: dict[int, int] = {}  # PX4 download: mission_type -> seq it expects next
         self.current = 0
         self.gcs = (255, 190)  # who to address: the last ground station that spoke
         self.arm_refused = 0
@@ -217,16 +218,34 @@ class FakeVehicle:
     def _on_item(self, msg: Any) -> None:
         t = self.transfer
         if t is None or msg.mission_type != t.mission_type:
-            if self.lists[msg.mission_type] and msg.seq == len(self.lists[msg.mission_type]) - 1:
-                self._final_ack(msg.mission_type)  # our final ACK was lost: say it again
+            self._item_while_idle(msg)
             return
+        if self.config.fault is Fault.REQUEST1_NO_RESPONSE and t.step >= 1:
+            return  # fallen silent
         if t.step >= len(t.order) or msg.seq != t.order[t.step]:
-            return  # a duplicate or late item: ignore, the pending request stays
+            # a duplicate, late or early item: the pending request stays and is repeated
+            # only on the timer. ArduPilot says INVALID_SEQUENCE and goes on
+            # (MissionItemProtocol::handle_mission_item); PX4 ignores it silently
+            # (MavlinkMissionManager::handle_mission_item_both)
+            if self.config.autopilot == "ardupilot":
+                self.send(self.conn.mav.mission_ack_encode(*self.gcs, mavlink.MAV_MISSION_INVALID_SEQUENCE, t.mission_type))
+            return
         t.items[msg.seq] = msg
         if not self.config.commit_on_ack:
             self.lists[t.mission_type] = [t.items[i] for i in sorted(t.items)]
         t.step += 1
         self._request_next()
+
+    def _item_while_idle(self, msg: Any) -> None:
+        """An item with no upload running: typically the client re-sent its last item
+        because our final ACK was lost. PX4 ACKs that item again (handle_mission_item_both,
+        IDLE state); ArduPilot answers any item while not receiving with ERROR
+        (GCS_MAVLINK::handle_mission_item)."""
+        last = len(self.lists[msg.mission_type]) - 1
+        if self.config.autopilot != "ardupilot" and self.lists[msg.mission_type] and msg.seq == last:
+            self._final_ack(msg.mission_type)
+        elif self.config.autopilot == "ardupilot":
+            self.send(self.conn.mav.mission_ack_encode(*self.gcs, mavlink.MAV_MISSION_ERROR, msg.mission_type))
 
     def _finish(self) -> None:
         t = self.transfer
@@ -247,7 +266,24 @@ class FakeVehicle:
     def _on_request_list(self, msg: Any) -> None:
         if self.config.fault is Fault.REQUEST_LIST_NO_RESPONSE:
             return
+        self.reading[msg.mission_type] = 0
         self.send(self.conn.mav.mission_count_encode(*self.gcs, len(self._readable(msg.mission_type)), msg.mission_type))
+
+    def _px4_order_ok(self, msg: Any) -> bool:
+        """PX4 serves a download strictly in order: the item it expects or the one before
+        (a re-request); anything else ends it with MAV_MISSION_ERROR
+        (MavlinkMissionManager::handle_mission_request_both)."""
+        expected = self.reading.get(msg.mission_type)
+        if expected is None:
+            return False  # no download running: PX4 ignores the request silently
+        if msg.seq == expected:
+            self.reading[msg.mission_type] = expected + 1
+            return True
+        if msg.seq == expected - 1:
+            return True
+        del self.reading[msg.mission_type]
+        self.send(self.conn.mav.mission_ack_encode(*self.gcs, mavlink.MAV_MISSION_ERROR, msg.mission_type))
+        return False
 
     def _readable(self, mission_type: int) -> list[Any]:
         """What a download sees: ArduPilot always reports its home as item 0."""
@@ -260,6 +296,8 @@ class FakeVehicle:
     def _on_request(self, msg: Any) -> None:
         fault, seq = self.config.fault, msg.seq
         items = self._readable(msg.mission_type)
+        if self.config.autopilot != "ardupilot" and not self._px4_order_ok(msg):
+            return
         if (fault is Fault.READ_ITEM0_NO_RESPONSE and seq == 0) or (fault is Fault.READ_ITEM1_NO_RESPONSE and seq == 1):
             return
         if (fault is Fault.READ_ITEM0_ERROR_ACK and seq == 0) or (fault is Fault.READ_ITEM1_ERROR_ACK and seq == 1):

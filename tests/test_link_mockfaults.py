@@ -63,12 +63,15 @@ def test_out_of_order_and_duplicate_requests_are_answered() -> None:
     assert [m.seq for m in vehicle.lists[0]] == list(range(8))
 
 
-def test_missing_final_ack_accepted_only_after_matching_read_back() -> None:
-    with fake_vehicle(VehicleConfig(fault=Fault.FINAL_ACK_NO_RESPONSE)) as vehicle:
+@pytest.mark.parametrize("autopilot,retries", [("ardupilot", 1), ("px4", 5)])
+def test_missing_final_ack_accepted_only_after_matching_read_back(autopilot: str, retries: int) -> None:
+    # ArduPilot answers the re-sent last item with ERROR (not receiving any more): one
+    # retry tells; the PX4-like fake, told to stay silent, needs all of them
+    with fake_vehicle(VehicleConfig(autopilot=autopilot, fault=Fault.FINAL_ACK_NO_RESPONSE)) as vehicle:
         with transport("native", vehicle.url) as client:
             report = upload_verified(client, sample_items(), client.autopilot)
     assert report.final_ack_missing and report.verified
-    assert report.retries == 5  # the last item re-sent up to the limit
+    assert report.retries == retries
 
 
 def test_missing_final_ack_on_a_commit_on_ack_vehicle_fails() -> None:

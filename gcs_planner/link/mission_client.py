@@ -23,6 +23,7 @@ from typing import Any
 from gcs_planner.errors import LinkError
 from gcs_planner.link.connection import Autopilot, VehicleLink
 from gcs_planner.link.fastpath import FrameTemplate, item_int_template
+from gcs_planner.link.read_window import WindowedRead
 from gcs_planner.link.results import MissionResult, TransferReport, TransferTimeout, describe_result
 from gcs_planner.mission.items import MissionItem, MissionType
 
@@ -41,26 +42,45 @@ class TransferTimeouts:
 class RetryTimer:
     """Adaptive re-send timeout under the spec's per-item ceiling (250 ms).
 
-    On a fast link a lost message is re-sent after a few round trips instead of the
-    full 250 ms; each further retry doubles the wait, up to the ceiling. The base is
-    3x the median of the last 16 round trips, so the samples a lost request inflates
-    (the vehicle re-asks only after its own timer) do not drag it up; only exchanges
-    without a re-send of ours are sampled (Karn's rule).
+    RFC 6298's ``SRTT + 4 RTTVAR`` on robust statistics: the median of the last 16
+    round trips and their median absolute deviation, so the few samples a vehicle's own
+    slow re-request inflates (ArduPilot re-asks only after ~1 s) do not drag it up.
+    Only exchanges without a re-send of ours are sampled (Karn's rule); each further
+    retry waits one base longer (linear: losses here are random, not congestion), up
+    to the ceiling.
     """
 
-    def __init__(self, ceiling: float, floor: float = 0.02) -> None:
+    def __init__(self, ceiling: float, floor: float = 0.008) -> None:
         self.ceiling, self.floor = ceiling, min(floor, ceiling)
         self.samples: deque[float] = deque(maxlen=16)
+        self._base: float | None = None
 
     def sample(self, rtt: float) -> None:
         self.samples.append(rtt)
+        self._base = None
+
+    @property
+    def ready(self) -> bool:
+        """Enough samples to trust the estimate."""
+        return len(self.samples) >= 3
 
     def timeout(self, attempt: int) -> float:
         """Seconds to wait before re-send number ``attempt + 1``."""
-        if len(self.samples) < 3:
+        if not self.ready:
             return self.ceiling
-        base = max(self.floor, 3.0 * statistics.median(self.samples))
-        return min(self.ceiling, base * 2**attempt)
+        if self._base is None:
+            srtt = statistics.median(self.samples)
+            rttvar = statistics.median(abs(s - srtt) for s in self.samples)
+            self._base = max(self.floor, srtt + 4.0 * rttvar)
+        return min(self.ceiling, self._base * (1 + attempt))
+
+    def first_timeout(self, default: float, attempt: int) -> float:
+        """For a transfer's opening message (COUNT, REQUEST_LIST): the spec's 1.5 s until
+        round trips are known, then a few per-item timeouts (a re-sent opening message
+        only restarts the transfer on ArduPilot and PX4)."""
+        if not self.ready:
+            return default
+        return min(default, max(0.05, 4.0 * self.timeout(attempt)))
 
 
 def _type_name(mission_type: int) -> str:
@@ -105,11 +125,12 @@ def signing_hint(link: VehicleLink) -> str:
     return ""
 
 
-def _stale_ack(msg: Any) -> bool:
-    """An ACK that cannot end a download: ACCEPTED (a late or duplicated upload ACK) or
-    INVALID_SEQUENCE (the answer to a duplicated request); the retries cover both."""
+def _stale_ack(msg: Any, *also: MissionResult) -> bool:
+    """An ACK that cannot end a download: ACCEPTED (a late or duplicated upload ACK),
+    INVALID_SEQUENCE (ArduPilot's answer to a duplicated item), or ``also``; the
+    retries cover them all."""
     return msg.get_type() == "MISSION_ACK" and msg.type in (
-        MissionResult.ACCEPTED, MissionResult.INVALID_SEQUENCE
+        MissionResult.ACCEPTED, MissionResult.INVALID_SEQUENCE, *also
     )
 
 
@@ -139,12 +160,19 @@ class _Upload:
         self.sent: Counter[int] = Counter()
         self.retries = 0
         self.highest = -1  # highest seq the vehicle asked for
+        self.highest_sent = -1  # highest seq sent (asked for, or pushed after a silence)
+        # ArduPilot and PX4 store any item whose seq is the one they expect next and
+        # drop (PX4) or INVALID_SEQUENCE-ack (ArduPilot) any other without ending the
+        # transfer (MissionItemProtocol::handle_mission_item, MavlinkMissionManager::
+        # handle_mission_item_both): so after a silence we may send the next item too
+        self.push = self.link.autopilot in (Autopilot.ARDUPILOT, Autopilot.PX4)
         self.notes: list[str] = []
         self._lock = threading.Lock()
         self._last: Any = None  # to re-send after silence: COUNT, or an item's FrameTemplate
         self._activity = time.monotonic()
         self._in_row = 0
         self._sent_at = 0.0  # when the last item went out, None after a re-send
+        self._pushed = -1  # highest item pushed since the last request
         self.timer = client.timer
         # every item packed once, up front: a tight loop costs less than one per request
         self._encoded = [item_template(self.link, item, seq) for seq, item in enumerate(self.items)]
@@ -161,16 +189,19 @@ class _Upload:
             return False
         received = time.monotonic()
         with self._lock:
-            sent_at, last = self._sent_at, self._last
+            sent_at, last, first = self._sent_at, self._last, self.highest < 0
             try:
                 self._last = self._answer(msg.seq)
             except LinkError as exc:
                 return not self._fail(exc)
             if sent_at is not None and isinstance(last, FrameTemplate):
                 self.timer.sample(received - sent_at)
-            self._activity, self._in_row = received, 0
+            self._activity, self._in_row, self._pushed = received, 0, -1
             self._sent_at = time.monotonic()
-        return True
+            ready = len(self.timer.samples) == 3
+        # wake the waiting thread when its timeout shrinks: at the first request (no
+        # more 1.5 s) and once round trips are known (no more 250 ms)
+        return not (first or ready)
 
     def _fail(self, exc: LinkError) -> bool:
         self._error = exc
@@ -179,6 +210,7 @@ class _Upload:
     def run(self) -> TransferReport:
         start = time.monotonic()
         self._error: LinkError | None = None
+        self._final_missing = False
         types = ("MISSION_REQUEST", "MISSION_REQUEST_INT", "MISSION_ACK")
         with self.link.subscribe(types, self._on_message) as sub:
             with self._lock:
@@ -194,7 +226,7 @@ class _Upload:
                 msg = sub.get(wait) if wait > 0 else None
                 if msg is not None:
                     if msg.get_type() == "MISSION_ACK" and self._on_ack(msg):
-                        return self._report(start, final_ack_missing=False)
+                        return self._report(start, final_ack_missing=self._final_missing)
                     continue
                 if wait > 0 and time.monotonic() - self._activity < timeout:
                     continue  # the receive thread answered something meanwhile
@@ -206,15 +238,30 @@ class _Upload:
     def _timeout(self) -> float:
         """1.5 s for the first request; adaptive per item; after the last retry, a
         final 1.5 s for the vehicle's own re-request (ArduPilot's comes after ~1 s)."""
-        if self.highest < 0 or self._in_row >= self.t.retries:
+        if self.highest < 0:
+            return self.timer.first_timeout(self.t.first, self._in_row)
+        if self._in_row >= self.t.retries:
             return self.t.first
         return self.timer.timeout(self._in_row)
 
     def _resend(self) -> None:
+        """Re-send the message whose answer is late; after an item, push the next one.
+
+        A late request means our item or the vehicle's request for the next one was
+        lost; the vehicle would only re-ask after its own timer (ArduPilot ~1 s, PX4
+        0.25 s). Sending both the item and its successor recovers from either loss at
+        once; the one the vehicle does not expect is dropped or INVALID_SEQUENCE-acked.
+        """
         self._sent_at = None
         if isinstance(self._last, FrameTemplate):
-            self.link.send_template(self._last)
-            self.sent[self._last.seq] += 1
+            # each silent round pushes one item further: the vehicle may have stored
+            # what we pushed and its request for the next one may be what was lost
+            top = self._last.seq
+            if self.push:
+                top = min(max(self._pushed, top) + 1, len(self._encoded) - 1)
+                self._pushed = top
+            for seq in range(self._last.seq, top + 1):
+                self._send_item(seq)
         else:
             self.link.send(self._last)
         self.retries, self._in_row = self.retries + 1, self._in_row + 1
@@ -234,9 +281,13 @@ class _Upload:
                 + vehicle_holds(self.link.autopilot, max(self.highest, 0), len(self.items))
             )
         self.highest = max(self.highest, seq)
+        return self._send_item(seq)
+
+    def _send_item(self, seq: int) -> FrameTemplate:
         template = self._encoded[seq]
         self.link.send_template(template)
         self.sent[seq] += 1
+        self.highest_sent = max(self.highest_sent, seq)
         return template
 
     def _on_ack(self, msg: Any) -> bool:
@@ -244,8 +295,19 @@ class _Upload:
         if msg.type == MissionResult.INVALID_SEQUENCE:
             # ArduPilot answers a duplicated or late item this way without ending the
             # transfer; if it did end, the silence that follows makes us fail.
-            self.notes.append("vehicle answered a duplicate item with INVALID_SEQUENCE")
+            note = "vehicle answered a duplicate item with INVALID_SEQUENCE"
+            if note not in self.notes:
+                self.notes.append(note)
             return False
+        last = len(self.items) - 1
+        if msg.type == MissionResult.ERROR and self.sent[last] > 1:
+            # ArduPilot answers an item that arrives after the transfer completed with
+            # ERROR (GCS_MAVLINK::handle_mission_item, "not receiving"): our re-sent last
+            # item met a finished upload whose ACCEPTED was lost. Only a read-back can tell.
+            self.notes.append("final MISSION_ACK lost (ERROR to the re-sent last item); "
+                              "accepted only after the read-back matched")
+            self._final_missing = True
+            return True
         if msg.type != MissionResult.ACCEPTED:
             stored = max(self.highest, 0)
             at = "before any item" if self.highest < 0 else f"after item {self.highest}"
@@ -254,7 +316,7 @@ class _Upload:
                 f"{describe_result(msg.type)}; "
                 + vehicle_holds(self.link.autopilot, stored, len(self.items))
             )
-        if self.highest < len(self.items) - 1:
+        if self.highest_sent < last:
             raise LinkError(
                 f"{_type_name(self.mission_type)} upload: the vehicle ACCEPTED after asking for only "
                 f"{self.highest + 1} of {len(self.items)} items (protocol error); "
@@ -315,11 +377,16 @@ class MissionClient:
             self.link.target_system, self.link.target_component, int(result), mission_type
         )
 
-    def _exchange(self, request: Any, types: tuple[str, ...], match: Any, timeout: float | None, what: str) -> Any:
+    def _exchange(self, request: Any, types: tuple[str, ...], match: Any, timeout: float | None, what: str,
+                  opening: bool = False) -> Any:
         """Send ``request`` until a matching reply comes; return it or raise after the retries.
 
-        ``timeout=None`` uses the adaptive per-item timer (and feeds it round trips).
+        ``timeout=None`` uses the adaptive per-item timer (and feeds it round trips);
+        ``opening`` shortens ``timeout`` once round trips are known (a re-sent
+        REQUEST_LIST only restarts the download).
         """
+        if opening:
+            timeout = self.timer.first_timeout(timeout or self.timeouts.first, 0)
         retries = 0
         with self.link.subscribe(types) as sub:
             self.link.send(request)
@@ -358,28 +425,19 @@ class MissionClient:
         count_msg = self._exchange(
             self.link.mav.mission_request_list_encode(*tgt, mission_type),
             ("MISSION_COUNT", "MISSION_ACK"),
-            lambda m: self._for_us(m, mission_type) and not _stale_ack(m),
-            self.timeouts.first, f"{name} download (MISSION_REQUEST_LIST)",
+            lambda m: self._for_us(m, mission_type) and not _stale_ack(m, MissionResult.ERROR),
+            self.timeouts.first, f"{name} download (MISSION_REQUEST_LIST)", opening=True,
         )
         self._raise_on_ack(count_msg, f"{name} download")
-        items = [self._download_item(seq, mission_type) for seq in range(count_msg.count)]
+        reader = WindowedRead(self, mission_type, count_msg.count, name)
+        got = reader.run()
+        items = [msg_to_item(got[seq]) for seq in range(count_msg.count)]
         self.link.send(self._ack(MissionResult.ACCEPTED, mission_type))
         report = TransferReport(
             operation="download", mission_type=mission_type, items=len(items),
-            seconds=time.monotonic() - start, retries=self._retries,
+            seconds=time.monotonic() - start, retries=self._retries + reader.retries,
         )
         return items, report
-
-    def _download_item(self, seq: int, mission_type: int) -> MissionItem:
-        tgt = (self.link.target_system, self.link.target_component)
-        msg = self._exchange(
-            self.link.mav.mission_request_int_encode(*tgt, seq, mission_type),
-            ("MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_ACK"),
-            lambda m: self._for_us(m, mission_type) and not _stale_ack(m) and (m.get_type() == "MISSION_ACK" or m.seq == seq),
-            None, f"{_type_name(mission_type)} download of item {seq}",
-        )
-        self._raise_on_ack(msg, f"{_type_name(mission_type)} download of item {seq}")
-        return msg_to_item(msg)
 
     @staticmethod
     def _raise_on_ack(msg: Any, what: str) -> None:
