@@ -174,14 +174,15 @@ def test_fence_and_rally_are_separate_lists(make_sim):
 
 
 def test_out_of_order_item_is_flagged_and_re_requested(make_sim):
-    _, client, _ = make_sim("px4")
+    # ArduPilot flags it (PX4 drops it silently: tests/test_link_sim_protocol.py)
+    _, client, _ = make_sim("ardupilot")
     client.mav.mission_count_send(1, 1, 2, 0)
-    assert client.wait("MISSION_REQUEST_INT", 3.0).seq == 0
+    assert client.wait("MISSION_REQUEST", 3.0).seq == 0
     client.mav.mission_item_int_send(1, 1, *wp(1))
     assert client.wait("MISSION_ACK", 3.0).type == C.MAV_MISSION_INVALID_SEQUENCE
-    assert client.wait("MISSION_REQUEST_INT", 3.0).seq == 0
+    assert client.wait("MISSION_REQUEST", 3.0).seq == 0
     client.mav.mission_item_int_send(1, 1, *wp(0))
-    assert client.wait("MISSION_REQUEST_INT", 3.0).seq == 1
+    assert client.wait("MISSION_REQUEST", 3.0).seq == 1
 
 
 def test_silent_client_is_re_requested_then_cancelled(make_sim):
@@ -347,8 +348,8 @@ def test_lost_final_ack_is_sent_again_for_a_repeated_last_item(make_sim):
     assert upload(client, items)[0].type == C.MAV_MISSION_ACCEPTED
     client.mav.mission_item_int_send(1, 1, *items[1])  # as if the ACK had been lost
     assert client.wait("MISSION_ACK", 3.0).type == C.MAV_MISSION_ACCEPTED
-    client.mav.mission_item_int_send(1, 1, *items[0])  # not the last item: ignored
-    assert client.wait("MISSION_ACK", 1.0) is None
+    client.mav.mission_item_int_send(1, 1, *items[0])  # not the last item: PX4 says ERROR
+    assert client.wait("MISSION_ACK", 1.0).type == C.MAV_MISSION_ERROR
 
 
 def test_set_current_by_message_and_by_command(make_sim):

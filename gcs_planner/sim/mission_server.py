@@ -24,7 +24,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from gcs_planner.mission.items import MissionItem, MissionType
 from gcs_planner.sim.mission_rules import CAPACITY, POSITIONAL, check_item
-from gcs_planner.sim.personality import Personality
+from gcs_planner.sim.personality import Personality, PersonalityKind
 
 #: wall seconds before an item is requested again, and how many times
 RETRY_INTERVAL_S = 0.5
@@ -115,6 +115,8 @@ class MissionServer:
         self.lists: dict[int, list[MissionItem]] = {int(t): [] for t in MissionType}
         self._upload: _Upload | None = None
         self._finished: tuple[_Upload, int] | None = None  # the last upload and its result
+        self._reading: dict[int, int] = {}  # PX4 download: mission_type -> seq expected next
+        self._px4 = personality.kind is PersonalityKind.PX4
         self.handlers: dict[str, Callable] = {
             "MISSION_COUNT": self._on_count,
             "MISSION_ITEM_INT": self._on_item,
@@ -200,9 +202,12 @@ class MissionServer:
         if mission_type != up.mission_type:
             return  # not part of this transfer: ignore, as the spec says
         if msg.seq != up.next_seq:
-            if msg.seq > up.next_seq:
+            # a duplicate, late or early item: the transfer goes on and the pending
+            # request is repeated on the timer only. ArduPilot answers INVALID_SEQUENCE
+            # (MissionItemProtocol::handle_mission_item); PX4 drops it silently
+            # (MavlinkMissionManager::handle_mission_item_both)
+            if not self._px4:
                 self._ack(up.peer, mission_type, mavlink.MAV_MISSION_INVALID_SEQUENCE)
-            self._request(up)  # a duplicate or a skip: ask again for the one we need
             return
         legacy = msg.get_type() == "MISSION_ITEM"
         item = item_from_float(msg) if legacy else item_from_int(msg)
@@ -234,13 +239,17 @@ class MissionServer:
         return item
 
     def _ack_again(self, msg, mission_type: int) -> None:
-        """The final ACK was lost and the client sent its last item again: ACK it again."""
-        if self._finished is None:
-            return
-        up, result = self._finished
+        """An item with no upload running, typically the last one re-sent after our
+        final ACK was lost. PX4 ACKs it again (handle_mission_item_both, IDLE state);
+        ArduPilot answers any item while not receiving with MAV_MISSION_ERROR
+        (GCS_MAVLINK::handle_mission_item), as PX4 does for any other item."""
         peer = (msg.get_srcSystem(), msg.get_srcComponent())
-        if (peer, mission_type, msg.seq) == (up.peer, up.mission_type, up.count - 1):
-            self._ack(peer, mission_type, result)
+        if self._px4 and self._finished is not None:
+            up, result = self._finished
+            if (peer, mission_type, msg.seq) == (up.peer, up.mission_type, up.count - 1):
+                self._ack(peer, mission_type, result)
+                return
+        self._ack(peer, mission_type, mavlink.MAV_MISSION_ERROR)
 
     def _finish(self, up: _Upload, result: int) -> None:
         self._upload = None
@@ -255,7 +264,23 @@ class MissionServer:
         if mission_type not in self.lists:
             self._ack(peer, mission_type, mavlink.MAV_MISSION_UNSUPPORTED)
             return
+        self._reading[mission_type] = 0
         self.mav.mission_count_send(peer[0], peer[1], self.count(mission_type), mission_type)
+
+    def _px4_in_order(self, peer: tuple[int, int], mission_type: int, seq: int) -> bool:
+        """PX4 serves a download strictly in order: the item it expects next or the one
+        before (a re-request); anything else ends it with MAV_MISSION_ERROR, and a
+        request with no download running is ignored
+        (MavlinkMissionManager::handle_mission_request_both)."""
+        expected = self._reading.get(mission_type)
+        if expected is None:
+            return False
+        if seq in (expected, expected - 1):
+            self._reading[mission_type] = max(expected, seq + 1)
+            return True
+        del self._reading[mission_type]
+        self._ack(peer, mission_type, mavlink.MAV_MISSION_ERROR)
+        return False
 
     def _on_request(self, msg) -> None:
         mission_type = getattr(msg, "mission_type", 0)
@@ -263,6 +288,8 @@ class MissionServer:
         up = self._upload
         if up is not None and up.peer == peer:
             return  # a client confused about direction; the upload goes on
+        if self._px4 and not self._px4_in_order(peer, mission_type, msg.seq):
+            return
         if mission_type not in self.lists or not 0 <= msg.seq < self.count(mission_type):
             self._ack(peer, mission_type, mavlink.MAV_MISSION_INVALID_SEQUENCE)
             return
