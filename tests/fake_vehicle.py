@@ -94,6 +94,9 @@ class FakeVehicle:
         self.gcs = (255, 190)  # who to address: the last ground station that spoke
         self.arm_refused = 0
         self.received: list[str] = []
+        self.requests_in: list[int] = []  # seqs of download requests, in arrival order
+        self.rerequests = 0  # upload requests repeated on the timer
+        self.acks_sent: list[int] = []  # MISSION_ACK results sent
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._loop, daemon=True)
 
@@ -126,6 +129,8 @@ class FakeVehicle:
                 self._handle(msg)
 
     def send(self, msg: Any) -> None:
+        if msg.get_type() == "MISSION_ACK":
+            self.acks_sent.append(msg.type)
         self.conn.mav.send(msg)
 
     def _heartbeat(self) -> None:
@@ -213,6 +218,7 @@ class FakeVehicle:
     def _maybe_rerequest(self, now: float) -> None:
         t = self.transfer
         if t is not None and t.step < len(t.order) and now - t.last_request > self.config.rerequest_s:
+            self.rerequests += 1
             self._request_next()
 
     def _on_item(self, msg: Any) -> None:
@@ -295,6 +301,7 @@ class FakeVehicle:
 
     def _on_request(self, msg: Any) -> None:
         fault, seq = self.config.fault, msg.seq
+        self.requests_in.append(seq)
         items = self._readable(msg.mission_type)
         if self.config.autopilot != "ardupilot" and not self._px4_order_ok(msg):
             return

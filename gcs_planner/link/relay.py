@@ -15,6 +15,7 @@ import select
 import socket
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 
@@ -55,8 +56,12 @@ class LossyRelay:
         down: Impairment = Impairment(),
         seed: int = 0,
         port: int = 0,
+        drop_if: Callable[[str, bytes], bool] | None = None,
     ) -> None:
+        """``drop_if(direction, datagram)`` ("up" or "down") drops chosen datagrams
+        on top of the random faults (tests: lose exactly one request)."""
         self.vehicle = vehicle
+        self.drop_if = drop_if
         self.up, self.down = up, down
         self.rng = random.Random(seed)
         self.stats = RelayStats()
@@ -81,9 +86,12 @@ class LossyRelay:
         """Drop every datagram in both directions for ``seconds``."""
         self._blackout_until = time.monotonic() + seconds
 
-    def _schedule(self, imp: Impairment, sock: socket.socket, data: bytes, dest: tuple[str, int]) -> bool:
+    def _schedule(self, direction: str, sock: socket.socket, data: bytes, dest: tuple[str, int]) -> bool:
+        imp = self.up if direction == "up" else self.down
         now = time.monotonic()
         if now < self._blackout_until or self.rng.random() < imp.drop:
+            return False
+        if self.drop_if is not None and self.drop_if(direction, data):
             return False
         copies = 2 if self.rng.random() < imp.duplicate else 1
         for _ in range(copies):
@@ -117,11 +125,11 @@ class LossyRelay:
                 if sock is self._client_sock:
                     self._client_addr = addr
                     self.stats.up_in += 1
-                    if not self._schedule(self.up, self._vehicle_sock, data, self.vehicle):
+                    if not self._schedule("up", self._vehicle_sock, data, self.vehicle):
                         self.stats.up_dropped += 1
                 elif self._client_addr is not None:
                     self.stats.down_in += 1
-                    if not self._schedule(self.down, self._client_sock, data, self._client_addr):
+                    if not self._schedule("down", self._client_sock, data, self._client_addr):
                         self.stats.down_dropped += 1
             self._flush()
 

@@ -1,0 +1,124 @@
+"""How the client recovers from lost messages without waiting for the vehicle's timer.
+
+A relay loses exactly the datagram a test chooses (or a seeded share of all), and the
+fake vehicle re-asks only after a long time, so a transfer that finishes shows the
+client's own recovery: a late request makes it re-send the last item and push the
+next; a late item in a read-back is asked for again while the others keep coming.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import pytest
+
+from fake_vehicle import VehicleConfig, fake_vehicle
+from gcs_planner.link.connection import connect, mavlink
+from gcs_planner.link.mission_client import MissionClient
+from gcs_planner.link.read_window import WINDOWS
+from gcs_planner.link.relay import Impairment, LossyRelay
+from gcs_planner.link.verify import compare_missions, upload_verified
+from gcs_planner.mission.items import MissionType
+from link_helpers import sample_items
+from sim_helpers import start_sim
+
+REQUEST, ITEM_INT = mavlink.MAVLINK_MSG_ID_MISSION_REQUEST, mavlink.MAVLINK_MSG_ID_MISSION_ITEM_INT
+#: the vehicle's own re-request comes far too late to rescue these transfers
+SLOW_VEHICLE = dict(rerequest_s=30.0)
+
+
+def drop_once(direction: str, msgid: int, seq: int) -> Callable[[str, bytes], bool]:
+    """A relay filter that loses the first ``msgid`` datagram for ``seq`` going ``direction``."""
+    done: list[bool] = []
+
+    def drop(way: str, data: bytes) -> bool:
+        # unsigned MAVLink 2: msgid in bytes 7-9; seq is the first uint16 of the
+        # MISSION_REQUEST payload and sits at offset 28 in MISSION_ITEM_INT's
+        if done or way != direction or data[0] != 0xFD or data[7] | data[8] << 8 != msgid:
+            return False
+        at = 10 if msgid == REQUEST else 10 + 28
+        payload = data[at:at + 2] + bytes(2)
+        if payload[0] | payload[1] << 8 != seq:
+            return False
+        done.append(True)
+        return True
+
+    return drop
+
+
+@pytest.mark.parametrize("direction,msgid", [("down", REQUEST), ("up", ITEM_INT)], ids=["lost-request", "lost-item"])
+def test_late_request_resends_the_last_item(direction: str, msgid: int) -> None:
+    items = sample_items(8)
+    with fake_vehicle(VehicleConfig(**SLOW_VEHICLE)) as vehicle:
+        with LossyRelay(("127.0.0.1", vehicle.port), drop_if=drop_once(direction, msgid, 4)) as relay:
+            with connect(relay.url) as link:
+                report = MissionClient(link).upload(items)
+    assert vehicle.rerequests == 0  # recovered by the client alone
+    assert report.retries >= 1 and not report.final_ack_missing
+    resent = 3 if direction == "down" else 4  # the item whose answer was late
+    assert resent in report.resent_items
+    assert [m.seq for m in vehicle.lists[0]] == list(range(8))
+
+
+def test_invalid_sequence_mid_upload_is_not_the_end() -> None:
+    # the request for item 4 is lost: our re-sent item 3 is a duplicate that ArduPilot
+    # answers with INVALID_SEQUENCE, and the pushed item 4 carries the transfer on
+    items = sample_items(8)
+    with fake_vehicle(VehicleConfig(**SLOW_VEHICLE)) as vehicle:
+        with LossyRelay(("127.0.0.1", vehicle.port), drop_if=drop_once("down", REQUEST, 4)) as relay:
+            with connect(relay.url) as link:
+                report = upload_verified(MissionClient(link), items, link.autopilot)
+    assert mavlink.MAV_MISSION_INVALID_SEQUENCE in vehicle.acks_sent
+    assert report.verified and any("INVALID_SEQUENCE" in note for note in report.notes)
+    assert vehicle.acks_sent[-1] == mavlink.MAV_MISSION_ACCEPTED
+
+
+def test_windowed_read_back_with_lost_and_reordered_items() -> None:
+    items = sample_items(40)
+    down = Impairment(reorder=0.3, reorder_delay=0.01)
+    with fake_vehicle(VehicleConfig()) as vehicle:
+        with connect(vehicle.url) as link:
+            MissionClient(link).upload(items)
+        first_read = len(vehicle.requests_in)
+        lose = drop_once("down", ITEM_INT, 5)
+        with LossyRelay(("127.0.0.1", vehicle.port), down=down, seed=3, drop_if=lose) as relay:
+            with connect(relay.url) as link:
+                got, report = MissionClient(link).download()
+    assert first_read == 0
+    assert compare_missions(items, got, link.autopilot, MissionType.MISSION) == []
+    assert report.retries >= 1  # item 5 was asked for again
+    window = WINDOWS[link.autopilot]
+    assert vehicle.requests_in[:window] == list(range(window))  # asked before any answer
+    assert vehicle.requests_in.count(5) >= 2
+
+
+def test_px4_read_back_is_one_by_one_and_never_aborted() -> None:
+    items = sample_items(20)
+    with fake_vehicle(VehicleConfig(autopilot="px4")) as vehicle:
+        with LossyRelay(("127.0.0.1", vehicle.port), Impairment(drop=0.15), Impairment(drop=0.15), seed=2) as relay:
+            with connect(relay.url) as link:
+                report = upload_verified(MissionClient(link), items, link.autopilot)
+    assert report.verified
+    assert mavlink.MAV_MISSION_ERROR not in vehicle.acks_sent  # PX4's answer to an out-of-order request
+    seqs = vehicle.requests_in
+    assert all(b in (a, a + 1) or b == 0 for a, b in zip(seqs, seqs[1:]))  # in order, re-asks only
+
+
+def test_px4_sim_personality_upload_and_verify() -> None:
+    items = sample_items(30)
+    with start_sim("px4", speedup=20) as sim:
+        with LossyRelay(("127.0.0.1", sim.port), Impairment(drop=0.1), Impairment(drop=0.1), seed=1) as relay:
+            with connect(relay.url) as link:
+                report = upload_verified(MissionClient(link), items, link.autopilot)
+    assert report.verified and report.items == 30
+
+
+def test_long_upload_at_30_percent_loss_verifies() -> None:
+    items = sample_items(200)
+    loss = Impairment(drop=0.3)
+    with fake_vehicle(VehicleConfig()) as vehicle:
+        with LossyRelay(("127.0.0.1", vehicle.port), loss, loss, seed=7) as relay:
+            with connect(relay.url) as link:
+                report = upload_verified(MissionClient(link), items, link.autopilot)
+    assert report.verified
+    assert [m.seq for m in vehicle.lists[0]] == list(range(200))
