@@ -3,28 +3,45 @@
 Follows https://mavlink.io/en/services/mission.html for all three lists (mission, fence,
 rally). Upload is driven by the vehicle: we answer every MISSION_REQUEST_INT *and* the
 legacy MISSION_REQUEST (ArduPilot only sends the latter) with the MISSION_ITEM_INT it
-names, so out-of-order and duplicate requests are simply answered again. When the
-vehicle falls silent we re-send our last message (COUNT, or the last item) after the
-spec's timeout (1.5 s before the transfer starts, 0.25 s per item once underway), at
-most ``retries`` times in a row, then fail with a :class:`LinkError` that says what the
-vehicle now holds. Nothing partial is ever reported as success.
+names, so out-of-order and duplicate requests are simply answered again. As the spec
+asks, every message that needs an answer has a timeout and is re-sent when it expires:
+COUNT after 1.5 s, an item when the next request is late, after an adaptive timeout
+from the measured round trips (at most the spec's 250 ms). On ArduPilot and PX4 the
+item after it goes along too: both keep the item they expect and drop or
+INVALID_SEQUENCE-ack any other, so either lost message (our item, their request) is
+recovered in one round instead of the vehicle's own re-request timer (ArduPilot ~1 s).
+At most ``retries`` re-sends in a row, then a :class:`LinkError` that says what the
+vehicle now holds. Downloads keep a window of requests in flight where the vehicle
+allows it (:mod:`gcs_planner.link.read_window`). Nothing partial is ever reported as
+success.
 """
 
 from __future__ import annotations
 
 import statistics
-import threading
 import time
-from collections import Counter, deque
+from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 from gcs_planner.errors import LinkError
 from gcs_planner.link.connection import Autopilot, VehicleLink
-from gcs_planner.link.fastpath import FrameTemplate, item_int_template
 from gcs_planner.link.read_window import WindowedRead
-from gcs_planner.link.results import MissionResult, TransferReport, TransferTimeout, describe_result
+from gcs_planner.link.results import (
+    MissionResult,
+    TransferReport,
+    TransferTimeout,
+    describe_result,
+)
+from gcs_planner.link.upload import (  # noqa: F401  (re-exported: the item codec lived here)
+    Upload,
+    item_template,
+    item_to_msg,
+    signing_hint,
+    type_name,
+    vehicle_holds,
+)
 from gcs_planner.mission.items import MissionItem, MissionType
 
 GLOBAL_FRAMES = frozenset({0, 3, 5, 6, 10, 11})
@@ -83,28 +100,6 @@ class RetryTimer:
         return min(default, max(0.05, 4.0 * self.timeout(attempt)))
 
 
-def _type_name(mission_type: int) -> str:
-    return MissionType(mission_type).name.lower()
-
-
-def _item_fields(link: VehicleLink, item: MissionItem, seq: int) -> tuple:
-    return (
-        link.target_system, link.target_component, seq, item.frame, item.command,
-        item.current, item.autocontinue, item.param1, item.param2, item.param3,
-        item.param4, int(item.x), int(item.y), float(item.z), item.mission_type,
-    )
-
-
-def item_to_msg(link: VehicleLink, item: MissionItem, seq: int) -> Any:
-    """Encode ``item`` as MISSION_ITEM_INT addressed to the link's vehicle."""
-    return link.mav.mission_item_int_encode(*_item_fields(link, item, seq))
-
-
-def item_template(link: VehicleLink, item: MissionItem, seq: int) -> FrameTemplate:
-    """``item`` as a MISSION_ITEM_INT frame template (same bytes as :func:`item_to_msg`)."""
-    return item_int_template(_item_fields(link, item, seq), lambda: item_to_msg(link, item, seq))
-
-
 def msg_to_item(msg: Any) -> MissionItem:
     """Decode MISSION_ITEM_INT, or legacy MISSION_ITEM (float lat/lon), into a MissionItem."""
     x, y = msg.x, msg.y
@@ -118,13 +113,6 @@ def msg_to_item(msg: Any) -> MissionItem:
     )
 
 
-def signing_hint(link: VehicleLink) -> str:
-    """Why a vehicle that sends heartbeats may still ignore us: signing."""
-    if link.signed_seen and link.options.signing_key is None:
-        return "; the vehicle signs its traffic and does not answer unsigned requests: give --signing-key"
-    return ""
-
-
 def _stale_ack(msg: Any, *also: MissionResult) -> bool:
     """An ACK that cannot end a download: ACCEPTED (a late or duplicated upload ACK),
     INVALID_SEQUENCE (ArduPilot's answer to a duplicated item), or ``also``; the
@@ -132,223 +120,6 @@ def _stale_ack(msg: Any, *also: MissionResult) -> bool:
     return msg.get_type() == "MISSION_ACK" and msg.type in (
         MissionResult.ACCEPTED, MissionResult.INVALID_SEQUENCE, *also
     )
-
-
-def vehicle_holds(autopilot: Autopilot, stored: int, count: int) -> str:
-    """What the vehicle holds after an upload broke off having stored ``stored`` items."""
-    if autopilot is Autopilot.ARDUPILOT:
-        return (
-            f"the vehicle now holds a PARTIAL mission ({stored} of {count} items: ArduPilot "
-            "truncates at MISSION_COUNT and stores items as they arrive); upload again or clear it"
-        )
-    if autopilot is Autopilot.PX4:
-        return "PX4 keeps its previous mission until an upload completes; the new one was not stored"
-    return f"the vehicle may hold a partial mission (it had asked for {stored} of {count} items)"
-
-
-class _Upload:
-    """State of one upload; :meth:`run` drives it to ACCEPTED or raises.
-
-    Requests are answered on the link's receive thread (:meth:`_on_message`), so an
-    item goes out as soon as it is asked for; this thread only waits for the final
-    ACK and re-sends after silence.
-    """
-
-    def __init__(self, client: "MissionClient", items: Sequence[MissionItem], mission_type: int) -> None:
-        self.client, self.link, self.t = client, client.link, client.timeouts
-        self.items, self.mission_type = list(items), mission_type
-        self.sent: Counter[int] = Counter()
-        self.retries = 0
-        self.highest = -1  # highest seq the vehicle asked for
-        self.highest_sent = -1  # highest seq sent (asked for, or pushed after a silence)
-        # ArduPilot and PX4 store any item whose seq is the one they expect next and
-        # drop (PX4) or INVALID_SEQUENCE-ack (ArduPilot) any other without ending the
-        # transfer (MissionItemProtocol::handle_mission_item, MavlinkMissionManager::
-        # handle_mission_item_both): so after a silence we may send the next item too
-        self.push = self.link.autopilot in (Autopilot.ARDUPILOT, Autopilot.PX4)
-        self.notes: list[str] = []
-        self._lock = threading.Lock()
-        self._last: Any = None  # to re-send after silence: COUNT, or an item's FrameTemplate
-        self._activity = time.monotonic()
-        self._in_row = 0
-        self._sent_at = 0.0  # when the last item went out, None after a re-send
-        self._pushed = -1  # highest item pushed since the last request
-        self.timer = client.timer
-        # every item packed once, up front: a tight loop costs less than one per request
-        self._encoded = [item_template(self.link, item, seq) for seq, item in enumerate(self.items)]
-
-    def _on_message(self, msg: Any) -> bool:
-        """Receive thread: answer a request at once; queue ACKs and errors.
-
-        The answer goes out before any bookkeeping; every item was packed before
-        MISSION_COUNT, so the round trip holds only a decode and a send.
-        """
-        if not self.client._for_us(msg, self.mission_type):
-            return True  # another list or another GCS: drop
-        if msg.get_type() == "MISSION_ACK":
-            return False
-        received = time.monotonic()
-        with self._lock:
-            sent_at, last, first = self._sent_at, self._last, self.highest < 0
-            try:
-                self._last = self._answer(msg.seq)
-            except LinkError as exc:
-                return not self._fail(exc)
-            if sent_at is not None and isinstance(last, FrameTemplate):
-                self.timer.sample(received - sent_at)
-            self._activity, self._in_row, self._pushed = received, 0, -1
-            self._sent_at = time.monotonic()
-            ready = len(self.timer.samples) == 3
-        # wake the waiting thread when its timeout shrinks: at the first request (no
-        # more 1.5 s) and once round trips are known (no more 250 ms)
-        return not (first or ready)
-
-    def _fail(self, exc: LinkError) -> bool:
-        self._error = exc
-        return False  # queue the request so the waiting thread wakes and raises
-
-    def run(self) -> TransferReport:
-        start = time.monotonic()
-        self._error: LinkError | None = None
-        self._final_missing = False
-        types = ("MISSION_REQUEST", "MISSION_REQUEST_INT", "MISSION_ACK")
-        with self.link.subscribe(types, self._on_message) as sub:
-            with self._lock:
-                self._last = self._count_msg()
-                self.link.send(self._last)
-                self._activity = time.monotonic()
-            while True:
-                if self._error is not None:
-                    raise self._error
-                with self._lock:
-                    timeout = self._timeout()
-                    wait = self._activity + timeout - time.monotonic()
-                msg = sub.get(wait) if wait > 0 else None
-                if msg is not None:
-                    if msg.get_type() == "MISSION_ACK" and self._on_ack(msg):
-                        return self._report(start, final_ack_missing=self._final_missing)
-                    continue
-                if wait > 0 and time.monotonic() - self._activity < timeout:
-                    continue  # the receive thread answered something meanwhile
-                with self._lock:
-                    if self._in_row >= self.t.retries:
-                        return self._no_answer(start)
-                    self._resend()
-
-    def _timeout(self) -> float:
-        """1.5 s for the first request; adaptive per item; after the last retry, a
-        final 1.5 s for the vehicle's own re-request (ArduPilot's comes after ~1 s)."""
-        if self.highest < 0:
-            return self.timer.first_timeout(self.t.first, self._in_row)
-        if self._in_row >= self.t.retries:
-            return self.t.first
-        return self.timer.timeout(self._in_row)
-
-    def _resend(self) -> None:
-        """Re-send the message whose answer is late; after an item, push the next one.
-
-        A late request means our item or the vehicle's request for the next one was
-        lost; the vehicle would only re-ask after its own timer (ArduPilot ~1 s, PX4
-        0.25 s). Sending both the item and its successor recovers from either loss at
-        once; the one the vehicle does not expect is dropped or INVALID_SEQUENCE-acked.
-        """
-        self._sent_at = None
-        if isinstance(self._last, FrameTemplate):
-            # each silent round pushes one item further: the vehicle may have stored
-            # what we pushed and its request for the next one may be what was lost
-            top = self._last.seq
-            if self.push:
-                top = min(max(self._pushed, top) + 1, len(self._encoded) - 1)
-                self._pushed = top
-            for seq in range(self._last.seq, top + 1):
-                self._send_item(seq)
-        else:
-            self.link.send(self._last)
-        self.retries, self._in_row = self.retries + 1, self._in_row + 1
-        self._activity = time.monotonic()
-
-    def _count_msg(self) -> Any:
-        return self.link.mav.mission_count_encode(
-            self.link.target_system, self.link.target_component, len(self.items), self.mission_type
-        )
-
-    def _answer(self, seq: int) -> FrameTemplate:
-        if not 0 <= seq < len(self.items):
-            self.link.send(self.client._ack(MissionResult.INVALID_SEQUENCE, self.mission_type))
-            raise LinkError(
-                f"{_type_name(self.mission_type)} upload: the vehicle asked for item {seq} of a "
-                f"{len(self.items)}-item list (protocol error); "
-                + vehicle_holds(self.link.autopilot, max(self.highest, 0), len(self.items))
-            )
-        self.highest = max(self.highest, seq)
-        return self._send_item(seq)
-
-    def _send_item(self, seq: int) -> FrameTemplate:
-        template = self._encoded[seq]
-        self.link.send_template(template)
-        self.sent[seq] += 1
-        self.highest_sent = max(self.highest_sent, seq)
-        return template
-
-    def _on_ack(self, msg: Any) -> bool:
-        """True when the upload is complete; raise on a refusal."""
-        if msg.type == MissionResult.INVALID_SEQUENCE:
-            # ArduPilot answers a duplicated or late item this way without ending the
-            # transfer; if it did end, the silence that follows makes us fail.
-            note = "vehicle answered a duplicate item with INVALID_SEQUENCE"
-            if note not in self.notes:
-                self.notes.append(note)
-            return False
-        last = len(self.items) - 1
-        if msg.type == MissionResult.ERROR and self.sent[last] > 1:
-            # ArduPilot answers an item that arrives after the transfer completed with
-            # ERROR (GCS_MAVLINK::handle_mission_item, "not receiving"): our re-sent last
-            # item met a finished upload whose ACCEPTED was lost. Only a read-back can tell.
-            self.notes.append("final MISSION_ACK lost (ERROR to the re-sent last item); "
-                              "accepted only after the read-back matched")
-            self._final_missing = True
-            return True
-        if msg.type != MissionResult.ACCEPTED:
-            stored = max(self.highest, 0)
-            at = "before any item" if self.highest < 0 else f"after item {self.highest}"
-            raise LinkError(
-                f"{_type_name(self.mission_type)} upload refused {at}: "
-                f"{describe_result(msg.type)}; "
-                + vehicle_holds(self.link.autopilot, stored, len(self.items))
-            )
-        if self.highest_sent < last:
-            raise LinkError(
-                f"{_type_name(self.mission_type)} upload: the vehicle ACCEPTED after asking for only "
-                f"{self.highest + 1} of {len(self.items)} items (protocol error); "
-                + vehicle_holds(self.link.autopilot, self.highest + 1, len(self.items))
-            )
-        return True
-
-    def _no_answer(self, start: float) -> TransferReport:
-        count = len(self.items)
-        name = _type_name(self.mission_type)
-        if self.highest < 0:
-            raise LinkError(
-                f"{name} upload: no answer to MISSION_COUNT after {self.t.retries} retries "
-                f"({self.t.first:g} s each); the vehicle's {name} list is unchanged or empty"
-                + signing_hint(self.link)
-            )
-        if self.highest < count - 1:
-            raise TransferTimeout(
-                f"{name} upload: the vehicle stopped asking after item {self.highest} "
-                f"({self.t.retries} retries); " + vehicle_holds(self.link.autopilot, self.highest, count)
-            )
-        # every item went out but no final ACK came: accept only if the read-back matches
-        self.notes.append("no final MISSION_ACK; accepted only after the read-back matched")
-        return self._report(start, final_ack_missing=True)
-
-    def _report(self, start: float, final_ack_missing: bool) -> TransferReport:
-        return TransferReport(
-            operation="upload", mission_type=self.mission_type, items=len(self.items),
-            seconds=time.monotonic() - start, retries=self.retries,
-            resent_items=tuple(sorted(s for s, n in self.sent.items() if n > 1)),
-            final_ack_missing=final_ack_missing, notes=tuple(self.notes),
-        )
 
 
 class MissionClient:
@@ -414,12 +185,12 @@ class MissionClient:
         The report's ``final_ack_missing`` means the caller MUST verify by read-back
         (:func:`gcs_planner.link.verify.upload_verified` does).
         """
-        return _Upload(self, items, int(mission_type)).run()
+        return Upload(self, items, int(mission_type)).run()
 
     def download(self, mission_type: int = MissionType.MISSION) -> tuple[list[MissionItem], TransferReport]:
         """Read the vehicle's list with MISSION_REQUEST_LIST / MISSION_REQUEST_INT."""
         mission_type = int(mission_type)
-        name = _type_name(mission_type)
+        name = type_name(mission_type)
         start, self._retries = time.monotonic(), 0
         tgt = (self.link.target_system, self.link.target_component)
         count_msg = self._exchange(
@@ -452,10 +223,10 @@ class MissionClient:
             self.link.mav.mission_clear_all_encode(self.link.target_system, self.link.target_component, mission_type),
             ("MISSION_ACK",),
             lambda m: self._for_us(m, mission_type),
-            self.timeouts.first, f"{_type_name(mission_type)} clear",
+            self.timeouts.first, f"{type_name(mission_type)} clear",
         )
         if ack.type != MissionResult.ACCEPTED:
-            raise LinkError(f"{_type_name(mission_type)} clear refused: {describe_result(ack.type)}")
+            raise LinkError(f"{type_name(mission_type)} clear refused: {describe_result(ack.type)}")
         return TransferReport(
             operation="clear", mission_type=mission_type, items=0,
             seconds=time.monotonic() - start, retries=self._retries,
