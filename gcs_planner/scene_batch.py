@@ -28,11 +28,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from gcs_planner.scene_batch_geom import (
+    BroadPhase,
     HeightBound,
+    Polytopes,
+    clip_meets,
+    closest_sq,
     convex_features,
-    make_polytopes,
-    polytope_distance,
-    segment_distance,
 )
 from gcs_planner.scene_parts import Block, Rod, Surface, winding_numbers
 
@@ -41,6 +42,10 @@ from gcs_planner.scene_parts import Block, Rod, Surface, winding_numbers
 #: the origin and 6.3e-6 m at 2 km from it)
 TOL_ABS, TOL_REL = 2e-5, 2e-8
 MIN_RADIUS = 1e-6  #: m, the smallest sweep radius (as Scene.segment_free)
+_ROD, _POLY, _MESH = 0, 1, 2  #: obstacle kinds
+PROBE_PAIRS = 3000  #: rod pairs from which probe rounds settle the sure hits first (measured)
+_PROBE_AT = (0.5, 0.25, 0.75)  #: where in a segment's run of rod pairs each probe round looks
+_NONE = (np.zeros(0, int), np.zeros(0, int), np.zeros(0))
 
 #: FCL decision for one segment against some inflated parts: (p, q, radius, part indices) -> hit
 PairCollide = Callable[[Sequence[float], Sequence[float], float, Sequence[int]], bool]
@@ -53,16 +58,32 @@ class SweepStats:
     segments: int = 0  #: segments asked
     pairs: int = 0  #: (segment, part) pairs past the broad phase
     fallback_pairs: int = 0  #: pairs FCL decided (near contact, meshes)
-    fallback_calls: int = 0  #: FCL collide calls (one segment, its uncertain parts)
+    fallback_calls: int = 0  #: FCL calls (one segment against its undecided parts)
 
 
 @dataclass(frozen=True)
-class _Group:
-    """Parts of one kind: their indices in the scene and their AABBs."""
+class _Features:
+    """Segments with a radius that the swept segment is measured against: the rods
+    (capsules) first, then the edges of every polytope (radius 0)."""
 
-    index: np.ndarray  #: (M,) part indices into Scene.parts
-    lo: np.ndarray  #: (M, 3)
-    hi: np.ndarray  #: (M, 3)
+    start_step: np.ndarray  #: (Nf, 6) start, then end - start
+    length_sq: np.ndarray  #: (Nf,)
+    radius: np.ndarray  #: (Nf,)
+
+
+def _polytope_of(part) -> tuple[np.ndarray, np.ndarray] | None:
+    """(planes, edges) of an inflated Block or convex Surface; None if not a solid."""
+    if isinstance(part, Block):
+        lo, hi = np.asarray(part.lo, float) - part.margin, np.asarray(part.hi, float) + part.margin
+        verts = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    elif isinstance(part, Surface) and part.convex:
+        verts = part.inflated_vertices()
+    else:
+        return None
+    try:
+        return convex_features(verts)
+    except ValueError:  # flat: no volume for the closed form, FCL decides
+        return None
 
 
 class BatchSweeper:
@@ -99,57 +120,39 @@ class BatchSweeper:
     # --- building ---------------------------------------------------------------
 
     def _build(self, parts: list) -> None:
-        caps, polys, feats, meshes = [], [], [], []
-        for k, part in enumerate(parts):
-            if isinstance(part, Rod):
-                caps.append(k)
-                continue
-            if isinstance(part, Block):
-                lo, hi = np.asarray(part.lo, float) - part.margin, np.asarray(part.hi, float) + part.margin
-                verts = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
-            elif part.convex:
-                verts = part.inflated_vertices()
-            else:
-                meshes.append(k)
-                continue
-            try:
-                feats.append(convex_features(verts))
-                polys.append(k)
-            except ValueError:  # flat: no volume for the closed form, FCL decides
-                meshes.append(k)
-        self._caps = self._capsules(parts, caps)
-        self._polys = self._polytopes(parts, polys, feats)
-        self._meshes = self._mesh_group(parts, meshes)
-        self._groups = (self._caps[0], self._polys[0], self._meshes[0])
-
-    @staticmethod
-    def _capsules(parts, index):
-        a = np.array([parts[k].p0 for k in index], float).reshape(-1, 3)
-        b = np.array([parts[k].p1 for k in index], float).reshape(-1, 3)
-        r = np.array([parts[k].radius + parts[k].margin for k in index], float)
-        group = _Group(np.array(index, int), np.minimum(a, b) - r[:, None], np.maximum(a, b) + r[:, None])
-        return group, a, b, r
-
-    @staticmethod
-    def _polytopes(parts, index, feats):
-        if not index:
-            return _Group(np.zeros(0, int), np.zeros((0, 3)), np.zeros((0, 3))), None
-        lo = np.array([f[1].reshape(-1, 3).min(axis=0) for f in feats])
-        hi = np.array([f[1].reshape(-1, 3).max(axis=0) for f in feats])
-        return _Group(np.array(index, int), lo, hi), make_polytopes(feats)
-
-    @staticmethod
-    def _mesh_group(parts, index):
-        tris = [parts[k].inflated_vertices()[np.asarray(parts[k].faces)] for k in index]
-        lo = np.array([t.reshape(-1, 3).min(axis=0) for t in tris]).reshape(-1, 3)
-        hi = np.array([t.reshape(-1, 3).max(axis=0) for t in tris]).reshape(-1, 3)
-        return _Group(np.array(index, int), lo, hi), [HeightBound(t) for t in tris]
+        rods = [k for k, p in enumerate(parts) if isinstance(p, Rod)]
+        solid = {k: _polytope_of(p) for k, p in enumerate(parts) if not isinstance(p, Rod)}
+        polys = [k for k, f in solid.items() if f is not None]
+        meshes = [k for k, f in solid.items() if f is None]
+        self._part = np.array(rods + polys + meshes, int)
+        self._kind = np.repeat([_ROD, _POLY, _MESH], [len(rods), len(polys), len(meshes)])
+        self._first = (0, len(rods), len(rods) + len(polys))  # of each kind in the obstacle order
+        a = np.array([parts[k].p0 for k in rods], float).reshape(-1, 3)
+        b = np.array([parts[k].p1 for k in rods], float).reshape(-1, 3)
+        rad = np.array([parts[k].radius + parts[k].margin for k in rods], float)
+        edges = [solid[k][1] for k in polys]
+        count = np.array([len(e) for e in edges], int)
+        self._edge_start = len(rods) + np.cumsum(count) - count
+        self._edge_count = count
+        ea = np.concatenate([a] + [e[:, 0] for e in edges])
+        eb = np.concatenate([b] + [e[:, 1] for e in edges])
+        self._feat = _Features(np.concatenate([ea, eb - ea], axis=1), np.einsum("ij,ij->i", eb - ea, eb - ea),
+                               np.concatenate([rad, np.zeros(len(ea) - len(rods))]))
+        self._poly = Polytopes.stack([solid[k][0] for k in polys]) if polys else None
+        tris = [parts[k].inflated_vertices()[np.asarray(parts[k].faces)] for k in meshes]
+        self._mesh_bound = [HeightBound(t) for t in tris]
+        boxes = ([np.array([a[i], b[i]]) for i in range(len(rods))] + edges
+                 + [t.reshape(-1, 3) for t in tris])
+        grow = np.concatenate([rad, np.zeros(len(polys) + len(meshes))])[:, None]
+        self._box_lo = np.array([x.reshape(-1, 3).min(axis=0) for x in boxes]).reshape(-1, 3) - grow
+        self._box_hi = np.array([x.reshape(-1, 3).max(axis=0) for x in boxes]).reshape(-1, 3) + grow
+        self._broad = BroadPhase(self._box_lo, self._box_hi)
 
     # --- queries ------------------------------------------------------------------
 
     def in_bounds(self, x: np.ndarray) -> np.ndarray:
         """True per row of ``x`` (N, 3) inside the bounds, faces included."""
-        return np.all((x >= self.lo) & (x <= self.hi), axis=1)
+        return ((x >= self.lo) & (x <= self.hi)).all(axis=1)
 
     def points_blocked(self, x: np.ndarray) -> np.ndarray:
         """True per row under the inflated ground or inside a solid mesh."""
@@ -166,60 +169,123 @@ class BatchSweeper:
     def segments_free(self, P, Q, radius: float) -> tuple[np.ndarray, np.ndarray]:
         """(free, in_bounds): bool (N,) each, as ``Scene.segment_free`` row by row."""
         P, Q = np.asarray(P, float).reshape(-1, 3), np.asarray(Q, float).reshape(-1, 3)
+        n = len(P)
+        inside = self.in_bounds(np.concatenate([P, Q]))
+        inside = inside[:n] & inside[n:]
+        live = inside.nonzero()[0]
+        if self._ground is not None or self._solids:
+            blocked = self.points_blocked(np.concatenate([P[live], Q[live]]))
+            live = live[~(blocked[: len(live)] | blocked[len(live):])]
+        self.stats.segments += n
         r = max(float(radius), MIN_RADIUS)
-        inside = self.in_bounds(P) & self.in_bounds(Q)
-        live = np.flatnonzero(inside)
-        blocked = self.points_blocked(np.concatenate([P[live], Q[live]]))
-        live = live[~(blocked[: len(live)] | blocked[len(live):])]
-        hit = np.zeros(len(P), bool)
-        hit[live] = self._sweep(P[live], Q[live], r)
-        self.stats.segments += len(P)
-        return inside & ~hit & _mask(len(P), live), inside
+        if len(live) == n:  # the common case: no gathers
+            return ~self._sweep(P, Q, r), inside
+        free = np.zeros(n, bool)
+        if len(live):
+            free[live] = ~self._sweep(P[live], Q[live], r)
+        return free, inside
 
     def _sweep(self, P: np.ndarray, Q: np.ndarray, r: float) -> np.ndarray:
         """Hit flags of live segments (ends in bounds and not blocked)."""
+        reach = r + self.tol
+        i, j = self._broad.pairs(np.minimum(P, Q), np.maximum(P, Q), reach)
+        self.stats.pairs += len(i)
         hit = np.zeros(len(P), bool)
-        if not len(P):
-            return hit
-        lo, hi = np.minimum(P, Q) - (r + self.tol), np.maximum(P, Q) + (r + self.tol)
-        unsure: list[tuple[np.ndarray, np.ndarray]] = []
-        kinds = (self._capsule_pairs, self._polytope_pairs, self._mesh_pairs)
-        for group, classify in zip(self._groups, kinds):
-            todo = np.flatnonzero(~hit)
-            i, j = _overlaps(lo[todo], hi[todo], group)
-            if not len(i):
-                continue
-            i = todo[i]
-            self.stats.pairs += len(i)
-            certain, doubt = classify(P[i], Q[i], j, r)
-            hit[i[certain]] = True
-            unsure.append((i[doubt], group.index[j[doubt]]))
-        self._resolve(P, Q, r, hit, unsure)
+        doubt: list[tuple[np.ndarray, np.ndarray]] = []
+        kind = self._kind[j]
+        D = Q - P
+        near = _NONE
+        poly = kind == _POLY
+        if poly.any():
+            near = self._polytopes_first(np.stack([P, Q]), r, i[poly], j[poly] - self._first[_POLY], hit, doubt)
+        rod = (kind == _ROD).nonzero()[0]
+        rod = rod[~hit[i[rod]]]
+        if len(rod) > PROBE_PAIRS:
+            rod = self._probe(P, D, r, i, j, rod, hit, doubt)
+        self._features(P, D, r, (i[rod], j[rod]), near, hit, doubt)
+        mesh = kind == _MESH
+        if mesh.any():
+            self._meshes(P, Q, r, i[mesh], j[mesh] - self._first[_MESH], hit, doubt)
+        if doubt:
+            self._resolve(P, Q, r, hit, doubt)
         return hit
 
-    def _capsule_pairs(self, p, q, j, r):
-        _, a, b, rad = self._caps
-        gap = segment_distance(p, q, a[j], b[j]) - (rad[j] + r)
-        return gap < -self.tol, np.abs(gap) <= self.tol
+    def _probe(self, P, D, r, i, j, rod, hit, doubt) -> np.ndarray:
+        """Probe rounds, one rod per segment each (spread over its run of pairs): near a
+        tower most segments that hit a rod hit many (the inflated capsules are fat), so
+        a few cheap rounds settle them before all their pairs are measured. Returns the
+        rod pairs still to measure."""
+        for frac in _PROBE_AT:
+            seg = i[rod]
+            first = np.flatnonzero(np.r_[True, seg[1:] != seg[:-1]])
+            if len(first) * 4 > len(rod):  # few pairs per segment: no round is worth it
+                break
+            probe = first + ((np.r_[first[1:], len(seg)] - first) * frac).astype(int)
+            self._features(P, D, r, (seg[probe], j[rod[probe]]), _NONE, hit, doubt)
+            keep = np.ones(len(rod), bool)
+            keep[probe] = False
+            rod = rod[keep]
+            rod = rod[~hit[i[rod]]]
+        return rod
 
-    def _polytope_pairs(self, p, q, j, r):
-        gap = polytope_distance(self._polys[1], j, p, q) - r
-        return gap < -self.tol, np.abs(gap) <= self.tol
+    def _polytopes_first(self, ends, r, i, k, hit, doubt):
+        """Plane tests: a segment meeting the polytope hits it, one missing it grown by
+        ``r + tol`` along every face normal is clear; the rest, (i, k, face distance),
+        are left for the edges."""
+        h = self._poly.heights(k, ends.take(i, axis=1))
+        meets, near = clip_meets(h, r + self.tol)
+        if r > self.tol:
+            hit[i[meets]] = True
+        elif meets.any():  # a point-thin sweep touching the surface: FCL decides
+            doubt.append((i[meets], self._part[k[meets] + self._first[_POLY]]))
+        rest = (~meets & near).nonzero()[0]
+        return i[rest], k[rest], self._poly.over_face(k[rest], h.take(rest, axis=1))
 
-    def _mesh_pairs(self, p, q, j, r):
-        bounds = self._meshes[1]
-        clear = np.zeros(len(j), bool)
-        for k in np.unique(j):
-            rows = np.flatnonzero(j == k)
-            clear[rows] = bounds[k].clear(p[rows], q[rows], r + self.tol)
-        return np.zeros(len(j), bool), ~clear
+    def _features(self, P, D, r, rods, polys, hit, doubt) -> None:
+        """Segment-segment distances to the rods and to the edges of the polytopes left."""
+        ri, rj = rods
+        pi, pk, face = polys
+        if not len(pi):  # rods only: one feature per pair
+            if not len(ri):
+                return
+            rows = seg = ri
+            feat = rj
+        else:
+            count = np.concatenate([np.ones(len(ri), int), self._edge_count[pk]])
+            offset = np.cumsum(count) - count
+            feat = np.repeat(np.concatenate([rj, self._edge_start[pk]]) - offset, count)
+            feat += np.arange(len(feat))
+            rows = np.concatenate([ri, pi])
+            seg = np.repeat(rows, count)
+        f = self._feat
+        mine = np.concatenate([P, D], axis=1).take(seg, axis=0)  # take: ~6x faster than [seg] on rows
+        theirs = f.start_step.take(feat, axis=0)
+        d = mine[:, 3:]
+        sq = closest_sq(mine[:, :3] - theirs[:, :3], d, np.einsum("ij,ij->i", d, d), theirs[:, 3:],
+                        f.length_sq.take(feat))
+        gap = np.sqrt(sq) - f.radius.take(feat)
+        if len(pi):
+            gap = np.minimum.reduceat(gap, offset)
+            gap[len(ri):] = np.minimum(gap[len(ri):], face)
+        gap -= r
+        hit[rows[gap < -self.tol]] = True
+        unsure = (np.abs(gap) <= self.tol).nonzero()[0]
+        if len(unsure):
+            owner = np.concatenate([rj, pk + self._first[_POLY]])
+            doubt.append((rows[unsure], self._part[owner[unsure]]))
 
-    def _resolve(self, P, Q, r, hit, unsure) -> None:
-        """FCL on the pairs left uncertain, per segment not already hit."""
-        if not unsure:
-            return
-        seg = np.concatenate([u[0] for u in unsure])
-        part = np.concatenate([u[1] for u in unsure])
+    def _meshes(self, P, Q, r, i, m, hit, doubt) -> None:
+        """Meshes: the height bound clears most pairs, FCL decides the others."""
+        for k in np.unique(m) if len(self._mesh_bound) > 1 else (0,):
+            rows = i[m == k] if len(self._mesh_bound) > 1 else i
+            rows = rows[~self._mesh_bound[k].clear(P.take(rows, axis=0), Q.take(rows, axis=0), r + self.tol)]
+            if len(rows):
+                doubt.append((rows, np.full(len(rows), self._part[k + self._first[_MESH]])))
+
+    def _resolve(self, P, Q, r, hit, doubt) -> None:
+        """FCL on the pairs left undecided, per segment not already hit."""
+        seg = np.concatenate([d[0] for d in doubt])
+        part = np.concatenate([d[1] for d in doubt])
         keep = ~hit[seg]
         seg, part = seg[keep], part[keep]
         if not len(seg):
@@ -232,22 +298,6 @@ class BatchSweeper:
             i = int(seg[s])
             self.stats.fallback_calls += 1
             hit[i] = self._collide(P[i].tolist(), Q[i].tolist(), r, part[s:e].tolist())
-
-
-def _mask(n: int, rows: np.ndarray) -> np.ndarray:
-    out = np.zeros(n, bool)
-    out[rows] = True
-    return out
-
-
-def _overlaps(lo: np.ndarray, hi: np.ndarray, group: _Group) -> tuple[np.ndarray, np.ndarray]:
-    """(segment rows, group rows) whose AABBs overlap (N x M broad phase)."""
-    if not len(group.index) or not len(lo):
-        return np.zeros(0, int), np.zeros(0, int)
-    ok = (lo[:, None, 0] <= group.hi[None, :, 0]) & (hi[:, None, 0] >= group.lo[None, :, 0])
-    for ax in (1, 2):
-        ok &= (lo[:, None, ax] <= group.hi[None, :, ax]) & (hi[:, None, ax] >= group.lo[None, :, ax])
-    return np.nonzero(ok)
 
 
 def _grid_z(g, x: np.ndarray, y: np.ndarray) -> np.ndarray:

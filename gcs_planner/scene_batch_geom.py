@@ -1,10 +1,9 @@
-"""Vectorised closed-form distances for the batch capsule sweep (numpy only, no FCL).
+"""Vectorised closed forms for the batch capsule sweep (numpy only, no FCL).
 
 Used by :mod:`gcs_planner.scene_batch`: segment-segment distance (capsule against
-capsule), segment-to-convex-polytope distance (capsule against an inflated box or a
-convex tower hull) and a 2-D range maximum over a grid (height bound of a mesh).
-Every function works on rows: one query per row, broadcasting over trailing
-feature axes where stated.
+capsule, and against a polytope's edges), the planes of a convex polytope (clipping,
+and the distance of a point over one of its faces) and a height bound of a mesh
+over a grid (2-D range minimum / maximum). One query per row.
 """
 
 from __future__ import annotations
@@ -13,74 +12,52 @@ from dataclasses import dataclass
 
 import numpy as np
 
-_DEGENERATE = 1e-20  #: m^2, squared length below which a segment is a point
+_TINY = 1e-200  #: guards the divisions of degenerate (zero-length) segments
+_FOOT = 1e-9  #: m, slack of "the foot of a point on a face plane lies in the polytope"
 _PARALLEL = 1e-14  #: sin^2 of the angle below which two segments count as parallel
 
 
 def _dot(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    return np.einsum("...i,...i->...", u, v)
+    return np.einsum("ij,ij->i", u, v)
+
+
+def _unit(x: np.ndarray) -> np.ndarray:
+    return np.minimum(np.maximum(x, 0.0), 1.0)
+
+
+def closest_sq(w: np.ndarray, d1: np.ndarray, a: np.ndarray, d2: np.ndarray, e: np.ndarray) -> np.ndarray:
+    """Squared distance of segments p1 + s d1 and p2 + t d2 (s, t in [0, 1]), rows (n, 3).
+
+    ``w = p1 - p2``, ``a = |d1|^2``, ``e = |d2|^2``. Ericson's clamped scheme (Real-Time
+    Collision Detection, 5.1.9): the line-line s clamped, the best t for it clamped,
+    then the best s for that t (one more descent step, never worse, so always taken).
+    Parallel pairs and point-like first segments start from the projection of p2 on
+    the first segment instead of the line-line s; a point-like second segment gets
+    t = 0 from b = f = 0. The squared distance is then a quadratic in (s, t).
+    """
+    b, c, f = _dot(d1, d2), _dot(d1, w), _dot(d2, w)
+    a_safe, e_safe = np.maximum(a, _TINY), np.maximum(e, _TINY)
+    denom = a * e - b * b
+    line = (b * f - c * e) / np.maximum(denom, _TINY)
+    s = _unit(np.where(denom > _PARALLEL * a * e, line, -c / a_safe))
+    t = _unit((b * s + f) / e_safe)
+    s = _unit((b * t - c) / a_safe)
+    sq = _dot(w, w) + s * (a * s + 2.0 * c) + t * (e * t - 2.0 * f) - 2.0 * b * s * t
+    return np.maximum(sq, 0.0)
 
 
 def segment_distance(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndarray) -> np.ndarray:
-    """Distance between segments p1-q1 and p2-q2, row by row (shapes broadcast, (..., 3)).
-
-    Ericson's clamped closest-point scheme (Real-Time Collision Detection, 5.1.9):
-    the line-line parameter clamped to the first segment, the optimal second
-    parameter for it, clamped, and the first recomputed when that clamp bit.
-    Degenerate segments are points; near-parallel ones take s = 0, which errs by at
-    most |d1|^2 sin^2 in the squared distance (the function is flat along them).
-    """
-    d1, d2, w = q1 - p1, q2 - p2, p1 - p2
-    a, e, b = _dot(d1, d1), _dot(d2, d2), _dot(d1, d2)
-    c, f = _dot(d1, w), _dot(d2, w)
-    seg1, seg2 = a > _DEGENERATE, e > _DEGENERATE
-    a_safe, e_safe = np.where(seg1, a, 1.0), np.where(seg2, e, 1.0)
-    denom = a * e - b * b
-    skew = denom > _PARALLEL * a * e
-    s = np.where(skew, np.clip((b * f - c * e) / np.where(skew, denom, 1.0), 0.0, 1.0), 0.0)
-    # a point as second segment: force the "t < 0" branch (t = 0, s = its projection)
-    t = np.where(seg2, (b * s + f) / e_safe, -1.0)
-    s = np.where(t < 0.0, np.clip(-c / a_safe, 0.0, 1.0), np.where(t > 1.0, np.clip((b - c) / a_safe, 0.0, 1.0), s))
-    t = np.clip(t, 0.0, 1.0)
-    s = np.where(seg1, s, 0.0)
-    t = np.where(seg1 | ~seg2, t, np.clip(f / e_safe, 0.0, 1.0))
-    diff = w + d1 * s[..., None] - d2 * t[..., None]
-    return np.sqrt(_dot(diff, diff))
+    """Distance between segments p1-q1 and p2-q2 row by row (arrays (n, 3))."""
+    p1, q1, p2, q2 = (np.atleast_2d(np.asarray(x, float)) for x in (p1, q1, p2, q2))
+    d1, d2 = q1 - p1, q2 - p2
+    return np.sqrt(closest_sq(p1 - p2, d1, _dot(d1, d1), d2, _dot(d2, d2)))
 
 
-@dataclass(frozen=True)
-class Polytopes:
-    """Convex polytopes padded to common sizes (padding repeats a real feature).
+def convex_features(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(planes (F, 4): n . x + d <= 0 inside, one per face; edges (E, 2, 3)) of the hull.
 
-    Planes: inside is ``normals . x + offsets <= 0``. Triangles of the boundary with
-    their outward unit normals and inward edge normals (for "does a point project
-    inside this face"). Edges: every triangle edge once.
-    """
-
-    normals: np.ndarray  #: (K, F, 3)
-    offsets: np.ndarray  #: (K, F)
-    tri_a: np.ndarray  #: (K, T, 3) first vertex
-    tri_n: np.ndarray  #: (K, T, 3) outward unit normal
-    tri_v: np.ndarray  #: (K, T, 3, 3) the three vertices
-    tri_m: np.ndarray  #: (K, T, 3, 3) inward normals of the three edges, in the face plane
-    edge_a: np.ndarray  #: (K, E, 3)
-    edge_b: np.ndarray  #: (K, E, 3)
-
-    @property
-    def count(self) -> int:
-        """Number of polytopes."""
-        return len(self.offsets)
-
-
-def _pad(rows: list[np.ndarray]) -> np.ndarray:
-    size = max(len(r) for r in rows)
-    return np.stack([np.concatenate([r, np.repeat(r[-1:], size - len(r), axis=0)]) for r in rows])
-
-
-def convex_features(vertices: np.ndarray):
-    """(planes (F, 4), triangles (T, 3, 3) outward-wound, edges (E, 2, 3)) of the hull.
-
-    Raises ``ValueError`` when the points span no volume (Qhull cannot build a hull).
+    Edges are those between two faces of different planes (not the diagonals of a
+    triangulated face). Raises ``ValueError`` when the points span no volume.
     """
     from scipy.spatial import ConvexHull, QhullError
 
@@ -89,63 +66,74 @@ def convex_features(vertices: np.ndarray):
         hull = ConvexHull(v)
     except (QhullError, ValueError) as exc:
         raise ValueError(f"no convex hull: {exc}") from exc
-    eq = hull.equations
-    tris = v[hull.simplices].copy()
-    wrong = _dot(np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]), eq[:, :3]) < 0
-    tris[wrong] = tris[wrong][:, [0, 2, 1]]
-    keys = np.sort(np.concatenate([hull.simplices[:, [0, 1]], hull.simplices[:, [1, 2]],
-                                   hull.simplices[:, [2, 0]]]), axis=1)
-    pairs = np.unique(keys, axis=0)
-    # coplanar facets share a plane: keep each plane once (rounded key)
-    _, first = np.unique(np.round(eq, 12), axis=0, return_index=True)
-    return eq[np.sort(first)], tris, v[pairs]
+    planes, face = np.unique(np.round(hull.equations, 12), axis=0, return_inverse=True)
+    # the exact equation of each distinct plane (rounding only groups them)
+    first = np.zeros(len(planes), int)
+    first[face[::-1]] = np.arange(len(face))[::-1]
+    tri = hull.simplices
+    keys = np.sort(np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]]), axis=1)
+    owner = np.tile(face.ravel(), 3)
+    uniq, inv = np.unique(keys, axis=0, return_inverse=True)
+    lo, hi = np.full(len(uniq), len(planes)), np.full(len(uniq), -1)
+    np.minimum.at(lo, inv.ravel(), owner)
+    np.maximum.at(hi, inv.ravel(), owner)
+    return hull.equations[first], v[uniq[lo != hi]]
 
 
-def make_polytopes(features: list) -> Polytopes:
-    """Stack :func:`convex_features` results into one padded :class:`Polytopes`."""
-    planes = _pad([f[0] for f in features])
-    tris = _pad([f[1] for f in features])
-    edges = _pad([f[2] for f in features])
-    n = np.cross(tris[:, :, 1] - tris[:, :, 0], tris[:, :, 2] - tris[:, :, 0])
-    n /= np.linalg.norm(n, axis=-1, keepdims=True)
-    ev = np.roll(tris, -1, axis=2) - tris  # edge k runs from vertex k to k + 1
-    m = np.cross(n[:, :, None, :], ev)
-    return Polytopes(planes[..., :3], planes[..., 3], tris[:, :, 0], n, tris, m, edges[:, :, 0], edges[:, :, 1])
+@dataclass(frozen=True)
+class Polytopes:
+    """Planes of convex polytopes, padded to a common count by repeating the last."""
+
+    normals: np.ndarray  #: (K, F, 3) outward unit normals
+    offsets: np.ndarray  #: (K, F); inside: normals . x + offsets <= 0
+    gram: np.ndarray  #: (K, F, F) normals[j] . normals[k]
+
+    @classmethod
+    def stack(cls, planes: list[np.ndarray]) -> Polytopes:
+        """From a list of (F_i, 4) plane arrays."""
+        size = max(len(p) for p in planes)
+        pad = np.stack([np.concatenate([p, np.repeat(p[-1:], size - len(p), axis=0)]) for p in planes])
+        n = pad[..., :3]
+        return cls(n, pad[..., 3], np.einsum("kfi,kgi->kfg", n, n))
+
+    def heights(self, k: np.ndarray, ends: np.ndarray) -> np.ndarray:
+        """Signed plane distances (2, n, F) of segment ends (2, n, 3) to polytopes k (n,)."""
+        return np.einsum("nfi,sni->snf", self.normals.take(k, axis=0), ends) + self.offsets.take(k, axis=0)
+
+    def over_face(self, k: np.ndarray, h: np.ndarray) -> np.ndarray:
+        """Distance (n,) from the nearer segment end, heights h (2, n, F), to polytope k
+        through a face: min of h_f over faces whose plane the end is above and whose
+        foot x - h_f n_f lies in the polytope (inf if none). That is a distance to a
+        point of the polytope, and the exact distance when the nearest point is inside
+        a face."""
+        foot = h[..., :, None] - h[..., None, :] * self.gram.take(k, axis=0)  # [s, n, j, f]: h_j at the foot on f
+        # _FOOT: the foot's own plane gives h_f (1 - |n_f|^2), a rounding error; a foot
+        # that far outside moves the distance by as little
+        ok = (foot <= _FOOT).all(axis=2) & (h >= 0.0)
+        return np.where(ok, h, np.inf).min(axis=2).min(axis=0)
 
 
-def _clip_hits(poly: Polytopes, j: np.ndarray, p: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """True where segment p-q meets polytope j (Cyrus-Beck clipping against its planes)."""
-    n, off = poly.normals[j], poly.offsets[j]
-    num = _dot(n, p[:, None, :]) + off  # <= 0: p inside that plane
-    den = _dot(n, (q - p)[:, None, :])
-    entering, leaving = den < 0, den > 0
-    with np.errstate(over="ignore"):  # a plane nearly parallel to the segment: +-inf is right
-        ratio = -num / np.where(den != 0, den, 1.0)
-    t_in = np.max(np.where(entering, ratio, 0.0), axis=1, initial=0.0)
-    t_out = np.min(np.where(leaving, ratio, 1.0), axis=1, initial=1.0)
-    outside_parallel = np.any((den == 0) & (num > 0), axis=1)
-    return (t_in <= t_out) & ~outside_parallel
+def clip_meets(h: np.ndarray, grow: float) -> tuple[np.ndarray, np.ndarray]:
+    """(meets the polytope, meets it with its planes moved out by ``grow``) per segment,
+    from the plane heights h (2, n, F) of its ends (Cyrus-Beck clipping).
 
-
-def _face_distance(poly: Polytopes, j: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """Distance from points x to the faces of polytope j they project into (inf if none)."""
-    rel = x[:, None, :] - poly.tri_a[j]
-    height = _dot(rel, poly.tri_n[j])
-    inside = np.all(_dot(x[:, None, None, :] - poly.tri_v[j], poly.tri_m[j]) >= 0.0, axis=2)
-    return np.min(np.where(inside & (height >= 0.0), height, np.inf), axis=1)
-
-
-def polytope_distance(poly: Polytopes, j: np.ndarray, p: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Distance from segment p-q (rows) to convex polytope j (rows), 0 when they meet.
-
-    Outside the solid the nearest pair involves an edge of the boundary triangles or
-    a segment end over a face (a segment parallel to a face reaches its minimum at an
-    end or over an edge too), so the minimum over those is exact.
+    On plane f the segment's height is hp + t (hq - hp): with e = hp - hq, planes of
+    e >= 0 bound t from below by (hp - g) / e, the others from above. A plane parallel
+    to the segment (e = +0) gives +inf (beyond it: no t) or -inf (behind it: no
+    bound), and nan exactly on it, which fmax / fmin skip.
     """
-    edges = segment_distance(p[:, None, :], q[:, None, :], poly.edge_a[j], poly.edge_b[j]).min(axis=1)
-    faces = np.minimum(_face_distance(poly, j, p), _face_distance(poly, j, q))
-    dist = np.minimum(edges, faces)
-    return np.where(_clip_hits(poly, j, p, q), 0.0, dist)
+    hp, hq = h
+    e = hp - hq
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = 1.0 / e
+        ratio = np.empty((2,) + e.shape)
+        np.multiply(hp, inv, out=ratio[0])
+        np.multiply(hp - grow, inv, out=ratio[1])
+    lower = e >= 0.0
+    t_in = np.fmax.reduce(np.where(lower, ratio, 0.0), axis=2)
+    t_out = np.fmin.reduce(np.where(lower, 1.0, ratio), axis=2)
+    meets = t_in <= t_out
+    return meets[0], meets[1]
 
 
 class HeightBound:
@@ -209,3 +197,61 @@ def _range_query(table: np.ndarray, op, i0, i1, j0, j1) -> np.ndarray:
     ky = np.frexp(j1 - j0 + 1)[1] - 1
     i2, j2 = i1 - (1 << kx) + 1, j1 - (1 << ky) + 1
     return op(op(table[kx, ky, j0, i0], table[kx, ky, j0, i2]), op(table[kx, ky, j2, i0], table[kx, ky, j2, i2]))
+
+
+class BroadPhase:
+    """Segment AABBs against obstacle AABBs, all pairs at once (N x M booleans).
+
+    Large batches compare in float32 (half the memory traffic) with every bound rounded
+    outwards, so no overlapping pair is lost (extra pairs only cost narrow-phase time),
+    and find the pairs word by word (8 booleans per uint64).
+    """
+
+    DENSE32 = 8192  #: N x M from which the float32 path is used
+
+    def __init__(self, box_lo: np.ndarray, box_hi: np.ndarray) -> None:
+        m = len(box_lo)
+        pad = (-m) % 8  # boxes that overlap nothing, so rows are whole words
+        self._lo = np.concatenate([np.asarray(box_lo, float).reshape(-1, 3), np.full((pad, 3), np.inf)])
+        self._hi = np.concatenate([np.asarray(box_hi, float).reshape(-1, 3), np.full((pad, 3), -np.inf)])
+        self.count = m
+        self._cache: tuple = (None,)
+
+    def _boxes(self, reach: float):
+        """(lo, hi) transposed (3, M) in float64 and float32, grown by ``reach``."""
+        if self._cache[0] != reach:
+            lo, hi = (self._lo - reach).T.copy(), (self._hi + reach).T.copy()
+            self._cache = (reach, lo, hi, _down32(lo), _up32(hi))
+        return self._cache[1:]
+
+    def pairs(self, lo: np.ndarray, hi: np.ndarray, reach: float) -> tuple[np.ndarray, np.ndarray]:
+        """(segment rows, obstacle rows) of overlapping boxes, sorted by segment; the
+        segment boxes ``lo``, ``hi`` (N, 3) are grown by ``reach`` here."""
+        if not self.count or not len(lo):
+            return np.zeros(0, int), np.zeros(0, int)
+        lo64, hi64, lo32, hi32 = self._boxes(reach)
+        if len(lo) * len(lo64[0]) >= self.DENSE32:
+            ok = _dense(_down32(lo.T), _up32(hi.T), lo32, hi32)
+            words = ok.view(np.uint64).ravel().nonzero()[0]
+            r, c = ok.reshape(-1, 8).take(words, axis=0).nonzero()
+            flat = words[r] * 8 + c
+            return flat // ok.shape[1], flat % ok.shape[1]
+        return _dense(lo.T, hi.T, lo64, hi64).nonzero()
+
+
+def _down32(x: np.ndarray) -> np.ndarray:
+    return np.nextafter(x.astype(np.float32), np.float32(-np.inf))
+
+
+def _up32(x: np.ndarray) -> np.ndarray:
+    return np.nextafter(x.astype(np.float32), np.float32(np.inf))
+
+
+def _dense(lo, hi, box_lo, box_hi) -> np.ndarray:
+    """(N, M) overlap flags of boxes given transposed: (3, N) and (3, M)."""
+    ok = lo[0][:, None] <= box_hi[0]
+    ok &= hi[0][:, None] >= box_lo[0]
+    for ax in (1, 2):
+        ok &= lo[ax][:, None] <= box_hi[ax]
+        ok &= hi[ax][:, None] >= box_lo[ax]
+    return ok

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import itertools
 from pathlib import Path
 
 import numpy as np
@@ -12,7 +13,12 @@ from hypothesis import strategies as st
 
 from gcs_planner.config_load import load_scenario, load_site
 from gcs_planner.scene import BATCH_MIN, Scene, build_scene, scene_from_scenario
-from gcs_planner.scene_batch_geom import segment_distance
+from gcs_planner.scene_batch_geom import (
+    Polytopes,
+    clip_meets,
+    convex_features,
+    segment_distance,
+)
 from gcs_planner.scene_parts import Block, Rod, Surface
 
 REPO = Path(__file__).resolve().parents[1]
@@ -113,6 +119,27 @@ def _tangent_segments(scene: Scene, radius: float, n: int, rng):
     return np.array(P), np.array(Q)
 
 
+def _hull_segments(scene: Scene, radius: float, n: int, rng):
+    """Segments at radius +- 1e-9..1e-3 m from a face of a convex hull: parallel to the
+    face, or leaving it with one end over the face."""
+    from scipy.spatial import ConvexHull
+
+    hull = next(p for p in scene.parts if isinstance(p, Surface) and p.convex)
+    v = hull.inflated_vertices()
+    qh = ConvexHull(v)
+    face = rng.integers(len(qh.simplices), size=n)
+    foot = np.einsum("ni,nij->nj", rng.dirichlet([1, 1, 1], n), v[qh.simplices[face]])
+    normal = qh.equations[face, :3]
+    end = foot + normal * (radius + rng.choice([-1.0, 1.0], (n, 1)) * 10.0 ** rng.uniform(-9, -3, (n, 1)))
+    along = np.cross(normal, rng.normal(size=(n, 3)))
+    along /= np.linalg.norm(along, axis=1)[:, None]
+    away = rng.random(n) < 0.5
+    along[away] = normal[away] + 0.3 * along[away]
+    length = rng.uniform(0.05, 8.0, (n, 1))
+    start = np.where(away[:, None], end, end - 0.5 * length * along)
+    return start, start + length * along
+
+
 @pytest.mark.parametrize("name", ["tension-both-sides", "paper-narrow-start"])
 def test_grazing_segments_agree_near_contact(name):
     scene = scene_from_scenario(load_scenario(REPO / f"configs/scenarios/{name}.yaml"))
@@ -120,7 +147,33 @@ def test_grazing_segments_agree_near_contact(name):
     for radius in (0.3, 1.0):
         P, Q = _tangent_segments(scene, radius, 1500, rng)
         _assert_agrees(scene, P, Q, radius)
+        if any(isinstance(p, Surface) for p in scene.parts):
+            P, Q = _hull_segments(scene, radius, 1500, rng)
+            _assert_agrees(scene, P, Q, radius)
     assert scene.batch_sweeper.stats.fallback_pairs > 0, "the contact band was never exercised"
+
+
+def test_grazing_segments_agree_far_from_the_origin():
+    """On a 7-tower line (coordinates up to ~2 km) FCL errs more: the band scales."""
+    scene = _site_scene(REPO / "configs/sites/line-220kv.yaml")
+    P, Q = _tangent_segments(scene, 0.3, 2000, np.random.default_rng(5))
+    _assert_agrees(scene, P, Q, 0.3)
+
+
+def test_clip_with_faces_parallel_to_the_segment():
+    cube = Polytopes.stack([convex_features(np.array(list(itertools.product((0.0, 1.0), repeat=3))))[0]])
+
+    def meets(p, q, grow=0.0):
+        h = cube.heights(np.zeros(1, int), np.array([[p], [q]], float))
+        return bool(clip_meets(h, grow)[0][0]), bool(clip_meets(h, grow)[1][0])
+
+    assert meets((-1, 0.5, 0.5), (2, 0.5, 0.5))[0]  # through, parallel to four faces
+    assert meets((-1, 1.0, 0.5), (2, 1.0, 0.5))[0]  # along a face
+    assert not meets((-1, 1.5, 0.5), (2, 1.5, 0.5))[0]  # beyond a parallel face
+    assert meets((-1, 1.5, 0.5), (2, 1.5, 0.5), 0.5)[1]  # ... but on the grown one
+    assert not meets((-1, 1.5, 0.5), (2, 1.5, 0.5), 0.4)[1]
+    assert meets((0.5, 0.5, 0.5), (0.5, 0.5, 0.5))[0]  # a point inside
+    assert not meets((0.5, 0.5, 1.5), (0.5, 0.5, 1.5))[0]  # a point outside
 
 
 def _tetra(centre, size: float, margin: float) -> Surface:
@@ -155,8 +208,8 @@ def test_small_worlds_agree(seed, ends, radius):
 
 
 def test_counters_match_the_per_segment_loop():
-    make = lambda: scene_from_scenario(load_scenario(REPO / "configs/scenarios/tension-both-sides.yaml"))  # noqa: E731
-    loop, batch = make(), make()
+    loop, batch = (scene_from_scenario(load_scenario(REPO / "configs/scenarios/tension-both-sides.yaml"))
+                   for _ in range(2))
     P, Q = random_segments(loop, 3000, np.random.default_rng(3))
     _reference(loop, P, Q, 0.3)
     batch.segments_free(P, Q, 0.3)

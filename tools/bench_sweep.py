@@ -28,10 +28,10 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from gcs_planner.config_load import load_scenario, load_site  # noqa: E402
-from gcs_planner.scene import BATCH_MIN, build_scene, scene_from_scenario  # noqa: E402
-from gcs_planner.scene_batch import BatchSweeper  # noqa: E402
-from gcs_planner.scene_parts import Block, Rod  # noqa: E402
+from gcs_planner.config_load import load_scenario, load_site
+from gcs_planner.scene import BATCH_MIN, build_scene, scene_from_scenario
+from gcs_planner.scene_batch import BatchSweeper
+from gcs_planner.scene_parts import Block, Rod
 
 RADIUS = 0.3
 SIZES = (1, 4, 16, 64, 256, 1024)
@@ -86,9 +86,9 @@ def measure(scene, size: int, repeats: int, rng) -> dict:
         plist, qlist = P.tolist(), Q.tolist()
         want = np.array([scene.segment_free(p, q, RADIUS) for p, q in zip(plist, qlist)])
         agree &= bool(np.array_equal(scene.segments_free(P, Q, RADIUS), want))
-        loop.append(_time_per_segment(lambda: [scene.segment_free(p, q, RADIUS) for p, q in zip(plist, qlist)],
-                                      size, calls))
-        batch.append(_time_per_segment(lambda: scene.segments_free(P, Q, RADIUS), size, calls))
+        loop.append(_time_per_segment(
+            lambda a=plist, b=qlist: [scene.segment_free(p, q, RADIUS) for p, q in zip(a, b)], size, calls))
+        batch.append(_time_per_segment(lambda a=P, b=Q: scene.segments_free(a, b, RADIUS), size, calls))
     pairs, fb = stats.pairs - pairs0, stats.fallback_pairs - fb0
     b, l_ = statistics.median(batch), statistics.median(loop)
     return {"size": size, "batch_us": round(b, 3), "loop_us": round(l_, 3), "speedup": round(l_ / b, 2),
@@ -102,7 +102,7 @@ def _sweeper_only(scene, rng, size: int, repeats: int) -> float:
     out = []
     for _ in range(repeats):
         P, Q = segments(scene, size, rng)
-        out.append(_time_per_segment(lambda: sw.segments_free(P, Q, RADIUS), size, max(1, 2048 // size)))
+        out.append(_time_per_segment(lambda a=P, b=Q: sw.segments_free(a, b, RADIUS), size, max(1, 2048 // size)))
     return statistics.median(out)
 
 
