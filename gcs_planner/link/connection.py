@@ -19,6 +19,7 @@ URLs (pymavlink's device strings, with one change)::
 
 from __future__ import annotations
 
+import contextlib
 import enum
 import os
 import queue
@@ -26,7 +27,7 @@ import select
 import struct
 import threading
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -237,6 +238,7 @@ class VehicleLink:
         self.signed_seen = False
         self.last_heartbeat = 0.0
         self.received = 0
+        self._request_hook: Callable[[tuple], bool] | None = None
         if options.signing_key is not None:
             self._conn.setup_signing(options.signing_key, sign_outgoing=True, link_id=options.link_id)
         self._rx = threading.Thread(target=self._receive_loop, name="mavlink-rx", daemon=True)
@@ -246,11 +248,12 @@ class VehicleLink:
 
     # ----------------------------------------------------------------- threads
     def _receive_loop(self) -> None:
-        from gcs_planner.link.fastpath import decode_request  # imports this module
+        from gcs_planner.link.fastpath import decode_request, parse_request  # imports this module
 
         udp = isinstance(self._conn, mavutil.mavudp)
         # a mission request is decoded by hand, unless signing needs pymavlink's checks
         self._fast_decode = decode_request if self.options.signing_key is None else None
+        self._parse_request = parse_request
         while not self._stop.is_set():
             try:
                 if udp:
@@ -273,6 +276,14 @@ class VehicleLink:
         data = self._conn.recv()  # keeps udpin's client list; "" if nothing after all
         if not data:
             return
+        hook = self._request_hook
+        if hook is not None and self._fast_decode is not None:
+            parsed = self._parse_request(data)  # sysid is header byte 5
+            if parsed is not None and data[5] == self.target_system and hook(parsed):
+                self.received += 1
+                if self.tlog is not None:
+                    self.tlog.write(data)
+                return
         request = self._fast_decode(data) if self._fast_decode is not None else None
         if request is not None:
             self._dispatch(request)
@@ -363,6 +374,17 @@ class VehicleLink:
             mav.total_bytes_sent += len(buf)
         if self.tlog is not None:
             self.tlog.write(buf)
+
+    @contextlib.contextmanager
+    def hook_requests(self, hook: Callable[[tuple], bool]) -> Iterator[None]:
+        """While in the block, unsigned MISSION_REQUEST(_INT) datagrams from the vehicle
+        go to ``hook(parse_request(...))`` first, before any message object is made
+        (an upload's hot path); a False return sends them the usual way."""
+        self._request_hook = hook
+        try:
+            yield
+        finally:
+            self._request_hook = None
 
     def subscribe(self, types: Iterable[str], callback: Callable[[Any], bool] | None = None) -> Subscription:
         """Start queueing received messages of ``types`` (names such as "MISSION_ACK")."""

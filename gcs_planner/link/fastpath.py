@@ -26,8 +26,9 @@ _TYPES = {
 assert all(cls.unpacker.format == _PAYLOAD.format for cls in _TYPES.values())
 
 
-def decode_request(data: bytes) -> Any | None:
-    """The request in ``data`` as a pymavlink message, or None (use the full parser)."""
+def parse_request(data: bytes) -> tuple[Any, int, int, int, int] | None:
+    """(message class, seq, target_system, target_component, mission_type) of the
+    request in ``data``, or None when it is not exactly one good unsigned one."""
     n = len(data)
     if n < _HEADER + 2 or data[0] != 0xFD or data[2] != 0 or n != _HEADER + 2 + data[1]:
         return None  # not MAVLink 2, signed / unknown incompat flags, or not one frame
@@ -36,18 +37,24 @@ def decode_request(data: bytes) -> Any | None:
         return None
     crcbuf = bytearray(data[1:-2])
     crcbuf.append(cls.crc_extra)
-    crc = data[-2] | data[-1] << 8
-    if mavlink.x25crc(crcbuf).crc != crc:
+    if mavlink.x25crc(crcbuf).crc != data[-2] | data[-1] << 8:
         return None  # the full parser reports it as bad data
     payload = data[_HEADER:-2]
-    seq, target_system, target_component, mission_type = _PAYLOAD.unpack(
-        payload + bytes(_PAYLOAD.size - len(payload))  # MAVLink 2 trims trailing zeros
-    )
+    # MAVLink 2 trims trailing zeros
+    return (cls, *_PAYLOAD.unpack(payload + bytes(_PAYLOAD.size - len(payload))))
+
+
+def decode_request(data: bytes) -> Any | None:
+    """The request in ``data`` as a pymavlink message, or None (use the full parser)."""
+    parsed = parse_request(data)
+    if parsed is None:
+        return None
+    cls, seq, target_system, target_component, mission_type = parsed
     msg = cls(target_system, target_component, seq, mission_type)
     msg._signed = False
     msg._msgbuf = bytearray(data)
     msg._payload = msg._msgbuf[6:-2]  # as pymavlink's decode sets it
-    msg._crc = crc
+    msg._crc = data[-2] | data[-1] << 8
     msg._header = mavlink.MAVLink_header(cls.id, 0, data[3], data[1], data[4], data[5], data[6])
     return msg
 

@@ -27,6 +27,8 @@ from gcs_planner.mission.items import MissionItem, MissionType
 if TYPE_CHECKING:
     from gcs_planner.link.mission_client import MissionClient
 
+_WAKE = object()  # queued by the receive thread to wake the waiting one
+
 
 def type_name(mission_type: int) -> str:
     return MissionType(mission_type).name.lower()
@@ -101,22 +103,37 @@ class Upload:
         self._encoded = [item_template(self.link, item, seq) for seq, item in enumerate(self.items)]
 
     def _on_message(self, msg: Any) -> bool:
-        """Receive thread: answer a request at once; queue ACKs and errors.
-
-        The answer goes out before any bookkeeping; every item was packed before
-        MISSION_COUNT, so the round trip holds only a decode and a send.
-        """
+        """Receive thread (pymavlink-decoded messages): answer a request; queue ACKs."""
         if not self.client._for_us(msg, self.mission_type):
             return True  # another list or another GCS: drop
         if msg.get_type() == "MISSION_ACK":
             return False
+        return not self._on_request(msg.seq)  # queued: the waiting thread wakes
+
+    def _on_raw_request(self, parsed: tuple) -> bool:
+        """Receive thread, unsigned UDP: a request straight from its bytes
+        (:func:`~gcs_planner.link.fastpath.parse_request`), no message object made."""
+        _, seq, target_system, _, mission_type = parsed
+        if mission_type != self.mission_type or target_system not in (0, self.link.options.source_system):
+            return False  # not ours: the usual path drops it
+        if self._on_request(seq):
+            self._sub.queue.put(_WAKE)
+        return True
+
+    def _on_request(self, seq: int) -> bool:
+        """Answer item ``seq`` at once; True when the waiting thread must wake.
+
+        The answer goes out before any bookkeeping; every item was packed before
+        MISSION_COUNT, so the round trip holds only a decode and a send.
+        """
         received = time.monotonic()
         with self._lock:
             sent_at, last, first = self._sent_at, self._last, self.highest < 0
             try:
-                self._last = self._answer(msg.seq)
+                self._last = self._answer(seq)
             except LinkError as exc:
-                return not self._fail(exc)
+                self._error = exc
+                return True
             if sent_at is not None and isinstance(last, FrameTemplate):
                 self.timer.sample(received - sent_at)
             self._activity, self._in_row, self._pushed = received, 0, -1
@@ -124,18 +141,15 @@ class Upload:
             ready = len(self.timer.samples) == 3
         # wake the waiting thread when its timeout shrinks: at the first request (no
         # more 1.5 s) and once round trips are known (no more 250 ms)
-        return not (first or ready)
-
-    def _fail(self, exc: LinkError) -> bool:
-        self._error = exc
-        return False  # queue the request so the waiting thread wakes and raises
+        return first or ready
 
     def run(self) -> TransferReport:
         start = time.monotonic()
         self._error: LinkError | None = None
         self._final_missing = False
         types = ("MISSION_REQUEST", "MISSION_REQUEST_INT", "MISSION_ACK")
-        with self.link.subscribe(types, self._on_message) as sub:
+        with self.link.subscribe(types, self._on_message) as sub, self.link.hook_requests(self._on_raw_request):
+            self._sub = sub
             with self._lock:
                 self._last = self._count_msg()
                 self.link.send(self._last)
@@ -147,6 +161,8 @@ class Upload:
                     timeout = self._timeout()
                     wait = self._activity + timeout - time.monotonic()
                 msg = sub.get(wait) if wait > 0 else None
+                if msg is _WAKE:
+                    continue
                 if msg is not None:
                     if msg.get_type() == "MISSION_ACK" and self._on_ack(msg):
                         return self._report(start, final_ack_missing=self._final_missing)
