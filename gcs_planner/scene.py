@@ -37,7 +37,15 @@ from gcs_planner.scene_parts import (  # noqa: F401 - PlacedTower, Conductor re-
 from gcs_planner.types import Points, Vec3
 
 _PROBE = 1e-6  #: m, radius of the sphere that stands for a point in distance queries
-BATCH_MIN = 64  #: rows from which segments_free uses the batch sweeper (tools/bench_sweep.py)
+#: rows from which segments_free uses the batch sweeper; BATCH_MIN_FEW in scenes of fewer
+#: than FEW_PARTS obstacles, where each FCL query is cheap (crossovers measured with
+#: tools/bench_sweep.py: ~10-15 rows on a tower, ~26 among 3 boxes)
+BATCH_MIN, BATCH_MIN_FEW, FEW_PARTS = 12, 28, 20
+
+
+def batch_min_rows(n_parts: int) -> int:
+    """Rows from which :meth:`Scene.segments_free` batches, in a scene of ``n_parts``."""
+    return BATCH_MIN if n_parts >= FEW_PARTS else BATCH_MIN_FEW
 
 
 def _axis_quat(d: np.ndarray) -> np.ndarray:
@@ -332,12 +340,12 @@ class Scene:
         """Vectorised :meth:`segment_free` over rows of ``P`` and ``Q``: bool (N,).
 
         The same answers and counters as calling :meth:`segment_free` on each row.
-        From ``BATCH_MIN`` rows on, :class:`gcs_planner.scene_batch.BatchSweeper`
+        From :func:`batch_min_rows` rows on, :class:`gcs_planner.scene_batch.BatchSweeper`
         answers in a few numpy calls (closed-form distances; FCL only near contact
         and for meshes); below that the per-row FCL loop is cheaper.
         """
         P, Q = np.asarray(P, float).reshape(-1, 3), np.asarray(Q, float).reshape(-1, 3)
-        if len(P) < BATCH_MIN:
+        if len(P) < batch_min_rows(len(self.parts)):
             return np.fromiter((self.segment_free(p, q, radius) for p, q in zip(P.tolist(), Q.tolist())),
                                bool, len(P))
         free, inside = self.batch_sweeper.segments_free(P, Q, radius)

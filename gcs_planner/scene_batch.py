@@ -66,8 +66,7 @@ class _Features:
     """Segments with a radius that the swept segment is measured against: the rods
     (capsules) first, then the edges of every polytope (radius 0)."""
 
-    start_step: np.ndarray  #: (Nf, 6) start, then end - start
-    length_sq: np.ndarray  #: (Nf,)
+    step_start: np.ndarray  #: (6, Nf) end - start, then start (coordinates first)
     radius: np.ndarray  #: (Nf,)
 
 
@@ -136,7 +135,7 @@ class BatchSweeper:
         self._edge_count = count
         ea = np.concatenate([a] + [e[:, 0] for e in edges])
         eb = np.concatenate([b] + [e[:, 1] for e in edges])
-        self._feat = _Features(np.concatenate([ea, eb - ea], axis=1), np.einsum("ij,ij->i", eb - ea, eb - ea),
+        self._feat = _Features(np.concatenate([eb - ea, ea], axis=1).T.copy(),
                                np.concatenate([rad, np.zeros(len(ea) - len(rods))]))
         self._poly = Polytopes.stack([solid[k][0] for k in polys]) if polys else None
         tris = [parts[k].inflated_vertices()[np.asarray(parts[k].faces)] for k in meshes]
@@ -152,7 +151,7 @@ class BatchSweeper:
 
     def in_bounds(self, x: np.ndarray) -> np.ndarray:
         """True per row of ``x`` (N, 3) inside the bounds, faces included."""
-        return ((x >= self.lo) & (x <= self.hi)).all(axis=1)
+        return np.logical_and.reduce((x >= self.lo) & (x <= self.hi), axis=1)
 
     def points_blocked(self, x: np.ndarray) -> np.ndarray:
         """True per row under the inflated ground or inside a solid mesh."""
@@ -196,7 +195,7 @@ class BatchSweeper:
         D = Q - P
         near = _NONE
         poly = kind == _POLY
-        if poly.any():
+        if np.count_nonzero(poly):
             near = self._polytopes_first(np.stack([P, Q]), r, i[poly], j[poly] - self._first[_POLY], hit, doubt)
         rod = (kind == _ROD).nonzero()[0]
         rod = rod[~hit[i[rod]]]
@@ -204,7 +203,7 @@ class BatchSweeper:
             rod = self._probe(P, D, r, i, j, rod, hit, doubt)
         self._features(P, D, r, (i[rod], j[rod]), near, hit, doubt)
         mesh = kind == _MESH
-        if mesh.any():
+        if np.count_nonzero(mesh):
             self._meshes(P, Q, r, i[mesh], j[mesh] - self._first[_MESH], hit, doubt)
         if doubt:
             self._resolve(P, Q, r, hit, doubt)
@@ -236,7 +235,7 @@ class BatchSweeper:
         meets, near = clip_meets(h, r + self.tol)
         if r > self.tol:
             hit[i[meets]] = True
-        elif meets.any():  # a point-thin sweep touching the surface: FCL decides
+        elif np.count_nonzero(meets):  # a point-thin sweep touching the surface: FCL decides
             doubt.append((i[meets], self._part[k[meets] + self._first[_POLY]]))
         rest = (~meets & near).nonzero()[0]
         return i[rest], k[rest], self._poly.over_face(k[rest], h.take(rest, axis=1))
@@ -258,12 +257,13 @@ class BatchSweeper:
             rows = np.concatenate([ri, pi])
             seg = np.repeat(rows, count)
         f = self._feat
-        mine = np.concatenate([P, D], axis=1).take(seg, axis=0)  # take: ~6x faster than [seg] on rows
-        theirs = f.start_step.take(feat, axis=0)
-        d = mine[:, 3:]
-        sq = closest_sq(mine[:, :3] - theirs[:, :3], d, np.einsum("ij,ij->i", d, d), theirs[:, 3:],
-                        f.length_sq.take(feat))
-        gap = np.sqrt(sq) - f.radius.take(feat)
+        # coordinates first: the gathers and closest_sq's einsum run on contiguous rows
+        mine = np.concatenate([D, P], axis=1).T.take(seg, axis=1)
+        theirs = f.step_start.take(feat, axis=1)
+        u = np.empty((3, 3, len(seg)))
+        u[0], u[1] = mine[:3], theirs[:3]
+        np.subtract(mine[3:], theirs[3:], out=u[2])
+        gap = np.sqrt(closest_sq(u)) - f.radius.take(feat)
         if len(pi):
             gap = np.minimum.reduceat(gap, offset)
             gap[len(ri):] = np.minimum(gap[len(ri):], face)

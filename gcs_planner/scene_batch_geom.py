@@ -17,40 +17,38 @@ _FOOT = 1e-9  #: m, slack of "the foot of a point on a face plane lies in the po
 _PARALLEL = 1e-14  #: sin^2 of the angle below which two segments count as parallel
 
 
-def _dot(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    return np.einsum("ij,ij->i", u, v)
-
-
 def _unit(x: np.ndarray) -> np.ndarray:
     return np.minimum(np.maximum(x, 0.0), 1.0)
 
 
-def closest_sq(w: np.ndarray, d1: np.ndarray, a: np.ndarray, d2: np.ndarray, e: np.ndarray) -> np.ndarray:
-    """Squared distance of segments p1 + s d1 and p2 + t d2 (s, t in [0, 1]), rows (n, 3).
+def closest_sq(u: np.ndarray) -> np.ndarray:
+    """Squared distance of segments p1 + s d1 and p2 + t d2 (s, t in [0, 1]), row by row;
+    ``u`` (3, 3, n) stacks d1, d2 and w = p1 - p2, coordinates before rows (so one
+    einsum gives every product, fast).
 
-    ``w = p1 - p2``, ``a = |d1|^2``, ``e = |d2|^2``. Ericson's clamped scheme (Real-Time
-    Collision Detection, 5.1.9): the line-line s clamped, the best t for it clamped,
-    then the best s for that t (one more descent step, never worse, so always taken).
-    Parallel pairs and point-like first segments start from the projection of p2 on
-    the first segment instead of the line-line s; a point-like second segment gets
-    t = 0 from b = f = 0. The squared distance is then a quadratic in (s, t).
+    Ericson's clamped scheme (Real-Time Collision Detection, 5.1.9): the line-line s
+    clamped, the best t for it clamped, then the best s for that t (one more descent
+    step, never worse, so always taken). Parallel pairs and point-like first segments
+    start from the projection of p2 on the first segment instead of the line-line s;
+    a point-like second segment gets t = 0 from b = f = 0. The squared distance is
+    then a quadratic in (s, t).
     """
-    b, c, f = _dot(d1, d2), _dot(d1, w), _dot(d2, w)
+    g = np.einsum("aci,bci->abi", u, u)
+    a, b, c, e, f = g[0, 0], g[0, 1], g[0, 2], g[1, 1], g[1, 2]
     a_safe, e_safe = np.maximum(a, _TINY), np.maximum(e, _TINY)
     denom = a * e - b * b
     line = (b * f - c * e) / np.maximum(denom, _TINY)
     s = _unit(np.where(denom > _PARALLEL * a * e, line, -c / a_safe))
     t = _unit((b * s + f) / e_safe)
     s = _unit((b * t - c) / a_safe)
-    sq = _dot(w, w) + s * (a * s + 2.0 * c) + t * (e * t - 2.0 * f) - 2.0 * b * s * t
+    sq = g[2, 2] + s * (a * s + 2.0 * c) + t * (e * t - 2.0 * f) - 2.0 * b * s * t
     return np.maximum(sq, 0.0)
 
 
 def segment_distance(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndarray) -> np.ndarray:
     """Distance between segments p1-q1 and p2-q2 row by row (arrays (n, 3))."""
-    p1, q1, p2, q2 = (np.atleast_2d(np.asarray(x, float)) for x in (p1, q1, p2, q2))
-    d1, d2 = q1 - p1, q2 - p2
-    return np.sqrt(closest_sq(p1 - p2, d1, _dot(d1, d1), d2, _dot(d2, d2)))
+    p1, q1, p2, q2 = np.broadcast_arrays(*(np.atleast_2d(np.asarray(x, float)) for x in (p1, q1, p2, q2)))
+    return np.sqrt(closest_sq(np.stack([(q1 - p1).T, (q2 - p2).T, (p1 - p2).T])))
 
 
 def convex_features(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -109,8 +107,8 @@ class Polytopes:
         foot = h[..., :, None] - h[..., None, :] * self.gram.take(k, axis=0)  # [s, n, j, f]: h_j at the foot on f
         # _FOOT: the foot's own plane gives h_f (1 - |n_f|^2), a rounding error; a foot
         # that far outside moves the distance by as little
-        ok = (foot <= _FOOT).all(axis=2) & (h >= 0.0)
-        return np.where(ok, h, np.inf).min(axis=2).min(axis=0)
+        ok = np.logical_and.reduce(foot <= _FOOT, axis=2) & (h >= 0.0)
+        return np.minimum.reduce(np.minimum.reduce(np.where(ok, h, np.inf), axis=2), axis=0)
 
 
 def clip_meets(h: np.ndarray, grow: float) -> tuple[np.ndarray, np.ndarray]:
@@ -204,17 +202,27 @@ class BroadPhase:
 
     Large batches compare in float32 (half the memory traffic) with every bound rounded
     outwards, so no overlapping pair is lost (extra pairs only cost narrow-phase time),
-    and find the pairs word by word (8 booleans per uint64).
+    and find the pairs word by word (8 booleans per uint64). Scenes of many obstacles
+    (a line site: tens of thousands of wire capsules and members) keep them in chunks
+    of ``CHUNK`` neighbours (Morton order of their centres); only the chunks that
+    overlap the whole batch's box take part.
     """
 
     DENSE32 = 8192  #: N x M from which the float32 path is used
+    CHUNK = 32  #: obstacles per chunk (a multiple of 8)
+    CHUNKED = 512  #: obstacle count from which chunks are used
 
     def __init__(self, box_lo: np.ndarray, box_hi: np.ndarray) -> None:
-        m = len(box_lo)
-        pad = (-m) % 8  # boxes that overlap nothing, so rows are whole words
-        self._lo = np.concatenate([np.asarray(box_lo, float).reshape(-1, 3), np.full((pad, 3), np.inf)])
-        self._hi = np.concatenate([np.asarray(box_hi, float).reshape(-1, 3), np.full((pad, 3), -np.inf)])
-        self.count = m
+        lo, hi = np.asarray(box_lo, float).reshape(-1, 3), np.asarray(box_hi, float).reshape(-1, 3)
+        self.count = m = len(lo)
+        self._order = _morton_order((lo + hi) / 2) if m >= self.CHUNKED else np.arange(m)
+        pad = (-m) % (self.CHUNK if m >= self.CHUNKED else 8)  # boxes that overlap nothing: whole words
+        self._lo = np.concatenate([lo[self._order], np.full((pad, 3), np.inf)])
+        self._hi = np.concatenate([hi[self._order], np.full((pad, 3), -np.inf)])
+        self._order = np.concatenate([self._order, np.full(pad, -1)])
+        if m >= self.CHUNKED:
+            self._chunk_lo = self._lo.reshape(-1, self.CHUNK, 3).min(axis=1)
+            self._chunk_hi = self._hi.reshape(-1, self.CHUNK, 3).max(axis=1)
         self._cache: tuple = (None,)
 
     def _boxes(self, reach: float):
@@ -229,7 +237,22 @@ class BroadPhase:
         segment boxes ``lo``, ``hi`` (N, 3) are grown by ``reach`` here."""
         if not self.count or not len(lo):
             return np.zeros(0, int), np.zeros(0, int)
-        lo64, hi64, lo32, hi32 = self._boxes(reach)
+        boxes = self._boxes(reach)
+        order = self._order
+        if self.count >= self.CHUNKED:
+            keep = self._chunks(lo.min(axis=0), hi.max(axis=0), reach)
+            boxes = tuple(b.take(keep, axis=1) for b in boxes)
+            order = order.take(keep)
+        i, j = self._dense_pairs(lo, hi, *boxes)
+        return i, order.take(j)
+
+    def _chunks(self, lo: np.ndarray, hi: np.ndarray, reach: float) -> np.ndarray:
+        """Sorted positions of the obstacles in chunks that overlap the box lo..hi."""
+        ok = np.logical_and.reduce((self._chunk_lo - reach <= hi) & (self._chunk_hi + reach >= lo), axis=1)
+        first = ok.nonzero()[0] * self.CHUNK
+        return (first[:, None] + np.arange(self.CHUNK)).ravel()
+
+    def _dense_pairs(self, lo, hi, lo64, hi64, lo32, hi32):
         if len(lo) * len(lo64[0]) >= self.DENSE32:
             ok = _dense(_down32(lo.T), _up32(hi.T), lo32, hi32)
             words = ok.view(np.uint64).ravel().nonzero()[0]
@@ -237,6 +260,17 @@ class BroadPhase:
             flat = words[r] * 8 + c
             return flat // ok.shape[1], flat % ok.shape[1]
         return _dense(lo.T, hi.T, lo64, hi64).nonzero()
+
+
+def _morton_order(x: np.ndarray) -> np.ndarray:
+    """Indices sorting points (M, 3) along a Z-order curve (10 bits per axis)."""
+    span = np.maximum(np.ptp(x, axis=0), 1e-9)
+    cell = np.minimum(((x - x.min(axis=0)) / span * 1023).astype(np.int64), 1023)
+    code = np.zeros(len(x), np.int64)
+    for bit in range(10):
+        for ax in range(3):
+            code |= ((cell[:, ax] >> bit) & 1) << (3 * bit + ax)
+    return np.argsort(code, kind="stable")
 
 
 def _down32(x: np.ndarray) -> np.ndarray:

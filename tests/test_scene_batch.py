@@ -12,7 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from gcs_planner.config_load import load_scenario, load_site
-from gcs_planner.scene import BATCH_MIN, Scene, build_scene, scene_from_scenario
+from gcs_planner.scene import Scene, batch_min_rows, build_scene, scene_from_scenario
 from gcs_planner.scene_batch_geom import (
     Polytopes,
     clip_meets,
@@ -220,12 +220,13 @@ def test_counters_match_the_per_segment_loop():
 def test_small_and_empty_batches():
     scene = _world(1)
     assert scene.segments_free(np.zeros((0, 3)), np.zeros((0, 3)), 0.3).shape == (0,)
-    P, Q = random_segments(scene, BATCH_MIN - 1, np.random.default_rng(0))
+    rows = batch_min_rows(len(scene.parts))
+    P, Q = random_segments(scene, rows - 1, np.random.default_rng(0))
     assert list(scene.segments_free(P, Q, 0.3)) == list(_reference(scene, P, Q, 0.3))
     assert scene.batch_sweeper.stats.segments == 0  # the loop answered
-    P, Q = random_segments(scene, BATCH_MIN, np.random.default_rng(0))
+    P, Q = random_segments(scene, rows, np.random.default_rng(0))
     assert list(scene.segments_free(P, Q, 0.3)) == list(_reference(scene, P, Q, 0.3))
-    assert scene.batch_sweeper.stats.segments == BATCH_MIN  # the sweeper answered
+    assert scene.batch_sweeper.stats.segments == rows  # the sweeper answered
 
 
 def test_segment_distance_cases():

@@ -6,7 +6,7 @@ site. Workload: planner-like edges, lengths log-uniform in 0.3-6 m (the article'
 to our planners' 6 m step), starting anywhere in the workspace (site: within 40 m of
 the tower and the lowest 60 m above the ground) or, for half of them, within a few
 metres of an obstacle; vehicle radius 0.3 m. For each batch size the same segments go
-through ``Scene.segments_free`` (the batch sweeper from ``BATCH_MIN`` rows on) and
+through ``Scene.segments_free`` (the batch sweeper from ``batch_min_rows`` on) and
 through a loop of ``Scene.segment_free`` (one python-fcl broad-phase query each),
 interleaved, ``--repeats`` times with new segments; the table shows medians of the
 per-segment cost, their ratio, and the share of (segment, obstacle) pairs past the
@@ -29,12 +29,12 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from gcs_planner.config_load import load_scenario, load_site
-from gcs_planner.scene import BATCH_MIN, build_scene, scene_from_scenario
+from gcs_planner.scene import BATCH_MIN, BATCH_MIN_FEW, FEW_PARTS, build_scene, scene_from_scenario
 from gcs_planner.scene_batch import BatchSweeper
 from gcs_planner.scene_parts import Block, Rod
 
 RADIUS = 0.3
-SIZES = (1, 4, 16, 64, 256, 1024)
+SIZES = (1, 4, 8, 16, 32, 64, 256, 1024)
 SCENES = {
     "tension-both-sides": lambda: scene_from_scenario(load_scenario(REPO / "configs/scenarios/tension-both-sides.yaml")),
     "paper-narrow-start": lambda: scene_from_scenario(load_scenario(REPO / "configs/scenarios/paper-narrow-start.yaml")),
@@ -114,7 +114,8 @@ def main() -> None:
     rng = np.random.default_rng(2026)
     started = time.time()
     rows = []
-    print(f"BATCH_MIN = {BATCH_MIN}; us per segment, medians of {args.repeats} repeats, radius {RADIUS} m\n")
+    print(f"batch from {BATCH_MIN} rows ({BATCH_MIN_FEW} below {FEW_PARTS} obstacles); us per segment, "
+          f"medians of {args.repeats} repeats, radius {RADIUS} m\n")
     print("| scene | batch | segments_free (us) | sweeper alone (us) | FCL loop (us) | speedup | FCL-decided pairs | agree |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- |")
     for name, make in SCENES.items():
@@ -127,7 +128,7 @@ def main() -> None:
                   f"{row['speedup']:.2f} | {row['fallback_pairs']}/{row['pairs']} ({100 * row['fallback_share']:.3f}%)"
                   f" | {row['agree']} |")
     doc = {"run_utc": time.strftime("%Y-%m-%d %H:%M", time.gmtime(started)), "radius": RADIUS,
-           "batch_min": BATCH_MIN, "repeats": args.repeats, "wall_s": round(time.time() - started, 1), "rows": rows}
+           "batch_min": [BATCH_MIN, BATCH_MIN_FEW, FEW_PARTS], "repeats": args.repeats, "wall_s": round(time.time() - started, 1), "rows": rows}
     tmp = args.out + ".tmp"
     with open(tmp, "w") as fh:
         json.dump(doc, fh, indent=1)
