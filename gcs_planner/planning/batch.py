@@ -21,7 +21,7 @@ import numpy as np
 
 from gcs_planner.planning.base import register
 from gcs_planner.planning.connect import ConnectOptions, LayeredConnect, _Side
-from gcs_planner.planning.heading import headings_ok
+from gcs_planner.planning.heading import headings_ok, row_norms
 from gcs_planner.types import Points
 
 
@@ -70,7 +70,7 @@ class LayeredBatch(LayeredConnect):
         cand = self._nearest(side, Q, self.options.extend_candidates)  # (B, k)
         q_near = tree.nodes[cand]
         d = Q[:, None, :] - q_near
-        dist = np.linalg.norm(d, axis=2)
+        dist = row_norms(d)
         scale = np.minimum(1.0, length / np.maximum(dist, 1e-12))[..., None]
         q_new = q_near + d * scale
         par = tree.parents[cand]
@@ -156,16 +156,16 @@ def clamp_turn(axis: Points, want: Points, max_turn: float) -> Points:
     ``axis`` is a node's incoming edge (p - parent): in the goal tree, searched backwards,
     the same vector bounds the reversed turn. A zero axis (a root) allows any direction.
     """
-    w = want / np.maximum(np.linalg.norm(want, axis=1), 1e-12)[:, None]
-    na = np.linalg.norm(axis, axis=1)
+    w = want / np.maximum(row_norms(want), 1e-12)[:, None]
+    na = row_norms(axis)
     u = axis / np.maximum(na, 1e-12)[:, None]
     cos_t = np.einsum("ij,ij->i", u, w)
     e = w - cos_t[:, None] * u
-    ne = np.linalg.norm(e, axis=1)
+    ne = row_norms(e)
     # straight back (e = 0): any perpendicular of u will do
     perp = np.where((np.abs(u[:, :1]) < 0.9), np.array([[1.0, 0.0, 0.0]]), np.array([[0.0, 1.0, 0.0]]))
     e = np.where((ne > 1e-9)[:, None], e, np.cross(u, perp))
-    e /= np.maximum(np.linalg.norm(e, axis=1), 1e-12)[:, None]
+    e /= np.maximum(row_norms(e), 1e-12)[:, None]
     v = math.cos(max_turn) * u + math.sin(max_turn) * e
     free = (na < 1e-12) | (cos_t >= math.cos(max_turn))
     return np.where(free[:, None], w, v)

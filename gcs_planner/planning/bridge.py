@@ -23,7 +23,7 @@ import numpy as np
 from gcs_planner.planning.base import PlanningProblem, register
 from gcs_planner.planning.batch import BatchOptions, LayeredBatch
 from gcs_planner.planning.connect import _Side
-from gcs_planner.planning.heading import headings_ok
+from gcs_planner.planning.heading import headings_ok, row_norms
 from gcs_planner.planning.tree import Tree
 from gcs_planner.types import Points
 
@@ -71,7 +71,7 @@ class LayeredBridge(LayeredBatch):
         pair, m = self._bridge_vertices(a, b, da, db)
         if len(pair) == 0:
             return None
-        cost = np.linalg.norm(m - a[pair], axis=1) + np.linalg.norm(b[pair] - m, axis=1)
+        cost = row_norms(m - a[pair]) + row_norms(b[pair] - m)
         for j in np.argsort(cost)[: self.options.bridge_cap]:
             p = pair[j]
             if self.check.segment_free(a[p], m[j]) and self.check.segment_free(m[j], b[p]):
@@ -84,7 +84,7 @@ class LayeredBridge(LayeredBatch):
 
         Legal: inside the bounds and every turn (at a, m and b) within the limit.
         """
-        gap = np.linalg.norm(b - a, axis=1)
+        gap = row_norms(b - a)
         ua, ub = _unit_or(da, b - a), _unit_or(db, b - a)
         reach = (self.options.reach * gap)[:, None]
         m1, m2 = a + ua * reach, b - ub * reach
@@ -145,9 +145,9 @@ def _parent_points(tree: Tree, idx: np.ndarray) -> Points:
 
 def _unit_or(v: Points, fallback: Points) -> Points:
     """Rows of ``v`` normalised; rows of zero length take ``fallback``'s direction."""
-    n = np.linalg.norm(v, axis=1)
+    n = row_norms(v)
     use = np.where((n > 1e-12)[:, None], v, fallback)
-    return use / np.maximum(np.linalg.norm(use, axis=1), 1e-12)[:, None]
+    return use / np.maximum(row_norms(use), 1e-12)[:, None]
 
 
 @register("layered-bridge")

@@ -22,7 +22,7 @@ import numpy as np
 from gcs_planner.planning.base import register
 from gcs_planner.planning.bridge import junction_pairs
 from gcs_planner.planning.connect import _Side
-from gcs_planner.planning.heading import headings_ok
+from gcs_planner.planning.heading import headings_ok, row_norms
 from gcs_planner.planning.reach import LayeredReach, ReachOptions
 from gcs_planner.types import Points
 
@@ -60,8 +60,8 @@ class LayeredWide(LayeredReach):
         mid = np.vstack([np.full((len(s_pair), 3), np.nan), mids])
         if len(pair) == 0:
             return None
-        cost = np.where(np.isnan(mid[:, 0]), np.linalg.norm(b[pair] - a[pair], axis=1),
-                        np.linalg.norm(mid - a[pair], axis=1) + np.linalg.norm(b[pair] - mid, axis=1))
+        cost = np.where(np.isnan(mid[:, 0]), row_norms(b[pair] - a[pair]),
+                        row_norms(mid - a[pair]) + row_norms(b[pair] - mid))
         order = np.argsort(cost)[: self.options.connect_cap]
         pair, mid = pair[order], mid[order]
         is_b = ~np.isnan(mid[:, 0])
