@@ -37,15 +37,16 @@ from gcs_planner.scene_parts import (  # noqa: F401 - PlacedTower, Conductor re-
 from gcs_planner.types import Points, Vec3
 
 _PROBE = 1e-6  #: m, radius of the sphere that stands for a point in distance queries
-#: rows from which segments_free uses the batch sweeper; BATCH_MIN_FEW in scenes of fewer
-#: than FEW_PARTS obstacles, where each FCL query is cheap (crossovers measured with
-#: tools/bench_sweep.py: ~10-15 rows on a tower, ~26 among 3 boxes)
-BATCH_MIN, BATCH_MIN_FEW, FEW_PARTS = 12, 28, 20
+#: (obstacles from, rows from which segments_free uses the batch sweeper): where the
+#: per-row FCL loop and the sweeper cost the same, measured with tools/bench_sweep.py
+#: (~26 rows among 3 boxes, where each FCL query is cheap; 10-15 on a tower; 16-20 on
+#: a line site, where the sweeper's ground and chunk tests add a fixed cost)
+BATCH_MIN_ROWS = ((0, 28), (20, 12), (1000, 20))
 
 
 def batch_min_rows(n_parts: int) -> int:
     """Rows from which :meth:`Scene.segments_free` batches, in a scene of ``n_parts``."""
-    return BATCH_MIN if n_parts >= FEW_PARTS else BATCH_MIN_FEW
+    return next(rows for parts, rows in reversed(BATCH_MIN_ROWS) if n_parts >= parts)
 
 
 def _axis_quat(d: np.ndarray) -> np.ndarray:

@@ -35,6 +35,7 @@ from gcs_planner.scene_batch_geom import (
     closest_sq,
     convex_features,
 )
+from gcs_planner.scene_batch_ground import GroundPlanes, grid_z, is_grid_mesh
 from gcs_planner.scene_parts import Block, Rod, Surface, winding_numbers
 
 #: band around contact that FCL decides: TOL_ABS + TOL_REL * the bounds' largest |coordinate|
@@ -139,7 +140,9 @@ class BatchSweeper:
                                np.concatenate([rad, np.zeros(len(ea) - len(rods))]))
         self._poly = Polytopes.stack([solid[k][0] for k in polys]) if polys else None
         tris = [parts[k].inflated_vertices()[np.asarray(parts[k].faces)] for k in meshes]
-        self._mesh_bound = [HeightBound(t) for t in tris]
+        self._mesh_bound = [GroundPlanes(self._ground, self._ground_margin)
+                            if is_grid_mesh(parts[k], self._ground, self._ground_margin) else HeightBound(t)
+                            for k, t in zip(meshes, tris)]
         boxes = ([np.array([a[i], b[i]]) for i in range(len(rods))] + edges
                  + [t.reshape(-1, 3) for t in tris])
         grow = np.concatenate([rad, np.zeros(len(polys) + len(meshes))])[:, None]
@@ -158,7 +161,7 @@ class BatchSweeper:
         out = np.zeros(len(x), bool)
         g = self._ground
         if g is not None and len(x):
-            out |= x[:, 2] < _grid_z(g, x[:, 0], x[:, 1]) + self._ground_margin
+            out |= x[:, 2] < grid_z(g, x[:, 0], x[:, 1]) + self._ground_margin
         for lo, hi, tris in self._solids:
             near = np.flatnonzero(~out & np.all((x >= lo) & (x <= hi), axis=1))
             if len(near):
@@ -275,10 +278,13 @@ class BatchSweeper:
             doubt.append((rows[unsure], self._part[owner[unsure]]))
 
     def _meshes(self, P, Q, r, i, m, hit, doubt) -> None:
-        """Meshes: the height bound clears most pairs, FCL decides the others."""
+        """Meshes: the ground's planes or a height bound decide most pairs, FCL the others."""
         for k in np.unique(m) if len(self._mesh_bound) > 1 else (0,):
             rows = i[m == k] if len(self._mesh_bound) > 1 else i
-            rows = rows[~self._mesh_bound[k].clear(P.take(rows, axis=0), Q.take(rows, axis=0), r + self.tol)]
+            sure, clear = self._mesh_bound[k].classify(P.take(rows, axis=0), Q.take(rows, axis=0), r + self.tol,
+                                                       self.tol)
+            hit[rows[sure]] = True
+            rows = rows[~(sure | clear)]
             if len(rows):
                 doubt.append((rows, np.full(len(rows), self._part[k + self._first[_MESH]])))
 
@@ -298,17 +304,3 @@ class BatchSweeper:
             i = int(seg[s])
             self.stats.fallback_calls += 1
             hit[i] = self._collide(P[i].tolist(), Q[i].tolist(), r, part[s:e].tolist())
-
-
-def _grid_z(g, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """:meth:`GroundGrid.z_at` for arrays, with the same float operations."""
-    fx = np.minimum(np.maximum((x - g.x0) / g.dx, 0.0), g.nx - 1.0)
-    fy = np.minimum(np.maximum((y - g.y0) / g.dy, 0.0), g.ny - 1.0)
-    i = np.minimum(fx.astype(int), g.nx - 2)
-    j = np.minimum(fy.astype(int), g.ny - 2)
-    tx, ty = fx - i, fy - j
-    z = g.z
-    z00, z10, z01, z11 = z[j, i], z[j, i + 1], z[j + 1, i], z[j + 1, i + 1]
-    upper = z00 + tx * (z10 - z00) + ty * (z11 - z10)
-    lower = z00 + ty * (z01 - z00) + tx * (z11 - z01)
-    return np.where(tx >= ty, upper, lower)

@@ -163,6 +163,10 @@ class HeightBound:
         c = np.floor((xy - self.origin) / self.size).astype(int)
         return np.clip(c[:, 0], 0, self.shape[1] - 1), np.clip(c[:, 1], 0, self.shape[0] - 1)
 
+    def classify(self, p: np.ndarray, q: np.ndarray, grow: float, tol: float) -> tuple[np.ndarray, np.ndarray]:
+        """(sure hit: never, sure miss: :meth:`clear`) per capsule."""
+        return np.zeros(len(p), bool), self.clear(p, q, grow)
+
     def clear(self, p: np.ndarray, q: np.ndarray, grow: float) -> np.ndarray:
         """True per row where the capsule p-q of radius ``grow`` misses every triangle
         by the z bound (a conservative test: False says nothing)."""

@@ -160,6 +160,34 @@ def test_grazing_segments_agree_far_from_the_origin():
     _assert_agrees(scene, P, Q, 0.3)
 
 
+def _ground_segments(scene: Scene, radius: float, n: int, rng, gaps=(-9, -2), longest=300.0):
+    """Segments with an end r +- 10^gaps m above the inflated ground (half of them
+    nearly level; the long ones can cut through a hillside)."""
+    lo, hi = scene.bounds_min, scene.bounds_max
+    P = rng.uniform(lo, hi, (n, 3))
+    lift = radius + rng.choice([-1.0, 1.0], n) * 10.0 ** rng.uniform(*gaps, n)
+    P[:, 2] = scene.ground_z(P[:, 0], P[:, 1]) + scene._ground_margin + lift
+    d = rng.normal(size=(n, 3))
+    d[: n // 2, 2] *= 0.05
+    d *= np.exp(rng.uniform(np.log(0.3), np.log(longest), n))[:, None] / np.linalg.norm(d, axis=1)[:, None]
+    return P, np.clip(P + d, lo, hi)
+
+
+def test_segments_grazing_the_ground_agree():
+    scene = _site_scene(REPO / "configs/sites/line-220kv.yaml")
+    rng = np.random.default_rng(8)
+    for radius in (0.3, 1.0):
+        P, Q = _ground_segments(scene, radius, 2500, rng)
+        _assert_agrees(scene, P, Q, radius)
+    stats = scene.batch_sweeper.stats
+    assert stats.fallback_calls > 0, "the contact band was never exercised"
+    # planner-length edges a millimetre or more off contact: the ground planes decide
+    before = stats.fallback_calls
+    P, Q = _ground_segments(scene, 0.3, 2000, rng, gaps=(-3, -2), longest=6.0)
+    _assert_agrees(scene, P, Q, 0.3)
+    assert stats.fallback_calls - before < 0.05 * 2 * len(P)  # two sweeper calls per check
+
+
 def test_clip_with_faces_parallel_to_the_segment():
     cube = Polytopes.stack([convex_features(np.array(list(itertools.product((0.0, 1.0), repeat=3))))[0]])
 

@@ -1,16 +1,20 @@
 #!/usr/bin/env python3
 """Benchmark: cost per segment of the batch capsule sweep against the per-segment FCL loop.
 
-Scenes: the tension-both-sides and paper-narrow-start scenarios and the single-tower
-site. Workload: planner-like edges, lengths log-uniform in 0.3-6 m (the article's step
-to our planners' 6 m step), starting anywhere in the workspace (site: within 40 m of
-the tower and the lowest 60 m above the ground) or, for half of them, within a few
-metres of an obstacle; vehicle radius 0.3 m. For each batch size the same segments go
-through ``Scene.segments_free`` (the batch sweeper from ``batch_min_rows`` on) and
-through a loop of ``Scene.segment_free`` (one python-fcl broad-phase query each),
-interleaved, ``--repeats`` times with new segments; the table shows medians of the
-per-segment cost, their ratio, and the share of (segment, obstacle) pairs past the
-broad phase that FCL had to decide. Writes docs/bench/sweep.json.
+Scenes: the tension-both-sides and paper-narrow-start scenarios, the single-tower site
+(terrain mesh, 5 m tower margin) and the 7-tower line-220kv site (catenary capsules,
+hilly terrain, 3561 parts). Workload: planner-like edges, lengths log-uniform in
+0.3-6 m (the article's step to our planners' 6 m step), vehicle radius 0.3 m, starting
+anywhere in the workspace or, for half of them, within a few metres of a rod end or box
+corner; on a site each batch stays around one tower (within 40 m, the lowest 60 m
+above the ground), as a planner's tree does. For each batch size, ``--repeats`` times,
+about 2048 new segments in batches of that size go through the sweeper itself
+(``Scene.batch_sweeper.segments_free``), through a loop of ``Scene.segment_free`` (one
+python-fcl broad-phase query each, the baseline) and through ``Scene.segments_free``
+(the sweeper from ``batch_min_rows`` rows on, the loop below), interleaved. The table
+shows medians of the cost per segment, the loop / sweeper ratio, the share of
+(segment, obstacle) pairs past the broad phase that FCL had to decide and FCL calls per
+1000 segments. Every answer is compared with the loop's. Writes docs/bench/sweep.json.
 """
 
 from __future__ import annotations
@@ -29,106 +33,119 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from gcs_planner.config_load import load_scenario, load_site
-from gcs_planner.scene import BATCH_MIN, BATCH_MIN_FEW, FEW_PARTS, build_scene, scene_from_scenario
-from gcs_planner.scene_batch import BatchSweeper
+from gcs_planner.scene import (
+    BATCH_MIN_ROWS,
+    batch_min_rows,
+    build_scene,
+    scene_from_scenario,
+)
 from gcs_planner.scene_parts import Block, Rod
 
 RADIUS = 0.3
 SIZES = (1, 4, 8, 16, 32, 64, 256, 1024)
+PER_TIMING = 2048  #: segments per timing, whatever the batch size
 SCENES = {
     "tension-both-sides": lambda: scene_from_scenario(load_scenario(REPO / "configs/scenarios/tension-both-sides.yaml")),
     "paper-narrow-start": lambda: scene_from_scenario(load_scenario(REPO / "configs/scenarios/paper-narrow-start.yaml")),
     "single-tower site": lambda: build_scene(load_site(REPO / "configs/sites/single-tower.yaml")),
+    "line-220kv site": lambda: build_scene(load_site(REPO / "configs/sites/line-220kv.yaml")),
 }
 
 
-def _starts(scene, n: int, rng) -> np.ndarray:
+def _anchors(scene) -> np.ndarray:
+    """Rod ends and box corners (where edges pass close to obstacles)."""
+    pts = [x for part in scene.parts if isinstance(part, (Rod, Block))
+           for x in ((part.p0, part.p1) if isinstance(part, Rod) else (part.lo, part.hi))]
+    return np.asarray(pts, float).reshape(-1, 3)
+
+
+def _starts(scene, anchors: np.ndarray, n: int, rng) -> np.ndarray:
     lo, hi = scene.bounds_min, scene.bounds_max
-    if scene.towers and scene.terrain is not None:  # a site: near a tower, low
+    if scene.towers and scene.terrain is not None:  # a site: around one tower, low
+        centre = np.asarray(scene.towers[rng.integers(len(scene.towers))].origin)
         p = np.empty((n, 3))
-        centre = np.asarray(scene.towers[0].origin)
         p[:, :2] = centre[:2] + rng.uniform(-40.0, 40.0, (n, 2))
         p[:, 2] = scene.ground_z(p[:, 0], p[:, 1]) + rng.uniform(0.0, 60.0, n)
+        anchors = anchors[np.abs(anchors[:, :2] - centre[:2]).max(axis=1) < 40.0]
     else:
         p = rng.uniform(lo, hi, (n, 3))
-    anchors = [x for part in scene.parts if isinstance(part, (Rod, Block))
-               for x in ((part.p0, part.p1) if isinstance(part, Rod) else (part.lo, part.hi))]
-    if anchors:
+    if len(anchors):
         near = rng.random(n) < 0.5
-        a = np.asarray(anchors, float)[rng.integers(len(anchors), size=near.sum())]
+        a = anchors[rng.integers(len(anchors), size=near.sum())]
         p[near] = a + rng.normal(scale=2.0, size=a.shape)
     return np.clip(p, lo, hi)
 
 
-def segments(scene, n: int, rng) -> tuple[np.ndarray, np.ndarray]:
-    """n planner-like edges (see the module docstring)."""
-    p = _starts(scene, n, rng)
+def segments(scene, anchors: np.ndarray, n: int, rng) -> tuple[np.ndarray, np.ndarray]:
+    """One batch of n planner-like edges (see the module docstring)."""
+    p = _starts(scene, anchors, n, rng)
     d = rng.normal(size=(n, 3))
     d *= np.exp(rng.uniform(np.log(0.3), np.log(6.0), n))[:, None] / np.linalg.norm(d, axis=1)[:, None]
     return p, np.clip(p + d, scene.bounds_min, scene.bounds_max)
 
 
-def _time_per_segment(fn, n: int, calls: int) -> float:
+def _us_per_segment(fn, batches) -> float:
     t0 = time.perf_counter()
-    for _ in range(calls):
-        fn()
-    return (time.perf_counter() - t0) / (n * calls) * 1e6
+    for P, Q in batches:
+        fn(P, Q)
+    return (time.perf_counter() - t0) / sum(len(P) for P, _ in batches) * 1e6
 
 
-def measure(scene, size: int, repeats: int, rng) -> dict:
-    """Median us per segment, batch and loop, over ``repeats`` batches of ``size``."""
-    calls = max(1, 2048 // size)  # about 2048 segments per timing, whatever the size
-    batch, loop, agree = [], [], True
-    stats = scene.batch_sweeper.stats
-    pairs0, fb0 = stats.pairs, stats.fallback_pairs
+def _loop(scene):
+    def run(P, Q):
+        return [scene.segment_free(p, q, RADIUS) for p, q in zip(P.tolist(), Q.tolist())]
+    return run
+
+
+def measure(scene, anchors, size: int, repeats: int, rng) -> dict:
+    """Medians (us per segment) of the sweeper, the FCL loop and segments_free."""
+    sweeper, stats = scene.batch_sweeper, scene.batch_sweeper.stats
+    pairs0, fb0, calls0, segs0 = stats.pairs, stats.fallback_pairs, stats.fallback_calls, stats.segments
+    times: dict[str, list[float]] = {"sweeper": [], "loop": [], "segments_free": []}
+    agree = True
     for _ in range(repeats):
-        P, Q = segments(scene, size, rng)
-        plist, qlist = P.tolist(), Q.tolist()
-        want = np.array([scene.segment_free(p, q, RADIUS) for p, q in zip(plist, qlist)])
-        agree &= bool(np.array_equal(scene.segments_free(P, Q, RADIUS), want))
-        loop.append(_time_per_segment(
-            lambda a=plist, b=qlist: [scene.segment_free(p, q, RADIUS) for p, q in zip(a, b)], size, calls))
-        batch.append(_time_per_segment(lambda a=P, b=Q: scene.segments_free(a, b, RADIUS), size, calls))
-    pairs, fb = stats.pairs - pairs0, stats.fallback_pairs - fb0
-    b, l_ = statistics.median(batch), statistics.median(loop)
-    return {"size": size, "batch_us": round(b, 3), "loop_us": round(l_, 3), "speedup": round(l_ / b, 2),
-            "pairs": pairs, "fallback_pairs": fb, "fallback_share": fb / pairs if pairs else 0.0,
+        batches = [segments(scene, anchors, size, rng) for _ in range(max(1, PER_TIMING // size))]
+        for P, Q in batches[:4]:
+            agree &= bool(np.array_equal(sweeper.segments_free(P, Q, RADIUS)[0], _loop(scene)(P, Q)))
+        times["sweeper"].append(_us_per_segment(lambda P, Q: sweeper.segments_free(P, Q, RADIUS), batches))
+        times["loop"].append(_us_per_segment(_loop(scene), batches))
+        times["segments_free"].append(_us_per_segment(lambda P, Q: scene.segments_free(P, Q, RADIUS), batches))
+    med = {k: statistics.median(v) for k, v in times.items()}
+    pairs, segs = stats.pairs - pairs0, stats.segments - segs0
+    return {"size": size, "sweeper_us": round(med["sweeper"], 3), "loop_us": round(med["loop"], 3),
+            "segments_free_us": round(med["segments_free"], 3), "speedup": round(med["loop"] / med["sweeper"], 2),
+            "pairs": pairs, "fallback_pairs": stats.fallback_pairs - fb0,
+            "fallback_share": (stats.fallback_pairs - fb0) / pairs if pairs else 0.0,
+            "fallback_calls_per_1000": 1000.0 * (stats.fallback_calls - calls0) / segs if segs else 0.0,
             "agree": agree}
-
-
-def _sweeper_only(scene, rng, size: int, repeats: int) -> float:
-    """us per segment of the sweeper itself at this size (below BATCH_MIN too)."""
-    sw: BatchSweeper = scene.batch_sweeper
-    out = []
-    for _ in range(repeats):
-        P, Q = segments(scene, size, rng)
-        out.append(_time_per_segment(lambda a=P, b=Q: sw.segments_free(a, b, RADIUS), size, max(1, 2048 // size)))
-    return statistics.median(out)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--repeats", type=int, default=9)
+    ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--out", default=str(REPO / "docs/bench/sweep.json"))
     args = ap.parse_args()
     rng = np.random.default_rng(2026)
     started = time.time()
     rows = []
-    print(f"batch from {BATCH_MIN} rows ({BATCH_MIN_FEW} below {FEW_PARTS} obstacles); us per segment, "
-          f"medians of {args.repeats} repeats, radius {RADIUS} m\n")
-    print("| scene | batch | segments_free (us) | sweeper alone (us) | FCL loop (us) | speedup | FCL-decided pairs | agree |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    print(f"us per segment, medians of {args.repeats} repeats of ~{PER_TIMING} segments, radius {RADIUS} m; "
+          f"(obstacles, batch from rows) {BATCH_MIN_ROWS}\n")
+    print("| scene | batch | sweeper (us) | FCL loop (us) | loop / sweeper | segments_free (us) "
+          "| FCL-decided pairs | FCL calls / 1000 seg. | agree |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for name, make in SCENES.items():
         scene = make()
+        anchors = _anchors(scene)
         for size in SIZES:
-            row = {"scene": name, **measure(scene, size, args.repeats, rng),
-                   "sweeper_us": round(_sweeper_only(scene, rng, size, args.repeats), 3)}
+            row = {"scene": name, "parts": len(scene.parts), "batch_from": batch_min_rows(len(scene.parts)),
+                   **measure(scene, anchors, size, args.repeats, rng)}
             rows.append(row)
-            print(f"| {name} | {size} | {row['batch_us']:.2f} | {row['sweeper_us']:.2f} | {row['loop_us']:.2f} | "
-                  f"{row['speedup']:.2f} | {row['fallback_pairs']}/{row['pairs']} ({100 * row['fallback_share']:.3f}%)"
-                  f" | {row['agree']} |")
+            print(f"| {name} | {size} | {row['sweeper_us']:.2f} | {row['loop_us']:.2f} | {row['speedup']:.2f} | "
+                  f"{row['segments_free_us']:.2f} | {100 * row['fallback_share']:.3f}% of {row['pairs']} | "
+                  f"{row['fallback_calls_per_1000']:.1f} | {row['agree']} |")
     doc = {"run_utc": time.strftime("%Y-%m-%d %H:%M", time.gmtime(started)), "radius": RADIUS,
-           "batch_min": [BATCH_MIN, BATCH_MIN_FEW, FEW_PARTS], "repeats": args.repeats, "wall_s": round(time.time() - started, 1), "rows": rows}
+           "batch_min_rows": BATCH_MIN_ROWS, "repeats": args.repeats, "segments_per_timing": PER_TIMING,
+           "wall_s": round(time.time() - started, 1), "rows": rows}
     tmp = args.out + ".tmp"
     with open(tmp, "w") as fh:
         json.dump(doc, fh, indent=1)
