@@ -188,6 +188,20 @@ def test_segments_grazing_the_ground_agree():
     assert stats.fallback_calls - before < 0.05 * 2 * len(P)  # two sweeper calls per check
 
 
+def test_custom_mesh_tower_agrees():
+    """A tower from a mesh file: a hollow FCL mesh plus the inside point test."""
+    scene = _site_scene(REPO / "tests/data/config/mesh_ok.yaml")
+    tower = next(p for p in scene.parts if isinstance(p, Surface) and p.cls == "tower")
+    v = tower.inflated_vertices()
+    rng = np.random.default_rng(4)
+    P = rng.uniform(v.min(axis=0) - 3.0, v.max(axis=0) + 3.0, (6000, 3))
+    d = rng.normal(size=P.shape)
+    Q = P + d * (rng.uniform(0.1, 8.0, len(P)) / np.linalg.norm(d, axis=1))[:, None]
+    for radius in (0.3, 1.0):
+        _assert_agrees(scene, P, Q, radius)
+    assert scene.batch_sweeper.stats.fallback_calls > 100, "the mesh went to FCL too rarely to test it"
+
+
 def test_clip_with_faces_parallel_to_the_segment():
     cube = Polytopes.stack([convex_features(np.array(list(itertools.product((0.0, 1.0), repeat=3))))[0]])
 
