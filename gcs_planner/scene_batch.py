@@ -71,19 +71,31 @@ class _Features:
     radius: np.ndarray  #: (Nf,)
 
 
-def _polytope_of(part) -> tuple[np.ndarray, np.ndarray] | None:
-    """(planes, edges) of an inflated Block or convex Surface; None if not a solid."""
+def _inflated_points(part: Block | Surface) -> np.ndarray:
+    """Corners of an inflated Block, or the vertices of an inflated Surface."""
     if isinstance(part, Block):
         lo, hi = np.asarray(part.lo, float) - part.margin, np.asarray(part.hi, float) + part.margin
-        verts = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
-    elif isinstance(part, Surface) and part.convex:
-        verts = part.inflated_vertices()
-    else:
+        return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    return np.asarray(part.inflated_vertices(), float)
+
+
+def _polytope_of(part: Block | Surface, points: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """(planes, edges) of an inflated Block or convex Surface; None if not a solid."""
+    if isinstance(part, Surface) and not part.convex:
         return None
     try:
-        return convex_features(verts)
+        return convex_features(points)
     except ValueError:  # flat: no volume for the closed form, FCL decides
         return None
+
+
+class _Undecided:
+    """Bound of a part the sweeper has no closed form for (a flat box): FCL decides."""
+
+    @staticmethod
+    def classify(p: np.ndarray, q: np.ndarray, grow: float, tol: float) -> tuple[np.ndarray, np.ndarray]:
+        """(sure hit, sure miss): never either."""
+        return np.zeros(len(p), bool), np.zeros(len(p), bool)
 
 
 class BatchSweeper:
@@ -121,7 +133,8 @@ class BatchSweeper:
 
     def _build(self, parts: list) -> None:
         rods = [k for k, p in enumerate(parts) if isinstance(p, Rod)]
-        solid = {k: _polytope_of(p) for k, p in enumerate(parts) if not isinstance(p, Rod)}
+        points = {k: _inflated_points(p) for k, p in enumerate(parts) if not isinstance(p, Rod)}
+        solid = {k: _polytope_of(parts[k], x) for k, x in points.items()}
         polys = [k for k, f in solid.items() if f is not None]
         meshes = [k for k, f in solid.items() if f is None]
         self._part = np.array(rods + polys + meshes, int)
@@ -139,16 +152,20 @@ class BatchSweeper:
         self._feat = _Features(np.concatenate([eb - ea, ea], axis=1).T.copy(),
                                np.concatenate([rad, np.zeros(len(ea) - len(rods))]))
         self._poly = Polytopes.stack([solid[k][0] for k in polys]) if polys else None
-        tris = [parts[k].inflated_vertices()[np.asarray(parts[k].faces)] for k in meshes]
-        self._mesh_bound = [GroundPlanes(self._ground, self._ground_margin)
-                            if is_grid_mesh(parts[k], self._ground, self._ground_margin) else HeightBound(t)
-                            for k, t in zip(meshes, tris)]
-        boxes = ([np.array([a[i], b[i]]) for i in range(len(rods))] + edges
-                 + [t.reshape(-1, 3) for t in tris])
+        self._mesh_bound = [self._mesh_bound_of(parts[k], points[k]) for k in meshes]
+        boxes = [np.array([a[i], b[i]]) for i in range(len(rods))] + edges + [points[k] for k in meshes]
         grow = np.concatenate([rad, np.zeros(len(polys) + len(meshes))])[:, None]
         self._box_lo = np.array([x.reshape(-1, 3).min(axis=0) for x in boxes]).reshape(-1, 3) - grow
         self._box_hi = np.array([x.reshape(-1, 3).max(axis=0) for x in boxes]).reshape(-1, 3) + grow
         self._broad = BroadPhase(self._box_lo, self._box_hi)
+
+    def _mesh_bound_of(self, part, points: np.ndarray):
+        """The ground's planes, a mesh's height bound, or nothing (FCL decides)."""
+        if not isinstance(part, Surface) or part.convex:
+            return _Undecided()
+        if is_grid_mesh(part, self._ground, self._ground_margin):
+            return GroundPlanes(self._ground, self._ground_margin)
+        return HeightBound(points[np.asarray(part.faces)])
 
     # --- queries ------------------------------------------------------------------
 

@@ -225,12 +225,15 @@ def _tetra(centre, size: float, margin: float) -> Surface:
 
 
 def _world(seed: int) -> Scene:
+    """A capsule, a box, a convex tetrahedron and a flat box (no volume: FCL decides)."""
     rng = np.random.default_rng(seed)
+    flat = rng.uniform(-3, 3, 3)
     parts = [
         Rod(tuple(rng.uniform(-3, 3, 3)), tuple(rng.uniform(-3, 3, 3)), rng.uniform(0.01, 0.3), rng.uniform(0, 0.5),
             "capsule"),
         Block(tuple(rng.uniform(-3, 0, 3)), tuple(rng.uniform(0.1, 3, 3)), rng.uniform(0, 0.5)),
         _tetra(rng.uniform(-2, 2, 3), rng.uniform(0.3, 2.0), rng.uniform(0, 0.5)),
+        Block(tuple(flat), tuple(flat + [2.0, 2.0, 0.0])),
     ]
     return Scene.from_parts(parts, (-6, -6, -6), (6, 6, 6))
 
