@@ -30,8 +30,7 @@ def closest_sq(u: np.ndarray) -> np.ndarray:
     clamped, the best t for it clamped, then the best s for that t (one more descent
     step, never worse, so always taken). Parallel pairs and point-like first segments
     start from the projection of p2 on the first segment instead of the line-line s;
-    a point-like second segment gets t = 0 from b = f = 0. The squared distance is
-    then a quadratic in (s, t).
+    a point-like second segment gets t = 0 from b = f = 0.
     """
     g = np.einsum("aci,bci->abi", u, u)
     a, b, c, e, f = g[0, 0], g[0, 1], g[0, 2], g[1, 1], g[1, 2]
@@ -41,8 +40,8 @@ def closest_sq(u: np.ndarray) -> np.ndarray:
     s = _unit(np.where(denom > _PARALLEL * a * e, line, -c / a_safe))
     t = _unit((b * s + f) / e_safe)
     s = _unit((b * t - c) / a_safe)
-    sq = g[2, 2] + s * (a * s + 2.0 * c) + t * (e * t - 2.0 * f) - 2.0 * b * s * t
-    return np.maximum(sq, 0.0)
+    diff = u[2] + u[0] * s - u[1] * t  # the closest pair's difference (no cancellation)
+    return np.einsum("ci,ci->i", diff, diff)
 
 
 def segment_distance(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndarray) -> np.ndarray:
