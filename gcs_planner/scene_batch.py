@@ -10,14 +10,23 @@ becomes in the FCL manager, see :func:`gcs_planner.scene._fcl_object`):
   a convex :class:`~gcs_planner.scene_parts.Surface` the hull of its inflated vertices
   (FCL's ``Convex`` is the hull of its points): both are convex polytopes, whose
   distance to a segment is closed form too (:mod:`gcs_planner.scene_batch_geom`);
-- a non-convex Surface (ground, custom meshes) is a hollow triangle surface: a height
-  bound per grid cell proves most segments clear of it, the rest go to FCL.
+- a non-convex Surface is a hollow triangle surface: the site ground (the scene's
+  height grid) is decided by :class:`~gcs_planner.scene_batch_ground.GroundPlanes`, a
+  custom mesh by a height bound per grid cell that proves most segments clear of it;
+  the rest go to FCL.
+
+Order of work per call: bounds and the endpoint point tests (under the ground, inside a
+solid mesh), as in ``segment_free``; one broad phase (segment capsule AABBs against
+all obstacle AABBs); the polytopes' planes (a segment meeting one hits it, one missing
+it grown by the radius is clear); one segment-segment kernel over the rods and the
+edges of the polytopes left (with, for those, the distance of the ends over a face);
+the meshes. Near a tower with fat inflated rods, big batches first probe one rod per
+segment, a few rounds, so most hits are settled before all their pairs are measured.
 
 Where a closed-form distance lies within ``tol`` of contact, FCL decides that pair
 alone (``collide(part, segment, radius)`` from the scene): FCL's GJK answers differ
 from the exact distance by up to ~1e-6 m there, and the batch must give exactly the
-answers of :meth:`Scene.segment_free`. Bounds and the endpoint point tests (under the
-ground, inside a solid mesh) are done first, as in ``segment_free``.
+answers of :meth:`Scene.segment_free`. This module does not import FCL.
 """
 
 from __future__ import annotations
