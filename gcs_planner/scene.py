@@ -39,9 +39,9 @@ from gcs_planner.types import Points, Vec3
 _PROBE = 1e-6  #: m, radius of the sphere that stands for a point in distance queries
 #: (obstacles from, rows from which segments_free uses the batch sweeper): where the
 #: per-row FCL loop and the sweeper cost the same, measured with tools/bench_sweep.py
-#: (~26 rows among 3 boxes, where each FCL query is cheap; 10-15 on a tower; 16-20 on
+#: (26-40 rows among 3 boxes, where each FCL query is cheap; 10-15 on a tower; 16-20 on
 #: a line site, where the sweeper's ground and chunk tests add a fixed cost)
-BATCH_MIN_ROWS = ((0, 28), (20, 12), (1000, 20))
+BATCH_MIN_ROWS = ((0, 40), (20, 12), (1000, 20))
 
 
 def batch_min_rows(n_parts: int) -> int:
