@@ -14,7 +14,9 @@ python-fcl broad-phase query each, the baseline) and through ``Scene.segments_fr
 (the sweeper from ``batch_min_rows`` rows on, the loop below), interleaved. The table
 shows medians of the cost per segment, the loop / sweeper ratio, the share of
 (segment, obstacle) pairs past the broad phase that FCL had to decide and FCL calls per
-1000 segments. Every answer is compared with the loop's. Writes docs/bench/sweep.json.
+1000 segments. Every answer is compared with the loop's. Then our planners end to end
+on three scenarios, with and without batching (``--seeds``). Writes
+docs/bench/sweep.json.
 """
 
 from __future__ import annotations
@@ -120,9 +122,48 @@ def measure(scene, anchors, size: int, repeats: int, rng) -> dict:
             "agree": agree}
 
 
+PLANNERS = ("layered-wide", "layered-bridge-step6", "layered-batch")
+PLAN_SCENES = ("tension-both-sides", "crossarm-viewpoint", "paper-narrow-start")
+
+
+def planner_rows(seeds: int) -> list[dict]:
+    """Our planners end to end with Scene.segments_free batching or not (the per-row
+    loop for every batch size): median wall time over seeds, and whether every seed
+    gave the same path both ways (it must: the answers are the same)."""
+    import gcs_planner.scene as scene_mod
+    from gcs_planner.planning.base import get_planner
+    from gcs_planner.planning.scenario import (
+        budget_from_scenario,
+        problem_from_scenario,
+    )
+
+    batching = scene_mod.batch_min_rows
+    rows = []
+    for name in PLAN_SCENES:
+        sc = load_scenario(REPO / f"configs/scenarios/{name}.yaml")
+        problem, budget = problem_from_scenario(sc), budget_from_scenario(sc, 10.0)
+        for planner in PLANNERS:
+            out = {}
+            for mode, rule in (("loop", lambda n: 10**9), ("batch", batching)):
+                scene_mod.batch_min_rows = rule
+                times, paths = [], []
+                for seed in range(seeds):
+                    t0 = time.perf_counter()
+                    res = get_planner(planner).solve(problem, budget, np.random.default_rng(seed))
+                    times.append(time.perf_counter() - t0)
+                    paths.append(None if res.path is None else np.asarray(res.path).tolist())
+                out[mode] = (statistics.median(times), paths)
+            scene_mod.batch_min_rows = batching
+            rows.append({"scenario": name, "planner": planner, "seeds": seeds,
+                         "loop_ms": round(1e3 * out["loop"][0], 2), "batch_ms": round(1e3 * out["batch"][0], 2),
+                         "same_paths": out["loop"][1] == out["batch"][1]})
+    return rows
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--repeats", type=int, default=7)
+    ap.add_argument("--seeds", type=int, default=10, help="planner seeds end to end (0: skip)")
     ap.add_argument("--out", default=str(REPO / "docs/bench/sweep.json"))
     args = ap.parse_args()
     rng = np.random.default_rng(2026)
@@ -143,9 +184,16 @@ def main() -> None:
             print(f"| {name} | {size} | {row['sweeper_us']:.2f} | {row['loop_us']:.2f} | {row['speedup']:.2f} | "
                   f"{row['segments_free_us']:.2f} | {100 * row['fallback_share']:.3f}% of {row['pairs']} | "
                   f"{row['fallback_calls_per_1000']:.1f} | {row['agree']} |")
+    plans = planner_rows(args.seeds) if args.seeds else []
+    if plans:
+        print(f"\nplanners end to end, median of {args.seeds} seeds (ms), segments_free batching or not\n")
+        print("| scenario | planner | per-row loop | batching | same paths |")
+        print("| --- | --- | --- | --- | --- |")
+        for p in plans:
+            print(f"| {p['scenario']} | {p['planner']} | {p['loop_ms']:.1f} | {p['batch_ms']:.1f} | {p['same_paths']} |")
     doc = {"run_utc": time.strftime("%Y-%m-%d %H:%M", time.gmtime(started)), "radius": RADIUS,
            "batch_min_rows": BATCH_MIN_ROWS, "repeats": args.repeats, "segments_per_timing": PER_TIMING,
-           "wall_s": round(time.time() - started, 1), "rows": rows}
+           "wall_s": round(time.time() - started, 1), "rows": rows, "planners": plans}
     tmp = args.out + ".tmp"
     with open(tmp, "w") as fh:
         json.dump(doc, fh, indent=1)
