@@ -11,6 +11,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from gcs_planner.config import Scenario, ScenarioTower
 from gcs_planner.config_load import load_scenario, load_site
 from gcs_planner.scene import Scene, batch_min_rows, build_scene, scene_from_scenario
 from gcs_planner.scene_batch_geom import (
@@ -76,8 +77,17 @@ def _site_scene(path: Path) -> Scene:
     return build_scene(load_site(path))
 
 
+def _article_scene(solid: bool) -> Scene:
+    """The article's two 20 m JG3 towers with no margin (thin members), hull or not."""
+    sc = Scenario("article", "test", (0, 0, 0), (36, 36, 24), (0.3, 0.3, 0.2), (20, 18, 14),
+                  towers=(ScenarioTower("JG3", 20.0, 10.0, 10.0, 45.0), ScenarioTower("JG3", 20.0, 26.0, 26.0, 45.0)))
+    return scene_from_scenario(sc, solid_towers=solid)
+
+
 SCENES = [pytest.param(lambda p=p: scene_from_scenario(load_scenario(p)), id=p.stem) for p in SCENARIOS]
 SCENES += [pytest.param(lambda p=p: _site_scene(p), id=p.stem) for p in SITES]
+SCENES += [pytest.param(lambda s=s: _article_scene(s), id=f"article-{'hulls' if s else 'members'}")
+           for s in (True, False)]
 
 
 @pytest.mark.parametrize("make", SCENES)
