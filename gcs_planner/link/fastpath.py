@@ -23,7 +23,16 @@ _TYPES = {
     mavlink.MAVLINK_MSG_ID_MISSION_REQUEST: mavlink.MAVLink_mission_request_message,
     mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_INT: mavlink.MAVLink_mission_request_int_message,
 }
+_CRC_EXTRA = {cls: bytes((cls.crc_extra,)) for cls in _TYPES.values()}
 assert all(cls.unpacker.format == _PAYLOAD.format for cls in _TYPES.values())
+_FAST_CRC = getattr(mavlink, "mcrf4xx", None)  # fastcrc's, as pymavlink's x25crc uses
+
+
+def _crc(buf: bytes | bytearray) -> int:
+    """MAVLink's CRC-16/MCRF4XX of ``buf`` (fastcrc called directly: no x25crc object)."""
+    if _FAST_CRC is not None:
+        return _FAST_CRC(bytes(buf), 0xFFFF)
+    return mavlink.x25crc(buf).crc
 
 
 def parse_request(data: bytes) -> tuple[Any, int, int, int, int] | None:
@@ -35,9 +44,7 @@ def parse_request(data: bytes) -> tuple[Any, int, int, int, int] | None:
     cls = _TYPES.get(data[7] | data[8] << 8 | data[9] << 16)
     if cls is None or data[1] > _PAYLOAD.size:
         return None
-    crcbuf = bytearray(data[1:-2])
-    crcbuf.append(cls.crc_extra)
-    if mavlink.x25crc(crcbuf).crc != data[-2] | data[-1] << 8:
+    if _crc(data[1:-2] + _CRC_EXTRA[cls]) != data[-2] | data[-1] << 8:
         return None  # the full parser reports it as bad data
     payload = data[_HEADER:-2]
     # MAVLink 2 trims trailing zeros
@@ -91,7 +98,7 @@ class FrameTemplate:
     def frame(self, seq: int, src_system: int, src_component: int) -> bytes:
         head = _V2_HEADER.pack(0xFD, len(self.payload), 0, 0, seq, src_system, src_component,
                                self._msgid & 0xFFFF, self._msgid >> 16)
-        crc = mavlink.x25crc(head[1:] + self._tail).crc
+        crc = _crc(head[1:] + self._tail)
         return head + self.payload + _CRC.pack(crc)
 
 
