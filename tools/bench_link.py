@@ -169,7 +169,8 @@ def print_table(rows: list[dict]) -> None:
 
 
 def meta_for(seeds: int | str) -> dict:
-    return {"vehicle": "tests/fake_vehicle.py (ArduPilot-like, re-requests after 0.1 s), own process",
+    return {"vehicle": "tests/fake_vehicle.py (ArduPilot-like, re-requests after 0.1 s, where ArduPilot waits 1 s; "
+                       "INVALID_SEQUENCE to a duplicate item, ERROR to an item after the end, as ArduPilot), own process",
             "relay": "tools/lossy_relay.py (own process), drop each direction", "seeds": seeds,
             "statistic": "median over seeds; upload time over completed first uploads only",
             "verify": "upload_verified: read-back compared item by item, one restart after a silent vehicle"}
