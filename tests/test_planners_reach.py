@@ -77,3 +77,24 @@ def test_clamped_turn_is_the_closest_legal_direction() -> None:
     assert np.allclose(v[1], [np.cos(LIMIT), np.sin(LIMIT), 0.0])  # 90 deg -> 45 deg toward it
     assert np.isclose(v[2] @ axis[2], np.cos(LIMIT))  # straight back: some 45 deg direction
     assert np.allclose(v[3], [0.0, 0.0, -1.0])  # a root may leave in any direction
+
+
+def test_wide_never_returns_more_vertical_reversals_than_its_limit() -> None:
+    from gcs_planner.planning.heading import vertical_reversals
+    from gcs_planner.planning.wide import WideOptions
+
+    # two legal joins to the goal (a root: any direction): the cheaper one ends a
+    # down-up-down chain and climbs again (3 reversals), the other is level (0)
+    problem = PlanningProblem(start=np.array([1.0, 1.0, 1.5]), goal=np.array([5.0, 1.0, 1.5]),
+                              bounds_min=np.zeros(3), bounds_max=np.array([6.0, 6.0, 3.0]),
+                              checker=BoxWorld([]), uav_radius=0.2)
+    for limit, want in ((None, 3), (2, 0)):
+        planner = LayeredWide(options=WideOptions(max_reversals=limit))
+        planner._setup(problem, np.random.default_rng(0))
+        fwd, bwd = planner.sides
+        for i, p in enumerate([(1.5, 1.0, 1.2), (2.0, 1.0, 1.6), (2.5, 1.0, 1.3)]):
+            fwd.tree.add(np.array(p), i)
+        fwd.tree.add(np.array([2.0, 1.5, 1.5]), 0)
+        path = planner._connect_batch(fwd, np.array([3, 4]), bwd)
+        assert path is not None
+        assert vertical_reversals(path) == want

@@ -22,7 +22,7 @@ import numpy as np
 from gcs_planner.planning.base import register
 from gcs_planner.planning.bridge import junction_pairs
 from gcs_planner.planning.connect import _Side
-from gcs_planner.planning.heading import headings_ok, row_norms
+from gcs_planner.planning.heading import headings_ok, row_norms, vertical_reversals
 from gcs_planner.planning.reach import LayeredReach, ReachOptions
 from gcs_planner.types import Points
 
@@ -37,6 +37,12 @@ class WideOptions(ReachOptions):
     reach_steps: int = 40
     tries: int = 4  #: straight connections per new node at most
     connect_cap: int = 48  #: connections + bridges swept per round at most, cheapest first
+    #: a joined path with more vertical reversals than this is not returned (the search
+    #: goes on): the layered trees rarely zig-zag, but their 3-D samples can (measured
+    #: without it: 3-4 raw reversals in 3 of 100 narrow-start paths, one kept 3 after
+    #: simplification). A leg that truly needs more (over a wire, down into a window and
+    #: up again) needs None: no limit
+    max_reversals: int | None = 2
 
 
 class LayeredWide(LayeredReach):
@@ -71,14 +77,15 @@ class LayeredWide(LayeredReach):
         free = self.check.segments_free(P, Q)
         ok = free[: len(pair)].copy()
         ok[is_b] &= free[len(pair):]
-        hits = np.flatnonzero(ok)
-        if len(hits) == 0:
-            return None
-        j = int(hits[0])
-        p = int(pair[j])
-        head = fwd.tree.path_to(int(a_idx[p]))
-        tail = bwd.tree.path_to(int(b_idx[p]))[::-1]
-        return np.vstack([head, mid[j], tail]) if is_b[j] else np.vstack([head, tail])
+        limit = self.options.max_reversals
+        for j in np.flatnonzero(ok):  # cheapest free candidate first
+            p = int(pair[j])
+            head = fwd.tree.path_to(int(a_idx[p]))
+            tail = bwd.tree.path_to(int(b_idx[p]))[::-1]
+            path = np.vstack([head, mid[j], tail]) if is_b[j] else np.vstack([head, tail])
+            if limit is None or vertical_reversals(path) <= limit:
+                return path
+        return None
 
     def _bridges(self, pairs: np.ndarray, a: Points, b: Points, da: Points, db: Points) -> tuple[np.ndarray, Points]:
         """Legal bridge vertices for the candidate ``pairs`` (see ``layered-bridge``)."""
