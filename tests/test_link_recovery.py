@@ -122,3 +122,20 @@ def test_long_upload_at_30_percent_loss_verifies() -> None:
                 report = upload_verified(MissionClient(link), items, link.autopilot)
     assert report.verified
     assert [m.seq for m in vehicle.lists[0]] == list(range(200))
+
+
+@pytest.mark.parametrize("result,restartable", [("TIMEOUT", True), ("DENIED", False)])
+def test_mavsdk_timeout_is_restartable_like_ours(result: str, restartable: bool) -> None:
+    from mavsdk.plugins.mission_raw import MissionRawError, MissionRawResult
+
+    from gcs_planner.errors import LinkError
+    from gcs_planner.link.mavsdk_backend import MavsdkMissionTransport
+    from gcs_planner.link.results import TransferTimeout
+
+    def fail() -> None:
+        raise MissionRawError(getattr(MissionRawResult, result), "upload_mission()")
+
+    transport = MavsdkMissionTransport.__new__(MavsdkMissionTransport)  # no connection needed
+    with pytest.raises(LinkError, match=f"MAVSDK.*{result}") as info:
+        transport._call("mission upload", fail)
+    assert isinstance(info.value, TransferTimeout) is restartable

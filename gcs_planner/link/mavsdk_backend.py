@@ -15,7 +15,7 @@ from collections.abc import Sequence
 
 from gcs_planner.errors import LinkError
 from gcs_planner.link.connection import Autopilot
-from gcs_planner.link.results import Backend, TransferReport
+from gcs_planner.link.results import Backend, TransferReport, TransferTimeout
 from gcs_planner.mission.items import MissionItem, MissionType
 
 
@@ -99,7 +99,10 @@ class MavsdkMissionTransport:
             return fn(*args)
         except MissionRawError as exc:
             name = exc.result.name
-            raise LinkError(f"{what} (MAVSDK): {name}: {_MESSAGES.get(name, 'transfer failed')}") from exc
+            # a timeout is the vehicle falling silent, as our client's TransferTimeout:
+            # upload_verified restarts both the same way
+            error = TransferTimeout if name == "TIMEOUT" else LinkError
+            raise error(f"{what} (MAVSDK): {name}: {_MESSAGES.get(name, 'transfer failed')}") from exc
 
     def upload(self, items: Sequence[MissionItem], mission_type: int = MissionType.MISSION) -> TransferReport:
         from mavsdk.plugins.mission_raw import MissionItem as RawItem
