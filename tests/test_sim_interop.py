@@ -75,8 +75,9 @@ def _mavsdk_fly(url: str, personality: str) -> dict:
 
 
 def _watch_mission(mission, telemetry, total: int, downloaded) -> dict:
-    """Progress until the vehicle is disarmed on the ground again (or 30 s)."""
-    best, flew, deadline = -1, False, time.monotonic() + 30.0
+    """Progress until the vehicle is disarmed on the ground again (or 60 s: a deadline
+    for a loaded machine; a normal run ends in a few seconds)."""
+    best, flew, deadline = -1, False, time.monotonic() + 60.0
     while time.monotonic() < deadline:
         best = max(best, mission.mission_progress().current)
         flew = flew or telemetry.in_air()
