@@ -37,7 +37,7 @@ ITEM_TYPES = ("MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_ACK")
 class WindowedRead:
     """Read items 0..count-1 of one list; :meth:`run` returns the raw messages by seq."""
 
-    def __init__(self, client: "MissionClient", mission_type: int, count: int, name: str) -> None:
+    def __init__(self, client: MissionClient, mission_type: int, count: int, name: str) -> None:
         self.client, self.link, self.timer = client, client.link, client.timer
         self.mission_type, self.count, self.name = mission_type, count, name
         self.window = WINDOWS.get(self.link.autopilot, 1)

@@ -79,7 +79,7 @@ class Upload:
     ACK and re-sends after silence.
     """
 
-    def __init__(self, client: "MissionClient", items: Sequence[MissionItem], mission_type: int) -> None:
+    def __init__(self, client: MissionClient, items: Sequence[MissionItem], mission_type: int) -> None:
         self.client, self.link, self.t = client, client.link, client.timeouts
         self.items, self.mission_type = list(items), mission_type
         self.sent: Counter[int] = Counter()
