@@ -67,7 +67,7 @@ class LayeredBatch(LayeredConnect):
     def _extend_batch(self, side: _Side, Q: Points) -> np.ndarray:
         """Extend toward every sample at once; returns the indices of the added nodes."""
         tree, length = side.tree, self._extension_length()
-        cand = self._nearest(side, Q, self.options.extend_candidates)  # (B, k)
+        cand = tree.k_nearest_many(Q, self.options.extend_candidates)  # (B, k)
         q_near = tree.nodes[cand]
         d = Q[:, None, :] - q_near
         dist = row_norms(d)
@@ -101,10 +101,6 @@ class LayeredBatch(LayeredConnect):
         """Add the free edges a -> b (a is the node ``parents``); returns the new nodes."""
         return tree.add_many(b, parents)
 
-    def _nearest(self, side: _Side, Q: Points, k: int) -> np.ndarray:
-        """(B, k') indices of the nodes of ``side``'s tree nearest each row of ``Q``."""
-        return side.tree.k_nearest_many(Q, k)
-
     def _edges_free(self, P: Points, Q: Points, parents: np.ndarray) -> np.ndarray:
         """Tree edges P -> Q free: capsule sweeps, or spheres at Q (``point_edges``)."""
         if not self.options.point_edges:
@@ -130,7 +126,7 @@ class LayeredBatch(LayeredConnect):
     def _connect_batch(self, side: _Side, new: np.ndarray, other: _Side) -> Points | None:
         """Try straight connections from all new nodes to their nearest legal partners."""
         fwd, bwd = (side, other) if side.forward else (other, side)
-        cand = self._nearest(other, side.tree.nodes[new], self.options.candidates)
+        cand = other.tree.k_nearest_many(side.tree.nodes[new], self.options.candidates)
         self._last_candidates = cand  # subclasses reuse them (one KD query per batch)
         mine = np.broadcast_to(new[:, None], cand.shape)
         a_idx, b_idx = (mine, cand) if side.forward else (cand, mine)

@@ -78,7 +78,6 @@ class LayeredBridge(LayeredBatch):
                 return np.vstack([fwd.tree.path_to(int(a_idx[p])), m[j], bwd.tree.path_to(int(b_idx[p]))[::-1]])
         return None
 
-
     def _bridge_vertices(self, a: Points, b: Points, da: Points, db: Points) -> tuple[np.ndarray, Points]:
         """(pair index, vertex) of every legal bridge a[i] -> m -> b[i].
 
@@ -100,6 +99,7 @@ class LayeredBridge(LayeredBatch):
               & np.all((mids >= self.lo) & (mids <= self.hi), axis=2))
         pair, which = np.nonzero(ok)
         return pair, mids[pair, which]
+
 
 def junction_pairs(side: _Side, new: np.ndarray, other: _Side, cand: np.ndarray):
     """Every (new node, candidate) pair as a start-tree node a and a goal-tree node b.

@@ -20,6 +20,7 @@ import numpy as np
 
 from gcs_planner.planning.base import register
 from gcs_planner.planning.bridge import BridgeOptions, LayeredBridge
+from gcs_planner.planning.heading import row_norms
 from gcs_planner.planning.tree import Tree
 from gcs_planner.types import Points
 
@@ -58,7 +59,7 @@ def _add_runs(tree: Tree, a: Points, b: Points, parents: np.ndarray, step: float
     """
     if len(a) == 0:
         return np.zeros(0, dtype=np.int64)
-    n = np.maximum(1, np.ceil(np.linalg.norm(b - a, axis=1) / step - 1e-9).astype(np.int64))
+    n = np.maximum(1, np.ceil(row_norms(b - a) / step - 1e-9).astype(np.int64))
     run = np.repeat(np.arange(len(a)), n)  # run of every new node
     first = np.cumsum(n) - n  # offset of each run's first node
     j = np.arange(run.size) - first[run] + 1  # 1..n within its run
