@@ -184,6 +184,7 @@ class Scene:
         self._sphere_r = 0.0
         self._centre = np.zeros(3)
         self._callback = _first_contact_callback(self._request)
+        self._batch = None  # the BatchSweeper, built on the first wide segments_free
 
     def _point_blocked(self, x: float, y: float, z: float) -> bool:
         """True if (x, y, z) is under the inflated ground or inside a solid mesh."""
@@ -284,15 +285,7 @@ class Scene:
         if self._point_tests and self._point_blocked(x, y, z):
             self.counters.collisions += 1
             return False
-        r = max(float(radius), 1e-6)
-        if r != self._sphere_r:
-            self._sphere.radius = r
-            self._sphere.computeLocalAABB()
-            self._sphere_r = r
-        buf = self._centre
-        buf[0], buf[1], buf[2] = x, y, z
-        self._sphere_obj.setTranslation(buf)
-        hit = self._collides(self._sphere_obj)
+        hit = self._collides(self._posed_sphere(x, y, z, max(float(radius), 1e-6)))
         self.counters.collisions += hit
         return not hit
 
@@ -346,7 +339,7 @@ class Scene:
         and for meshes); below that the per-row FCL loop is cheaper.
         """
         P, Q = np.asarray(P, float).reshape(-1, 3), np.asarray(Q, float).reshape(-1, 3)
-        if len(P) < batch_min_rows(len(self.parts)):
+        if len(P) < batch_min_rows(len(self.parts)):  # looked up per call: tools/bench_sweep.py swaps it
             return np.fromiter((self.segment_free(p, q, radius) for p, q in zip(P.tolist(), Q.tolist())),
                                bool, len(P))
         free, inside = self.batch_sweeper.segments_free(P, Q, radius)
@@ -357,7 +350,7 @@ class Scene:
     @property
     def batch_sweeper(self):
         """The scene's :class:`gcs_planner.scene_batch.BatchSweeper` (built on first use)."""
-        sweeper = self.__dict__.get("_batch")
+        sweeper = self._batch
         if sweeper is None:
             from gcs_planner.scene_batch import BatchSweeper
 
@@ -376,15 +369,22 @@ class Scene:
         length = math.sqrt(dx * dx + dy * dy + dz * dz)
         r = max(float(radius), 1e-6)
         if length < 1e-9:
-            obj, self._sphere_r = self._sphere_obj, r
-            self._sphere.radius = r
-            self._sphere.computeLocalAABB()
-            self._centre[:] = (px, py, pz)
-            obj.setTranslation(self._centre)
+            obj = self._posed_sphere(px, py, pz, r)
         else:
             obj = self._posed_capsule(px, py, pz, dx, dy, dz, length, r)
         objs, request = self._inflated[1], self._request
         return any(fcl.collide(objs[k][1], obj, request, fcl.CollisionResult()) for k in parts)
+
+    def _posed_sphere(self, x: float, y: float, z: float, r: float):
+        """The reused sphere object of :meth:`point_free`, sized ``r`` and placed at x, y, z."""
+        if r != self._sphere_r:
+            self._sphere.radius = r
+            self._sphere.computeLocalAABB()
+            self._sphere_r = r
+        buf = self._centre
+        buf[0], buf[1], buf[2] = x, y, z
+        self._sphere_obj.setTranslation(buf)
+        return self._sphere_obj
 
     def _posed_capsule(self, px, py, pz, dx, dy, dz, length: float, r: float):
         """The reused capsule object, sized and posed with segment_free's arithmetic."""
