@@ -20,3 +20,15 @@ def repo_root() -> Path:
 def data_dir() -> Path:
     """tests/data, where the fixture files live."""
     return DATA
+
+
+@pytest.fixture(params=["c", "python"])
+def reply_path(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch) -> str:
+    """Run a link test with the upload's requests answered by the C replier, then by
+    the pure-Python path (what a machine without a compiler uses)."""
+    from gcs_planner.link import fastpath
+
+    if request.param == "c" and fastpath.FASTREPLY_MISSING is not None:
+        pytest.skip(fastpath.FASTREPLY_MISSING)
+    monkeypatch.setattr(fastpath, "USE_C", request.param == "c")
+    return request.param

@@ -13,6 +13,9 @@ from gcs_planner.errors import LinkError
 from gcs_planner.link.verify import upload_verified
 from link_helpers import sample_items, transport
 
+#: each test twice: requests answered by the C replier, then by the Python path
+pytestmark = pytest.mark.usefixtures("reply_path")
+
 UPLOAD_FAILURES = [
     (Fault.COUNT_NO_RESPONSE, "no answer to MISSION_COUNT"),
     (Fault.REQUEST0_NO_RESPONSE, "no answer to MISSION_COUNT"),

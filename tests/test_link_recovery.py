@@ -22,6 +22,9 @@ from gcs_planner.mission.items import MissionType
 from link_helpers import sample_items
 from sim_helpers import start_sim
 
+#: each test twice: requests answered by the C replier, then by the Python path
+pytestmark = pytest.mark.usefixtures("reply_path")
+
 REQUEST, ITEM_INT = mavlink.MAVLINK_MSG_ID_MISSION_REQUEST, mavlink.MAVLINK_MSG_ID_MISSION_ITEM_INT
 #: the vehicle's own re-request comes far too late to rescue these transfers
 SLOW_VEHICLE = dict(rerequest_s=30.0)

@@ -239,6 +239,9 @@ class VehicleLink:
         self.last_heartbeat = 0.0
         self.received = 0
         self._request_hook: Callable[[tuple], bool] | None = None
+        # (fastpath.make_replier's replier, its answered callback) while an upload runs;
+        # one tuple, so the receive thread never sees one without the other
+        self._replier: tuple[Any, Callable[[int, float], None]] | None = None
         if options.signing_key is not None:
             self._conn.setup_signing(options.signing_key, sign_outgoing=True, link_id=options.link_id)
         self._rx = threading.Thread(target=self._receive_loop, name="mavlink-rx", daemon=True)
@@ -269,13 +272,31 @@ class VehicleLink:
         """UDP: block in select, read one datagram, parse it whole.
 
         pymavlink's recv_msg costs a failing recvfrom (an exception) per message before
-        the select; here a request is answered with one select and one recvfrom.
+        the select; here a request is answered with one select and one recvfrom. While
+        an upload's C replier is set, it waits, reads and answers the upload's requests
+        itself, and hands every other datagram back to the usual path below.
         """
-        if not select.select([self._conn.port], [], [], RX_POLL_S)[0]:
-            return
-        data = self._conn.recv()  # keeps udpin's client list; "" if nothing after all
-        if not data:
-            return
+        fast = self._replier
+        if fast is not None:
+            replier, answered = fast
+            got = replier.serve(self._conn.port.fileno(), RX_POLL_S, self.mav, self._send_lock)
+            if got is None:
+                return
+            data, source, seq, frame, arrived = got
+            self._note_source(source)
+            if seq >= 0:  # answered: the books, off the round trip
+                self.received += 1
+                if self.tlog is not None:
+                    self.tlog.write(data)
+                    self.tlog.write(frame)
+                answered(seq, arrived)
+                return
+        else:
+            if not select.select([self._conn.port], [], [], RX_POLL_S)[0]:
+                return
+            data = self._conn.recv()  # keeps udpin's client list; "" if nothing after all
+            if not data:
+                return
         hook = self._request_hook
         if hook is not None and self._fast_decode is not None:
             parsed = self._parse_request(data)  # sysid is header byte 5
@@ -292,6 +313,16 @@ class VehicleLink:
             msgs = self.mav.parse_buffer(data)
         for msg in msgs or ():
             self._dispatch(msg)
+
+    def _note_source(self, address: Any) -> None:
+        """What pymavlink's mavudp.recv records of a datagram's sender (udpin's client
+        list, a broadcast link's peer), for datagrams the C replier read."""
+        conn = self._conn
+        if conn.udp_server:
+            conn.clients.add(address)
+            conn.clients_last_alive[address] = time.time()
+        elif conn.broadcast:
+            conn.last_address = address
 
     def _receive_stream(self) -> None:
         """TCP / serial: pymavlink's own framing, select between bursts."""
@@ -376,15 +407,35 @@ class VehicleLink:
             self.tlog.write(buf)
 
     @contextlib.contextmanager
-    def hook_requests(self, hook: Callable[[tuple], bool]) -> Iterator[None]:
+    def hook_requests(
+        self,
+        hook: Callable[[tuple], bool],
+        replier: Any = None,
+        answered: Callable[[int, float], None] | None = None,
+    ) -> Iterator[None]:
         """While in the block, unsigned MISSION_REQUEST(_INT) datagrams from the vehicle
         go to ``hook(parse_request(...))`` first, before any message object is made
-        (an upload's hot path); a False return sends them the usual way."""
+        (an upload's hot path); a False return sends them the usual way.
+
+        With a ``replier`` (:func:`~gcs_planner.link.fastpath.make_replier`) on an
+        unsigned UDP link, the requests it can answer are answered in C and reported as
+        ``answered(seq, arrival_time)``; the rest still go to ``hook``.
+        """
+        if replier is not None and answered is None:
+            raise ValueError("hook_requests: a replier needs an answered callback")
+        udp = isinstance(self._conn, mavutil.mavudp) and self.options.signing_key is None
         self._request_hook = hook
+        self._replier = (replier, answered) if replier is not None and udp else None  # type: ignore[assignment]
         try:
             yield
         finally:
+            self._replier = None
             self._request_hook = None
+
+    @property
+    def replier_active(self) -> bool:
+        """True while an upload's requests are answered by the C replier."""
+        return self._replier is not None
 
     def subscribe(self, types: Iterable[str], callback: Callable[[Any], bool] | None = None) -> Subscription:
         """Start queueing received messages of ``types`` (names such as "MISSION_ACK")."""

@@ -7,12 +7,19 @@ unsigned MAVLink 2 datagram that holds exactly one MISSION_REQUEST or
 MISSION_REQUEST_INT with a good CRC, and returns None for anything else, which then
 goes through pymavlink as before (so signing, bad data and every other message keep
 pymavlink's handling).
+
+Where the optional C extension :mod:`gcs_planner.link._fastreply` is built (setup.py;
+it needs a C compiler), :func:`make_replier` gives the receive thread a replier that
+answers those requests without entering the interpreter; without it, or with
+``GCS_PLANNER_PURE_PYTHON=1``, the pure-Python path here does the same job.
 """
 
 from __future__ import annotations
 
+import os
 import struct
-from collections.abc import Callable
+import time
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from gcs_planner.link.connection import mavlink
@@ -26,6 +33,16 @@ _TYPES = {
 _CRC_EXTRA = {cls: bytes((cls.crc_extra,)) for cls in _TYPES.values()}
 assert all(cls.unpacker.format == _PAYLOAD.format for cls in _TYPES.values())
 _FAST_CRC = getattr(mavlink, "mcrf4xx", None)  # fastcrc's, as pymavlink's x25crc uses
+
+try:
+    from gcs_planner.link import _fastreply
+except ImportError as exc:  # not built (no compiler at install time): the Python path
+    _fastreply = None
+    FASTREPLY_MISSING: str | None = f"gcs_planner.link._fastreply is not built ({exc})"
+else:
+    FASTREPLY_MISSING = None
+#: False: answer requests in Python even where the C replier is built (A/B, tests)
+USE_C = os.environ.get("GCS_PLANNER_PURE_PYTHON", "") in ("", "0")
 
 
 def _crc(buf: bytes | bytearray) -> int:
@@ -81,11 +98,8 @@ class FrameTemplate:
     __slots__ = ("seq", "payload", "_tail", "_msgid", "_make")
 
     def __init__(self, cls: Any, payload: bytes, make: Callable[[], Any], seq: int = -1) -> None:
-        plen = len(payload)
-        while plen > 1 and payload[plen - 1] == 0:  # as pymavlink trims MAVLink 2 payloads
-            plen -= 1
         self.seq = seq
-        self.payload = payload[:plen]
+        self.payload = payload.rstrip(b"\x00") or payload[:1]  # as pymavlink trims MAVLink 2 payloads
         self._tail = self.payload + bytes((cls.crc_extra,))
         self._msgid = cls.id
         self._make = make
@@ -113,3 +127,17 @@ def item_int_template(fields: tuple, make: Callable[[], Any]) -> FrameTemplate:
     payload = _ITEM_INT.unpacker.pack(p1, p2, p3, p4, x, y, z, seq, command, ts, tc, frame,
                                       current, autocontinue, mtype)
     return FrameTemplate(_ITEM_INT, payload, make, seq)
+
+
+def make_replier(templates: Sequence[FrameTemplate], mission_type: int, vehicle_sysid: int,
+                 our_sysid: int) -> Any | None:
+    """A C replier for an upload of ``templates`` (MISSION_ITEM_INT, by seq), or None
+    where the extension is not built or :data:`USE_C` is off. The link decides whether
+    it may use it (unsigned UDP only)."""
+    if _fastreply is None or not USE_C:
+        return None
+    return _fastreply.Replier(
+        [t.payload for t in templates], _ITEM_INT.id, _ITEM_INT.crc_extra,
+        {cls.id: cls.crc_extra for cls in _TYPES.values()},
+        vehicle_sysid, our_sysid, mission_type, time.monotonic,
+    )

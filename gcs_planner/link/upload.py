@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 
 from gcs_planner.errors import LinkError
 from gcs_planner.link.connection import Autopilot, VehicleLink
-from gcs_planner.link.fastpath import FrameTemplate, item_int_template
+from gcs_planner.link.fastpath import FrameTemplate, item_int_template, make_replier
 from gcs_planner.link.results import (
     MissionResult,
     TransferReport,
@@ -128,27 +128,47 @@ class Upload:
         """
         received = time.monotonic()
         with self._lock:
-            sent_at, last, first = self._sent_at, self._last, self.highest < 0
             try:
-                self._last = self._answer(seq)
+                template = self._answer(seq)
             except LinkError as exc:
                 self._error = exc
                 return True
-            if sent_at is not None and isinstance(last, FrameTemplate):
-                self.timer.sample(received - sent_at)
-            self._activity, self._in_row, self._pushed = received, 0, -1
-            self._sent_at = time.monotonic()
-            ready = len(self.timer.samples) == 3
+            return self._book(template, received, time.monotonic())
+
+    def _on_answered(self, seq: int, received: float) -> None:
+        """Receive thread: the C replier answered item ``seq`` (asked at ``received``)."""
+        with self._lock:
+            template = self._encoded[seq]
+            self.highest = max(self.highest, seq)
+            self.sent[seq] += 1
+            self.highest_sent = max(self.highest_sent, seq)
+            wake = self._book(template, received, received)
+        if wake:
+            self._sub.queue.put(_WAKE)
+
+    def _book(self, template: FrameTemplate, received: float, sent: float) -> bool:
+        """After item ``template`` answered a request (under ``_lock``): the round-trip
+        sample, the silence clock; True when the waiting thread must wake."""
+        sent_at, last = self._sent_at, self._last
+        first = not isinstance(last, FrameTemplate)  # MISSION_COUNT was the last sent
+        self._last = template
+        if sent_at is not None and isinstance(last, FrameTemplate):
+            self.timer.sample(received - sent_at)
+        self._activity, self._in_row, self._pushed = received, 0, -1
+        self._sent_at = sent
         # wake the waiting thread when its timeout shrinks: at the first request (no
         # more 1.5 s) and once round trips are known (no more 250 ms)
-        return first or ready
+        return first or len(self.timer.samples) == 3
 
     def run(self) -> TransferReport:
         start = time.monotonic()
         self._error: LinkError | None = None
         self._final_missing = False
         types = ("MISSION_REQUEST", "MISSION_REQUEST_INT", "MISSION_ACK")
-        with self.link.subscribe(types, self._on_message) as sub, self.link.hook_requests(self._on_raw_request):
+        replier = make_replier(self._encoded, self.mission_type, self.link.target_system,
+                               self.link.options.source_system)
+        hooks = self.link.hook_requests(self._on_raw_request, replier, self._on_answered)
+        with self.link.subscribe(types, self._on_message) as sub, hooks:
             self._sub = sub
             with self._lock:
                 self._last = self._count_msg()
