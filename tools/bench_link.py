@@ -6,7 +6,9 @@ dropped in each direction by tools/lossy_relay.py), and each seed, a fresh scrip
 vehicle (tests/fake_vehicle.py, ArduPilot-like: legacy MISSION_REQUEST, re-requests
 after 0.1 s) and a fresh relay are started as separate processes, then each backend
 uploads and verifies by read-back (``upload_verified``, which restarts a transfer
-that fell silent once). Reported: median upload time (the first upload transfer,
+that fell silent once). Backends: ``native`` (our client; requests answered by the C
+replier, gcs_planner/link/_fastreply.c), ``native-py`` (our client on its pure-Python
+path, as on a machine without a compiler) and ``mavsdk``. Reported: median upload time (the first upload transfer,
 MISSION_COUNT to final ACK or failure), median total time (all attempts, uploads and
 read-backs, until verified or given up), verified fraction, and ours/MAVSDK ratios.
 
@@ -34,12 +36,13 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from gcs_planner.errors import LinkError  # noqa: E402
+from gcs_planner.link import fastpath  # noqa: E402
 from gcs_planner.link.connection import LinkOptions, connect  # noqa: E402
 from gcs_planner.link.mission_client import MissionClient  # noqa: E402
 from gcs_planner.link.verify import upload_verified  # noqa: E402
 from gcs_planner.mission.items import MissionItem  # noqa: E402
 
-BACKENDS = ("native", "mavsdk")
+BACKENDS = ("native", "native-py", "mavsdk")
 
 
 def make_items(n: int) -> list[MissionItem]:
@@ -95,7 +98,10 @@ class TimedTransport:
 
 @contextlib.contextmanager
 def open_backend(backend: str, url: str) -> Iterator[object]:
-    if backend == "native":
+    if backend in ("native", "native-py"):
+        if backend == "native" and fastpath.FASTREPLY_MISSING:
+            raise SystemExit(f"bench_link: {fastpath.FASTREPLY_MISSING}; build it (make venv) or pass --backends native-py mavsdk")
+        fastpath.USE_C = backend == "native"
         with connect(url, LinkOptions(heartbeat_timeout=10)) as link:
             yield MissionClient(link)
     else:
@@ -133,13 +139,24 @@ def _median(values: list[float]) -> float | None:
     return statistics.median(values) if values else None
 
 
+def _paired_ratio(runs: list[dict], ours: str) -> float | None:
+    """Median over seeds of ours / MAVSDK upload time, each seed's two runs side by side."""
+    by = {(r["backend"], r["seed"]): r for r in runs if upload_ok(r)}
+    ratios = [by[(ours, s)]["upload_s"] / by[("mavsdk", s)]["upload_s"]
+              for (b, s) in by if b == ours and ("mavsdk", s) in by]
+    return _median(ratios)
+
+
 def summarise(runs: list[dict]) -> list[dict]:
     """Medians per (items, loss, backend); upload time only over completed uploads."""
     rows = []
     for n, loss in sorted({(r["items"], r["loss"]) for r in runs}):
         row: dict = {"items": n, "loss": loss}
+        point = [r for r in runs if (r["items"], r["loss"]) == (n, loss)]
         for backend in BACKENDS:
-            sel = [r for r in runs if (r["items"], r["loss"], r["backend"]) == (n, loss, backend)]
+            sel = [r for r in point if r["backend"] == backend]
+            if not sel:
+                continue
             row[backend] = {
                 "median_upload_s": _median([r["upload_s"] for r in sel if upload_ok(r)]),
                 "uploads_completed": sum(upload_ok(r) for r in sel) / len(sel),
@@ -147,9 +164,13 @@ def summarise(runs: list[dict]) -> list[dict]:
                 "verified": sum(r["verified"] for r in sel) / len(sel),
                 "runs": len(sel),
             }
-        ours, theirs = row["native"]["median_upload_s"], row["mavsdk"]["median_upload_s"]
-        row["upload_ratio_ours_vs_mavsdk"] = ours / theirs if ours and theirs else None
-        row["total_ratio_ours_vs_mavsdk"] = row["native"]["median_total_s"] / max(row["mavsdk"]["median_total_s"], 1e-9)
+        for ours, tag in (("native", "ours"), ("native-py", "python")):
+            if ours not in row or "mavsdk" not in row:
+                continue
+            mine, theirs = row[ours]["median_upload_s"], row["mavsdk"]["median_upload_s"]
+            row[f"upload_ratio_{tag}_vs_mavsdk"] = mine / theirs if mine and theirs else None
+            row[f"paired_upload_ratio_{tag}_vs_mavsdk"] = _paired_ratio(point, ours)
+            row[f"total_ratio_{tag}_vs_mavsdk"] = row[ours]["median_total_s"] / max(row["mavsdk"]["median_total_s"], 1e-9)
         rows.append(row)
     return rows
 
@@ -159,13 +180,19 @@ def _fmt(value: float | None, spec: str) -> str:
 
 
 def print_table(rows: list[dict]) -> None:
-    print(f"\n{'items':>6} {'loss':>5} | {'ours up s':>9} {'mavsdk up s':>11} {'ratio':>6} | "
-          f"{'ours tot s':>10} {'mavsdk tot s':>12} | {'ours ok':>7} {'mavsdk ok':>9}")
+    """Upload medians (s), ours / MAVSDK ratios (of medians; paired per seed), verified shares."""
+    print(f"\n{'items':>6} {'loss':>5} | {'ours up':>8} {'py up':>8} {'mavsdk up':>9} | {'ours/m':>6} "
+          f"{'paired':>6} {'py/m':>6} | {'ours tot':>8} {'mavsdk tot':>10} | {'ours ok':>7} {'py ok':>6} {'mavsdk ok':>9}")
+    empty = {"median_upload_s": None, "median_total_s": float("nan"), "verified": float("nan")}
     for row in rows:
-        o, m = row["native"], row["mavsdk"]
-        print(f"{row['items']:6d} {row['loss']:5.0%} | {_fmt(o['median_upload_s'], '9.3f')} "
-              f"{_fmt(m['median_upload_s'], '11.3f')} {_fmt(row['upload_ratio_ours_vs_mavsdk'], '6.2f')} | "
-              f"{o['median_total_s']:10.3f} {m['median_total_s']:12.3f} | {o['verified']:7.0%} {m['verified']:9.0%}")
+        o, p, m = (row.get(b, empty) for b in BACKENDS)
+        print(f"{row['items']:6d} {row['loss']:5.0%} | {_fmt(o['median_upload_s'], '8.3f')} "
+              f"{_fmt(p['median_upload_s'], '8.3f')} {_fmt(m['median_upload_s'], '9.3f')} | "
+              f"{_fmt(row.get('upload_ratio_ours_vs_mavsdk'), '6.2f')} "
+              f"{_fmt(row.get('paired_upload_ratio_ours_vs_mavsdk'), '6.2f')} "
+              f"{_fmt(row.get('upload_ratio_python_vs_mavsdk'), '6.2f')} | "
+              f"{o['median_total_s']:8.3f} {m['median_total_s']:10.3f} | "
+              f"{o['verified']:7.0%} {p['verified']:6.0%} {m['verified']:9.0%}")
 
 
 def meta_for(seeds: int | str) -> dict:
@@ -194,6 +221,7 @@ def main() -> None:
     parser.add_argument("--merge", action="store_true",
                         help="keep the runs in --out of the (items, loss) points not measured now")
     parser.add_argument("--label", default="", help="recorded with each run (e.g. the commit measured)")
+    parser.add_argument("--backends", nargs="+", default=list(BACKENDS), choices=BACKENDS)
     args = parser.parse_args()
     if args.resummarise:
         data = json.loads(args.resummarise.read_text())
@@ -205,7 +233,7 @@ def main() -> None:
     for n in args.sizes:
         for loss in args.loss:
             for seed in range(args.seeds):
-                for backend in BACKENDS:
+                for backend in args.backends:
                     runs.append({**one_run(backend, n, loss, seed), "label": args.label})
                     r = runs[-1]
                     print(f"  {backend:7s} n={n:5d} loss={loss:.0%} seed={seed}: upload {r['upload_s']:.2f} s, "
