@@ -220,6 +220,7 @@ def test_an_upload_over_udp_is_answered_in_c(monkeypatch) -> None:  # noqa: ANN0
         original(self, seq, received)
 
     monkeypatch.setattr(Upload, "_on_answered", spy)
+    monkeypatch.setattr(fastpath, "USE_C", True)  # whatever GCS_PLANNER_PURE_PYTHON says
     items = sample_items(40)
     with fake_vehicle() as vehicle, connect(vehicle.url) as link:
         link.wait_heartbeat(5.0)
@@ -238,6 +239,7 @@ def test_signed_links_keep_the_python_path(monkeypatch) -> None:  # noqa: ANN001
 
     answered: list[int] = []
     monkeypatch.setattr(Upload, "_on_answered", lambda self, seq, received: answered.append(seq))
+    monkeypatch.setattr(fastpath, "USE_C", True)
     key = os.urandom(32)
     from fake_vehicle import VehicleConfig
 
