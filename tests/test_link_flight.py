@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 import signal
 import threading
 from pathlib import Path
@@ -93,16 +92,23 @@ def _fly_with(tmp_path: Path, during_flight, options: FlightOptions):  # noqa: A
     return result, modes
 
 
+def _ctrl_c(link) -> None:  # noqa: ANN001
+    # to the main thread, as a terminal's Ctrl-C reaches a foreground program; os.kill
+    # lets the kernel pick any thread (once in a full run, both tests below completed
+    # their flights uninterrupted)
+    signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)
+
+
 def test_ctrl_c_requests_rtl(tmp_path: Path) -> None:
-    result, modes = _fly_with(tmp_path, lambda link: os.kill(os.getpid(), signal.SIGINT), FlightOptions())
-    assert result.outcome is FlightOutcome.INTERRUPTED
+    result, modes = _fly_with(tmp_path, _ctrl_c, FlightOptions())
+    assert result.outcome is FlightOutcome.INTERRUPTED, (result.events, signal.getsignal(signal.SIGINT))
     assert "interrupted: RTL requested (ACCEPTED)" in result.events and "RTL" in modes
 
 
 def test_ctrl_c_hold(tmp_path: Path) -> None:
-    result, modes = _fly_with(tmp_path, lambda link: os.kill(os.getpid(), signal.SIGINT),
-                              FlightOptions(on_interrupt="hold"))
-    assert result.outcome is FlightOutcome.INTERRUPTED and "LOITER" in modes
+    result, modes = _fly_with(tmp_path, _ctrl_c, FlightOptions(on_interrupt="hold"))
+    assert result.outcome is FlightOutcome.INTERRUPTED, (result.events, signal.getsignal(signal.SIGINT))
+    assert "LOITER" in modes
 
 
 def test_mode_change_not_ours_is_a_failsafe(tmp_path: Path) -> None:
