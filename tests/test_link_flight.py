@@ -93,18 +93,28 @@ def _fly_with(tmp_path: Path, during_flight, options: FlightOptions):  # noqa: A
 
 
 def _ctrl_c(link) -> None:  # noqa: ANN001
-    # to the main thread, as a terminal's Ctrl-C reaches a foreground program; os.kill
-    # lets the kernel pick any thread (once in a full run, both tests below completed
-    # their flights uninterrupted)
+    # to the main thread, as a terminal's Ctrl-C reaches a foreground program
     signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)
 
 
+@pytest.fixture
+def python_sigint():  # noqa: ANN201
+    """SIGINT raising KeyboardInterrupt, as in the CLI. In full runs an earlier test of
+    the session sometimes leaves SIGINT at SIG_IGN (seen in the failure message of
+    these tests), and the flight then completed uninterrupted."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
+@pytest.mark.usefixtures("python_sigint")
 def test_ctrl_c_requests_rtl(tmp_path: Path) -> None:
     result, modes = _fly_with(tmp_path, _ctrl_c, FlightOptions())
     assert result.outcome is FlightOutcome.INTERRUPTED, (result.events, signal.getsignal(signal.SIGINT))
     assert "interrupted: RTL requested (ACCEPTED)" in result.events and "RTL" in modes
 
 
+@pytest.mark.usefixtures("python_sigint")
 def test_ctrl_c_hold(tmp_path: Path) -> None:
     result, modes = _fly_with(tmp_path, _ctrl_c, FlightOptions(on_interrupt="hold"))
     assert result.outcome is FlightOutcome.INTERRUPTED, (result.events, signal.getsignal(signal.SIGINT))
