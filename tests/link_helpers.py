@@ -47,7 +47,8 @@ def fence_items(n: int = 4) -> list[MissionItem]:
 
 
 @contextlib.contextmanager
-def transport(backend: str, url: str, signing_key: bytes | None = None) -> Iterator[MissionTransport]:
+def transport(backend: str, url: str, signing_key: bytes | None = None,
+              timeouts: TransferTimeouts = FAST) -> Iterator[MissionTransport]:
     """A connected native client (``python``: without the C replier) or MAVSDK transport."""
     if backend in ("native", "python"):
         from gcs_planner.link import fastpath
@@ -56,7 +57,7 @@ def transport(backend: str, url: str, signing_key: bytes | None = None) -> Itera
         fastpath.USE_C = use_c and backend == "native"
         try:
             with connect(url, LinkOptions(signing_key=signing_key, heartbeat_timeout=5.0)) as link:
-                yield MissionClient(link, FAST)
+                yield MissionClient(link, timeouts)
         finally:
             fastpath.USE_C = use_c
         return

@@ -8,6 +8,7 @@ import pytest
 
 from fake_vehicle import VehicleConfig, fake_vehicle
 from gcs_planner.errors import LinkError
+from gcs_planner.link.mission_client import TransferTimeouts
 from gcs_planner.link.relay import Impairment, LossyRelay
 from gcs_planner.link.verify import compare_missions, upload_verified
 from gcs_planner.mission.items import MissionType
@@ -73,11 +74,13 @@ def test_lossy_upload_verifies_or_fails_clearly(backend: str, up: Impairment, do
         with fake_vehicle(VehicleConfig()) as vehicle, LossyRelay(("127.0.0.1", vehicle.port), up, down, seed) as relay:
             start = time.monotonic()
             try:
-                with transport(backend, relay.url) as tr:
+                # the protocol's own timeouts: FAST's 50 ms per item ran out of its five
+                # retries once on a loaded machine during the full suite
+                with transport(backend, relay.url, timeouts=TransferTimeouts()) as tr:
                     report = upload_verified(tr, items, tr.autopilot)
             except LinkError as exc:
                 assert str(exc)  # a message the user can read
-                outcomes.append("failed")
+                outcomes.append(f"failed: {exc}")
             else:
                 assert report.verified
                 # never partial-as-success: the vehicle really holds every item
