@@ -138,22 +138,18 @@ class Upload:
     def _on_answered(self, seq: int, received: float) -> None:
         """Receive thread: the C replier answered item ``seq`` (asked at ``received``)."""
         with self._lock:
-            template = self._encoded[seq]
             self.highest = max(self.highest, seq)
-            self.sent[seq] += 1
-            self.highest_sent = max(self.highest_sent, seq)
-            wake = self._book(template, received, received)
+            wake = self._book(self._counted(seq), received, received)
         if wake:
             self._sub.queue.put(_WAKE)
 
     def _book(self, template: FrameTemplate, received: float, sent: float) -> bool:
         """After item ``template`` answered a request (under ``_lock``): the round-trip
         sample, the silence clock; True when the waiting thread must wake."""
-        sent_at, last = self._sent_at, self._last
-        first = not isinstance(last, FrameTemplate)  # MISSION_COUNT was the last sent
+        first = not isinstance(self._last, FrameTemplate)  # MISSION_COUNT was the last sent
+        if self._sent_at is not None and not first:
+            self.timer.sample(received - self._sent_at)
         self._last = template
-        if sent_at is not None and isinstance(last, FrameTemplate):
-            self.timer.sample(received - sent_at)
         self._activity, self._in_row, self._pushed = received, 0, -1
         self._sent_at = sent
         # wake the waiting thread when its timeout shrinks: at the first request (no
@@ -243,11 +239,14 @@ class Upload:
         return self._send_item(seq)
 
     def _send_item(self, seq: int) -> FrameTemplate:
-        template = self._encoded[seq]
-        self.link.send_template(template)
+        self.link.send_template(self._encoded[seq])
+        return self._counted(seq)
+
+    def _counted(self, seq: int) -> FrameTemplate:
+        """Item ``seq`` has gone out (sent here or by the C replier): count it."""
         self.sent[seq] += 1
         self.highest_sent = max(self.highest_sent, seq)
-        return template
+        return self._encoded[seq]
 
     def _on_ack(self, msg: Any) -> bool:
         """True when the upload is complete; raise on a refusal."""
