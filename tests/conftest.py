@@ -32,3 +32,7 @@ def reply_path(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch) 
         pytest.skip(fastpath.FASTREPLY_MISSING)
     monkeypatch.setattr(fastpath, "USE_C", request.param == "c")
     return request.param
+
+
+# the real ArduCopter SITL (../shared/sitl) as the ``arducopter`` fixture factory
+from arducopter_sitl import arducopter  # noqa: E402,F401
