@@ -20,6 +20,7 @@ from pymavlink import mavwp
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from gcs_planner.errors import MissionError
+from gcs_planner.mission.file_frames import to_file
 from gcs_planner.mission.formats import read_plan, write_mission_files
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import uses_lat_lon
@@ -75,8 +76,10 @@ def test_waypoints_load_in_pymavlink_with_the_same_items(written):
     assert loader.load(str(files.waypoints)) == len(mission.items) + home_line
     for item in mission.items:
         wp = loader.wp(item.seq + home_line)
+        # the file holds frames 0/3/10, the mission (wire form) 5/6/11 of the same meaning
         assert (wp.seq, wp.frame, wp.command, wp.current, wp.autocontinue) == (
-            item.seq + home_line, item.frame, item.command, item.current, item.autocontinue)
+            item.seq + home_line, to_file(item).frame, item.command, item.current,
+            item.autocontinue)
         for got, want in ((wp.param1, item.param1), (wp.param2, item.param2),
                           (wp.param3, item.param3), (wp.param4, item.param4)):
             assert (math.isnan(got) and math.isnan(want)) or got == pytest.approx(want, rel=1e-6)
@@ -95,7 +98,9 @@ def test_plan_imports_in_mavsdk_with_the_same_items(written, mission_raw):
         assert (home.command, home.x, home.y) == (ref.command, ref.x, ref.y)
         assert home.z == pytest.approx(ref.z, abs=1e-3)
     skip = {0} if mission.flavour.has_home_item else set()
-    assert item_differences(mission.items, got, skip_seq=skip) == []
+    assert [to_file(i).frame for i in mission.items if i.seq not in skip] == \
+        [i.frame for i in got if i.seq not in skip]
+    assert item_differences(mission.items, got, skip_seq=skip, frames_by_meaning=True) == []
     assert item_differences(mission.fence, _ours(data.geofence_items)) == []
     assert item_differences(mission.rally, _ours(data.rally_items)) == []
 
@@ -118,7 +123,8 @@ def test_waypoints_import_in_mavsdk_with_its_line_zero_rule(written, mission_raw
         assert (got[0].command, got[0].x, got[0].y) == (lines[0].command, lines[0].x, lines[0].y)
     renumbered = [MissionItem(**{**i.__dict__, "seq": i.seq - extra}) for i in got[extra:]]
     expected = [MissionItem(**{**i.__dict__, "seq": n}) for n, i in enumerate(lines)]
-    assert item_differences(expected, renumbered, check_current=False) == []
+    assert item_differences(expected, renumbered, check_current=False,
+                            frames_by_meaning=True) == []
 
 
 def _home_line(mission) -> MissionItem:
@@ -136,7 +142,8 @@ def test_mission_planner_fixture_reads_like_pymavlink_reads_it(data_dir):
     assert loader.load(str(path)) == len(ours.items)
     for item in ours.items:
         wp = loader.wp(item.seq)
-        assert (wp.command, wp.frame, wp.current) == (item.command, item.frame, item.current)
+        assert (wp.command, wp.frame, wp.current) == (item.command, to_file(item).frame,
+                                                      item.current)
         scale = 1e7 if uses_lat_lon(item.frame, item.command) else 1.0
         assert round(wp.x * scale) == item.x
 
@@ -145,7 +152,8 @@ def test_qgc_fixture_reads_like_mavsdk_reads_it(data_dir, mission_raw):
     path = data_dir / "mission" / "qgc_ardupilot.plan"
     ours = read_plan(path)
     data = mission_raw["ardupilot"].import_qgroundcontrol_mission(str(path))
-    assert item_differences(ours.items, _ours(data.mission_items), skip_seq={0}) == []
+    assert item_differences(ours.items, _ours(data.mission_items), skip_seq={0},
+                            frames_by_meaning=True) == []
     assert item_differences(ours.fence, _ours(data.geofence_items)) == []
     assert item_differences(ours.rally, _ours(data.rally_items)) == []
 

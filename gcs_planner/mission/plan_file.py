@@ -5,6 +5,13 @@ rallyPoints version 2). For ArduPilot the home item is not in ``mission.items``:
 ``plannedHomePosition``, and a reader inserts it again at seq 0 (MAVSDK's
 ``mission_import.cpp`` does the same). NaN parameters are written as ``null``.
 Commands in MAV_FRAME_MISSION keep param5/param6 raw; global frames store degrees.
+
+Positional items are written in the plain frames 0/3/10 (the _INT forms 5/6/11 are for
+the wire, see :mod:`gcs_planner.mission.file_frames`) with the three keys QGC's
+``SimpleMissionItem::load`` reads for every item that specifies an altitude:
+``AltitudeMode`` (1 relative, 2 absolute, 4 terrain frame), ``Altitude`` (param7) and
+``AMSLAltAboveTerrain`` (null: not computed). Without the keys QGC takes the mode from
+``MissionItem::relativeAltitude()``, true for frame 3 only, so a frame-6 ROI read as AMSL.
 """
 
 from __future__ import annotations
@@ -21,13 +28,14 @@ from gcs_planner.errors import MissionError
 from gcs_planner.geo import GeoPoint
 from gcs_planner.mission import builders as b
 from gcs_planner.mission.atomic import write_text_atomic
+from gcs_planner.mission.file_frames import (QGC_ALTITUDE_MODE, AltitudeReference,
+                                             altitude_reference, to_file, to_wire)
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import (Flavour, Mission, PhotoPoint, fence_shapes,
                                        number_items, position_frame, uses_lat_lon)
 
 GROUND_STATION = "QGroundControl"  #: QGC only checks that the key exists
 META_KEY = "gcsPlanner"  #: our extra top-level block; QGC and MAVSDK ignore it
-_ALT_MODE = {b.RELATIVE_FRAME: 1, b.AMSL_FRAME: 2}  #: QGC AltitudeMode: relative, absolute
 
 
 def _num(value: float) -> float | None:
@@ -40,11 +48,19 @@ def _xy_out(item: MissionItem) -> tuple[float, float]:
     return float(item.x), float(item.y)
 
 
-def _item_json(item: MissionItem, jump_id: int) -> dict[str, Any]:
+def _altitude_mode(frame: int) -> int:
+    """QGC's AltitudeMode for a frame (the plan-wide default is relative)."""
+    return QGC_ALTITUDE_MODE[altitude_reference(frame) or AltitudeReference.HOME]
+
+
+def _item_json(wire_item: MissionItem, jump_id: int) -> dict[str, Any]:
+    item = to_file(wire_item)
     lat, lon = _xy_out(item)
     out: dict[str, Any] = {}
-    if item.frame in _ALT_MODE and item.command != mavlink.MAV_CMD_DO_SET_ROI_LOCATION:
-        out.update(AMSLAltAboveTerrain=None, Altitude=item.z, AltitudeMode=_ALT_MODE[item.frame])
+    reference = altitude_reference(item.frame)
+    if reference is not None and uses_lat_lon(item.frame, item.command):
+        out.update(AMSLAltAboveTerrain=None, Altitude=_num(item.z),
+                   AltitudeMode=QGC_ALTITUDE_MODE[reference])
     out.update(autoContinue=bool(item.autocontinue), command=item.command, doJumpId=jump_id,
                frame=item.frame,
                params=[_num(item.param1), _num(item.param2), _num(item.param3),
@@ -85,7 +101,7 @@ def plan_dict(mission: Mission) -> dict[str, Any]:
         "mission": {
             "cruiseSpeed": mission.cruise_speed,
             "firmwareType": mission.flavour.firmware_type,
-            "globalPlanAltitudeMode": _ALT_MODE.get(mission.altitude_frame, 1),
+            "globalPlanAltitudeMode": _altitude_mode(mission.altitude_frame),
             "hoverSpeed": mission.hover_speed,
             "items": [_item_json(item, n + 1) for n, item in enumerate(items)],
             "plannedHomePosition": [home.lat, home.lon, home.alt],
@@ -158,8 +174,9 @@ def _read_item(r: _Reader, obj: Any, where: str) -> MissionItem:
     p = [r.number(v, f"{where}.params[{k}]", allow_null=True) for k, v in enumerate(params)]
     scale = 1e7 if uses_lat_lon(frame, command) else 1.0
     x, y = (0 if math.isnan(v) else int(round(v * scale)) for v in (p[4], p[5]))
-    return MissionItem(seq=0, frame=frame, command=command, autocontinue=int(auto),
-                       param1=p[0], param2=p[1], param3=p[2], param4=p[3], x=x, y=y, z=p[6])
+    return to_wire(MissionItem(seq=0, frame=frame, command=command, autocontinue=int(auto),
+                               param1=p[0], param2=p[1], param3=p[2], param4=p[3],
+                               x=x, y=y, z=p[6]))
 
 
 def _read_point(r: _Reader, value: Any, where: str, size: int) -> list[float]:

@@ -8,6 +8,7 @@ from typing import Iterable, Sequence
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from gcs_planner.errors import MissionError
+from gcs_planner.mission.file_frames import same_meaning
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import NAN_PARAM4_OK, Mission, command_name, uses_lat_lon
 
@@ -66,13 +67,16 @@ def _close(a: float, b: float, tol: float) -> bool:
 
 def item_differences(expected: Iterable[MissionItem], actual: Iterable[MissionItem], *,
                      param_tol: float = 1e-6, z_tol: float = 1e-3, xy_tol: int = 1,
-                     check_current: bool = True, skip_seq: Iterable[int] = ()) -> list[str]:
+                     check_current: bool = True, skip_seq: Iterable[int] = (),
+                     frames_by_meaning: bool = False) -> list[str]:
     """Field-by-field differences between two item lists ("item 3 param1: 2.0 != 2.5").
 
     Floats are compared relatively (``param_tol``, float32 noise is ~6e-8) and altitude
     absolutely (``z_tol`` m); x/y within ``xy_tol`` units (1e-7 deg, about 1 cm).
     Raw x/y (param5/param6 of commands without a position) must match exactly.
     ``skip_seq`` leaves out items whose content the vehicle owns (ArduPilot's home).
+    ``frames_by_meaning`` takes a frame and its _INT form as equal (3 ~ 6: a file's
+    frame against the wire's).
     """
     exp, act = list(expected), list(actual)
     out = [] if len(exp) == len(act) else [f"count: {len(exp)} != {len(act)}"]
@@ -80,8 +84,10 @@ def item_differences(expected: Iterable[MissionItem], actual: Iterable[MissionIt
     for e, a in zip(exp, act):
         if e.seq in skip:
             continue
-        ints = ["seq", "frame", "command", "autocontinue", "mission_type"]
+        ints = ["seq", "command", "autocontinue", "mission_type"]
         ints += ["current"] if check_current else []
+        if not (frames_by_meaning and same_meaning(e.frame, a.frame)):
+            ints.append("frame")
         out += [f"item {e.seq} {f}: {getattr(e, f)} != {getattr(a, f)}"
                 for f in ints if int(getattr(e, f)) != int(getattr(a, f))]
         out += [f"item {e.seq} {f}: {getattr(e, f)} != {getattr(a, f)}"

@@ -4,7 +4,9 @@ One header line, then one tab-separated line per item with 12 fields:
 INDEX CURRENT_WP COORD_FRAME COMMAND PARAM1 PARAM2 PARAM3 PARAM4 LAT LON ALT AUTOCONTINUE.
 Line 0 is home (ArduPilot's seq 0). A PX4 mission has no home item, so its home line
 comes from ``mission.home`` and its items start at index 1. The file holds the mission
-list only: no fence, rally, speeds or annotations.
+list only: no fence, rally, speeds or annotations. Positional items are written in
+frames 0/3/10 (Mission Planner's altitude modes Absolute / Relative / Terrain) and read
+back into the _INT forms the wire uses (:mod:`gcs_planner.mission.file_frames`).
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from gcs_planner.errors import MissionError
 from gcs_planner.geo import GeoPoint
 from gcs_planner.mission import builders as b
 from gcs_planner.mission.atomic import write_text_atomic
+from gcs_planner.mission.file_frames import to_file, to_wire
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import Flavour, Mission, position_frame, uses_lat_lon
 
@@ -34,7 +37,8 @@ def _fmt(value: float, decimals: int) -> str:
     return "NaN" if math.isnan(value) else f"{value:.{decimals}f}"
 
 
-def _line(index: int, item: MissionItem) -> str:
+def _line(index: int, wire_item: MissionItem) -> str:
+    item = to_file(wire_item)
     if uses_lat_lon(item.frame, item.command):
         lat, lon = item.x / 1e7, item.y / 1e7
     else:
@@ -122,6 +126,7 @@ def read_waypoints(path: str | os.PathLike[str], flavour: str | Flavour) -> Miss
     lines = _read_lines(p)
     home_line = lines[0]
     home = GeoPoint(home_line.x / 1e7, home_line.y / 1e7, home_line.z)
+    lines = lines[:1] + [to_wire(i) for i in lines[1:]]
     items = lines if fl.has_home_item else [replace(i, seq=i.seq - 1) for i in lines[1:]]
     speed = _cruise_speed(items)
     return Mission(flavour=fl, home=home, items=tuple(items), cruise_speed=speed,
