@@ -4,6 +4,11 @@ Raw geometry (not inflated): members as cylinders, wires as tubes of their radiu
 least 3 cm so they show), boxes, meshes and the ground. The sidecar
 ``<path>.json`` gives the frame origin (lat, lon, alt AMSL), the axes convention, the
 bounds and the objects, so anyone can check a mission against the same world.
+
+glTF 2.0 is +Y up (spec section 3.4, "Coordinate System and Units"), our frame +Z up:
+the .glb puts every mesh under one root node ``enu_to_gltf_y_up`` rotating -90 deg about
+X, (x, y, z)_ENU -> (x, z, -y)_glTF, so viewers show the towers standing. The mesh
+vertices stay in ENU metres (the sidecar's axes); STL has no node, it stays Z-up.
 """
 
 from __future__ import annotations
@@ -18,6 +23,12 @@ from gcs_planner.fileio import write_atomic
 from gcs_planner.scene_parts import Block, Rod, Surface
 
 AXES = "ENU: x east, y north, z up; metres; origin at the site's home point, alt AMSL"
+GLTF_ROOT = "enu_to_gltf_y_up"  #: the .glb's root node: ENU (Z up) -> glTF (Y up)
+#: -90 deg about X: east stays +x, up becomes +y, north becomes -z (glTF's "forward")
+ENU_TO_GLTF = np.array([[1.0, 0.0, 0.0, 0.0],
+                        [0.0, 0.0, 1.0, 0.0],
+                        [0.0, -1.0, 0.0, 0.0],
+                        [0.0, 0.0, 0.0, 1.0]])
 MIN_TUBE = 0.03  #: m, thinnest tube drawn for a wire
 
 
@@ -83,7 +94,8 @@ def sidecar(scene, objects: dict[str, trimesh.Trimesh]) -> dict:
         origin = {"lat": o.lat, "lon": o.lon, "alt": o.alt}
     kinds = {c.name: c.kind for c in scene.conductors} | {t.id: "tower" for t in scene.towers}
     return {
-        "frame": {"origin": origin, "axes": AXES},
+        "frame": {"origin": origin, "axes": AXES,
+                  "gltf_root": {"node": GLTF_ROOT, "matrix": ENU_TO_GLTF.tolist()}},
         "bounds": {"min": scene.bounds_min.tolist(), "max": scene.bounds_max.tolist()},
         "towers": [
             {"id": t.id, "type": t.model.type, "height": t.model.height, "origin": list(t.origin), "yaw_rad": t.yaw}
@@ -112,8 +124,9 @@ def export_scene(scene, path: str | Path) -> Path:
     objects = object_meshes(scene)
     if suffix == ".glb":
         tm = trimesh.Scene()
+        tm.graph.update(frame_from=tm.graph.base_frame, frame_to=GLTF_ROOT, matrix=ENU_TO_GLTF)
         for name, mesh in objects.items():
-            tm.add_geometry(mesh, node_name=name, geom_name=name)
+            tm.add_geometry(mesh, node_name=name, geom_name=name, parent_node_name=GLTF_ROOT)
         data = tm.export(file_type="glb")
     else:
         data = trimesh.util.concatenate(list(objects.values())).export(file_type="stl")

@@ -215,9 +215,9 @@ def test_geojson_has_route_viewpoints_fence_rally_and_extras(tmp_path):
     assert kinds.count("viewpoint") == len(route.viewpoints)
     assert {"home", "route", "fence", "rally", "tower", "conductor"} <= set(kinds)
     line = next(f for f in doc["features"] if f["properties"]["kind"] == "route")
-    # home, take-off, every route vertex, back home (RTL); [lon, lat, alt AMSL]
+    # home, take-off, every route vertex, back home (RTL); [lon, lat], heights AMSL apart
     assert len(line["geometry"]["coordinates"]) == len(route.waypoints) + 3
-    assert line["geometry"]["coordinates"][1][2] == pytest.approx(m.home.alt + route.takeoff_alt)
+    assert line["properties"]["alts_amsl_m"][1] == pytest.approx(m.home.alt + route.takeoff_alt)
     vp = next(f for f in doc["features"] if f["properties"]["kind"] == "viewpoint")
     assert vp["properties"]["heading_deg"] == route.viewpoints[0].heading_deg
     assert vp["properties"]["tower"] == "T1"
@@ -269,7 +269,51 @@ def test_geojson_altitudes_are_amsl_in_both_frames():
     rel = sample_mission("px4", altitude_frame="relative")
     amsl = sample_mission("px4", altitude_frame="amsl")
     lines = [next(f for f in formats.mission_geojson(m)["features"]
-                  if f["properties"]["kind"] == "route")["geometry"]["coordinates"]
+                  if f["properties"]["kind"] == "route")["properties"]["alts_amsl_m"]
              for m in (rel, amsl)]
     assert lines[0] == lines[1]
-    assert lines[0][1][2] == pytest.approx(rel.home.alt + sample_route().takeoff_alt)
+    assert lines[0][1] == pytest.approx(rel.home.alt + sample_route().takeoff_alt)
+
+
+def _positions(geometry):
+    kind, coords = geometry["type"], geometry["coordinates"]
+    if kind == "Point":
+        return [coords]
+    if kind == "LineString":
+        return coords
+    return [p for ring in coords for p in ring]
+
+
+def test_geojson_positions_are_2d_and_heights_amsl_properties(tmp_path):
+    """RFC 7946 section 4: a third position value is the height above the WGS 84
+    ellipsoid; ours are AMSL (no geoid offline), so positions are [lon, lat] only."""
+    route = sample_route()
+    m = sample_mission("ardupilot")
+    tower = formats.point_feature(47.4, 8.5, 500.0, kind="tower", id="T1")
+    wire = formats.line_feature([(47.4, 8.5, 520.0), (47.401, 8.5, 521.0)], kind="conductor")
+    doc = json.loads(write_mission_files(m, tmp_path, route=route,
+                                         extra_features=[tower, wire]).geojson.read_text())
+    assert "AMSL" in doc["heights"]
+    for f in doc["features"]:
+        assert all(len(p) == 2 for p in _positions(f["geometry"])), f["properties"]["kind"]
+    by_kind = {f["properties"]["kind"]: f for f in doc["features"]}
+    assert by_kind["home"]["properties"]["alt_amsl_m"] == pytest.approx(m.home.alt)
+    assert by_kind["tower"]["properties"]["alt_amsl_m"] == 500.0
+    assert by_kind["conductor"]["properties"]["alts_amsl_m"] == [520.0, 521.0]
+    vp = next(f for f in doc["features"] if f["properties"]["kind"] == "viewpoint")
+    first = route.frame.to_geodetic(route.viewpoints[0].position)
+    assert vp["properties"]["alt_amsl_m"] == pytest.approx(first.alt, abs=1e-3)
+
+
+def test_report_rebuilds_viewpoints_from_the_2d_geojson(tmp_path):
+    from gcs_planner.report.route_files import viewpoints_by_seq
+
+    route = sample_route()
+    m = sample_mission("ardupilot")
+    doc = json.loads(write_mission_files(m, tmp_path, route=route).geojson.read_text())
+    got = viewpoints_by_seq(m, doc)
+    want = {p.nav_seq: vp for p, vp in zip(m.photo_points, route.viewpoints)}
+    assert set(got) == set(want)
+    for seq, vp in want.items():
+        assert got[seq].position == pytest.approx(vp.position, abs=1e-3)
+        assert got[seq].target_point == pytest.approx(vp.target_point, abs=1e-3)

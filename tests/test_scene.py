@@ -306,3 +306,64 @@ def test_scene_command_rejects_other_export_formats(repo_root, capsys):
         main(["scene", str(repo_root / "configs/sites/single-tower.yaml"), "--export", "x.obj"])
     assert exc.value.code == 2
     assert ".glb or .stl" in capsys.readouterr().err
+
+
+def _glb_world_bounds(path):
+    """Bounds of a .glb in glTF world space, read with struct (not trimesh): the JSON
+    chunk's node tree (matrix or TRS per node) applied to each POSITION accessor's min/max
+    box (glTF 2.0 requires min/max on POSITION accessors)."""
+    import itertools
+    import struct
+
+    data = path.read_bytes()
+    magic, version, _ = struct.unpack_from("<4sII", data, 0)
+    assert (magic, version) == (b"glTF", 2)
+    length, kind = struct.unpack_from("<I4s", data, 12)
+    assert kind == b"JSON"
+    doc = json.loads(data[20:20 + length])
+
+    def local(node):
+        if "matrix" in node:
+            return np.array(node["matrix"], float).reshape(4, 4).T  # column-major
+        x, y, z, w = node.get("rotation", [0, 0, 0, 1])
+        r = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                      [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                      [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+        m = np.eye(4)
+        m[:3, :3] = r * np.array(node.get("scale", [1, 1, 1]))
+        m[:3, 3] = node.get("translation", [0, 0, 0])
+        return m
+
+    corners = []
+
+    def walk(index, parent):
+        node = doc["nodes"][index]
+        world = parent @ local(node)
+        if "mesh" in node:
+            for prim in doc["meshes"][node["mesh"]]["primitives"]:
+                acc = doc["accessors"][prim["attributes"]["POSITION"]]
+                for c in itertools.product(*zip(acc["min"], acc["max"])):
+                    corners.append((world @ np.array([*c, 1.0]))[:3])
+        for child in node.get("children", []):
+            walk(child, world)
+
+    for root in doc["scenes"][doc.get("scene", 0)]["nodes"]:
+        walk(root, np.eye(4))
+    pts = np.array(corners)
+    return doc, pts.min(axis=0), pts.max(axis=0)
+
+
+def test_glb_stands_up_in_gltf_y_up_axes(site_scene, tmp_path):
+    """glTF is +Y up: ENU (x east, y north, z up) must reach the viewer as (x, z, -y)."""
+    path = tmp_path / "scene.glb"
+    site_scene.export(path)
+    doc, lo, hi = _glb_world_bounds(path)
+    side = json.loads((tmp_path / "scene.glb.json").read_text())
+    boxes = np.array([o["bounds"] for o in side["objects"]])  # ENU, per object
+    enu_lo, enu_hi = boxes[:, 0].min(axis=0), boxes[:, 1].max(axis=0)
+    assert lo == pytest.approx([enu_lo[0], enu_lo[2], -enu_hi[1]], abs=1e-3)
+    assert hi == pytest.approx([enu_hi[0], enu_hi[2], -enu_lo[1]], abs=1e-3)
+    tallest = max(t.origin[2] + t.model.height for t in site_scene.towers)
+    assert hi[1] == pytest.approx(tallest, abs=1.0)  # the tower tops are the highest +Y
+    side = json.loads((tmp_path / "scene.glb.json").read_text())
+    assert side["frame"]["gltf_root"]["node"] in {n.get("name") for n in doc["nodes"]}

@@ -1,9 +1,14 @@
 """GeoJSON (RFC 7946) view of a mission: route, viewpoints, fence, rally, home, extras.
 
-Coordinates are ``[lon, lat, alt]`` with altitude in metres AMSL (relative items are
-shifted by the home altitude). Towers and conductors are not part of a Mission or a
-Route, so the caller passes them as ``extra_features`` built with :func:`point_feature`
-and :func:`line_feature`.
+Coordinates are 2-D ``[lon, lat]``. RFC 7946 section 4 makes a third value the height
+above the WGS 84 ellipsoid; ours are AMSL, and converting needs a geoid model (EGM96 /
+EGM2008 grids) that is not available offline, so writing them as the third value would
+put every point 30-50 m off in a reader that follows the RFC. Heights are properties
+instead: ``alt_amsl_m`` on a Point, ``alts_amsl_m`` (one per vertex) on a LineString,
+and the collection says so in its ``heights`` member. Relative items are shifted by the
+home altitude. Towers and conductors are not part of a Mission or a Route, so the
+caller passes them as ``extra_features`` built with :func:`point_feature` and
+:func:`line_feature`.
 """
 
 from __future__ import annotations
@@ -23,23 +28,38 @@ from gcs_planner.route import Route
 
 Feature = dict[str, Any]
 _RELATIVE = {mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT, b.RELATIVE_FRAME}
+#: the FeatureCollection's foreign member telling a reader where the heights are
+HEIGHTS_NOTE = ("2-D coordinates (RFC 7946: a third value would be ellipsoidal); heights "
+                "in metres AMSL are the properties alt_amsl_m (Point) and alts_amsl_m "
+                "(LineString, one per vertex)")
 
 
-def _coord(lat: float, lon: float, alt: float | None) -> list[float]:
-    return [round(lon, 8), round(lat, 8)] + ([] if alt is None else [round(alt, 3)])
+def _coord(lat: float, lon: float) -> list[float]:
+    return [round(lon, 8), round(lat, 8)]
+
+
+def _alt(alt: float | None) -> float | None:
+    return None if alt is None else round(float(alt), 3)
 
 
 def point_feature(lat: float, lon: float, alt: float | None = None, **props: Any) -> Feature:
-    """A GeoJSON Point feature (alt m AMSL, optional) with ``props`` as properties."""
-    return {"type": "Feature", "geometry": {"type": "Point", "coordinates": _coord(lat, lon, alt)},
-            "properties": props}
+    """A GeoJSON Point feature (alt m AMSL, optional, as ``alt_amsl_m``) with ``props``."""
+    extra = {} if alt is None else {"alt_amsl_m": _alt(alt)}
+    return {"type": "Feature", "geometry": {"type": "Point", "coordinates": _coord(lat, lon)},
+            "properties": {**extra, **props}}
 
 
 def line_feature(points: Iterable[Sequence[float]], **props: Any) -> Feature:
-    """A GeoJSON LineString from (lat, lon) or (lat, lon, alt AMSL) tuples."""
-    coords = [_coord(p[0], p[1], p[2] if len(p) > 2 else None) for p in points]
-    return {"type": "Feature", "geometry": {"type": "LineString", "coordinates": coords},
-            "properties": props}
+    """A GeoJSON LineString from (lat, lon) or (lat, lon, alt AMSL) tuples.
+
+    Altitudes, when every point has one, go to the ``alts_amsl_m`` property.
+    """
+    pts = list(points)
+    alts = [_alt(p[2]) for p in pts if len(p) > 2]
+    extra = {"alts_amsl_m": alts} if pts and len(alts) == len(pts) else {}
+    return {"type": "Feature",
+            "geometry": {"type": "LineString", "coordinates": [_coord(p[0], p[1]) for p in pts]},
+            "properties": {**extra, **props}}
 
 
 def _amsl(mission: Mission, item: MissionItem) -> float:
@@ -69,7 +89,8 @@ def _viewpoint_features(mission: Mission, route: Route | None) -> list[Feature]:
                 g.lat, g.lon, g.alt, kind="viewpoint", label=vp.label, tower=vp.tower_id,
                 target=vp.target, target_kind=vp.kind, heading_deg=vp.heading_deg,
                 gimbal_pitch_deg=vp.gimbal_pitch_deg, hold_s=vp.hold_s, photo=vp.photo,
-                standoff_m=vp.standoff, target_point=_coord(t.lat, t.lon, t.alt),
+                standoff_m=vp.standoff, target_point=_coord(t.lat, t.lon),
+                target_alt_amsl_m=_alt(t.alt),
                 nav_seq=point.nav_seq if point else None))
         return out
     for p in mission.photo_points:
@@ -89,7 +110,7 @@ def _fence_features(mission: Mission) -> list[Feature]:
             out.append(point_feature(lat, lon, kind="fence_circle", radius_m=shape.radius_m,
                                      inclusion=shape.inclusion))
             continue
-        ring = [_coord(lat, lon, None) for lat, lon in shape.vertices]
+        ring = [_coord(lat, lon) for lat, lon in shape.vertices]
         out.append({"type": "Feature",
                     "geometry": {"type": "Polygon", "coordinates": [ring + ring[:1]]},
                     "properties": {"kind": "fence", "inclusion": shape.inclusion,
@@ -107,7 +128,7 @@ def mission_geojson(mission: Mission, route: Route | None = None,
     features += [point_feature(r.lat, r.lon, h.alt + r.z, kind="rally", seq=r.seq)
                  for r in mission.rally]
     features += list(extra_features)
-    return {"type": "FeatureCollection", "features": features}
+    return {"type": "FeatureCollection", "heights": HEIGHTS_NOTE, "features": features}
 
 
 def write_geojson(mission: Mission, path: str | os.PathLike[str], route: Route | None = None,

@@ -41,15 +41,19 @@ def read_json(path: Path) -> dict[str, Any] | None:
     return data
 
 
-def _enu(frame: LocalFrame, lon_lat_alt: list[float]) -> tuple[float, float, float]:
-    lon, lat, alt = (float(v) for v in lon_lat_alt[:3])
-    return tuple(float(v) for v in frame.to_enu(lat, lon, alt))  # type: ignore[return-value]
+def _enu(frame: LocalFrame, lon_lat: list[float], alt: Any) -> tuple[float, float, float]:
+    """ENU of a GeoJSON position; the height is the AMSL property, else a legacy 3rd value
+    (files written before heights moved out of the coordinates)."""
+    height = alt if alt is not None else (lon_lat[2] if len(lon_lat) > 2 else frame.origin.alt)
+    lon, lat = (float(v) for v in lon_lat[:2])
+    return tuple(float(v) for v in frame.to_enu(lat, lon, float(height)))  # type: ignore[return-value]
 
 
 def _viewpoint_from_feature(frame: LocalFrame, f: dict[str, Any]) -> tuple[int | None, Viewpoint]:
     p = f["properties"]
-    pos = _enu(frame, f["geometry"]["coordinates"])
-    target = _enu(frame, p["target_point"]) if p.get("target_point") else pos
+    pos = _enu(frame, f["geometry"]["coordinates"], p.get("alt_amsl_m"))
+    target = (_enu(frame, p["target_point"], p.get("target_alt_amsl_m"))
+              if p.get("target_point") else pos)
     tower, _, name = str(p["label"]).partition("/")
     vp = Viewpoint(
         tower_id=str(p.get("tower", tower)), target=str(p.get("target", name)),
