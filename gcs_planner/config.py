@@ -61,12 +61,16 @@ class LineSpec:
 
 @dataclass(frozen=True)
 class UavSpec:
-    """The vehicle: size, speeds and the article's heading-angle limit."""
+    """The vehicle: size, speeds, the article's heading-angle limit and the gimbal's range."""
 
     size: tuple[float, float, float] = (0.6, 0.6, 0.3)  #: m, length, width, height
     cruise_speed: float = 5.0  #: m/s
     max_speed: float = 10.0  #: m/s
     max_heading_angle: float = 90.0  #: deg, phi: a turn may be at most phi / 2
+    #: deg, lowest gimbal pitch (straight down is -90; ArduPilot MNT1_PITCH_MIN default)
+    gimbal_pitch_min: float = -90.0
+    #: deg, highest gimbal pitch (looking up; ArduPilot's MNT1_PITCH_MAX default is 20)
+    gimbal_pitch_max: float = 20.0
 
     @property
     def radius(self) -> float:

@@ -246,6 +246,12 @@ def _check_uav(uav: UavSpec, data: dict, root: Where) -> None:
             f"cruise_speed {uav.cruise_speed:g} m/s exceeds max_speed {uav.max_speed:g} m/s,"
             " expected cruise_speed <= max_speed"
         )
+    if uav.gimbal_pitch_min >= uav.gimbal_pitch_max:
+        where = root.key("uav", data).key("gimbal_pitch_max", data.get("uav"))
+        raise where.error(
+            f"gimbal_pitch_max {uav.gimbal_pitch_max:g} deg is not above gimbal_pitch_min"
+            f" {uav.gimbal_pitch_min:g} deg, expected min < max"
+        )
 
 
 def _check_home_distance(site: Site, xy: np.ndarray, data: dict, root: Where) -> None:

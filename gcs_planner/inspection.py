@@ -17,6 +17,14 @@ for the UAV radius) or lower than ``ground_z + safety.ground_clearance`` is move
 outward along its view ray in :data:`RELOCATE_STEP` (0.25 m) steps up to three times
 the standoff; when no such point is free the viewpoint is dropped with a warning that
 names it ("T3/insulator_A_ahead: no free point within 15 m").
+
+Gimbal range (``uav.gimbal_pitch_min`` / ``_max``, default -90..+20 deg, ArduPilot's
+MNT1_PITCH_MIN/MAX defaults): a view ray that would make the camera look up more than
+the gimbal can is raised, before any search, to the steepest look-up angle the gimbal
+reaches (the camera goes higher, on the same side of the target); one that would look
+down more than it can is lowered likewise. Pitches are never clamped: the camera is
+moved so the pitch it needs is in range, and a target that no free point in range can
+see is dropped with a reason naming the range.
 """
 
 from __future__ import annotations
@@ -45,6 +53,9 @@ RELOCATE_MAX_FACTOR = 3.0
 #: in turn (the camera looks down at the target instead): a number plate 2.5 m up
 #: cannot be seen level from a height the ground margin allows.
 RAISE_STEPS_DEG = (15.0, 30.0, 45.0, 60.0)
+#: deg kept inside the gimbal's limits when a ray is turned to fit them (the pitch is
+#: stored rounded to 1e-6 deg; this keeps it strictly in range)
+GIMBAL_MARGIN_DEG = 1e-3
 
 GroundZ = Callable[[float, float], float]
 ToWorld = Callable[[Points], Points]
@@ -58,6 +69,8 @@ class PlacementRules:
     uav_radius: float  #: m, sphere radius used with ``checker.point_free``
     ground_z: GroundZ  #: ENU z of the ground at (x, y)
     ground_clearance: float  #: m, minimum height above the ground
+    #: deg, the gimbal pitch range (negative down) a camera position must respect
+    pitch_range: tuple[float, float] = (-90.0, 20.0)
 
     def allowed(self, p: Vec3) -> bool:
         """True if a camera at ``p`` is free and high enough."""
@@ -123,16 +136,36 @@ def relocate(
     return None
 
 
+def elevation_deg(direction: Vec3) -> float:
+    """Elevation of a unit vector above the horizontal plane (deg)."""
+    return math.degrees(math.asin(max(-1.0, min(1.0, float(direction[2])))))
+
+
 def raised_direction(direction: Vec3, degrees: float) -> Vec3 | None:
-    """``direction`` turned ``degrees`` up toward +z in its vertical plane (None past 85 deg)."""
+    """``direction`` turned ``degrees`` up toward +z in its vertical plane (None past 85 deg
+    either way, and for a vertical ``direction``, which has no vertical plane)."""
     horizontal = np.array([direction[0], direction[1], 0.0])
     norm = float(np.linalg.norm(horizontal))
     if norm < 1e-9:
         return None
-    elevation = math.asin(max(-1.0, min(1.0, float(direction[2])))) + math.radians(degrees)
-    if elevation > math.radians(85.0):
+    elevation = math.radians(elevation_deg(direction) + degrees)
+    if abs(elevation) > math.radians(85.0):
         return None
     return math.cos(elevation) * horizontal / norm + np.array([0.0, 0.0, math.sin(elevation)])
+
+
+def gimbal_turn(direction: Vec3, pitch_range: tuple[float, float]) -> float | None:
+    """Degrees to raise (> 0) or lower (< 0) a view ray so the camera's pitch fits.
+
+    The ray runs from the target to the camera, so the camera's pitch is minus the ray's
+    elevation. 0 when it fits already; None when no turn fits (a vertical ray).
+    """
+    lo, hi = pitch_range
+    e = elevation_deg(direction)
+    if -hi <= e <= -lo:
+        return 0.0
+    turn = (-hi + GIMBAL_MARGIN_DEG - e) if e < -hi else (-lo - GIMBAL_MARGIN_DEG - e)
+    return turn if raised_direction(direction, turn) is not None else None
 
 
 def place_camera(
@@ -140,19 +173,21 @@ def place_camera(
 ) -> tuple[Vec3 | None, float]:
     """The camera position for a target and the angle its view ray was raised by.
 
-    First along the view ray (:func:`relocate`), then along rays raised by
-    :data:`RAISE_STEPS_DEG`; (None, 0) if none has an allowed point.
+    The ray is first turned into the gimbal's range (:func:`gimbal_turn`), then searched
+    along (:func:`relocate`), then along rays raised by :data:`RAISE_STEPS_DEG` while the
+    pitch stays in range; (None, 0) if none has an allowed point.
     """
-    cam = relocate(point + standoff * direction, direction, standoff, rules)
-    if cam is not None:
-        return cam, 0.0
-    for degrees in RAISE_STEPS_DEG:
-        d = raised_direction(direction, degrees)
-        if d is None:
+    fit = gimbal_turn(direction, rules.pitch_range)
+    if fit is None:
+        return None, 0.0
+    base = raised_direction(direction, fit) if fit else direction
+    for degrees in (0.0, *RAISE_STEPS_DEG):
+        d = base if degrees == 0.0 else raised_direction(base, degrees)
+        if d is None or -elevation_deg(d) < rules.pitch_range[0]:
             break
         cam = relocate(point + standoff * d, d, standoff, rules)
         if cam is not None:
-            return cam, degrees
+            return cam, fit + degrees
     return None, 0.0
 
 
@@ -202,12 +237,16 @@ def tower_viewpoints(
             cam, raised = place_camera(point_w, direction, standoff, rules)
             if cam is None:
                 far = RELOCATE_MAX_FACTOR * standoff
-                dropped.append(f"{label}: no free point within {far:g} m, even looking down "
-                               f"from up to {RAISE_STEPS_DEG[-1]:g} deg higher")
+                lo, hi = rules.pitch_range
+                dropped.append(f"{label}: no free point within {far:g} m with gimbal pitch in "
+                               f"{lo:+g}..{hi:+g} deg, even looking down from up to "
+                               f"{RAISE_STEPS_DEG[-1]:g} deg higher")
                 continue
             shift = float(np.linalg.norm(cam - wanted))
             if raised:
-                moved.append(f"{label}: view ray raised {raised:g} deg (looks down at the target)")
+                why = (f"gimbal range {rules.pitch_range[0]:+g}..{rules.pitch_range[1]:+g} deg"
+                       if gimbal_turn(direction, rules.pitch_range) else "looks down at the target")
+                moved.append(f"{label}: view ray turned {raised:+.1f} deg ({why})")
             elif shift > 0:
                 moved.append(f"{label}: moved {shift:g} m out along its view ray")
             kept.append(_viewpoint(tower_id, target, i, cam, point_w, tower_heading, params))

@@ -82,6 +82,9 @@ def plan_site(
     summary = build_summary(site.name, autopilot, name, seed, plan.route,
                             [t.tower_id for t in per_tower], _leg_stats(plan), timing)
     summary["home"] = {"lat": site.home.lat, "lon": site.home.lon, "alt": site.home.alt}
+    summary["gimbal"] = {"pitch_range_deg": [site.uav.gimbal_pitch_min, site.uav.gimbal_pitch_max],
+                         "viewpoints_moved_into_range": sum(
+                             "gimbal range" in m for t in per_tower for m in t.moved)}
     summary["site_file"] = Path(site.source).name  # a name, not a path: golden files stay portable
     warnings = ((moved,) if moved else ()) + tuple(d for t in per_tower for d in t.dropped)
     return PlanOutput(site, autopilot, plan.route, mission, summary, warnings, plan)
@@ -90,7 +93,8 @@ def plan_site(
 def _all_viewpoints(site: Site, view: SiteView, progress: bool) -> list[TowerViewpoints]:
     """Viewpoints of every tower in flight order; PlanningError if a tower has none left."""
     rules = PlacementRules(view.checker, site.uav.radius, view.ground_z,
-                           site.safety.ground_clearance)
+                           site.safety.ground_clearance,
+                           (site.uav.gimbal_pitch_min, site.uav.gimbal_pitch_max))
     out = []
     chosen = set(site.inspection.towers)
     for tower in _bar("towers", progress)(iter(view.towers), len(view.towers)):

@@ -37,8 +37,8 @@ def _placed(origin=(100.0, 50.0, 0.0), heading_deg=90.0):
     return lambda pts: np.asarray(pts, float) @ rot.T + np.asarray(origin, float)
 
 
-def _rules(checker=None, clearance=2.0) -> PlacementRules:
-    return PlacementRules(checker or FreeSpace(), 0.3, lambda x, y: 0.0, clearance)
+def _rules(checker=None, clearance=2.0, pitch_range=(-90.0, 20.0)) -> PlacementRules:
+    return PlacementRules(checker or FreeSpace(), 0.3, lambda x, y: 0.0, clearance, pitch_range)
 
 
 def test_camera_at_standoff_along_the_rotated_view_ray():
@@ -104,8 +104,8 @@ def test_unreachable_viewpoint_is_dropped_with_a_named_warning():
     params = InspectionParams(standoff=5.0, targets=("insulator",))
     tv = tower_viewpoints("T3", _model(), _placed(), 90.0, params, _rules(wall))
     assert [v.target for v in tv.viewpoints] == ["insulator_A_back"]
-    assert tv.dropped == ("T3/insulator_A_ahead: no free point within 15 m, even looking down "
-                          "from up to 60 deg higher",)
+    assert tv.dropped == ("T3/insulator_A_ahead: no free point within 15 m with gimbal pitch "
+                          "in -90..+20 deg, even looking down from up to 60 deg higher",)
 
 
 def test_a_low_target_is_seen_from_a_raised_ray_when_level_is_too_low():
@@ -121,3 +121,47 @@ def test_a_low_target_is_seen_from_a_raised_ray_when_level_is_too_low():
     high = PlacementRules(FreeSpace(), 0.3, lambda x, y: 0.0, 1.0)
     cam, raised = place_camera(plate, np.array([1.0, 0.0, 0.0]), 5.0, high)
     assert raised == 0.0 and np.allclose(cam, [5.0, 0.0, 2.5])  # level when level is allowed
+
+
+def _looking_up_model() -> TowerModel:
+    """A cross-arm underside seen from below: the view ray points 53 deg down from it."""
+    down = (0.0, math.cos(math.radians(53.0)), -math.sin(math.radians(53.0)))
+    return TowerModel("up", 40.0, (), (), (
+        Target("arm_under", "crossarm", (0.0, 0.0, 30.0), (down,)),
+        Target("straight_up", "crossarm", (0.0, 0.0, 30.0), ((0.0, 0.0, -1.0),)),))
+
+
+@pytest.mark.parametrize("limit", [20.0, 30.0])
+def test_viewpoints_respect_the_gimbal_look_up_limit_by_moving_not_clamping(limit):
+    params = InspectionParams(standoff=5.0, targets=("crossarm",))
+    tv = tower_viewpoints("T1", _looking_up_model(), _placed(), 90.0, params,
+                          _rules(pitch_range=(-90.0, limit)))
+    (vp,) = tv.viewpoints
+    assert vp.target == "arm_under"
+    # the stored pitch is the real geometry from the new position (no clamp) and in range
+    heading, pitch = camera_angles(np.array(vp.position), np.array(vp.target_point), 90.0)
+    assert pitch == pytest.approx(vp.gimbal_pitch_deg, abs=1e-4)  # position in micrometres
+    assert limit - 0.01 <= vp.gimbal_pitch_deg <= limit
+    assert vp.standoff == pytest.approx(5.0)
+    assert vp.position[2] > 30.0 - 5.0 * math.sin(math.radians(53.0)) + 1.0  # raised
+    assert any("arm_under" in m and "gimbal range" in m for m in tv.moved)
+    # straight up cannot be turned into range: reported, with the range in the reason
+    assert len(tv.dropped) == 1 and "T1/straight_up" in tv.dropped[0]
+    assert f"-90..+{limit:g} deg" in tv.dropped[0]
+
+
+def test_without_a_limit_the_look_up_viewpoint_stays_where_the_model_puts_it():
+    params = InspectionParams(standoff=5.0, targets=("crossarm",))
+    tv = tower_viewpoints("T1", _looking_up_model(), _placed(), 90.0, params,
+                          _rules(pitch_range=(-90.0, 90.0)))
+    by = {v.target: v for v in tv.viewpoints}
+    assert by["arm_under"].gimbal_pitch_deg == pytest.approx(53.0)
+    assert by["straight_up"].gimbal_pitch_deg == pytest.approx(90.0)
+
+
+def test_a_gimbal_that_cannot_look_straight_down_lowers_the_ray():
+    params = InspectionParams(standoff=5.0, targets=("base",))
+    tv = tower_viewpoints("T1", _model(), _placed(), 90.0, params,
+                          _rules(clearance=0.0, pitch_range=(-45.0, 20.0)))
+    (vp,) = tv.viewpoints  # base: ray 53 deg up from the target (pitch -53)
+    assert -45.0 <= vp.gimbal_pitch_deg <= -44.99

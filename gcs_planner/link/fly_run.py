@@ -92,6 +92,9 @@ def _fly_native(settings: LinkSettings, mission: Mission, request: FlyRequest, e
         echo(f"connected to {link.autopilot.value} vehicle {link.target_system} on {settings.url}")
         recorder = CsvRecorder(link, request.out_dir / "telemetry.csv", mission.home)
         try:
+            from gcs_planner.link.mount_check import check_mount_limits
+
+            check_mount_limits(link, mission, echo)
             if settings.backend != "mavsdk":
                 from gcs_planner.link.mission_client import MissionClient
 

@@ -63,6 +63,9 @@ class Autopilot:
         self.param_table = ParamTable()
         self.param_table.set("DISARM_DELAY", config.disarm_delay_s)
         self.param_table.values["MNT1_TYPE"] = 1.0 if config.gimbal.enabled else 0.0
+        if config.gimbal.enabled:  # ArduPilot shows the MNT1_ group only with a mount
+            self.param_table.values["MNT1_PITCH_MIN"] = config.gimbal.pitch_min_deg
+            self.param_table.values["MNT1_PITCH_MAX"] = config.gimbal.pitch_max_deg
         self.dyn = QuadDynamics(config.vehicle, self.dt)
         self.dyn.reset((0.0, 0.0, 0.0), heading_to_yaw(config.initial_heading_deg))
         self.ctrl = CascadeController(config.vehicle, config.control, self.dt_control, self.dt)

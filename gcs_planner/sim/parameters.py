@@ -48,6 +48,7 @@ ARDUPILOT_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec("FRAME_CLASS", INT8, 1), ParamSpec("FRAME_TYPE", INT8, 1),
     ParamSpec("ARMING_CHECK", INT32, 1), ParamSpec("FENCE_ENABLE", INT8, 0),
     ParamSpec("MNT1_TYPE", INT8, 0),
+    ParamSpec("MNT1_PITCH_MIN", REAL32, -90.0), ParamSpec("MNT1_PITCH_MAX", REAL32, 20.0),
     ParamSpec("WPNAV_SPEED"), ParamSpec("WPNAV_RADIUS"), ParamSpec("WPNAV_ACCEL"),
     ParamSpec("WPNAV_SPEED_UP"), ParamSpec("WPNAV_SPEED_DN"), ParamSpec("RTL_ALT", INT32),
     ParamSpec("RTL_ALT_FINAL", INT16), ParamSpec("RTL_LOIT_TIME", INT32),

@@ -1,0 +1,99 @@
+"""Before flying: the gimbal pitches a mission asks for against the vehicle's mount limits.
+
+ArduPilot keeps the mount's range in MNT1_PITCH_MIN / MNT1_PITCH_MAX (deg, defaults -90
+and 20) and shows them only when a mount is configured (MNT1_TYPE != 0; the MNT1_
+group is hidden otherwise, so the firmware does not answer for them). A pitch outside
+the range is not flown as planned: the mount stops at its limit and the photo misses
+its target. So the check reads MNT1_TYPE, then the two limits, and refuses the flight
+with one line naming the worst viewpoint; without a mount, or on PX4 (its MNT_ limits
+are in other units per output), it says the limits were not checked.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from gcs_planner.errors import FlightError
+from gcs_planner.mission.model import Mission
+
+Echo = Callable[[str], None]
+PITCH_MIN, PITCH_MAX, MOUNT_TYPE = "MNT1_PITCH_MIN", "MNT1_PITCH_MAX", "MNT1_TYPE"
+
+
+@dataclass(frozen=True)
+class MountLimits:
+    """The vehicle's gimbal pitch range (deg, negative down)."""
+
+    pitch_min: float
+    pitch_max: float
+
+
+def read_params(link: Any, names: Iterable[str], timeout: float = 1.0,
+                retries: int = 1) -> dict[str, float]:
+    """PARAM_REQUEST_READ each name, retried; the values that came (absent: no answer)."""
+    wanted = list(names)
+    got: dict[str, float] = {}
+    with link.subscribe(("PARAM_VALUE",)) as sub:
+        for _ in range(retries + 1):
+            missing = [n for n in wanted if n not in got]
+            if not missing:
+                break
+            for name in missing:
+                link.send(link.mav.param_request_read_encode(
+                    link.target_system, link.target_component, name.encode(), -1))
+            deadline = time.monotonic() + timeout
+            while any(n not in got for n in wanted):
+                msg = sub.get(deadline - time.monotonic())
+                if msg is None:
+                    break
+                pid = msg.param_id
+                name = (pid.decode(errors="replace") if isinstance(pid, bytes) else pid).rstrip("\0")
+                if name in wanted:
+                    got[name] = float(msg.param_value)
+    return got
+
+
+def limits_from_params(values: Mapping[str, float]) -> MountLimits | None:
+    """The mount range from parameter values; None without a configured mount."""
+    if not values.get(MOUNT_TYPE) or PITCH_MIN not in values or PITCH_MAX not in values:
+        return None
+    return MountLimits(values[PITCH_MIN], values[PITCH_MAX])
+
+
+def pitch_violations(mission: Mission, limits: MountLimits) -> list[str]:
+    """One line per photo point whose gimbal pitch lies outside ``limits``."""
+    out = []
+    for p in mission.photo_points:
+        if not limits.pitch_min <= p.gimbal_pitch_deg <= limits.pitch_max:
+            out.append(f"{p.label} (item {p.nav_seq}) needs gimbal pitch "
+                       f"{p.gimbal_pitch_deg:+.1f} deg")
+    return out
+
+
+def check_mount_limits(link: Any, mission: Mission, echo: Echo, timeout: float = 1.0) -> None:
+    """Refuse (FlightError) a mission whose pitches the vehicle's mount cannot reach."""
+    if getattr(link.autopilot, "value", "") != "ardupilot" or not mission.photo_points:
+        echo("mount limits: not checked (ArduPilot MNT1_PITCH_MIN/MAX only)")
+        return
+    values = read_params(link, (MOUNT_TYPE,), timeout)
+    if values.get(MOUNT_TYPE):
+        values.update(read_params(link, (PITCH_MIN, PITCH_MAX), timeout))
+    limits = limits_from_params(values)
+    if limits is None:
+        why = "no answer" if MOUNT_TYPE not in values else "MNT1_TYPE = 0, no mount configured"
+        echo(f"mount limits: not checked ({why})")
+        return
+    bad = pitch_violations(mission, limits)
+    if bad:
+        worst = max(mission.photo_points, key=lambda p: max(p.gimbal_pitch_deg - limits.pitch_max,
+                                                            limits.pitch_min - p.gimbal_pitch_deg))
+        raise FlightError(
+            f"{len(bad)} photo point(s) outside the vehicle's mount range "
+            f"{PITCH_MIN} {limits.pitch_min:g} .. {PITCH_MAX} {limits.pitch_max:g} deg, worst "
+            f"{worst.label} at {worst.gimbal_pitch_deg:+.1f} deg: re-plan with "
+            f"uav.gimbal_pitch_min/max set to the mount's range")
+    echo(f"mount limits: {PITCH_MIN} {limits.pitch_min:g}, {PITCH_MAX} {limits.pitch_max:g} deg; "
+         f"all {len(mission.photo_points)} photo pitches inside")
