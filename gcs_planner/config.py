@@ -166,6 +166,20 @@ class InspectionParams:
 
 
 @dataclass(frozen=True)
+class TerrainSpec:
+    """Where the ground comes from: a DEM file, or (None) interpolated from tower bases."""
+
+    #: GeoTIFF (.tif) or SRTM .hgt path, resolved to an absolute path when loaded
+    dem: str | None = None
+
+    def description(self) -> str:
+        """One line for ``validate`` and the plan summary."""
+        if self.dem is None:
+            return "interpolated from the tower bases and home (no DEM: terrain: {dem: FILE})"
+        return f"DEM {self.dem}"
+
+
+@dataclass(frozen=True)
 class Site:
     """A validated site: everything needed to build the scene and the mission."""
 
@@ -178,6 +192,7 @@ class Site:
     safety: SafetySpec = field(default_factory=SafetySpec)
     planner: PlannerParams = field(default_factory=PlannerParams)
     inspection: InspectionParams = field(default_factory=InspectionParams)
+    terrain: TerrainSpec = field(default_factory=TerrainSpec)
 
     def tower(self, tower_id: str) -> TowerSpec:
         """The tower with this id (KeyError if none)."""
@@ -236,6 +251,7 @@ __all__ = [
     "PlannerParams",
     "SafetySpec",
     "Scenario",
+    "TerrainSpec",
     "ScenarioTower",
     "Site",
     "TowerSpec",

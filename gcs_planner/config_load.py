@@ -65,6 +65,8 @@ def load_site(path: str | Path) -> Site:
     root, data, kwargs = _read_fields(Site, path, optional=("name", "home"))
     kwargs["safety"] = _merge_clearance_defaults(kwargs.get("safety"), data, root)
     kwargs["towers"] = _resolve_meshes(kwargs["towers"], data, root, Path(path).parent)
+    if kwargs.get("terrain") is not None and kwargs["terrain"].dem is not None:
+        kwargs["terrain"] = _resolve_dem(kwargs["terrain"], data, root, Path(path).parent)
     towers = kwargs["towers"]
     if not towers:
         raise root.key("towers", data).error("expected at least one tower")
@@ -150,6 +152,22 @@ def _resolve_meshes(
             tower = _replace(tower, mesh=str(mesh_path))
         out.append(tower)
     return tuple(out)
+
+
+def _resolve_dem(terrain: Any, data: dict, root: Where, base: Path) -> Any:
+    """Make the DEM path absolute (relative to the YAML file) and check it can be read."""
+    from gcs_planner.dem import read_dem
+
+    where = root.key("terrain", data).key("dem", data.get("terrain"))
+    dem_path = (base / terrain.dem).resolve()
+    if not dem_path.is_file():
+        raise where.error(f"DEM file {str(dem_path)!r} not found, expected an existing "
+                          "GeoTIFF (.tif) or SRTM .hgt file")
+    try:
+        read_dem(dem_path)
+    except ConfigError as exc:
+        raise where.error(f"{dem_path.name}: {exc.detail}") from None
+    return _replace(terrain, dem=str(dem_path))
 
 
 def _check_mesh_file(path: Path, where: Where) -> None:

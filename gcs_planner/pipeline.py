@@ -82,6 +82,8 @@ def plan_site(
     summary = build_summary(site.name, autopilot, name, seed, plan.route,
                             [t.tower_id for t in per_tower], _leg_stats(plan), timing)
     summary["home"] = {"lat": site.home.lat, "lon": site.home.lon, "alt": site.home.alt}
+    summary["terrain"] = ("interpolated" if site.terrain.dem is None
+                          else {"dem": Path(site.terrain.dem).name})
     summary["gimbal"] = {"pitch_range_deg": [site.uav.gimbal_pitch_min, site.uav.gimbal_pitch_max],
                          "viewpoints_moved_into_range": sum(
                              "gimbal range" in m for t in per_tower for m in t.moved)}

@@ -175,7 +175,7 @@ def build_scene(site) -> Scene:
             parts += wire_parts(c, radius, safety.conductor_clearance_for(c.voltage_kv))
     lo, hi = _site_bounds(site, placed)
     o = np.array([t.origin for t in placed] + [(0.0, 0.0, 0.0)])
-    terrain = Terrain(o[:, :2], o[:, 2], edges=_corridor_edges(site, placed))
+    terrain = site_terrain(site, frame, placed, lo, hi)
     spacing = max(10.0, math.sqrt((hi[0] - lo[0]) * (hi[1] - lo[1]) / 8000.0))
     grid = terrain.grid(lo[:2], hi[:2], spacing)
     verts, faces = grid.mesh()
@@ -183,6 +183,18 @@ def build_scene(site) -> Scene:
     parts.append(Surface(verts, faces, ground_margin, "ground", "ground"))
     return Scene(parts, lo, hi, frame=frame, towers=placed, conductors=conductors, terrain=terrain,
                  ground_grid=grid, ground_margin=ground_margin)
+
+
+def site_terrain(site, frame, placed, lo=None, hi=None):
+    """The ground: the site's DEM when it has one, else interpolated from the tower bases
+    and home along the line corridors (:class:`Terrain`)."""
+    dem = getattr(getattr(site, "terrain", None), "dem", None)
+    if dem is not None:
+        from gcs_planner.dem import DemTerrain, read_dem
+
+        return DemTerrain(read_dem(dem), frame, lo, hi)
+    o = np.array([t.origin for t in placed] + [(0.0, 0.0, 0.0)])
+    return Terrain(o[:, :2], o[:, 2], edges=_corridor_edges(site, placed))
 
 
 def _diameter(site, line_id: str) -> float:

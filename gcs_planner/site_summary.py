@@ -72,6 +72,7 @@ class SiteSummary:
     bounds: tuple[tuple[float, float, float], tuple[float, float, float]] | None
     margins: tuple[tuple[str, float], ...]  #: name -> m, uncertainty included
     warnings: tuple[str, ...] = ()
+    terrain: str = ""  #: where the ground comes from (TerrainSpec.description)
 
 
 def signed_turn(bearing_in: float, bearing_out: float) -> float:
@@ -123,6 +124,7 @@ def summarize_site(site: Site, scene: Any | None = None) -> SiteSummary:
         bounds=_scene_bounds(scene),
         margins=_margins(site),
         warnings=tuple(warnings),
+        terrain=site.terrain.description(),
     )
 
 
@@ -217,6 +219,8 @@ def format_site_summary(s: SiteSummary) -> str:
         out.append("scene bounds " + " .. ".join("(" + ", ".join(f"{v:.1f}" for v in b) + ")"
                                                  for b in (lo, hi)) + " m ENU")
     out.append("margins (m): " + "; ".join(f"{name} {v:g}" for name, v in s.margins))
+    if s.terrain:
+        out.append(f"terrain: {s.terrain}")
     out += [f"warning: {w}" for w in s.warnings]
     return "\n".join(out)
 

@@ -56,6 +56,7 @@ def plan(site_file: str, out_dir: str, autopilot: str, planner: str | None,
         f"~{s['estimated_flight_time_s'] / 60:.1f} min, min clearance "
         f"{s['min_clearance_m']} m"
     )
+    click.echo(f"terrain: {site.terrain.description()}")
 
 
 def _check_planner(name: str) -> None:
