@@ -195,11 +195,6 @@ class DemTerrain:
 
     def grid(self, lo, hi, spacing: float = 10.0):
         """The ground sampled (from the DEM itself) on a regular grid over lo..hi (x, y)."""
-        from gcs_planner.terrain import GroundGrid
+        from gcs_planner.terrain import sample_grid
 
-        nx = max(2, int(np.ceil((hi[0] - lo[0]) / spacing)) + 1)
-        ny = max(2, int(np.ceil((hi[1] - lo[1]) / spacing)) + 1)
-        xs, ys = np.linspace(lo[0], hi[0], nx), np.linspace(lo[1], hi[1], ny)
-        gx, gy = np.meshgrid(xs, ys, indexing="xy")
-        return GroundGrid(float(lo[0]), float(lo[1]), float(xs[1] - xs[0]), float(ys[1] - ys[0]),
-                          self.exact_z(gx, gy))
+        return sample_grid(self.exact_z, lo, hi, spacing)

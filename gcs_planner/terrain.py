@@ -75,12 +75,17 @@ class Terrain:
 
     def grid(self, lo, hi, spacing: float = 10.0) -> GroundGrid:
         """The ground sampled on a regular grid over the rectangle lo..hi (x, y)."""
-        nx = max(2, int(np.ceil((hi[0] - lo[0]) / spacing)) + 1)
-        ny = max(2, int(np.ceil((hi[1] - lo[1]) / spacing)) + 1)
-        xs, ys = np.linspace(lo[0], hi[0], nx), np.linspace(lo[1], hi[1], ny)
-        gx, gy = np.meshgrid(xs, ys, indexing="xy")
-        return GroundGrid(float(lo[0]), float(lo[1]), float(xs[1] - xs[0]), float(ys[1] - ys[0]),
-                          self.ground_z(gx, gy))
+        return sample_grid(self.ground_z, lo, hi, spacing)
+
+
+def sample_grid(ground_z, lo, hi, spacing: float) -> GroundGrid:
+    """``ground_z`` (arrays x, y -> z) sampled at about ``spacing`` over lo..hi (x, y)."""
+    nx = max(2, int(np.ceil((hi[0] - lo[0]) / spacing)) + 1)
+    ny = max(2, int(np.ceil((hi[1] - lo[1]) / spacing)) + 1)
+    xs, ys = np.linspace(lo[0], hi[0], nx), np.linspace(lo[1], hi[1], ny)
+    gx, gy = np.meshgrid(xs, ys, indexing="xy")
+    return GroundGrid(float(lo[0]), float(lo[1]), float(xs[1] - xs[0]), float(ys[1] - ys[0]),
+                      ground_z(gx, gy))
 
 
 class GroundGrid:
