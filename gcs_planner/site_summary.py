@@ -106,6 +106,7 @@ def summarize_site(site: Site, scene: Any | None = None) -> SiteSummary:
             TowerRow(t.id, t.type, t.height, t.ground_alt, float(e), float(n), t.heading,
                      line_heading, turns.get(t.id))
         )
+    warnings += _dem_disagreements(site, enu, scene)
     spans = tuple(_spans(site, enu, scene))
     voltage = {line.id: line.voltage_kv for line in site.lines}
     for sp in spans:
@@ -126,6 +127,25 @@ def summarize_site(site: Site, scene: Any | None = None) -> SiteSummary:
         warnings=tuple(warnings),
         terrain=site.terrain.description(),
     )
+
+
+#: m: a tower base this far from the DEM's ground is reported by ``validate``
+DEM_BASE_WARN_M = 3.0
+
+
+def _dem_disagreements(site: Site, enu: dict, scene: Any | None) -> list[str]:
+    """Towers whose ``ground_alt`` differs from the DEM under them (a wrong base height
+    puts the whole tower, and its viewpoints, at the wrong altitude)."""
+    if scene is None or site.terrain.dem is None:
+        return []
+    out = []
+    for t in site.towers:
+        e, n, z = enu[t.id]
+        dem_z = float(scene.ground_z(float(e), float(n)))
+        if abs(dem_z - z) > DEM_BASE_WARN_M:
+            out.append(f"tower {t.id}: ground_alt {t.ground_alt:.1f} m, the DEM gives "
+                       f"{t.ground_alt + dem_z - z:.1f} m there")
+    return out
 
 
 def _line_geometry(site: Site, enu: dict) -> tuple[dict[str, list[float]], dict[str, float]]:

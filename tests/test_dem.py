@@ -92,6 +92,12 @@ def test_validate_says_where_the_terrain_comes_from(sites):
     out = CliRunner().invoke(validate, [str(sites / "dem.yaml")])
     assert out.exit_code == 0, out.output
     assert f"terrain: DEM {sites / 'ridge.tif'}" in out.output
+    assert "warning: tower" not in out.output  # the base matches the DEM
+    high = sites / "high.yaml"
+    high.write_text(_site_text("terrain: {dem: ridge.tif}\n").replace(
+        f"ground_alt: {BASE}", "ground_alt: 96.0"))
+    out = CliRunner().invoke(validate, [str(high)])
+    assert "warning: tower T1: ground_alt 96.0 m, the DEM gives 86.0 m there" in out.output
 
 
 def test_dem_ground_follows_the_ridge_formula(sites):

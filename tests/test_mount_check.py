@@ -34,6 +34,10 @@ def test_violations_name_the_photo_points_outside_the_range():
     bad = pitch_violations(mission, MountLimits(-90.0, 20.0))
     assert len(bad) == 1 and mission.photo_points[0].label in bad[0] and "+25.0" in bad[0]
     assert pitch_violations(mission, MountLimits(-90.0, 30.0)) == []
+    # a file without our photo-point annotations: the mount commands' param1
+    bare = replace(mission, photo_points=())
+    bad = pitch_violations(bare, MountLimits(-90.0, 20.0))
+    assert len(bad) == 1 and "MOUNT_CONTROL" in bad[0] and "+25.0" in bad[0]
 
 
 def test_real_arducopter_mount_limits_refuse_a_pitch_it_cannot_reach(arducopter, tmp_path):
@@ -75,4 +79,4 @@ def test_built_in_vehicle_reports_its_mount_limits():
                                    lines.append, 3.0)
     limits = f"MNT1_PITCH_MIN {GimbalParams().pitch_min_deg:g}, MNT1_PITCH_MAX " \
              f"{GimbalParams().pitch_max_deg:g} deg"
-    assert lines == [f"mount limits: {limits}; all 4 photo pitches inside"]
+    assert lines == [f"mount limits: {limits}; all 4 gimbal pitches inside"]

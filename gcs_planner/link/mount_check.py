@@ -16,8 +16,10 @@ from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
 from gcs_planner.errors import FlightError
-from gcs_planner.mission.model import Mission
+from gcs_planner.mission.model import Mission, command_name
 
 Echo = Callable[[str], None]
 PITCH_MIN, PITCH_MAX, MOUNT_TYPE = "MNT1_PITCH_MIN", "MNT1_PITCH_MAX", "MNT1_TYPE"
@@ -63,19 +65,32 @@ def limits_from_params(values: Mapping[str, float]) -> MountLimits | None:
     return MountLimits(values[PITCH_MIN], values[PITCH_MAX])
 
 
+_MOUNT_COMMANDS = frozenset({mavlink.MAV_CMD_DO_MOUNT_CONTROL,
+                             mavlink.MAV_CMD_DO_GIMBAL_MANAGER_PITCHYAW})  #: param1 = pitch
+
+
+def mission_pitches(mission: Mission) -> list[tuple[str, float]]:
+    """(what, pitch deg) the mission asks of the gimbal: its photo points, or, for a file
+    without our annotations, every mount command's param1."""
+    if mission.photo_points:
+        return [(f"{p.label} (item {p.nav_seq})", p.gimbal_pitch_deg)
+                for p in mission.photo_points]
+    return [(f"item {i.seq} ({command_name(i.command)})", i.param1)
+            for i in mission.items if i.command in _MOUNT_COMMANDS]
+
+
 def pitch_violations(mission: Mission, limits: MountLimits) -> list[str]:
-    """One line per photo point whose gimbal pitch lies outside ``limits``."""
-    out = []
-    for p in mission.photo_points:
-        if not limits.pitch_min <= p.gimbal_pitch_deg <= limits.pitch_max:
-            out.append(f"{p.label} (item {p.nav_seq}) needs gimbal pitch "
-                       f"{p.gimbal_pitch_deg:+.1f} deg")
-    return out
+    """One line per photo point (or mount item) whose gimbal pitch lies outside ``limits``."""
+    return [f"{what} needs gimbal pitch {pitch:+.1f} deg" for what, pitch in mission_pitches(mission)
+            if not limits.pitch_min <= pitch <= limits.pitch_max]
 
 
 def check_mount_limits(link: Any, mission: Mission, echo: Echo, timeout: float = 1.0) -> None:
     """Refuse (FlightError) a mission whose pitches the vehicle's mount cannot reach."""
-    if getattr(link.autopilot, "value", "") != "ardupilot" or not mission.photo_points:
+    pitches = mission_pitches(mission)
+    if not pitches:
+        return  # nothing asks the gimbal for an angle
+    if getattr(link.autopilot, "value", "") != "ardupilot":
         echo("mount limits: not checked (ArduPilot MNT1_PITCH_MIN/MAX only)")
         return
     values = read_params(link, (MOUNT_TYPE,), timeout)
@@ -88,12 +103,12 @@ def check_mount_limits(link: Any, mission: Mission, echo: Echo, timeout: float =
         return
     bad = pitch_violations(mission, limits)
     if bad:
-        worst = max(mission.photo_points, key=lambda p: max(p.gimbal_pitch_deg - limits.pitch_max,
-                                                            limits.pitch_min - p.gimbal_pitch_deg))
+        what, pitch = max(pitches, key=lambda wp: max(wp[1] - limits.pitch_max,
+                                                      limits.pitch_min - wp[1]))
         raise FlightError(
-            f"{len(bad)} photo point(s) outside the vehicle's mount range "
+            f"{len(bad)} gimbal pitch(es) outside the vehicle's mount range "
             f"{PITCH_MIN} {limits.pitch_min:g} .. {PITCH_MAX} {limits.pitch_max:g} deg, worst "
-            f"{worst.label} at {worst.gimbal_pitch_deg:+.1f} deg: re-plan with "
-            f"uav.gimbal_pitch_min/max set to the mount's range")
+            f"{what} at {pitch:+.1f} deg: re-plan with uav.gimbal_pitch_min/max set to the "
+            "mount's range")
     echo(f"mount limits: {PITCH_MIN} {limits.pitch_min:g}, {PITCH_MAX} {limits.pitch_max:g} deg; "
-         f"all {len(mission.photo_points)} photo pitches inside")
+         f"all {len(pitches)} gimbal pitches inside")
