@@ -93,6 +93,7 @@ class FakeVehicle:
         self.current = 0
         self.gcs = (255, 190)  # who to address: the last ground station that spoke
         self.arm_refused = 0
+        self.commands: list[int] = []  # COMMAND_LONG commands received, in order
         self.received: list[str] = []
         self.requests_in: list[int] = []  # seqs of download requests, in arrival order
         self.rerequests = 0  # upload requests repeated on the timer
@@ -102,7 +103,7 @@ class FakeVehicle:
 
     @property
     def url(self) -> str:
-        return f"udp:127.0.0.1:{self.port}"
+        return f"udpout:127.0.0.1:{self.port}"  # the fake listens: we send to it
 
     # ----------------------------------------------------------------- loop
     def _loop(self) -> None:
@@ -146,6 +147,7 @@ class FakeVehicle:
     def _on_command(self, msg: Any) -> None:
         """Arming (refused ``arm_refusals`` times, with ArduPilot's reason) and mode changes."""
         result = mavlink.MAV_RESULT_ACCEPTED
+        self.commands.append(msg.command)
         if msg.command == mavlink.MAV_CMD_COMPONENT_ARM_DISARM and msg.param1 == 1:
             if self.arm_refused < self.config.arm_refusals:
                 self.arm_refused += 1
@@ -358,7 +360,7 @@ def fake_vehicle(config: VehicleConfig | None = None) -> Iterator[FakeVehicle]:
 def main() -> None:
     """``python tests/fake_vehicle.py [--autopilot px4] [--fault NAME]``: serve until killed.
 
-    Prints ``READY udp:127.0.0.1:PORT`` once listening (for benchmarks in another process).
+    Prints ``READY udpout:127.0.0.1:PORT`` once listening (for benchmarks in another process).
     """
     import argparse
     import signal

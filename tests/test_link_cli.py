@@ -56,9 +56,10 @@ def test_flavour_mismatch_is_refused(tmp_path: Path, capsys: pytest.CaptureFixtu
 
 
 @pytest.mark.parametrize("args,code,message", [
-    (["clear", "--connect", "bogus"], 5, "expected SCHEME:ADDRESS"),
-    (["clear", "--connect", "udp:127.0.0.1:9", "--timeout", "0.3"], 5, "no HEARTBEAT from a vehicle within 0.3 s"),
-    (["upload", ".", "--connect", "udp:127.0.0.1:9"], 4, "expected a mission folder with mission.plan"),
+    (["clear", "--connect", "bogus"], 5, "expected SCHEME:HOST:PORT"),
+    (["clear", "--connect", "udpout:127.0.0.1:9", "--timeout", "0.3"], 5,
+     "no HEARTBEAT from a vehicle within 0.3 s on udpout:127.0.0.1:9; is the vehicle listening"),
+    (["upload", ".", "--connect", "udpout:127.0.0.1:9"], 4, "expected a mission folder with mission.plan"),
 ])
 def test_errors_are_one_line_with_exit_code(args: list[str], code: int, message: str,
                                             capsys: pytest.CaptureFixture[str]) -> None:

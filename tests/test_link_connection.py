@@ -19,20 +19,65 @@ KEY = bytes(range(32))
 
 
 @pytest.mark.parametrize("url,expected", [
-    ("udp:127.0.0.1:14550", ("udpout:127.0.0.1:14550", 115200)),
+    ("udp:127.0.0.1:14550", ("udpin:127.0.0.1:14550", 115200)),  # pymavlink's udp: listens
     ("udpin:0.0.0.0:14540", ("udpin:0.0.0.0:14540", 115200)),
+    ("udpout:127.0.0.1:14550", ("udpout:127.0.0.1:14550", 115200)),
     ("tcp:127.0.0.1:5760", ("tcp:127.0.0.1:5760", 115200)),
+    ("tcpin:127.0.0.1:5760", ("tcpin:127.0.0.1:5760", 115200)),
+    ("/dev/ttyACM0,57600", ("/dev/ttyACM0", 57600)),
+    ("/dev/ttyUSB0", ("/dev/ttyUSB0", 115200)),
+    ("COM3,921600", ("COM3", 921600)),
     ("serial:/dev/ttyACM0:57600", ("/dev/ttyACM0", 57600)),
 ])
 def test_device_string(url: str, expected: tuple[str, int]) -> None:
     assert device_string(url) == expected
 
 
+@pytest.mark.parametrize("url", ["udp:127.0.0.1:0", "udpin:127.0.0.1:0", "udpout:127.0.0.1:9"])
+def test_each_scheme_opens_the_socket_pymavlink_opens(url: str) -> None:
+    """The same direction as pymavlink's own parser: udp/udpin bind, udpout does not."""
+    device, _ = device_string(url)
+    theirs = mavutil.mavlink_connection(url)
+    try:
+        with connect_nowait(url) as ours:
+            assert ours._conn.udp_server == theirs.udp_server == url.startswith(("udp:", "udpin:"))
+            assert device.split(":")[0] == ("udpin" if theirs.udp_server else "udpout")
+    finally:
+        theirs.close()
+
+
+@pytest.mark.parametrize("url,hint", [
+    ("udpin:127.0.0.1:0", "is the vehicle sending to this port? for a vehicle that listens use udpout:127.0.0.1:0"),
+    ("udpout:127.0.0.1:9", "is the vehicle listening on 127.0.0.1:9? for a vehicle that sends to us use udpin:127.0.0.1:9"),
+])
+def test_no_heartbeat_hints_the_other_direction(url: str, hint: str) -> None:
+    with pytest.raises(LinkError) as info:
+        connect(url, LinkOptions(heartbeat_timeout=0.3))
+    assert str(info.value) == f"no HEARTBEAT from a vehicle within 0.3 s on {url}; {hint}"
+
+
+def test_udp_against_a_listening_vehicle_gets_the_hint_and_udpout_works() -> None:
+    """The issue's trap: udp: used to mean 'send'; now it listens, and says what to use."""
+    with fake_vehicle(VehicleConfig()) as vehicle:
+        port = vehicle.port
+        with pytest.raises(LinkError, match=f"for a vehicle that listens use udpout:127.0.0.1:{port}"):
+            connect(f"udp:127.0.0.1:{port}", LinkOptions(heartbeat_timeout=0.3))
+        with connect(f"udpout:127.0.0.1:{port}", LinkOptions(heartbeat_timeout=5)) as link:
+            assert link.target_system == 1
+
+
+def connect_nowait(url: str):
+    from gcs_planner.link.connection import VehicleLink
+
+    return VehicleLink(url, LinkOptions())
+
+
 @pytest.mark.parametrize("url,message", [
-    ("127.0.0.1", "expected SCHEME:ADDRESS"),
+    ("127.0.0.1", "expected SCHEME:HOST:PORT"),
     ("bluetooth:aa", "unknown scheme 'bluetooth'"),
     ("tcp:127.0.0.1", "expected tcp:HOST:PORT"),
-    ("serial:/dev/ttyUSB0", "expected serial:DEVICE:BAUD"),
+    ("udp:127.0.0.1", "expected udp:HOST:PORT"),
+    ("/dev/ttyUSB0,fast", "expected a serial DEVICE\\[,BAUD\\]"),
 ])
 def test_bad_url(url: str, message: str) -> None:
     with pytest.raises(LinkError, match=message):
@@ -51,7 +96,7 @@ def test_signing_key_raw_hex_and_bad(tmp_path: Path) -> None:
 
 def test_no_vehicle_times_out() -> None:
     with pytest.raises(LinkError, match="no HEARTBEAT from a vehicle within 0.3 s"):
-        connect("udp:127.0.0.1:9", LinkOptions(heartbeat_timeout=0.3))
+        connect("udpout:127.0.0.1:9", LinkOptions(heartbeat_timeout=0.3))
 
 
 @pytest.mark.parametrize("heartbeat,expected", [(3, Autopilot.ARDUPILOT), (12, Autopilot.PX4), (0, Autopilot.GENERIC)])

@@ -53,7 +53,8 @@ def test_ready_line_and_sigint_exit_cleanly(tmp_path):
     try:
         line = proc.stdout.readline()
         assert line.startswith("gcs-planner sim: PX4 personality listening on tcp:127.0.0.1:")
-        assert line.rstrip().endswith("(speedup 5x)")
+        port = line.split("tcp:127.0.0.1:")[1].split()[0]
+        assert line.rstrip().endswith(f"(speedup 5x, home 47.3977420,8.5455940,488; connect with tcp:127.0.0.1:{port})")
         client = MavClient("tcp:" + line.split("tcp:")[1].split()[0])  # TCP works too
         attitude = client.wait("ATTITUDE", 5.0, lambda m: m.time_boot_ms > 500)
         client.close()

@@ -3,7 +3,7 @@
 
     tools/lossy_relay.py --vehicle 127.0.0.1:14550 --drop 0.1 --seed 1 [--port 14560]
 
-prints ``READY udp:127.0.0.1:PORT`` (the URL to give the ground station) and relays
+prints ``READY udpout:127.0.0.1:PORT`` (the URL to give the ground station) and relays
 until killed. Loss, duplication and reordering apply to both directions.
 """
 

@@ -17,8 +17,10 @@ def link_options(connect_required: bool = True) -> Callable[[F], F]:
     def decorate(fn: F) -> F:
         options = [
             click.option("--connect", "url", required=connect_required, metavar="URL",
-                         help="udp:HOST:PORT (the vehicle listens), udpin:HOST:PORT, "
-                              "tcp:HOST:PORT, serial:DEVICE:BAUD."),
+                         help="pymavlink's meaning: udpin:HOST:PORT or udp:HOST:PORT (we listen; "
+                              "the vehicle sends here), udpout:HOST:PORT (the vehicle listens; the "
+                              "built-in sim), tcp:HOST:PORT (we connect), tcpin:HOST:PORT (we listen), "
+                              "or a serial DEVICE[,BAUD] such as /dev/ttyACM0,57600."),
             click.option("--backend", type=click.Choice(["native", "mavsdk"]), default="native",
                          show_default=True, help="Mission transfer implementation."),
             click.option("--signing-key", type=click.Path(dir_okay=False, path_type=Path),

@@ -6,15 +6,17 @@ records every message to the ``.tlog`` and hands it to whoever waits for it
 lock, so the mission client, the flight controller and the telemetry recorder can share
 one link.
 
-URLs (pymavlink's device strings, with one change)::
+URLs are pymavlink's (and MAVProxy's) device strings, with their meaning::
 
-    udp:HOST:PORT      the vehicle LISTENS on HOST:PORT; we send to it (= udpout).
-                       This is how the built-in sim and most companion routers are
-                       reached. pymavlink would bind here instead; use udpin: for that.
-    udpin:HOST:PORT    we listen on HOST:PORT (PX4 SITL sends to 14540, MAVProxy to 14550)
-    udpout:HOST:PORT   we send to HOST:PORT
+    udpin:HOST:PORT    we LISTEN on HOST:PORT; the vehicle sends to it (ArduPilot SITL
+                       --serial0 udpclient, PX4 SITL to 14540, MAVProxy --out to 14550)
+    udp:HOST:PORT      the same as udpin: (pymavlink's udp: listens)
+    udpout:HOST:PORT   we SEND to HOST:PORT, where the vehicle listens (the built-in sim,
+                       mavlink-router's UDP servers); it answers the address we send from
     tcp:HOST:PORT      TCP client (ArduPilot SITL serves tcp:127.0.0.1:5760)
-    serial:DEVICE:BAUD serial port, e.g. serial:/dev/ttyACM0:57600
+    tcpin:HOST:PORT    TCP server: we listen, the vehicle connects
+    DEVICE[,BAUD]      serial port, e.g. /dev/ttyACM0,57600 or COM3,57600 (default 115200);
+                       serial:DEVICE:BAUD is accepted too
 """
 
 from __future__ import annotations
@@ -75,28 +77,61 @@ class Autopilot(str, enum.Enum):
         return cls.GENERIC
 
 
-def device_string(url: str) -> tuple[str, int]:
-    """Turn one of our URLs into a pymavlink device string and baud rate.
+#: schemes passed to pymavlink as they are (their meaning is pymavlink's)
+NETWORK_SCHEMES = ("udpin", "udpout", "tcp", "tcpin")
+DEFAULT_BAUD = 115200  #: pymavlink's default
 
-    >>> device_string("udp:127.0.0.1:14551")
-    ('udpout:127.0.0.1:14551', 115200)
+
+def device_string(url: str) -> tuple[str, int]:
+    """Turn a connection string into a pymavlink device string and baud rate.
+
+    ``udp:`` listens, as in pymavlink (``udpin:``); ``udpout:`` sends; serial ports are
+    ``DEVICE[,BAUD]`` as MAVProxy's ``--master`` takes them.
+
+    >>> device_string("udp:127.0.0.1:14550")
+    ('udpin:127.0.0.1:14550', 115200)
+    >>> device_string("/dev/ttyACM0,57600")
+    ('/dev/ttyACM0', 57600)
     """
+    if _is_serial(url):
+        return _serial(url)
     scheme, _, rest = url.partition(":")
-    if not rest:
-        raise LinkError(f"connection URL {url!r}: expected SCHEME:ADDRESS, e.g. udp:127.0.0.1:14550")
-    if scheme == "udp":
-        return f"udpout:{rest}", 115200
-    if scheme in ("udpin", "udpout", "tcp", "tcpin"):
+    if scheme in (*NETWORK_SCHEMES, "udp"):
         host, _, port = rest.rpartition(":")
         if not host or not port.isdigit():
             raise LinkError(f"connection URL {url!r}: expected {scheme}:HOST:PORT")
-        return url, 115200
-    if scheme == "serial":
-        device, _, baud = rest.rpartition(":")
-        if not device or not baud.isdigit():
-            raise LinkError(f"connection URL {url!r}: expected serial:DEVICE:BAUD")
-        return device, int(baud)
-    raise LinkError(f"connection URL {url!r}: unknown scheme {scheme!r} (udp, udpin, udpout, tcp, serial)")
+        return f"{'udpin' if scheme == 'udp' else scheme}:{rest}", DEFAULT_BAUD
+    if not rest:
+        raise LinkError(f"connection URL {url!r}: expected SCHEME:HOST:PORT (udpin, udpout, udp, tcp, tcpin) "
+                        f"or a serial DEVICE[,BAUD], e.g. udpin:127.0.0.1:14550")
+    raise LinkError(f"connection URL {url!r}: unknown scheme {scheme!r} (udpin, udpout, udp, tcp, tcpin, "
+                    f"or a serial DEVICE[,BAUD])")
+
+
+def _is_serial(url: str) -> bool:
+    return url.startswith(("/", "serial:")) or url.upper().startswith("COM")
+
+
+def _serial(url: str) -> tuple[str, int]:
+    if url.startswith("serial:"):  # the older serial:DEVICE:BAUD form
+        device, _, baud = url.removeprefix("serial:").rpartition(":")
+    else:
+        device, _, baud = url.partition(",")
+    if not device or (baud and not baud.isdigit()):
+        raise LinkError(f"connection URL {url!r}: expected a serial DEVICE[,BAUD], e.g. /dev/ttyACM0,57600")
+    return device, int(baud) if baud else DEFAULT_BAUD
+
+
+def no_heartbeat_hint(url: str) -> str:
+    """What to try when nothing answers on ``url`` (the other UDP direction, mostly)."""
+    scheme, _, rest = url.partition(":")
+    if scheme in ("udp", "udpin"):
+        return f"is the vehicle sending to this port? for a vehicle that listens use udpout:{rest}"
+    if scheme == "udpout":
+        return f"is the vehicle listening on {rest}? for a vehicle that sends to us use udpin:{rest}"
+    if scheme in ("tcp", "tcpin"):
+        return "is it running, right port?"
+    return "right device and baud rate?"
 
 
 def load_signing_key(path: str | os.PathLike[str]) -> bytes:
@@ -470,7 +505,7 @@ class VehicleLink:
                 f"{self.url}: the vehicle does not answer signed traffic: {self.bad_signatures} "
                 "packets failed the signature check (wrong --signing-key?)"
             )
-        return f"{self.url}: no HEARTBEAT from a vehicle within {timeout:g} s (is it running, right port?)"
+        return f"no HEARTBEAT from a vehicle within {timeout:g} s on {self.url}; {no_heartbeat_hint(self.url)}"
 
     def close(self) -> None:
         """Stop the threads and close the socket and the tlog. Idempotent."""

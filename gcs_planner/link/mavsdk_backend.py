@@ -20,14 +20,15 @@ from gcs_planner.mission.items import MissionItem, MissionType
 
 
 def mavsdk_url(url: str) -> str:
-    """Our connection URL in MAVSDK's syntax (udp: = the vehicle listens, we send)."""
-    scheme, _, rest = url.partition(":")
-    mapping = {"udp": "udpout", "udpout": "udpout", "udpin": "udpin", "tcp": "tcpout"}
+    """Our connection URL (pymavlink's meaning: udp: = udpin: listens) in MAVSDK's syntax."""
+    from gcs_planner.link.connection import device_string
+
+    device, baud = device_string(url)  # checks the URL; serial becomes DEVICE and baud
+    scheme, _, rest = device.partition(":")
+    mapping = {"udpout": "udpout", "udpin": "udpin", "tcp": "tcpout", "tcpin": "tcpin"}
     if scheme in mapping:
         return f"{mapping[scheme]}://{rest}"
-    if scheme == "serial":
-        return f"serial://{rest}"
-    raise LinkError(f"connection URL {url!r}: MAVSDK backend supports udp, udpin, udpout, tcp, serial")
+    return f"serial://{device}:{baud}"
 
 
 _MESSAGES = {

@@ -79,8 +79,8 @@ class LossyRelay:
 
     @property
     def url(self) -> str:
-        """The URL a client connects to (the vehicle listens behind the relay)."""
-        return f"udp:127.0.0.1:{self.port}"
+        """The URL a client connects to (the relay listens, as the vehicle behind it)."""
+        return f"udpout:127.0.0.1:{self.port}"
 
     def blackout(self, seconds: float) -> None:
         """Drop every datagram in both directions for ``seconds``."""

@@ -132,7 +132,7 @@ def run_sim(home: GeoPoint, personality: str, speedup: float, signing_key: Path 
     try:
         line = _ready_line(proc, timeout)
         port = next(w for w in line.split() if w.startswith("udp:")).rsplit(":", 1)[1].rstrip(",)")
-        sim = SimProcess(proc, f"udp:127.0.0.1:{int(port)}", line)
+        sim = SimProcess(proc, f"udpout:127.0.0.1:{int(port)}", line)  # the sim listens
         yield sim
     except (StopIteration, ValueError) as exc:
         raise SimError(f"cannot parse the sim's ready line ({exc})") from exc

@@ -159,8 +159,11 @@ class SimRunner:
         """The one line ``gcs-planner sim`` prints when it listens."""
         speed = f"{self.config.speedup:g}x"
         signed = ", signed" if self.config.signing_key else ""
+        home = self.config.home
+        client = self.url.replace("udp:", "udpout:", 1)  # the vehicle listens: clients send
         return (f"gcs-planner sim: {self.personality.display_name} personality listening on "
-                f"{self.url} (speedup {speed}{signed})")
+                f"{self.url} (speedup {speed}{signed}, home {home.lat:.7f},{home.lon:.7f},{home.alt:g}; "
+                f"connect with {client})")
 
     def run(self, stop: threading.Event | None = None) -> RunStats:
         """Serve until ``stop`` (or :attr:`stop_event`) is set; returns the run's stats."""
