@@ -21,9 +21,14 @@ from gcs_planner.cli.link_options import link_options, settings_from
 @click.option("-o", "--output", "out_dir", required=True, type=click.Path(file_okay=False, path_type=Path),
               help="Folder for flight.tlog, telemetry.csv, flight.json, track.json, track.png, report.html.")
 @click.option("--no-report", is_flag=True, help="Do not write report.html.")
+@click.option("--max-home-offset", type=click.FloatRange(min=0.0), default=50.0, show_default=True,
+              metavar="M", help="Refuse to arm when the vehicle's home or position is farther than "
+                                "this from the mission's planned home (metres).")
+@click.option("--max-item-range", type=click.FloatRange(min=0.0), default=10_000.0, show_default=True,
+              metavar="M", help="Refuse a mission with an item farther than this from its planned home (metres).")
 def fly(target: Path, url: str | None, backend: str, signing_key: Path | None, autopilot: str | None,
         timeout: float, sim: bool, speedup: float, on_interrupt: str, ready_timeout: float,
-        out_dir: Path, no_report: bool) -> None:
+        out_dir: Path, no_report: bool, max_home_offset: float, max_item_range: float) -> None:
     """Fly SITE (planned first) or MISSION_DIR on --connect URL or on --sim."""
     from gcs_planner.link.connection import Autopilot
     from gcs_planner.link.flight import FlightOptions
@@ -35,8 +40,9 @@ def fly(target: Path, url: str | None, backend: str, signing_key: Path | None, a
     request = FlyRequest(
         target=target, out_dir=out_dir, settings=settings, sim=sim, speedup=speedup,
         autopilot=Autopilot(autopilot or "ardupilot"),
-        flight=FlightOptions(on_interrupt=on_interrupt, ready_timeout=ready_timeout),
-        report=not no_report,
+        flight=FlightOptions(on_interrupt=on_interrupt, ready_timeout=ready_timeout,
+                             max_home_offset=max_home_offset),
+        report=not no_report, max_item_range=max_item_range,
     )
     result = run(request, click.echo)
     click.echo(f"flight {result.outcome.value} in {result.vehicle_seconds:.0f} s vehicle time; {out_dir}")

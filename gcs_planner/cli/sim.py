@@ -27,12 +27,35 @@ def parse_home(text: str) -> GeoPoint:
     return GeoPoint(lat, lon, alt)
 
 
+#: where ``sim`` boots without --home (PX4's and ArduPilot's SITL default area, Zurich)
+DEFAULT_SIM_HOME = GeoPoint(47.397742, 8.545594, 488.0)
+
+
+def resolve_home(text: str | None) -> GeoPoint:
+    """--home as ``LAT,LON,ALT``, or the planned home of a mission folder / .plan /
+    .waypoints / site YAML, so the vehicle boots where the mission will be flown."""
+    if text is None:
+        return DEFAULT_SIM_HOME
+    path = Path(text)
+    if not path.exists():
+        return parse_home(text)
+    if path.suffix in (".yaml", ".yml"):
+        from gcs_planner.config import load_site
+
+        return load_site(path).home
+    from gcs_planner.link.session import read_mission_dir
+
+    return read_mission_dir(path).home
+
+
 @click.command("sim")
 @click.option("--listen", default="udp:127.0.0.1:14550", show_default=True,
               help="udp:127.0.0.1:PORT (replies to the last sender) or tcp:127.0.0.1:PORT; "
                    "port 0 picks a free port. Loopback only.")
-@click.option("--home", default="47.397742,8.545594,488", show_default=True,
-              help="LAT,LON,ALT of the take-off point (deg, deg, m AMSL).")
+@click.option("--home", default=None, metavar="LAT,LON,ALT|MISSION|SITE",
+              help="Take-off point: LAT,LON,ALT (deg, deg, m AMSL), or a mission folder, .plan, "
+                   ".waypoints or site YAML whose planned home to use. Default 47.397742,8.545594,488 "
+                   "(Zurich), said on stderr: `fly` refuses a mission planned elsewhere.")
 @click.option("--speedup", type=float, default=1.0, show_default=True,
               help="Sim seconds per wall second.")
 @click.option("--personality", type=click.Choice(["ardupilot", "px4"]), default="ardupilot",
@@ -45,13 +68,13 @@ def parse_home(text: str) -> GeoPoint:
               help="Write photos.json and stats.json here on exit.")
 @click.option("--seed", type=int, default=0, show_default=True)
 @click.option("--sysid", type=click.IntRange(1, 255), default=1, show_default=True)
-def sim(listen: str, home: str, speedup: float, personality: str, wind: float,
+def sim(listen: str, home: str | None, speedup: float, personality: str, wind: float,
         signing_key: Path | None, log_dir: Path | None, seed: int, sysid: int) -> None:
     """Run the simulated quadrotor (ArduCopter or PX4 personality) until SIGINT/SIGTERM."""
     from gcs_planner.sim.runner import RunnerConfig, SimRunner, load_signing_key
 
     config = RunnerConfig(
-        listen=listen, home=parse_home(home), speedup=speedup, personality=personality,
+        listen=listen, home=resolve_home(home), speedup=speedup, personality=personality,
         wind_speed=wind, signing_key=load_signing_key(signing_key) if signing_key else None,
         log_dir=log_dir, seed=seed, sysid=sysid)
     runner = SimRunner(config)
@@ -61,6 +84,10 @@ def sim(listen: str, home: str, speedup: float, personality: str, wind: float,
 
     signal.signal(signal.SIGINT, _stop)
     signal.signal(signal.SIGTERM, _stop)
+    if home is None:
+        where = f"{DEFAULT_SIM_HOME.lat},{DEFAULT_SIM_HOME.lon},{DEFAULT_SIM_HOME.alt:g}"
+        click.echo(f"sim: no --home: booting at the default {where}; give --home MISSION_DIR "
+                   "(or LAT,LON,ALT) to fly a mission planned elsewhere", err=True)
     click.echo(runner.ready_line())
     sys.stdout.flush()
     runner.run()

@@ -23,6 +23,7 @@ from gcs_planner.errors import FlightError, LinkError
 from gcs_planner.geo import LocalFrame
 from gcs_planner.link.commands import Commander, is_armed, mode_name
 from gcs_planner.link.connection import VehicleLink
+from gcs_planner.link.home_check import check_vehicle_home
 from gcs_planner.mission.model import Mission
 
 END_MODES = frozenset({"RTL", "LAND"})
@@ -49,6 +50,7 @@ class FlightOptions:
     max_duration: float = 3600.0
     battery_low_pct: int = 20
     progress_period: float = 1.0
+    max_home_offset: float = 50.0  #: m, vehicle home/position vs the planned home (inf: off)
 
 
 @dataclass(frozen=True)
@@ -125,7 +127,9 @@ class MissionFlight:
 
     # ------------------------------------------------------------ readiness
     def wait_ready(self) -> None:
-        """GPS 3-D fix and home set, then arm (retried until ``ready_timeout``)."""
+        """GPS 3-D fix and home set, the vehicle within ``max_home_offset`` of the planned
+        home (:func:`~gcs_planner.link.home_check.check_vehicle_home`), then arm (retried
+        until ``ready_timeout``)."""
         deadline = time.monotonic() + self.options.ready_timeout
         self.cmd.request_streams()
         while not self._has_fix_and_home():
@@ -133,6 +137,8 @@ class MissionFlight:
                 raise FlightError(f"vehicle not ready within {self.options.ready_timeout:g} s: "
                                   f"no GPS 3-D fix or no home position; last messages: {self.texts[-3:]}")
             time.sleep(0.2)
+        check_vehicle_home(self.mission.home, self.link.latest("HOME_POSITION"),
+                           self.link.latest("GLOBAL_POSITION_INT"), self.options.max_home_offset)
         self._set_mode("GUIDED")
         while not (result := self.cmd.arm()).accepted:
             if time.monotonic() > deadline:

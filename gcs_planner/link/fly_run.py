@@ -12,6 +12,7 @@ from pathlib import Path
 from gcs_planner.errors import FlightError, LinkError
 from gcs_planner.link.connection import Autopilot, connect
 from gcs_planner.link.flight import FlightOptions, FlightOutcome, FlightResult, MissionFlight
+from gcs_planner.link.home_check import DEFAULT_MAX_ITEM_RANGE_M, check_item_range, wait_and_check_home
 from gcs_planner.link.session import (Echo, LinkSettings, atomic_write_text, open_transport,
                                       read_mission_dir, run_sim, upload_mission, write_track)
 from gcs_planner.link.telemetry import CsvRecorder
@@ -30,6 +31,7 @@ class FlyRequest:
     autopilot: Autopilot = Autopilot.ARDUPILOT  #: for --sim and for planning a site
     flight: FlightOptions = FlightOptions()
     report: bool = True  #: write report.html (plan, flown track, photos) at the end
+    max_item_range: float = DEFAULT_MAX_ITEM_RANGE_M  #: m, refuse items farther from home
 
 
 def is_mission(target: Path) -> bool:
@@ -72,6 +74,7 @@ def fly(request: FlyRequest, echo: Echo = print) -> FlightResult:
     out = request.out_dir
     out.mkdir(parents=True, exist_ok=True)
     mission = load_or_plan(request.target, request.autopilot, out, echo)
+    check_item_range(mission, request.max_item_range)
     with _vehicle(request, mission, echo) as settings:
         if settings.backend == "mavsdk":  # MAVSDK transfers on its own connection first
             with open_transport(settings) as transport:
@@ -92,6 +95,7 @@ def _fly_native(settings: LinkSettings, mission: Mission, request: FlyRequest, e
         echo(f"connected to {link.autopilot.value} vehicle {link.target_system} on {settings.url}")
         recorder = CsvRecorder(link, request.out_dir / "telemetry.csv", mission.home)
         try:
+            wait_and_check_home(link, mission.home, request.flight.max_home_offset, request.flight.ready_timeout)
             if settings.backend != "mavsdk":
                 from gcs_planner.link.mission_client import MissionClient
 
