@@ -26,9 +26,12 @@ from gcs_planner.cli.link_options import link_options, settings_from
                                 "this from the mission's planned home (metres).")
 @click.option("--max-item-range", type=click.FloatRange(min=0.0), default=10_000.0, show_default=True,
               metavar="M", help="Refuse a mission with an item farther than this from its planned home (metres).")
+@click.option("--no-fence", is_flag=True,
+              help="Do not enable the fence: FENCE_ENABLE/TYPE/ALT_MAX/ACTION (PX4: GF_ACTION, "
+                   "GF_MAX_VER_DIST) are left as the vehicle has them, and shown.")
 def fly(target: Path, url: str | None, backend: str, signing_key: Path | None, autopilot: str | None,
         timeout: float, sim: bool, speedup: float, on_interrupt: str, ready_timeout: float,
-        out_dir: Path, no_report: bool, max_home_offset: float, max_item_range: float) -> None:
+        out_dir: Path, no_report: bool, max_home_offset: float, max_item_range: float, no_fence: bool) -> None:
     """Fly SITE (planned first) or MISSION_DIR on --connect URL or on --sim."""
     from gcs_planner.link.connection import Autopilot
     from gcs_planner.link.flight import FlightOptions
@@ -42,7 +45,7 @@ def fly(target: Path, url: str | None, backend: str, signing_key: Path | None, a
         autopilot=Autopilot(autopilot or "ardupilot"),
         flight=FlightOptions(on_interrupt=on_interrupt, ready_timeout=ready_timeout,
                              max_home_offset=max_home_offset),
-        report=not no_report, max_item_range=max_item_range,
+        report=not no_report, max_item_range=max_item_range, fence=not no_fence,
     )
     result = run(request, click.echo)
     click.echo(f"flight {result.outcome.value} in {result.vehicle_seconds:.0f} s vehicle time; {out_dir}")

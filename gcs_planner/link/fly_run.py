@@ -11,6 +11,7 @@ from pathlib import Path
 
 from gcs_planner.errors import FlightError, LinkError
 from gcs_planner.link.connection import Autopilot, connect
+from gcs_planner.link.fence import configure_fence
 from gcs_planner.link.flight import FlightOptions, FlightOutcome, FlightResult, MissionFlight
 from gcs_planner.link.home_check import DEFAULT_MAX_ITEM_RANGE_M, check_item_range, wait_and_check_home
 from gcs_planner.link.session import (Echo, LinkSettings, atomic_write_text, open_transport,
@@ -32,6 +33,7 @@ class FlyRequest:
     flight: FlightOptions = FlightOptions()
     report: bool = True  #: write report.html (plan, flown track, photos) at the end
     max_item_range: float = DEFAULT_MAX_ITEM_RANGE_M  #: m, refuse items farther from home
+    fence: bool = True  #: enable the fence (ceiling, action) before arming; False = --no-fence
 
 
 def is_mission(target: Path) -> bool:
@@ -100,6 +102,7 @@ def _fly_native(settings: LinkSettings, mission: Mission, request: FlyRequest, e
                 from gcs_planner.link.mission_client import MissionClient
 
                 upload_mission(MissionClient(link), mission, echo)
+            configure_fence(link, mission, echo, enable=request.fence)
             return MissionFlight(link, mission, request.flight, echo).fly()
         finally:
             recorder.close()

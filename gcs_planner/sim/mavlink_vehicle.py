@@ -17,6 +17,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from gcs_planner.mission.items import MissionItem, MissionType
 from gcs_planner.sim.commands import ACCEPTED, FAILED, CommandHandler, from_int, from_long
+from gcs_planner.sim.fence import SimFence
 from gcs_planner.sim.mission_server import MissionHooks, MissionServer
 from gcs_planner.sim.parameters import ParameterTable
 from gcs_planner.sim.personality import Personality
@@ -71,6 +72,8 @@ class MavlinkVehicle:
             home_item=self.home_item, stored=self._stored, set_current=self._set_current,
             statustext=self.statustext))
         self.photos: list = []
+        # ArduPilot personality only: PX4's table has no FENCE_* parameters
+        self.fence = SimFence() if self.params.index_of("FENCE_ENABLE") is not None else None
         self._after_ack: list | None = None  # output held back while a command runs
         self._handlers = {
             "COMMAND_LONG": lambda m: self._command(m, from_long),
@@ -261,6 +264,9 @@ class MavlinkVehicle:
     def after_slice(self) -> None:
         """Turn the events of the last physics slice into messages, then emit streams."""
         reached = None
+        if self.fence is not None:
+            self.fence.check(self.ap.time_s, lambda: self.ap.state, self.params.value, self.statustext,
+                             self.commands.change_mode)
         for event in self.ap.drain_events():
             kind = type(event).__name__
             if kind == "StatusText":
@@ -299,6 +305,8 @@ class MavlinkVehicle:
     def _stored(self, mission_type: int, items: list[MissionItem]) -> None:
         if mission_type == MissionType.MISSION:
             self.ap.set_mission(items, has_home_item=self.personality.has_home_item)
+        elif mission_type == MissionType.FENCE and self.fence is not None:
+            self.fence.set_items(items)
 
     def _set_current(self, seq: int) -> bool:
         ok = bool(self.ap.set_current(seq))

@@ -47,6 +47,9 @@ ARDUPILOT_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec("SYSID_THISMAV", INT16, 1), ParamSpec("SYSID_MYGCS", INT16, 255),
     ParamSpec("FRAME_CLASS", INT8, 1), ParamSpec("FRAME_TYPE", INT8, 1),
     ParamSpec("ARMING_CHECK", INT32, 1), ParamSpec("FENCE_ENABLE", INT8, 0),
+    # ArduCopter 4.7's fence defaults (sim/fence.py acts on them)
+    ParamSpec("FENCE_TYPE", INT8, 7), ParamSpec("FENCE_ALT_MAX", REAL32, 100.0),
+    ParamSpec("FENCE_ACTION", INT8, 1), ParamSpec("FENCE_MARGIN", REAL32, 2.0),
     ParamSpec("MNT1_TYPE", INT8, 0),
     ParamSpec("WPNAV_SPEED"), ParamSpec("WPNAV_RADIUS"), ParamSpec("WPNAV_ACCEL"),
     ParamSpec("WPNAV_SPEED_UP"), ParamSpec("WPNAV_SPEED_DN"), ParamSpec("RTL_ALT", INT32),
@@ -64,6 +67,8 @@ PX4_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec("NAV_ACC_RAD"), ParamSpec("MPC_XY_CRUISE"), ParamSpec("MPC_Z_VEL_MAX_UP"),
     ParamSpec("MPC_Z_VEL_MAX_DN"), ParamSpec("MPC_LAND_SPEED"), ParamSpec("RTL_RETURN_ALT"),
     ParamSpec("COM_DISARM_LAND"),
+    # geofence (PX4 defaults: Hold on a breach, no ceiling); shown and settable, not acted on
+    ParamSpec("GF_ACTION", INT32, 2), ParamSpec("GF_MAX_VER_DIST", REAL32, 0.0),
 )
 
 

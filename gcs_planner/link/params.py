@@ -1,0 +1,77 @@
+"""Read and set vehicle parameters over a :class:`VehicleLink` (the MAVLink parameter protocol).
+
+PARAM_REQUEST_READ is answered with PARAM_VALUE; PARAM_SET is answered with PARAM_VALUE
+holding the value now in force (accepted or not), so every set is its own read-back.
+Integers travel cast to float on ArduPilot and bytewise (the int32 bits in the float) on
+PX4 (MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_*); the type comes from the vehicle's first
+PARAM_VALUE for the name, so a set always uses the encoding the vehicle expects.
+"""
+
+from __future__ import annotations
+
+import struct
+import time
+from dataclasses import dataclass
+from typing import Any
+
+from gcs_planner.errors import LinkError
+from gcs_planner.link.connection import Autopilot, VehicleLink, mavlink
+
+
+@dataclass(frozen=True)
+class ParamValue:
+    """One parameter as the vehicle reported it."""
+
+    name: str
+    value: float  #: decoded (an integer parameter holds a whole number)
+    param_type: int  #: MAV_PARAM_TYPE
+
+
+def _name(raw: Any) -> str:
+    if isinstance(raw, bytes):
+        raw = raw.decode("ascii", "replace")
+    return str(raw).rstrip("\x00")
+
+
+class ParamClient:
+    """Parameters of ``link``'s vehicle, with retries (``retries`` re-sends after ``timeout`` s)."""
+
+    def __init__(self, link: VehicleLink, timeout: float = 1.5, retries: int = 3) -> None:
+        self.link, self.timeout, self.retries = link, timeout, retries
+        self._bytewise = link.autopilot is Autopilot.PX4
+
+    def _decode(self, wire: float, param_type: int) -> float:
+        if self._bytewise and param_type != mavlink.MAV_PARAM_TYPE_REAL32:
+            return float(struct.unpack("<i", struct.pack("<f", wire))[0])
+        return float(wire)
+
+    def _encode(self, value: float, param_type: int) -> float:
+        if self._bytewise and param_type != mavlink.MAV_PARAM_TYPE_REAL32:
+            return struct.unpack("<f", struct.pack("<i", int(round(value))))[0]
+        return float(value)
+
+    def _exchange(self, name: str, send: Any, what: str) -> ParamValue:
+        with self.link.subscribe(("PARAM_VALUE",)) as sub:
+            for _ in range(self.retries + 1):
+                self.link.send(send)
+                deadline = time.monotonic() + self.timeout
+                while (msg := sub.get(deadline - time.monotonic())) is not None:
+                    if _name(msg.param_id) == name:
+                        return ParamValue(name, self._decode(msg.param_value, msg.param_type), msg.param_type)
+        raise LinkError(f"parameter {name}: no PARAM_VALUE after {what} ({self.retries} retries); "
+                        "does this firmware have it?")
+
+    def read(self, name: str) -> ParamValue:
+        """The vehicle's value of ``name``; LinkError if it never answers."""
+        msg = self.link.mav.param_request_read_encode(
+            self.link.target_system, self.link.target_component, name.encode(), -1)
+        return self._exchange(name, msg, "PARAM_REQUEST_READ")
+
+    def set(self, name: str, value: float) -> ParamValue:
+        """Set ``name`` and return what the vehicle now holds (compare it: a refused set
+        echoes the old value)."""
+        current = self.read(name)
+        msg = self.link.mav.param_set_encode(
+            self.link.target_system, self.link.target_component, name.encode(),
+            self._encode(value, current.param_type), current.param_type)
+        return self._exchange(name, msg, "PARAM_SET")
