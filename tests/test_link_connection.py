@@ -156,3 +156,17 @@ def test_every_mission_result_has_a_message() -> None:
         text = describe_result(code)
         assert text.startswith(MissionResult(code).name + ": ") and len(text) > len(MissionResult(code).name) + 6
     assert describe_result(99) == "unknown MAV_MISSION_RESULT 99"
+
+
+@pytest.mark.parametrize("url,expected", [
+    ("udp:127.0.0.1:14550", "udpin://127.0.0.1:14550"),  # listens, as pymavlink's udp:
+    ("udpin:0.0.0.0:14540", "udpin://0.0.0.0:14540"),
+    ("udpout:127.0.0.1:14550", "udpout://127.0.0.1:14550"),
+    ("tcp:127.0.0.1:5760", "tcpout://127.0.0.1:5760"),
+    ("/dev/ttyUSB0,57600", "serial:///dev/ttyUSB0:57600"),
+    ("serial:/dev/ttyACM0:115200", "serial:///dev/ttyACM0:115200"),
+])
+def test_mavsdk_url_keeps_the_direction(url: str, expected: str) -> None:
+    from gcs_planner.link.mavsdk_backend import mavsdk_url
+
+    assert mavsdk_url(url) == expected
