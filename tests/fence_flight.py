@@ -65,7 +65,7 @@ def _velocity(link: VehicleLink, east: float, north: float) -> None:
         0, 0, 0, north, east, 0, 0, 0, 0, 0, 0))
 
 
-def _reposition(link: VehicleLink, frame: LocalFrame, enu: tuple[float, float, float]) -> str:
+def reposition(link: VehicleLink, frame: LocalFrame, enu: tuple[float, float, float]) -> str:
     """MAV_CMD_DO_REPOSITION (COMMAND_INT) to ``enu``; the MAV_RESULT name of its ACK."""
     target = frame.to_geodetic(enu)
     with link.subscribe(("COMMAND_ACK",)) as acks:
@@ -95,7 +95,7 @@ def push_outside(link: VehicleLink, mission: Mission, east_north_up: tuple[float
     with _texts(link, run), link.subscribe(("HEARTBEAT", "FENCE_STATUS", "GLOBAL_POSITION_INT")) as sub:
         arm_and_take_off(link, 10.0, run, ready_timeout)
         if velocity is None:
-            run.reposition = _reposition(link, frame, east_north_up)
+            run.reposition = reposition(link, frame, east_north_up)
         deadline = time.monotonic() + timeout
         pushed = 0.0
         while time.monotonic() < deadline:

@@ -68,17 +68,40 @@ def test_no_fence_leaves_the_vehicle_as_it_is() -> None:
     assert lines[-1].startswith("fence: NOT enabled (FENCE_ENABLE 0)") and "--no-fence" in lines[-1]
 
 
-def test_sim_breaches_and_returns(tmp_path: Path) -> None:
-    from fence_flight import push_outside
+def test_sim_refuses_a_destination_outside_then_breaches_and_returns(tmp_path: Path) -> None:
+    """As the real ArduCopter (tests/test_safety_sitl.py): a GUIDED destination outside the
+    enabled fence is FAILED; a vehicle that is outside when the fence is enabled breaches
+    and returns."""
+    import time
+
+    from fence_flight import push_outside, reposition
+    from gcs_planner.geo import LocalFrame
+    from gcs_planner.link.commands import mode_name
     from sim_helpers import start_sim
 
     mission = sample_mission("ardupilot")
+    frame = LocalFrame(mission.home)
     with start_sim("ardupilot", speedup=10) as sim, connect(sim.url, LinkOptions(heartbeat_timeout=10)) as link:
         upload_mission(MissionClient(link), mission, lambda _: None)
         configure_fence(link, mission, lambda _: None)
-        run = push_outside(link, mission, (0.0, -60.0, 10.0))  # 50 m beyond the south edge
-    assert "Polygon fence breached" in run.texts, run.texts  # the real ArduCopter's words
-    assert run.modes[-1] == "RTL", run.modes
+        refused = push_outside(link, mission, (0.0, -60.0, 10.0), timeout=3.0)  # 50 m beyond the south edge
+        assert refused.reposition == "MAV_RESULT_FAILED" and refused.farthest_m < 3.0, refused
+        params = ParamClient(link)
+        params.set("FENCE_ENABLE", 0)
+        assert reposition(link, frame, (0.0, -30.0, 10.0)) == "MAV_RESULT_ACCEPTED"
+        texts: list[str] = []
+        with link.subscribe(("STATUSTEXT",), lambda m: texts.append(m.text) or True):
+            deadline = time.monotonic() + 60
+            while (pos := link.latest("GLOBAL_POSITION_INT")) is None or \
+                    frame.to_enu(pos.lat / 1e7, pos.lon / 1e7, mission.home.alt)[1] > -20.0:
+                assert time.monotonic() < deadline, "never left the fence"
+                time.sleep(0.1)
+            params.set("FENCE_ENABLE", 1)  # outside now
+            while mode_name(link.autopilot, link.latest("HEARTBEAT").custom_mode) != "RTL":
+                assert time.monotonic() < deadline, texts
+                time.sleep(0.1)
+            time.sleep(0.3)
+    assert "Polygon fence breached" in texts, texts  # the real ArduCopter's words
 
 
 def test_sim_without_fence_enable_flies_out(tmp_path: Path) -> None:

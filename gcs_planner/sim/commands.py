@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from gcs_planner.geo import LocalFrame
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.sim.mission_rules import MISSION_COMMANDS, POSITIONAL
 from gcs_planner.sim.personality import PersonalityKind
@@ -164,7 +165,17 @@ class CommandHandler:
         if c.frame not in (mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT,
                            mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT):
             alt -= self.v.ap.state.home.alt
+        if not self._inside_fence(lat, lon, alt):
+            return FAILED  # ArduCopter: "destination outside fence", the vehicle stays
         return self._simple(lambda: self.v.ap.guided_goto(lat, lon, alt), "Guided")
+
+    def _inside_fence(self, lat: float, lon: float, alt_rel: float) -> bool:
+        fence = getattr(self.v, "fence", None)
+        if fence is None:
+            return True
+        home = self.v.ap.state.home
+        east, north, _ = LocalFrame(home).to_enu(lat, lon, home.alt)
+        return fence.allows(home, (east, north, alt_rel), self.v.params.value)
 
     def takeoff(self, c: Command) -> int:
         alt = c.params[6]

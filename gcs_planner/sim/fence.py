@@ -6,8 +6,9 @@ bit 4) or climbing above FENCE_ALT_MAX (bit 1, m above home) is a breach. The ve
 then says "Polygon fence breached" / "Max Alt fence breached" (the real ArduCopter 4.7 of
 shared/sitl said "Polygon fence breached" and switched to RTL, tests/test_safety_sitl.py)
 and, per FENCE_ACTION, switches to RTL (1, 3, 5), LAND (2, 4) or does nothing more (0). A new breach is acted on once;
-returning inside clears it. FENCE_MARGIN, circles, exclusion zones and the floor are not
-modelled.
+returning inside clears it. As ArduCopter's ModeGuided::set_destination does, a GUIDED
+destination outside an enabled fence is refused (:meth:`SimFence.allows`). FENCE_MARGIN,
+avoidance, circles, exclusion zones and the floor are not modelled.
 """
 
 from __future__ import annotations
@@ -83,6 +84,17 @@ class SimFence:
         mode = ACTION_MODES.get(int(param("FENCE_ACTION")))
         if mode is not None and state.mode.name not in (mode, "LAND"):
             set_mode(mode)
+
+    def allows(self, home, target: tuple[float, float, float], param: Callable[[str], float]) -> bool:
+        """False when the fence is enabled and ``target`` (ENU m from ``home``) is outside it."""
+        if param("FENCE_ENABLE") < 1:
+            return True
+        kinds = int(param("FENCE_TYPE"))
+        if kinds & TYPE_ALT_MAX and target[2] > param("FENCE_ALT_MAX"):
+            return False
+        if kinds & TYPE_POLYGON and len(self.vertices) >= 3:
+            return inside(target[:2], self._enu(home))
+        return True
 
     def _enu(self, home) -> tuple[tuple[float, float], ...]:
         if self._home != home:
