@@ -68,16 +68,34 @@ class FlownTrack:
     enu: np.ndarray  #: (M, 3) m
     heading_deg: np.ndarray  #: (M,)
     mission_seq: np.ndarray  #: (M,) current mission item at each sample
-    photos_t: np.ndarray  #: (P,) s, CAMERA_IMAGE_CAPTURED times
+    photos_t: np.ndarray  #: (P,) s, confirmed photos (CAMERA_FEEDBACK or CAMERA_IMAGE_CAPTURED)
     photos_enu: np.ndarray  #: (P, 3)
-    photos_heading_deg: np.ndarray  #: (P,) vehicle heading at the photo
+    photos_heading_deg: np.ndarray  #: (P,) camera heading at the photo
+    photos_pitch_deg: np.ndarray | None = None  #: (P,) camera pitch, NaN where unknown
+    photo_source: str = ""  #: the message the photos were counted from ("" when none)
+
+    def photo_pitch(self) -> np.ndarray:
+        """(P,) camera pitch at each photo (all NaN when the log did not say)."""
+        if self.photos_pitch_deg is None:
+            return np.full(len(self.photos_t), np.nan)
+        return self.photos_pitch_deg
 
 
 @dataclass(frozen=True)
 class PhotoError:
+    """One photo against the viewpoint it was paired with.
+
+    ``pitch_error_deg`` is None when the vehicle did not report the camera's pitch
+    (CAMERA_FEEDBACK without a mount attitude report).
+    """
+
     label: str
     position_error_m: float
     heading_error_deg: float
+    pitch_error_deg: float | None = None
+    horizontal_error_m: float = 0.0
+    vertical_error_m: float = 0.0  #: flown minus planned (positive: too high)
+    time_s: float = 0.0  #: vehicle time of the photo
 
 
 @dataclass(frozen=True)
@@ -93,6 +111,8 @@ class TrackReport:
     duration_s: float = 0.0
     photo_position_error_max_m: float = 0.0
     photo_heading_error_max_deg: float = 0.0
+    photo_pitch_error_max_deg: float | None = None  #: None when no photo's pitch is known
+    photo_source: str = ""  #: CAMERA_FEEDBACK or CAMERA_IMAGE_CAPTURED ("" without photos)
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -117,11 +137,17 @@ def _photo_errors(mission: Mission, track: FlownTrack) -> tuple[PhotoError, ...]
     targets = np.array([item_enu(mission.items[p.nav_seq], frame) for p in planned])
     cost = np.linalg.norm(targets[:, None, :] - track.photos_enu[None, :, :], axis=2)
     rows, cols = linear_sum_assignment(cost)
-    return tuple(
-        PhotoError(planned[r].label, float(cost[r, c]),
-                   _angle_diff(float(track.photos_heading_deg[c]), planned[r].heading_deg))
-        for r, c in sorted(zip(rows, cols))
-    )
+    pitch = track.photo_pitch()
+    errors = []
+    for r, c in sorted(zip(rows, cols)):
+        d = track.photos_enu[c] - targets[r]
+        p = float(pitch[c])
+        errors.append(PhotoError(
+            planned[r].label, float(cost[r, c]),
+            _angle_diff(float(track.photos_heading_deg[c]), planned[r].heading_deg),
+            abs(p - planned[r].gimbal_pitch_deg) if math.isfinite(p) else None,
+            float(math.hypot(d[0], d[1])), float(d[2]), float(track.photos_t[c])))
+    return tuple(errors)
 
 
 def track_report(mission: Mission, track: FlownTrack) -> TrackReport:
@@ -147,4 +173,7 @@ def track_report(mission: Mission, track: FlownTrack) -> TrackReport:
         duration_s=duration,
         photo_position_error_max_m=max((e.position_error_m for e in errors), default=0.0),
         photo_heading_error_max_deg=max((e.heading_error_deg for e in errors), default=0.0),
+        photo_pitch_error_max_deg=max((e.pitch_error_deg for e in errors if e.pitch_error_deg is not None),
+                                      default=None),
+        photo_source=track.photo_source if len(track.photos_t) else "",
     )

@@ -2,8 +2,10 @@
 
 The ``.tlog`` itself is written by the link's receive thread (every message, as
 received). :class:`CsvRecorder` adds a flat CSV with one row per GLOBAL_POSITION_INT
-and one per photo (CAMERA_IMAGE_CAPTURED), carrying the latest attitude, speed,
-mission item and gimbal angles.
+and one per photo message (CAMERA_FEEDBACK or CAMERA_IMAGE_CAPTURED: event
+``photo N SOURCE``), carrying the latest attitude, speed, mission item and gimbal
+angles (on a photo row: the camera's pitch and yaw relative to the nose). Photos are
+counted from one stream, once each (:mod:`gcs_planner.analysis.photos`).
 """
 
 from __future__ import annotations
@@ -17,6 +19,8 @@ from typing import Any
 
 import numpy as np
 
+from gcs_planner.analysis.photos import (PHOTO_TYPES, PhotoRecord, choose_photos, gimbal_angles, photo_record,
+                                         track_fields)
 from gcs_planner.analysis.tracking import FlownTrack
 from gcs_planner.errors import LinkError
 from gcs_planner.geo import GeoPoint, LocalFrame
@@ -27,7 +31,7 @@ COLUMNS = (
     "gimbal_yaw_deg", "event",
 )
 TYPES = ("GLOBAL_POSITION_INT", "ATTITUDE", "VFR_HUD", "MISSION_CURRENT", "MOUNT_STATUS",
-         "GIMBAL_DEVICE_ATTITUDE_STATUS", "CAMERA_IMAGE_CAPTURED")
+         "GIMBAL_DEVICE_ATTITUDE_STATUS", *PHOTO_TYPES)
 
 
 class _State:
@@ -38,6 +42,12 @@ class _State:
         self.speed = math.nan
         self.seq = -1
         self.gimbal_pitch = self.gimbal_yaw = math.nan
+        self.time_s = 0.0  #: of the latest position sample
+
+    @property
+    def gimbal(self) -> tuple[float, float] | None:
+        """The mount's latest (pitch, relative yaw), None before any mount report."""
+        return None if math.isnan(self.gimbal_pitch) else (self.gimbal_pitch, self.gimbal_yaw)
 
     def update(self, msg: Any) -> None:
         kind = msg.get_type()
@@ -47,12 +57,8 @@ class _State:
             self.speed = msg.groundspeed
         elif kind == "MISSION_CURRENT":
             self.seq = msg.seq
-        elif kind == "MOUNT_STATUS":
-            self.gimbal_pitch, self.gimbal_yaw = msg.pointing_a / 100.0, msg.pointing_c / 100.0
-        elif kind == "GIMBAL_DEVICE_ATTITUDE_STATUS":
-            w, x, y, z = msg.q
-            self.gimbal_pitch = math.degrees(math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x)))))
-            self.gimbal_yaw = math.degrees(math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
+        elif (angles := gimbal_angles(msg, self.yaw % 360.0)) is not None:
+            self.gimbal_pitch, self.gimbal_yaw = angles
 
 
 class CsvRecorder:
@@ -77,21 +83,28 @@ class CsvRecorder:
 
     def _on_message(self, msg: Any) -> bool:
         kind = msg.get_type()
+        s = self.state
         if kind == "GLOBAL_POSITION_INT":
-            self._row(msg.time_boot_ms / 1e3, msg.lat / 1e7, msg.lon / 1e7, msg.alt / 1e3, msg.relative_alt / 1e3, "")
-        elif kind == "CAMERA_IMAGE_CAPTURED":
-            self._row(msg.time_boot_ms / 1e3, msg.lat / 1e7, msg.lon / 1e7, msg.alt / 1e3,
-                      msg.relative_alt / 1e3, f"photo {msg.image_index}")
+            s.time_s = msg.time_boot_ms / 1e3
+            self._row(s.time_s, msg.lat / 1e7, msg.lon / 1e7, msg.alt / 1e3, msg.relative_alt / 1e3, "",
+                      (s.gimbal_pitch, s.gimbal_yaw))
+        elif kind in PHOTO_TYPES:
+            photo = photo_record(msg, s.time_s, s.yaw % 360.0, s.gimbal)
+            if photo is not None:
+                rel_yaw = (photo.heading_deg - s.yaw + 180.0) % 360.0 - 180.0 if math.isfinite(s.yaw) else math.nan
+                self._row(photo.time_s, photo.lat, photo.lon, photo.alt_msl, photo.rel_alt,
+                          f"photo {photo.index} {photo.source}", (photo.pitch_deg, rel_yaw))
         else:
-            self.state.update(msg)
+            s.update(msg)
         return True
 
-    def _row(self, t: float, lat: float, lon: float, alt: float, rel: float, event: str) -> None:
+    def _row(self, t: float, lat: float, lon: float, alt: float, rel: float, event: str,
+             gimbal: tuple[float, float]) -> None:
         e, n, u = self.frame.to_enu(lat, lon, self.frame.origin.alt + rel)
         s = self.state
         row = (f"{t:.3f}", f"{lat:.7f}", f"{lon:.7f}", f"{alt:.2f}", f"{rel:.2f}", f"{e:.2f}",
                f"{n:.2f}", f"{u:.2f}", f"{s.roll:.1f}", f"{s.pitch:.1f}", f"{s.yaw:.1f}",
-               f"{s.speed:.2f}", s.seq, f"{s.gimbal_pitch:.1f}", f"{s.gimbal_yaw:.1f}", event)
+               f"{s.speed:.2f}", s.seq, f"{gimbal[0]:.1f}", f"{gimbal[1]:.1f}", event)
         with self._lock:
             if not self._fh.closed:
                 self._writer.writerow(row)
@@ -108,7 +121,11 @@ class CsvRecorder:
 
 
 def read_track(tlog: Path, home: GeoPoint) -> FlownTrack:
-    """Read a .tlog into a :class:`FlownTrack` in the ENU frame of ``home``."""
+    """Read a .tlog into a :class:`FlownTrack` in the ENU frame of ``home``.
+
+    Photos come from CAMERA_FEEDBACK or CAMERA_IMAGE_CAPTURED, whichever stream the
+    vehicle sent (see :func:`gcs_planner.analysis.photos.choose_photos`).
+    """
     from pymavlink import mavutil
 
     path = Path(tlog)
@@ -116,39 +133,31 @@ def read_track(tlog: Path, home: GeoPoint) -> FlownTrack:
         raise LinkError(f"{path}: no such telemetry log")
     frame = LocalFrame(home)
     log = mavutil.mavlink_connection(str(path), dialect="ardupilotmega")
-    t, enu, heading, seqs, photos = [], [], [], [], []
-    yaw_deg, seq = math.nan, -1
-    while (msg := log.recv_match(type=["GLOBAL_POSITION_INT", "ATTITUDE", "MISSION_CURRENT", "CAMERA_IMAGE_CAPTURED"])) is not None:
+    t, enu, heading, seqs = [], [], [], []
+    records: list[PhotoRecord] = []
+    state = _State()
+    wanted = ["GLOBAL_POSITION_INT", "ATTITUDE", "MISSION_CURRENT", "MOUNT_STATUS",
+              "GIMBAL_DEVICE_ATTITUDE_STATUS", *PHOTO_TYPES]
+    while (msg := log.recv_match(type=wanted)) is not None:
         if msg.get_srcSystem() == 255:
             continue  # our own messages
         kind = msg.get_type()
-        if kind == "ATTITUDE":
-            yaw_deg = math.degrees(msg.yaw) % 360.0
-        elif kind == "MISSION_CURRENT":
-            seq = msg.seq
-        elif kind == "GLOBAL_POSITION_INT":
-            t.append(msg.time_boot_ms / 1e3)
+        if kind == "GLOBAL_POSITION_INT":
+            state.time_s = msg.time_boot_ms / 1e3
+            t.append(state.time_s)
             enu.append(frame.to_enu(msg.lat / 1e7, msg.lon / 1e7, home.alt + msg.relative_alt / 1e3))
-            heading.append(msg.hdg / 100.0 if msg.hdg != 65535 else yaw_deg)
-            seqs.append(seq)
+            heading.append(msg.hdg / 100.0 if msg.hdg != 65535 else state.yaw % 360.0)
+            seqs.append(state.seq)
+        elif kind in PHOTO_TYPES:
+            photo = photo_record(msg, state.time_s, state.yaw % 360.0, state.gimbal)
+            if photo is not None:
+                records.append(photo)
         else:
-            pos = frame.to_enu(msg.lat / 1e7, msg.lon / 1e7, home.alt + msg.relative_alt / 1e3)
-            photos.append((msg.time_boot_ms / 1e3, pos, _photo_heading(msg, yaw_deg)))
+            state.update(msg)
     log.close()
+    photos = choose_photos(records)
     return FlownTrack(
         t=np.array(t), enu=np.array(enu).reshape(-1, 3), heading_deg=np.array(heading),
         mission_seq=np.array(seqs, dtype=int),
-        photos_t=np.array([p[0] for p in photos]),
-        photos_enu=np.array([p[1] for p in photos]).reshape(-1, 3),
-        photos_heading_deg=np.array([p[2] for p in photos]),
+        **track_fields(photos, lambda p: frame.to_enu(p.lat, p.lon, home.alt + p.rel_alt)),
     )
-
-
-def _photo_heading(msg: Any, fallback_deg: float) -> float:
-    """Camera heading from CAMERA_IMAGE_CAPTURED.q (NED, w x y z); vehicle yaw if unset."""
-    w, x, y, z = msg.q
-    if abs(w) + abs(x) + abs(y) + abs(z) < 1e-6:
-        return fallback_deg
-    yaw_ned = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-    return math.degrees(yaw_ned) % 360.0  # NED yaw is already a heading (clockwise from north)
-

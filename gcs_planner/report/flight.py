@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gcs_planner.analysis.photos import IMAGE_CAPTURED, PhotoRecord, choose_photos, track_fields
 from gcs_planner.analysis.tracking import (RTL, FlownTrack, TrackReport, distance_to_polyline,
                                            planned_route, track_report)
 from gcs_planner.errors import LinkError
@@ -51,7 +52,8 @@ def read_csv_track(path: Path) -> FlownTrack:
             raise LinkError(f"{path}: not a telemetry CSV (missing columns {', '.join(missing)})")
         rows = list(reader)
     pos = [r for r in rows if not r["event"].startswith("photo")]
-    photos = [r for r in rows if r["event"].startswith("photo")]
+    photos = [(_csv_photo(r), r) for r in rows if r["event"].startswith("photo")]
+    where = {(p.source, p.index): r for p, r in photos}
 
     def enu(rs):
         return np.array([[_float(r[k]) for k in ("east", "north", "up")] for r in rs]).reshape(-1, 3)
@@ -59,11 +61,25 @@ def read_csv_track(path: Path) -> FlownTrack:
     def heading(rs):
         return np.array([_float(r["yaw_deg"]) % 360.0 for r in rs])
 
+    chosen = choose_photos(p for p, _ in photos)
     return FlownTrack(
         t=np.array([_float(r["time_s"]) for r in pos]), enu=enu(pos), heading_deg=heading(pos),
         mission_seq=np.array([int(r["mission_seq"] or -1) for r in pos], dtype=int),
-        photos_t=np.array([_float(r["time_s"]) for r in photos]), photos_enu=enu(photos),
-        photos_heading_deg=heading(photos))
+        **track_fields(chosen, lambda p: enu([where[(p.source, p.index)]])[0]))
+
+
+def _csv_photo(row: dict) -> PhotoRecord:
+    """A photo row: event ``photo N SOURCE`` (older CSVs: ``photo N``, CAMERA_IMAGE_CAPTURED);
+    the camera heading is the vehicle's yaw plus the row's gimbal yaw."""
+    words = row["event"].split()
+    index = int(words[1]) if len(words) > 1 and words[1].isdigit() else -1
+    source = words[2] if len(words) > 2 else IMAGE_CAPTURED
+    yaw, rel = _float(row["yaw_deg"]), _float(row.get("gimbal_yaw_deg", "nan"))
+    heading = (yaw + (rel if math.isfinite(rel) else 0.0)) % 360.0
+    return PhotoRecord(source, index, _float(row["time_s"]), _float(row.get("lat", "nan")),
+                       _float(row.get("lon", "nan")), _float(row.get("rel_alt", "nan")),
+                       _float(row.get("alt_amsl", "nan")), heading,
+                       _float(row.get("gimbal_pitch_deg", "nan")))
 
 
 def read_flight_log(path: Path, mission: Mission) -> FlownTrack:
