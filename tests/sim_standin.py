@@ -49,6 +49,7 @@ class StandinAutopilot:
         self.ready_after_s = ready_after_s
         self.mission: list = []
         self.has_home_item = True
+        self.mission_complete = False  # after the last item (MISSION_CURRENT COMPLETE)
         self.events: list = []
         self.param_values = {"WPNAV_SPEED": 1000.0, "WPNAV_RADIUS": 200.0,
                              "NAV_ACC_RAD": 2.0}
@@ -72,6 +73,7 @@ class StandinAutopilot:
             elif s.mission_seq == last and not s.landed:
                 self.events.append(MissionItemReached(s.mission_seq))
                 s.landed, s.armed = True, False
+                self.mission_complete = True
 
     def drain_events(self) -> list:
         out, self.events = self.events, []
@@ -102,6 +104,7 @@ class StandinAutopilot:
 
     def set_mission(self, items, has_home_item: bool) -> None:
         self.mission = list(items)
+        self.mission_complete = False
         self.has_home_item = has_home_item
 
     def set_current(self, seq: int) -> bool:

@@ -84,7 +84,13 @@ def _watch_mission(mission, telemetry, total: int, downloaded) -> dict:
         if flew and best >= total - 1 and not telemetry.armed() and not telemetry.in_air():
             break
         time.sleep(0.05)
-    return {"best": best, "flew": flew, "armed": telemetry.armed(),
+    # the real ArduCopter makes MAVSDK call its mission finished within a second of the
+    # landing (MISSION_CURRENT seq 0, COMPLETE); 10 s wall allows for a loaded machine
+    finished, until = mission.is_mission_finished(), time.monotonic() + 10.0
+    while not finished and time.monotonic() < until:
+        time.sleep(0.05)
+        finished = mission.is_mission_finished()
+    return {"best": best, "flew": flew, "armed": telemetry.armed(), "finished": finished,
             "downloaded": len(downloaded), "total": total}
 
 
@@ -117,6 +123,8 @@ def test_mavsdk_flies_a_mission_raw_mission(personality):
     assert result["flew"], "the vehicle never left the ground"
     assert result["best"] >= result["total"] - 1, result  # the last item (RTL) ran
     assert result["armed"] is False  # landed and disarmed at home
+    if personality == "ardupilot":  # as on ArduCopter V4.7 (MISSION_CURRENT seq 0, COMPLETE)
+        assert result["finished"], result  # MissionRaw.is_mission_finished()
     assert sim.returncode == 0
 
 

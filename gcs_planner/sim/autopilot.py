@@ -63,6 +63,7 @@ class Autopilot:
         self.param_table = ParamTable()
         self.param_table.set("DISARM_DELAY", config.disarm_delay_s)
         self.param_table.values["MNT1_TYPE"] = 1.0 if config.gimbal.enabled else 0.0
+        self.param_table.values["CAM1_TYPE"] = 1.0  # a servo-triggered camera, as camera.parm
         self.dyn = QuadDynamics(config.vehicle, self.dt)
         self.dyn.reset((0.0, 0.0, 0.0), heading_to_yaw(config.initial_heading_deg))
         self.ctrl = CascadeController(config.vehicle, config.control, self.dt_control, self.dt)
@@ -206,6 +207,12 @@ class Autopilot:
     def mount_configured(self) -> bool:
         """True when a gimbal is set up (MNT1_TYPE != 0): mount commands act."""
         return self.param_table.values.get("MNT1_TYPE", 0.0) != 0.0
+
+    @property
+    def camera_configured(self) -> bool:
+        """True when a camera is set up (CAM1_TYPE != 0); without one, as on ArduPilot,
+        camera commands are acknowledged and take nothing."""
+        return self.param_table.values.get("CAM1_TYPE", 0.0) != 0.0
 
     @property
     def wp_radius(self) -> float:
@@ -371,6 +378,11 @@ class Autopilot:
         """MISSION_SET_CURRENT."""
         return self.mission.set_current(seq)
 
+    @property
+    def mission_complete(self) -> bool:
+        """True after the mission's last item, until it is started again or replaced."""
+        return self.mission.complete
+
     def mission_finished(self) -> None:
         """Called by the executor after the last item: disarm on the ground, else hold."""
         if self.landed:
@@ -390,8 +402,13 @@ class Autopilot:
             return False
 
     # -- camera and gimbal --------------------------------------------------------------------
-    def take_photo(self) -> PhotoCaptured:
-        """Trigger the camera now; the photo is recorded and queued as an event."""
+    def take_photo(self) -> PhotoCaptured | None:
+        """Trigger the camera now; the photo is recorded and queued as an event.
+
+        None (nothing taken) when no camera is configured (CAM1_TYPE 0).
+        """
+        if not self.camera_configured:
+            return None
         st = self.state
         photo = self.camera.capture(self.time_s, st.geodetic, st.heading_deg, self.gimbal)
         self.emit(photo)

@@ -3,7 +3,8 @@
 :class:`MavlinkVehicle` routes incoming messages (commands, parameters, the mission
 protocol, SET_MODE, REQUEST_DATA_STREAM) to the Autopilot and turns the Autopilot's
 state and events into telemetry (streams, STATUSTEXT, MISSION_CURRENT,
-MISSION_ITEM_REACHED, CAMERA_IMAGE_CAPTURED). It does no timing of its own: the runner
+MISSION_ITEM_REACHED, and per photo CAMERA_FEEDBACK as ArduPilot or CAMERA_IMAGE_CAPTURED
+as PX4). It does no timing of its own: the runner
 advances the physics and calls :meth:`handle`, :meth:`after_slice` and :meth:`tick`.
 """
 
@@ -21,10 +22,11 @@ from gcs_planner.sim.mission_server import MissionHooks, MissionServer
 from gcs_planner.sim.parameters import ParameterTable
 from gcs_planner.sim.personality import Personality
 from gcs_planner.sim.streams import StreamSchedule, message_id
-from gcs_planner.sim.telemetry import ENCODERS, TelemetryContext, camera_image_captured
+from gcs_planner.sim.telemetry import ENCODERS, TelemetryContext, camera_feedback, camera_image_captured
 from gcs_planner.sim.transport import Endpoint
 
 _log = logging.getLogger(__name__)
+_MISSION_STATE_COMPLETE = 5
 _MISSION_STATE_ACTIVE = 3
 _MISSION_STATE_NOT_STARTED = 2
 _MISSION_STATE_NONE = 1
@@ -234,6 +236,8 @@ class MavlinkVehicle:
         total = self._mission_total()
         if total == 0:
             state = _MISSION_STATE_NONE
+        elif self.personality.mission_complete_state and self.ap.mission_complete:
+            seq, state = 0, _MISSION_STATE_COMPLETE  # ArduPilot, after the last item
         elif s.armed and s.mode.name == "AUTO":
             state = _MISSION_STATE_ACTIVE
         else:
@@ -266,7 +270,8 @@ class MavlinkVehicle:
             if kind == "StatusText":
                 self.statustext(int(event.severity), event.text)
             elif kind == "MissionItemReached":
-                reached = event.seq  # one slot per link: only the last of a tick goes out
+                if self._reports_reached(event.seq):
+                    reached = event.seq  # one slot per link: only the last of a tick goes out
             elif kind == "MissionCurrent":
                 self.send_mission_current(event.seq)
             elif kind == "PhotoCaptured":
@@ -275,10 +280,18 @@ class MavlinkVehicle:
             self.mav.mission_item_reached_send(reached)
         self.emit_streams()
 
+    def _reports_reached(self, seq: int) -> bool:
+        """False for items the firmware completes without a MISSION_ITEM_REACHED."""
+        items = self.missions.lists[MissionType.MISSION]
+        return not (0 <= seq < len(items) and items[seq].command in self.personality.silent_reached)
+
     def _photo(self, event) -> None:
         self.photos.append(event)
         self.stats.photos += 1
-        self.mav.send(camera_image_captured(self.ctx, event, self.ap.state.home.alt))
+        if self.personality.camera_feedback:  # ArduPilot's servo/relay camera
+            self.mav.send(camera_feedback(self.ctx, event, self.ap.state))
+        else:
+            self.mav.send(camera_image_captured(self.ctx, event, self.ap.state.home.alt))
 
     def tick(self) -> None:
         """Protocol housekeeping between slices (mission re-requests)."""

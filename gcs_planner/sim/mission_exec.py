@@ -122,14 +122,19 @@ class MissionExecutor:
         if not self.first <= seq < len(self.items):
             return False
         self.current = seq
+        self.complete = False  # a finished mission set to an item is ready to run again
         self._emit_current()
         if self.running:
             self._start_nav_from(seq)
         return True
 
     def reset(self) -> None:
-        """Back to the first item (ArduPilot resets the mission on disarm)."""
-        self.running = self.complete = False
+        """Back to the first item (ArduPilot resets the mission on disarm).
+
+        ``complete`` stays as it was: the firmware goes on reporting a finished mission
+        as COMPLETE after it disarms, until the mission starts again or changes.
+        """
+        self.running = False
         if self.current != self.first:
             self.current = self.first
         self.v.emit(MissionCurrent(0, self.total))

@@ -47,7 +47,7 @@ ARDUPILOT_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec("SYSID_THISMAV", INT16, 1), ParamSpec("SYSID_MYGCS", INT16, 255),
     ParamSpec("FRAME_CLASS", INT8, 1), ParamSpec("FRAME_TYPE", INT8, 1),
     ParamSpec("ARMING_CHECK", INT32, 1), ParamSpec("FENCE_ENABLE", INT8, 0),
-    ParamSpec("MNT1_TYPE", INT8, 0),
+    ParamSpec("MNT1_TYPE", INT8, 0), ParamSpec("CAM1_TYPE", INT8, 0),
     ParamSpec("WPNAV_SPEED"), ParamSpec("WPNAV_RADIUS"), ParamSpec("WPNAV_ACCEL"),
     ParamSpec("WPNAV_SPEED_UP"), ParamSpec("WPNAV_SPEED_DN"), ParamSpec("RTL_ALT", INT32),
     ParamSpec("RTL_ALT_FINAL", INT16), ParamSpec("RTL_LOIT_TIME", INT32),
@@ -64,6 +64,7 @@ PX4_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec("NAV_ACC_RAD"), ParamSpec("MPC_XY_CRUISE"), ParamSpec("MPC_Z_VEL_MAX_UP"),
     ParamSpec("MPC_Z_VEL_MAX_DN"), ParamSpec("MPC_LAND_SPEED"), ParamSpec("RTL_RETURN_ALT"),
     ParamSpec("COM_DISARM_LAND"),
+    ParamSpec("TRIG_MODE", INT32, 1), ParamSpec("MNT_MODE_IN", INT32, 4),  # camera and gimbal v2 on
 )
 
 

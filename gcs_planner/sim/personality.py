@@ -108,6 +108,16 @@ class Personality:
         AUTOPILOT_VERSION.flight_sw_version (major << 24 | minor << 16 | patch << 8 | type).
     capabilities : int
         AUTOPILOT_VERSION.capabilities bit mask.
+    camera_feedback : bool
+        Confirm each photo with CAMERA_FEEDBACK (ArduPilot's servo/relay camera) rather
+        than CAMERA_IMAGE_CAPTURED (a MAVLink camera, as on PX4).
+    mission_complete_state : bool
+        After the last item, MISSION_CURRENT reports seq 0 with MISSION_STATE_COMPLETE
+        (ArduPilot V4.7: measured in shared/sitl/README.md); otherwise it stays ACTIVE
+        until disarm.
+    silent_reached : frozenset of int
+        Commands whose completion sends no MISSION_ITEM_REACHED (ArduCopter V4.7:
+        NAV_TAKEOFF and DO_DIGICAM_CONTROL; NAV_LAND never sends one on either).
     """
 
     kind: PersonalityKind
@@ -120,6 +130,9 @@ class Personality:
     bytewise_params: bool
     flight_sw_version: int
     capabilities: int
+    camera_feedback: bool = False
+    mission_complete_state: bool = False
+    silent_reached: frozenset[int] = frozenset()
     mode_names: tuple[str, ...] = field(default=tuple(ARDUCOPTER_MODES))
 
     def encode_mode(self, mode_name: str) -> int:
@@ -156,6 +169,9 @@ ARDUPILOT = Personality(
     bytewise_params=False,
     flight_sw_version=(4 << 24) | (6 << 16) | (0 << 8) | 255,
     capabilities=_BASE_CAPABILITIES | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST,
+    camera_feedback=True,
+    mission_complete_state=True,
+    silent_reached=frozenset({mavlink.MAV_CMD_NAV_TAKEOFF, mavlink.MAV_CMD_DO_DIGICAM_CONTROL}),
 )
 
 PX4 = Personality(

@@ -180,6 +180,19 @@ def camera_image_captured(ctx: TelemetryContext, photo, home_alt: float):
         f"sim://photo/{photo.index:05d}.jpg".encode())
 
 
+def camera_feedback(ctx: TelemetryContext, photo, s):
+    """CAMERA_FEEDBACK (ardupilotmega msg 180) for a PhotoCaptured event, as ArduPilot's
+    AP_Camera sends it: the airframe's roll, pitch and yaw (degrees, not the gimbal's),
+    altitudes in metres, image index counting from 0 and the photos so far."""
+    p = photo.position
+    lat, lon = _lat_lon_int(p)
+    roll, pitch = math.degrees(float(s.attitude[0])), math.degrees(float(s.attitude[1]))
+    return ctx.mav.camera_feedback_encode(
+        int((ctx.utc0_s + photo.time_s) * 1e6), 0, 0, photo.index, lat, lon, float(p.alt),
+        float(p.alt - s.home.alt), roll, pitch, photo.heading_deg % 360.0, 0.0,
+        mavlink.CAMERA_FEEDBACK_PHOTO, photo.index + 1)
+
+
 #: stream name -> encoder (None when the message has nothing to say yet)
 ENCODERS: dict[str, Callable] = {
     "HEARTBEAT": _heartbeat,

@@ -1,0 +1,95 @@
+"""The built-in vehicle's end-of-mission and photo messages, as the real firmware sends them.
+
+Measured on ArduCopter V4.7 SITL (shared/sitl/README.md): MISSION_CURRENT carries
+``total`` = items - 1 and ``mission_state`` NOT_STARTED (2) before the start, ACTIVE (3)
+while flying and, after the last item, seq 0 with COMPLETE (5); MISSION_ITEM_REACHED comes
+for NAV_WAYPOINT, RTL and the DO items except DO_DIGICAM_CONTROL, never for NAV_TAKEOFF;
+photos are confirmed with CAMERA_FEEDBACK, not CAMERA_IMAGE_CAPTURED. The PX4 personality
+keeps CAMERA_IMAGE_CAPTURED.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from pymavlink import mavutil
+from pymavlink.dialects.v20 import ardupilotmega as C
+
+from gcs_planner.link.connection import LinkOptions, connect
+from gcs_planner.link.flight import FlightOptions, FlightOutcome, MissionFlight
+from gcs_planner.link.mission_client import MissionClient
+from gcs_planner.link.session import upload_mission
+from gcs_planner.mission.samples import sample_mission
+from gcs_planner.sim.autopilot import Autopilot, SimConfig
+from sim_helpers import DEFAULT_HOME, start_sim
+
+
+def _fly(tmp_path: Path, personality: str):  # noqa: ANN202
+    mission = sample_mission(personality)
+    tlog = tmp_path / "flight.tlog"
+    with start_sim(personality, speedup=30) as sim, connect(sim.url, LinkOptions(tlog=tlog)) as link:
+        upload_mission(MissionClient(link), mission, lambda _: None)
+        result = MissionFlight(link, mission, FlightOptions(), lambda _: None).fly()
+        # the vehicle goes on reporting after it disarmed: keep listening a little
+        with link.subscribe(("MISSION_CURRENT",)) as sub:
+            for _ in range(3):
+                sub.get(2.0)
+    assert result.outcome is FlightOutcome.COMPLETED
+    log = mavutil.mavlink_connection(str(tlog), dialect="ardupilotmega")
+    msgs = []
+    while (m := log.recv_match(type=["MISSION_CURRENT", "MISSION_ITEM_REACHED", "CAMERA_FEEDBACK",
+                                     "CAMERA_IMAGE_CAPTURED", "HEARTBEAT"])) is not None:
+        if m.get_srcSystem() == 1:
+            msgs.append(m)
+    log.close()
+    return mission, msgs
+
+
+def test_ardupilot_personality_sends_what_arducopter_sends(tmp_path: Path) -> None:
+    mission, msgs = _fly(tmp_path, "ardupilot")
+    total = len(mission.items) - 1
+    current = [m for m in msgs if m.get_type() == "MISSION_CURRENT" and m.mission_state != C.MISSION_STATE_NO_MISSION]
+    assert current and all(m.total == total for m in current)  # before the upload: 0, NO_MISSION
+    states = [m.mission_state for m in current]
+    first_active = states.index(C.MISSION_STATE_ACTIVE)
+    assert set(states[:first_active]) <= {C.MISSION_STATE_NOT_STARTED}
+    assert C.MISSION_STATE_NOT_STARTED in states[:first_active]
+    complete = [m for m in current if m.mission_state == C.MISSION_STATE_COMPLETE]
+    assert complete and all(m.seq == 0 for m in complete)
+    assert states[-1] == C.MISSION_STATE_COMPLETE  # and it stays so after the disarm
+    # the last ACTIVE report comes before the first COMPLETE one, never after
+    assert max(i for i, s in enumerate(states) if s == C.MISSION_STATE_ACTIVE) < states.index(5)
+
+    reached = {m.seq for m in msgs if m.get_type() == "MISSION_ITEM_REACHED"}
+    commands = {seq: it.command for seq, it in enumerate(mission.items)}
+    silent = {s for s, c in commands.items() if c in (C.MAV_CMD_NAV_TAKEOFF, C.MAV_CMD_DO_DIGICAM_CONTROL)}
+    assert silent and not reached & silent
+    # one MISSION_ITEM_REACHED slot per tick: a transit waypoint whose next DO item is done
+    # in the same tick is not reported; the viewpoints (held) always are
+    viewpoints = {p.nav_seq for p in mission.photo_points}
+    assert len(viewpoints) == 4 and viewpoints <= reached
+    rtl = max(commands)
+    assert commands[rtl] == C.MAV_CMD_NAV_RETURN_TO_LAUNCH and rtl in reached
+
+    kinds = [m.get_type() for m in msgs]
+    assert "CAMERA_IMAGE_CAPTURED" not in kinds
+    feedback = [m for m in msgs if m.get_type() == "CAMERA_FEEDBACK"]
+    assert [m.img_idx for m in feedback] == list(range(4))
+    assert all(m.flags == C.CAMERA_FEEDBACK_PHOTO and abs(m.alt_msl - m.alt_rel - DEFAULT_HOME.alt) < 0.5
+               for m in feedback)
+
+
+def test_px4_personality_keeps_camera_image_captured(tmp_path: Path) -> None:
+    _, msgs = _fly(tmp_path, "px4")
+    kinds = [m.get_type() for m in msgs]
+    assert kinds.count("CAMERA_IMAGE_CAPTURED") == 4 and "CAMERA_FEEDBACK" not in kinds
+
+
+@pytest.mark.parametrize("cam_type, photos", [(1.0, 1), (0.0, 0)])
+def test_no_photo_without_a_camera_configured(cam_type: float, photos: int) -> None:
+    ap = Autopilot(DEFAULT_HOME, SimConfig(), seed=0)
+    assert ap.get_param("CAM1_TYPE") == 1.0  # the built-in vehicle has a camera by default
+    assert ap.set_param("CAM1_TYPE", cam_type)
+    ap.take_photo()
+    assert len(ap.photos) == photos
