@@ -21,9 +21,12 @@ from gcs_planner.cli.link_options import link_options, settings_from
 @click.option("-o", "--output", "out_dir", required=True, type=click.Path(file_okay=False, path_type=Path),
               help="Folder for flight.tlog, telemetry.csv, flight.json, track.json, track.png, report.html.")
 @click.option("--no-report", is_flag=True, help="Do not write report.html.")
+@click.option("--require-camera", is_flag=True,
+              help="Refuse to take off when the vehicle has no camera (or no mount for a mission "
+                   "that aims the gimbal) configured; without it a warning is printed.")
 def fly(target: Path, url: str | None, backend: str, signing_key: Path | None, autopilot: str | None,
         timeout: float, sim: bool, speedup: float, on_interrupt: str, ready_timeout: float,
-        out_dir: Path, no_report: bool) -> None:
+        out_dir: Path, no_report: bool, require_camera: bool) -> None:
     """Fly SITE (planned first) or MISSION_DIR on --connect URL or on --sim."""
     from gcs_planner.link.connection import Autopilot
     from gcs_planner.link.flight import FlightOptions
@@ -36,7 +39,7 @@ def fly(target: Path, url: str | None, backend: str, signing_key: Path | None, a
         target=target, out_dir=out_dir, settings=settings, sim=sim, speedup=speedup,
         autopilot=Autopilot(autopilot or "ardupilot"),
         flight=FlightOptions(on_interrupt=on_interrupt, ready_timeout=ready_timeout),
-        report=not no_report,
+        report=not no_report, require_camera=require_camera,
     )
     result = run(request, click.echo)
     click.echo(f"flight {result.outcome.value} in {result.vehicle_seconds:.0f} s vehicle time; {out_dir}")

@@ -92,11 +92,16 @@ class Commander:
         return self.command(mavlink.MAV_CMD_MISSION_START, 0, 0)
 
     def request_streams(self, rate_hz: float = 10.0) -> None:
-        """Ask for the telemetry a flight needs (SET_MESSAGE_INTERVAL; rates in vehicle time)."""
+        """Ask for the telemetry a flight needs (SET_MESSAGE_INTERVAL; rates in vehicle time).
+
+        The gimbal's attitude is asked for as GIMBAL_DEVICE_ATTITUDE_STATUS (285), which
+        ArduPilot 4.3+ and PX4 send for a configured mount; ArduCopter V4.7 refuses
+        MOUNT_STATUS (158) with "No ap_message for mavlink id (158)".
+        """
         wanted = {
             "GLOBAL_POSITION_INT": rate_hz, "ATTITUDE": rate_hz, "VFR_HUD": 2.0,
             "MISSION_CURRENT": 2.0, "SYS_STATUS": 1.0, "GPS_RAW_INT": 1.0,
-            "EXTENDED_SYS_STATE": 1.0, "HOME_POSITION": 0.5, "MOUNT_STATUS": 2.0,
+            "EXTENDED_SYS_STATE": 1.0, "HOME_POSITION": 0.5, "GIMBAL_DEVICE_ATTITUDE_STATUS": 2.0,
         }
         for name, hz in wanted.items():
             msg_id = getattr(mavlink, f"MAVLINK_MSG_ID_{name}")

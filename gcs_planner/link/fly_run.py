@@ -30,6 +30,7 @@ class FlyRequest:
     autopilot: Autopilot = Autopilot.ARDUPILOT  #: for --sim and for planning a site
     flight: FlightOptions = FlightOptions()
     report: bool = True  #: write report.html (plan, flown track, photos) at the end
+    require_camera: bool = False  #: refuse to fly when the vehicle cannot take the planned photos
 
 
 def is_mission(target: Path) -> bool:
@@ -96,9 +97,24 @@ def _fly_native(settings: LinkSettings, mission: Mission, request: FlyRequest, e
                 from gcs_planner.link.mission_client import MissionClient
 
                 upload_mission(MissionClient(link), mission, echo)
+            preflight_camera(link, mission, request, echo)
             return MissionFlight(link, mission, request.flight, echo).fly()
         finally:
             recorder.close()
+
+
+def preflight_camera(link, mission: Mission, request: FlyRequest, echo: Echo) -> None:  # noqa: ANN001
+    """Say before take-off whether the vehicle can take the planned photos; with
+    ``require_camera`` refuse (FlightError) when it cannot. Written to camera.json."""
+    from gcs_planner.link.camera_check import check_camera
+
+    check = check_camera(link, mission)
+    echo(f"pre-flight: {check.summary()}")
+    for problem in check.problems:
+        echo(f"WARNING: {problem}")
+    atomic_write_text(request.out_dir / "camera.json", json.dumps(check.to_dict(), indent=2) + "\n")
+    if request.require_camera and not check.ok:
+        raise FlightError(f"--require-camera: not flying: {check.problems[0]}")
 
 
 def _write_report(request: FlyRequest, echo: Echo) -> None:
