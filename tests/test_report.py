@@ -179,6 +179,11 @@ def test_viewpoints_table_says_which_photos_were_taken(data):
     taken = [r[t.headers.index("photo taken")] for r in t.rows]
     assert taken == ["yes", "yes", "yes", "no"]
     assert {r[t.headers.index("standoff (m)")] for r in t.rows} == {"5.00"}
+    assert len(t.headers) == len(t.rows[0]) and t.headers[-1] == "pitch error (°)"
+    metrics = dict(metrics_table(data).rows)
+    # an older CSV ("photo N") came from CAMERA_IMAGE_CAPTURED
+    assert metrics["flight: photos confirmed by"] == "CAMERA_IMAGE_CAPTURED"
+    assert "flight: worst photo pitch error (°)" in metrics
 
 
 def test_legs_towers_metrics_tables(data):

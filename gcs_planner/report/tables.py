@@ -58,13 +58,14 @@ def towers_table(data: ReportData) -> Table:
                                       "ground (m AMSL)", "viewpoints", "photos"), tuple(rows))
 
 
-def _photo_status(data: ReportData) -> dict[str, tuple[str, str, str]]:
-    """label -> (taken, position error, heading error) when a flight is known."""
+def _photo_status(data: ReportData) -> dict[str, tuple[str, str, str, str]]:
+    """label -> (taken, position error, heading error, pitch error) when a flight is known."""
     if data.flight is None:
         return {}
     errs = {e.label: e for e in data.flight.report.photo_errors}
-    return {v.label: ("yes", fmt(errs[v.label].position_error_m), fmt(errs[v.label].heading_error_deg, 1))
-            if v.label in errs else ("no" if v.photo else "–", "–", "–") for v in data.route.viewpoints}
+    return {v.label: ("yes", fmt(errs[v.label].position_error_m), fmt(errs[v.label].heading_error_deg, 1),
+                      fmt(errs[v.label].pitch_error_deg, 1))
+            if v.label in errs else ("no" if v.photo else "–", "–", "–", "–") for v in data.route.viewpoints}
 
 
 def viewpoints_table(data: ReportData) -> Table:
@@ -79,7 +80,7 @@ def viewpoints_table(data: ReportData) -> Table:
     headers = ("#", "viewpoint", "kind", "nav seq", "heading (°)", "pitch (°)", "standoff (m)",
                "hold (s)", "photo planned")
     if status:
-        headers += ("photo taken", "position error (m)", "heading error (°)")
+        headers += ("photo taken", "position error (m)", "heading error (°)", "pitch error (°)")
     return Table("viewpoints", "Viewpoints", headers, tuple(rows))
 
 
@@ -129,7 +130,9 @@ def metrics_table(data: ReportData) -> Table:
                  ("flight: cross-track max (m)", fmt(r.cross_track_max_m)),
                  ("flight: photos taken / planned", f"{r.photos_taken} / {r.photos_planned}"),
                  ("flight: worst photo position error (m)", fmt(r.photo_position_error_max_m)),
-                 ("flight: worst photo heading error (°)", fmt(r.photo_heading_error_max_deg, 1))]
+                 ("flight: worst photo heading error (°)", fmt(r.photo_heading_error_max_deg, 1)),
+                 ("flight: worst photo pitch error (°)", fmt(r.photo_pitch_error_max_deg, 1)),
+                 ("flight: photos confirmed by", r.photo_source or "–")]
     return Table("metrics", "Planner and flight metrics", ("metric", "value"), tuple(rows))
 
 
