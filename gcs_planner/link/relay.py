@@ -57,10 +57,17 @@ class LossyRelay:
         seed: int = 0,
         port: int = 0,
         drop_if: Callable[[str, bytes], bool] | None = None,
+        vehicle_port: int = 0,
     ) -> None:
         """``drop_if(direction, datagram)`` ("up" or "down") drops chosen datagrams
-        on top of the random faults (tests: lose exactly one request)."""
+        on top of the random faults (tests: lose exactly one request).
+
+        ``vehicle_port`` binds the vehicle side to that port, for a vehicle that sends
+        first (ArduPilot SITL's ``--serial0 udpclient:127.0.0.1:PORT``): the relay then
+        answers it wherever it sends from, and ``vehicle`` is only the first guess.
+        """
         self.vehicle = vehicle
+        self._learn_vehicle = vehicle_port != 0
         self.drop_if = drop_if
         self.up, self.down = up, down
         self.rng = random.Random(seed)
@@ -68,7 +75,7 @@ class LossyRelay:
         self._client_sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self._client_sock.bind(("127.0.0.1", port))
         self._vehicle_sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self._vehicle_sock.bind(("127.0.0.1", 0))
+        self._vehicle_sock.bind(("127.0.0.1", vehicle_port))
         self.port = self._client_sock.getsockname()[1]
         self._client_addr: tuple[str, int] | None = None
         self._queue: list[tuple[float, int, socket.socket, bytes, tuple[str, int]]] = []
@@ -127,7 +134,10 @@ class LossyRelay:
                     self.stats.up_in += 1
                     if not self._schedule("up", self._vehicle_sock, data, self.vehicle):
                         self.stats.up_dropped += 1
-                elif self._client_addr is not None:
+                    continue
+                if self._learn_vehicle:
+                    self.vehicle = addr
+                if self._client_addr is not None:
                     self.stats.down_in += 1
                     if not self._schedule("down", self._client_sock, data, self._client_addr):
                         self.stats.down_dropped += 1

@@ -1,0 +1,144 @@
+"""The product against the real ArduCopter V4.7 SITL (``../shared/sitl``, fixture ``arducopter``).
+
+Skipped with the reason when the binary is absent. Each test boots its own vehicle (its
+own SITL instance and port), at speed-up 10; the flight of the single-tower site is the
+long one (~2 min wall on 2 loaded cores), the others take seconds of vehicle time.
+
+- plan the single-tower site, upload (verified), fly and track it with a servo camera
+  (``camera.parm``): 48 photos counted of 48 planned from CAMERA_FEEDBACK, mission
+  completed (MISSION_CURRENT seq 0, COMPLETE), tlog, camera.json and report.html;
+- no camera configured (the firmware default): the pre-flight check says so and
+  ``--require-camera`` refuses before arming;
+- an upload through the lossy relay, verified by read-back;
+- an 852-item mission refused with MAV_MISSION_NO_SPACE at MISSION_COUNT.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+from pymavlink import mavutil
+from pymavlink.dialects.v20 import ardupilotmega as C
+
+from gcs_planner.errors import LinkError
+from gcs_planner.geo import GeoPoint
+from gcs_planner.link.connection import LinkOptions, connect
+from gcs_planner.link.mission_client import MissionClient
+from gcs_planner.link.relay import Impairment, LossyRelay
+from gcs_planner.link.session import read_mission_dir
+from gcs_planner.link.verify import upload_verified
+from gcs_planner.mission.builders import nav_waypoint
+from gcs_planner.mission.items import MissionItem
+
+REPO = Path(__file__).resolve().parents[1]
+SITE = REPO / "configs" / "sites" / "single-tower.yaml"
+MISSION = REPO / "missions" / "single-tower"
+
+
+def _home(mission_dir: Path = MISSION) -> tuple[float, float, float]:
+    home = read_mission_dir(mission_dir).home
+    return home.lat, home.lon, home.alt
+
+
+def _tlog(path: Path, types: list[str]) -> list:
+    """The vehicle's messages (system 1) of ``types`` in a .tlog, in order."""
+    log = mavutil.mavlink_connection(str(path), dialect="ardupilotmega")
+    out = []
+    while (m := log.recv_match(type=types)) is not None:
+        if m.get_srcSystem() == 1:
+            out.append(m)
+    log.close()
+    return out
+
+
+def _fly(url: str, out: Path, *extra: str) -> object:
+    from gcs_planner.cli import cli
+
+    return CliRunner().invoke(cli, ["fly", str(SITE), "--connect", url, "-o", str(out),
+                                    "--ready-timeout", "180", "--timeout", "30", *extra])
+
+
+def test_single_tower_site_flown_with_a_camera(arducopter, tmp_path: Path) -> None:
+    vehicle = arducopter(home=_home(), speedup=10, params=["camera.parm"])
+    out = tmp_path / "flight"
+    result = _fly(vehicle.url, out)
+    assert result.exit_code == 0, result.output
+    assert "verified by read-back" in result.output and "flight completed" in result.output
+    # the plan the fly command made is the one flown
+    planned = read_mission_dir(out / "mission")
+    photos_planned = sum(p.photo_seq is not None for p in planned.photo_points)
+    assert photos_planned == 48
+
+    track = json.loads((out / "track.json").read_text())
+    assert track["photos_planned"] == photos_planned
+    assert track["photos_taken"] == photos_planned  # 0 before: only CAMERA_IMAGE_CAPTURED counted
+    assert track["photo_source"] == "CAMERA_FEEDBACK"
+    assert len(track["photo_errors"]) == photos_planned
+    assert track["photo_position_error_max_m"] < 1.0 and track["photo_heading_error_max_deg"] < 10.0
+    assert track["photo_pitch_error_max_deg"] is None  # no mount: the firmware reports none
+    assert track["cross_track_rms_m"] < 0.5
+
+    flight = json.loads((out / "flight.json").read_text())
+    assert flight["outcome"] == "completed" and flight["last_item"] == 0
+    camera = json.loads((out / "camera.json").read_text())
+    assert camera["camera"] is True and camera["params"]["CAM1_TYPE"] == 1.0
+    assert camera["mount"] is False and "no mount configured (MNT1_TYPE 0)" in result.output
+
+    tlog = out / "flight.tlog"
+    feedback = _tlog(tlog, ["CAMERA_FEEDBACK"])
+    assert len({m.img_idx for m in feedback}) == photos_planned
+    current = _tlog(tlog, ["MISSION_CURRENT"])
+    assert (current[-1].seq, current[-1].mission_state) == (0, C.MISSION_STATE_COMPLETE)
+    assert all(m.total == len(planned.items) - 1 for m in current if m.mission_state != 1)
+    texts = [m.text for m in _tlog(tlog, ["STATUSTEXT"])]
+    assert not [t for t in texts if "No ap_message" in t], texts  # no MOUNT_STATUS request
+    assert vehicle.dataflash_logs(), "the firmware wrote no dataflash log"
+
+    report = (out / "report.html").read_text()
+    assert f"{photos_planned} / {photos_planned}" in report
+
+
+def test_no_camera_configured_refused_with_require_camera(arducopter, tmp_path: Path) -> None:
+    vehicle = arducopter(home=_home(), speedup=10)  # CAM1_TYPE 0: the firmware default
+    out = tmp_path / "flight"
+    proc = subprocess.run(  # the console entry point: exit code and the one-line error
+        [sys.executable, "-c", "from gcs_planner.cli import main; main()", "fly", str(MISSION),
+         "--connect", vehicle.url, "-o", str(out), "--ready-timeout", "180", "--timeout", "30",
+         "--require-camera", "--no-report"], capture_output=True, text=True, timeout=600, check=False)
+    assert proc.returncode == 6, proc.stdout + proc.stderr  # FlightError
+    errors = proc.stderr.strip().splitlines()
+    assert len(errors) == 1 and "Traceback" not in proc.stderr, proc.stderr
+    assert errors[0].startswith("error: --require-camera: not flying: no camera configured (CAM1_TYPE 0)")
+    assert "set CAM1_TYPE" in errors[0]
+    assert "WARNING: no camera configured" in proc.stdout
+    heartbeats = _tlog(out / "flight.tlog", ["HEARTBEAT"])
+    assert heartbeats and not any(hb.base_mode & C.MAV_MODE_FLAG_SAFETY_ARMED for hb in heartbeats)
+    assert json.loads((out / "camera.json").read_text())["camera"] is False
+
+
+def test_upload_through_a_lossy_relay_is_verified(arducopter) -> None:
+    mission = read_mission_dir(MISSION)
+    vehicle = arducopter(home=_home(), speedup=10)
+    loss = Impairment.loss(0.1)
+    with LossyRelay(("127.0.0.1", 1), loss, loss, seed=7, vehicle_port=vehicle.port) as relay, \
+            connect(relay.url, LinkOptions(heartbeat_timeout=30.0)) as link:
+        report = upload_verified(MissionClient(link), mission.items, link.autopilot)
+        stats = relay.stats
+    assert report.verified and report.items == len(mission.items) == 241
+    assert report.retries > 0  # the relay dropped 10 % each way: the protocol recovered
+    assert stats.up_dropped > 0 and stats.down_dropped > 0
+
+
+def test_852_items_refused_with_no_space(arducopter) -> None:
+    vehicle = arducopter(home=_home(), speedup=10)
+    home = GeoPoint(*_home())
+    items = [MissionItem(seq=0, frame=0, command=16, x=int(home.lat * 1e7), y=int(home.lon * 1e7), z=home.alt)]
+    items += [nav_waypoint(home.lat + 1e-5 * (i % 50), home.lon, 20.0).with_seq(i + 1) for i in range(851)]
+    with connect(vehicle.url, LinkOptions(heartbeat_timeout=30.0)) as link:
+        with pytest.raises(LinkError, match="NO_SPACE"):
+            upload_verified(MissionClient(link), items, link.autopilot)
