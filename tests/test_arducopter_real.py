@@ -142,3 +142,27 @@ def test_852_items_refused_with_no_space(arducopter) -> None:
     with connect(vehicle.url, LinkOptions(heartbeat_timeout=30.0)) as link:
         with pytest.raises(LinkError, match="NO_SPACE"):
             upload_verified(MissionClient(link), items, link.autopilot)
+
+
+def test_relay_answers_a_vehicle_that_sends_first() -> None:
+    """LossyRelay(vehicle_port=P) as used above, without the binary: a socket standing in for
+    SITL's udpclient sends to P first, and the client's reply reaches it where it sent from."""
+    import socket
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    vehicle = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    client = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    vehicle.settimeout(5.0)
+    client.settimeout(5.0)
+    try:
+        with LossyRelay(("127.0.0.1", 1), vehicle_port=port) as relay:
+            client.sendto(b"hello", ("127.0.0.1", relay.port))  # the client is known first ...
+            vehicle.sendto(b"heartbeat", ("127.0.0.1", port))  # ... the vehicle sends to P
+            assert client.recvfrom(100)[0] == b"heartbeat"
+            client.sendto(b"request", ("127.0.0.1", relay.port))
+            assert vehicle.recvfrom(100)[0] == b"request"
+    finally:
+        vehicle.close()
+        client.close()
