@@ -55,13 +55,14 @@ def test_one_nav_waypoint_per_route_vertex_at_its_position():
             assert item.param1 == (rw.viewpoint.hold_s if rw.viewpoint else 0.0)
 
 
-def test_ardupilot_viewpoint_roi_mount_then_waypoint_then_photo():
+def test_ardupilot_viewpoint_mount_roi_then_waypoint_then_photo():
     route = sample_route()
     m = build_mission(route, "ardupilot")
     assert len(m.photo_points) == len(route.viewpoints)
     for point, vp in zip(m.photo_points, route.viewpoints):
         assert point.label == vp.label
-        roi, mount = m.items[point.nav_seq - 2], m.items[point.nav_seq - 1]
+        # the ROI last: ArduCopter's DO_MOUNT_CONTROL ends an ROI on a vehicle with a mount
+        mount, roi = m.items[point.nav_seq - 2], m.items[point.nav_seq - 1]
         assert roi.command == C.MAV_CMD_DO_SET_ROI_LOCATION
         _assert_at(roi, route, vp.target_point)
         assert (mount.command, mount.param1) == (C.MAV_CMD_DO_MOUNT_CONTROL, vp.gimbal_pitch_deg)

@@ -93,3 +93,26 @@ def test_no_photo_without_a_camera_configured(cam_type: float, photos: int) -> N
     assert ap.set_param("CAM1_TYPE", cam_type)
     ap.take_photo()
     assert len(ap.photos) == photos
+
+
+def test_roi_keeps_the_mount_pointed_until_new_angles() -> None:
+    """The mount tracks an ROI as the vehicle moves (ArduPilot's GPS point mode), so an ROI
+    set after DO_MOUNT_CONTROL (the mission order) aims the camera; new angles end it."""
+    import math
+
+    from gcs_planner.geo import LocalFrame
+    from gcs_planner.mission import builders as b
+
+    ap = Autopilot(DEFAULT_HOME, SimConfig(), seed=0)
+    target = LocalFrame(DEFAULT_HOME).to_geodetic((0.0, 40.0, 0.0))
+    lat, lon = target.lat, target.lon
+    assert ap.do_command(b.do_mount_control(-10.0))
+    assert ap.do_command(b.do_set_roi_location(lat, lon, 0.0))
+    here = ap.position
+    want = math.degrees(math.atan2(-here[2], 40.0 - here[1]))
+    assert ap.gimbal.pitch_target == pytest.approx(want, abs=0.5)
+    ap.gimbal.follow((0.0, 30.0, 10.0))  # closer and higher: the mount pitches further down
+    assert ap.gimbal.pitch_target == pytest.approx(-45.0, abs=0.5)
+    assert ap.do_command(b.do_mount_control(-10.0))
+    ap.gimbal.follow((0.0, 0.0, 10.0))
+    assert ap.gimbal.pitch_target == -10.0 and ap.gimbal.roi is None

@@ -5,7 +5,7 @@ when that NAV item completes; the first of them starts before the next NAV item,
 rest on the following updates while the vehicle flies that NAV item; PX4 runs DO items
 in order when it reaches them, between two NAV items; see docs/mission-format.md):
 
-ArduPilot (heading "roi"):  DO_SET_ROI_LOCATION(target), DO_MOUNT_CONTROL(pitch),
+ArduPilot (heading "roi"):  DO_MOUNT_CONTROL(pitch), DO_SET_ROI_LOCATION(target),
     NAV_WAYPOINT(V, hold), DO_DIGICAM_CONTROL, [DO_SET_ROI_NONE when the next stop is
     not a viewpoint]
 ArduPilot (heading "yaw"):  DO_MOUNT_CONTROL(pitch), CONDITION_YAW(heading),
@@ -13,6 +13,11 @@ ArduPilot (heading "yaw"):  DO_MOUNT_CONTROL(pitch), CONDITION_YAW(heading),
 PX4:  DO_GIMBAL_MANAGER_PITCHYAW(pitch), NAV_WAYPOINT(V, hold, yaw=heading),
     IMAGE_START_CAPTURE(interval 0, count 1)
 
+The ROI comes after the mount item: on ArduCopter a DO_MOUNT_CONTROL on a vehicle with a
+mount ends the ROI (a tilt-only mount: the vehicle then holds its yaw, measured up to 113
+deg off at the viewpoints on V4.7 SITL; a panning mount: the camera turns back to the
+nose), while an ROI set last makes the vehicle (no pan) or the mount (pan) face the
+target and the mount pitch toward it, and without a mount just yaws the vehicle.
 The heading and gimbal items come before V so that they act during the approach and
 the hold; the camera item comes right after V, so it fires when the hold is over, with
 the vehicle still at V and settled. CONDITION_YAW is never the first DO item after a
@@ -91,7 +96,7 @@ class ArduPilotEncoder:
         mount = b.do_mount_control(vp.gimbal_pitch_deg)
         if self.heading is HeadingMode.ROI:
             lat, lon, alt = placer.place(vp.target_point)
-            return [b.do_set_roi_location(lat, lon, alt, placer.item_frame), mount]
+            return [mount, b.do_set_roi_location(lat, lon, alt, placer.item_frame)]
         return [mount, b.condition_yaw(vp.heading_deg)]
 
     def arrive(self, vp: Viewpoint, lat: float, lon: float, alt: float,

@@ -144,6 +144,7 @@ class Autopilot:
         elif not self.armed and not self.landed and self.dyn.on_ground:
             self.landed = True  # disarmed in the air (forced) and fell
             self.emit(Landed(True))
+        self.gimbal.follow(self.position)
         self.gimbal.step(self.dt_control)
         self._camera_tick(now)
 

@@ -51,6 +51,7 @@ class Gimbal:
         self.yaw = 0.0
         self.pitch_target = 0.0
         self.yaw_target = 0.0
+        self.roi: tuple[float, float, float] | None = None  #: ENU point tracked (ROI mode)
         self._pitch_rate = params.pitch_rate_dps
         self._yaw_rate = params.yaw_rate_dps
 
@@ -59,10 +60,17 @@ class Gimbal:
         """Set targets (clamped to the limits); False when no mount is configured.
 
         A rate of 0 (or NaN) means the mount's own slew rate; a NaN angle keeps that axis.
+        Angles given this way end an ROI (as ArduPilot's MAVLink targeting mode does).
         """
         P = self.params
         if not P.enabled:
             return False
+        self.roi = None
+        return self._aim(pitch_deg, yaw_deg, pitch_rate_dps, yaw_rate_dps)
+
+    def _aim(self, pitch_deg: float, yaw_deg: float, pitch_rate_dps: float = 0.0,
+             yaw_rate_dps: float = 0.0) -> bool:
+        P = self.params
         if math.isfinite(pitch_deg):  # NaN keeps the axis where it is
             self.pitch_target = _clamp(pitch_deg, P.pitch_min_deg, P.pitch_max_deg)
         if math.isfinite(yaw_deg):
@@ -80,9 +88,21 @@ class Gimbal:
     def look_at(self, here: tuple[float, float, float],
                 target: tuple[float, float, float]) -> bool:
         """Pitch toward ENU ``target`` from ``here``, yaw straight ahead (the vehicle yaws)."""
+        if not self.params.enabled:
+            return False
         dist = math.hypot(target[0] - here[0], target[1] - here[1])
         pitch = math.degrees(math.atan2(target[2] - here[2], max(dist, 1e-6)))
-        return self.point(pitch, 0.0)
+        return self._aim(pitch, 0.0)
+
+    def track(self, target: tuple[float, float, float] | None) -> None:
+        """ROI mode (ArduPilot's GPS point targeting): keep pitching toward ``target`` as
+        the vehicle moves (:meth:`follow` each tick) until new angles or None."""
+        self.roi = target if self.params.enabled else None
+
+    def follow(self, here: tuple[float, float, float]) -> None:
+        """Re-aim at the tracked ROI from ``here`` (no-op without one)."""
+        if self.roi is not None:
+            self.look_at(here, self.roi)
 
     @property
     def settled(self) -> bool:

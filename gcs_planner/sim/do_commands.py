@@ -51,18 +51,20 @@ def _condition_yaw(ap: "Autopilot", item: MissionItem, ex: MissionExecutor) -> N
 def _roi(ap: "Autopilot", item: MissionItem, ex: MissionExecutor) -> None:
     """DO_SET_ROI_LOCATION / DO_SET_ROI: look at a point; all zeros clears the ROI."""
     if item.x == 0 and item.y == 0 and item.z == 0.0:
-        ap.guidance.set_roi(None)
+        _roi_none(ap, item, ex)
         return
     roi = ex.location(item, ap.position)
     if item.z == 0.0:
         roi = (roi[0], roi[1], 0.0)
     ap.guidance.set_roi(roi)
-    if ap.mount_configured:
-        ap.gimbal.look_at(ap.position, roi)
+    if ap.mount_configured:  # the mount keeps pointing at it, as ArduPilot's GPS point mode
+        ap.gimbal.track(roi)
+        ap.gimbal.follow(ap.position)
 
 
 def _roi_none(ap: "Autopilot", item: MissionItem, ex: MissionExecutor) -> None:
     ap.guidance.set_roi(None)
+    ap.gimbal.track(None)
 
 
 def _mount_control(ap: "Autopilot", item: MissionItem, ex: MissionExecutor) -> None:
