@@ -5,7 +5,9 @@ own SITL instance and port), at speed-up 10; the flight of the single-tower site
 long one (~2 min wall on 2 loaded cores), the others take seconds of vehicle time.
 
 - plan the single-tower site, upload (verified), fly and track it with a servo camera
-  (``camera.parm``): 48 photos counted of 48 planned from CAMERA_FEEDBACK, mission
+  (``camera.parm``) and a tilt servo mount (``tests/data/sitl/tilt-mount.parm``): 48
+  photos counted of 48 planned from CAMERA_FEEDBACK, each within 10 deg of its planned
+  heading and 5 deg of its pitch (the mount's GIMBAL_DEVICE_ATTITUDE_STATUS), mission
   completed (MISSION_CURRENT seq 0, COMPLETE), tlog, camera.json and report.html;
 - no camera configured (the firmware default): the pre-flight check says so and
   ``--require-camera`` refuses before arming;
@@ -38,6 +40,7 @@ from gcs_planner.mission.items import MissionItem
 REPO = Path(__file__).resolve().parents[1]
 SITE = REPO / "configs" / "sites" / "single-tower.yaml"
 MISSION = REPO / "missions" / "single-tower"
+TILT_MOUNT = REPO / "tests" / "data" / "sitl" / "tilt-mount.parm"
 
 
 def _home(mission_dir: Path = MISSION) -> tuple[float, float, float]:
@@ -63,8 +66,8 @@ def _fly(url: str, out: Path, *extra: str) -> object:
                                     "--ready-timeout", "180", "--timeout", "30", *extra])
 
 
-def test_single_tower_site_flown_with_a_camera(arducopter, tmp_path: Path) -> None:
-    vehicle = arducopter(home=_home(), speedup=10, params=["camera.parm"])
+def test_single_tower_site_flown_with_a_camera_and_mount(arducopter, tmp_path: Path) -> None:
+    vehicle = arducopter(home=_home(), speedup=10, params=["camera.parm", TILT_MOUNT])
     out = tmp_path / "flight"
     result = _fly(vehicle.url, out)
     assert result.exit_code == 0, result.output
@@ -79,15 +82,17 @@ def test_single_tower_site_flown_with_a_camera(arducopter, tmp_path: Path) -> No
     assert track["photos_taken"] == photos_planned  # 0 before: only CAMERA_IMAGE_CAPTURED counted
     assert track["photo_source"] == "CAMERA_FEEDBACK"
     assert len(track["photo_errors"]) == photos_planned
-    assert track["photo_position_error_max_m"] < 1.0 and track["photo_heading_error_max_deg"] < 10.0
-    assert track["photo_pitch_error_max_deg"] is None  # no mount: the firmware reports none
+    assert track["photo_position_error_max_m"] < 1.0
+    # 113 deg with DO_SET_ROI_LOCATION before DO_MOUNT_CONTROL: the mount item ended the ROI
+    assert track["photo_heading_error_max_deg"] < 10.0
+    assert track["photo_pitch_error_max_deg"] is not None and track["photo_pitch_error_max_deg"] < 5.0
     assert track["cross_track_rms_m"] < 0.5
 
     flight = json.loads((out / "flight.json").read_text())
     assert flight["outcome"] == "completed" and flight["last_item"] == 0
     camera = json.loads((out / "camera.json").read_text())
-    assert camera["camera"] is True and camera["params"]["CAM1_TYPE"] == 1.0
-    assert camera["mount"] is False and "no mount configured (MNT1_TYPE 0)" in result.output
+    assert camera["params"] == {"CAM1_TYPE": 1.0, "MNT1_TYPE": 1.0} and camera["problems"] == []
+    assert "WARNING" not in result.output
 
     tlog = out / "flight.tlog"
     feedback = _tlog(tlog, ["CAMERA_FEEDBACK"])
@@ -97,6 +102,7 @@ def test_single_tower_site_flown_with_a_camera(arducopter, tmp_path: Path) -> No
     assert all(m.total == len(planned.items) - 1 for m in current if m.mission_state != 1)
     texts = [m.text for m in _tlog(tlog, ["STATUSTEXT"])]
     assert not [t for t in texts if "No ap_message" in t], texts  # no MOUNT_STATUS request
+    assert _tlog(tlog, ["GIMBAL_DEVICE_ATTITUDE_STATUS"]), "the mount's attitude was not streamed"
     assert vehicle.dataflash_logs(), "the firmware wrote no dataflash log"
 
     report = (out / "report.html").read_text()
