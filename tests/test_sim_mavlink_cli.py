@@ -1,7 +1,7 @@
 """The ``gcs-planner sim`` command: loopback only, one ready line, clean signals, the log.
 
 One signed flight on the real vehicle (subprocess) checks what only the whole stack
-shows: the photo a mission takes arrives as CAMERA_IMAGE_CAPTURED and lands in
+shows: the photo a mission takes arrives as CAMERA_FEEDBACK (ArduPilot) and lands in
 photos.json, unsigned input is counted in stats.json, and SIGINT exits 0.
 """
 
@@ -76,7 +76,8 @@ LAT7, LON7 = int(round(DEFAULT_HOME.lat * 1e7)), int(round(DEFAULT_HOME.lon * 1e
 
 
 def _fly_photo_mission(client: MavClient) -> list:
-    """Upload take-off / photo / waypoint / RTL, fly it, return CAMERA_IMAGE_CAPTURED."""
+    """Upload take-off / photo / waypoint / RTL, fly it, return the CAMERA_FEEDBACK messages
+    (the ArduPilot personality confirms photos as ArduCopter's servo camera does)."""
     rel = C.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
     items = [(0, 0, 16, 0, 1, 0, 0, 0, 0, LAT7, LON7, 0.0, 0),
              (1, rel, 22, 0, 1, 0, 0, 0, 0, 0, 0, 8.0, 0),
@@ -93,9 +94,9 @@ def _fly_photo_mission(client: MavClient) -> list:
     assert client.command(C.MAV_CMD_MISSION_START).result == C.MAV_RESULT_ACCEPTED
     photos = []
     while True:
-        msg = client.wait(["CAMERA_IMAGE_CAPTURED", "STATUSTEXT"], 20.0)
+        msg = client.wait(["CAMERA_FEEDBACK", "CAMERA_IMAGE_CAPTURED", "STATUSTEXT"], 20.0)
         assert msg is not None, "mission did not complete"
-        if msg.get_type() == "CAMERA_IMAGE_CAPTURED":
+        if msg.get_type() != "STATUSTEXT":
             photos.append(msg)
         elif msg.text == "Mission complete":
             return photos
@@ -113,8 +114,8 @@ def test_signed_flight_logs_photos_and_counts_unsigned(tmp_path):
         finally:
             client.close()
     assert sim.returncode == 0
-    assert len(photos) == 1 and photos[0].image_index == 0
-    assert abs(photos[0].relative_alt - 8000) < 1500  # taken at the take-off altitude, mm
+    assert [m.get_type() for m in photos] == ["CAMERA_FEEDBACK"] and photos[0].img_idx == 0
+    assert abs(photos[0].alt_rel - 8.0) < 1.5  # taken at the take-off altitude, m
     logged = json.loads((tmp_path / "photos.json").read_text())
     assert [p["index"] for p in logged] == [0]
     assert logged[0]["lat"] == pytest.approx(photos[0].lat / 1e7, abs=1e-7)
