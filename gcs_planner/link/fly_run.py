@@ -10,7 +10,7 @@ from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 from gcs_planner.errors import FlightError, LinkError
-from gcs_planner.link.connection import Autopilot, connect
+from gcs_planner.link.connection import Autopilot, VehicleLink, connect
 from gcs_planner.link.flight import FlightOptions, FlightOutcome, FlightResult, MissionFlight
 from gcs_planner.link.session import (Echo, LinkSettings, atomic_write_text, open_transport,
                                       read_mission_dir, run_sim, upload_mission, write_track)
@@ -103,7 +103,7 @@ def _fly_native(settings: LinkSettings, mission: Mission, request: FlyRequest, e
             recorder.close()
 
 
-def preflight_camera(link, mission: Mission, request: FlyRequest, echo: Echo) -> None:  # noqa: ANN001
+def preflight_camera(link: VehicleLink, mission: Mission, request: FlyRequest, echo: Echo) -> None:
     """Say before take-off whether the vehicle can take the planned photos; with
     ``require_camera`` refuse (FlightError) when it cannot. Written to camera.json."""
     from gcs_planner.link.camera_check import check_camera
