@@ -29,9 +29,13 @@ from gcs_planner.cli.link_options import link_options, settings_from
 @click.option("--no-fence", is_flag=True,
               help="Do not enable the fence: FENCE_ENABLE/TYPE/ALT_MAX/ACTION (PX4: GF_ACTION, "
                    "GF_MAX_VER_DIST) are left as the vehicle has them, and shown.")
+@click.option("--require-camera", is_flag=True,
+              help="Refuse to take off when the vehicle has no camera (or no mount for a mission "
+                   "that aims the gimbal) configured; without it a warning is printed.")
 def fly(target: Path, url: str | None, backend: str, signing_key: Path | None, autopilot: str | None,
         timeout: float, sim: bool, speedup: float, on_interrupt: str, ready_timeout: float,
-        out_dir: Path, no_report: bool, max_home_offset: float, max_item_range: float, no_fence: bool) -> None:
+        out_dir: Path, no_report: bool, max_home_offset: float, max_item_range: float, no_fence: bool,
+        require_camera: bool) -> None:
     """Fly SITE (planned first) or MISSION_DIR on --connect URL or on --sim."""
     from gcs_planner.link.connection import Autopilot
     from gcs_planner.link.flight import FlightOptions
@@ -46,6 +50,7 @@ def fly(target: Path, url: str | None, backend: str, signing_key: Path | None, a
         flight=FlightOptions(on_interrupt=on_interrupt, ready_timeout=ready_timeout,
                              max_home_offset=max_home_offset),
         report=not no_report, max_item_range=max_item_range, fence=not no_fence,
+        require_camera=require_camera,
     )
     result = run(request, click.echo)
     click.echo(f"flight {result.outcome.value} in {result.vehicle_seconds:.0f} s vehicle time; {out_dir}")

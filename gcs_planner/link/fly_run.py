@@ -10,7 +10,7 @@ from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 from gcs_planner.errors import FlightError, LinkError
-from gcs_planner.link.connection import Autopilot, connect
+from gcs_planner.link.connection import Autopilot, VehicleLink, connect
 from gcs_planner.link.fence import configure_fence
 from gcs_planner.link.flight import FlightOptions, FlightOutcome, FlightResult, MissionFlight
 from gcs_planner.link.home_check import DEFAULT_MAX_ITEM_RANGE_M, check_item_range, wait_and_check_home
@@ -34,6 +34,7 @@ class FlyRequest:
     report: bool = True  #: write report.html (plan, flown track, photos) at the end
     max_item_range: float = DEFAULT_MAX_ITEM_RANGE_M  #: m, refuse items farther from home
     fence: bool = True  #: enable the fence (ceiling, action) before arming; False = --no-fence
+    require_camera: bool = False  #: refuse to fly when the vehicle cannot take the planned photos
 
 
 def is_mission(target: Path) -> bool:
@@ -106,9 +107,24 @@ def _fly_native(settings: LinkSettings, mission: Mission, request: FlyRequest, e
 
                 upload_mission(MissionClient(link), mission, echo)
             configure_fence(link, mission, echo, enable=request.fence)
+            preflight_camera(link, mission, request, echo)
             return MissionFlight(link, mission, request.flight, echo).fly()
         finally:
             recorder.close()
+
+
+def preflight_camera(link: VehicleLink, mission: Mission, request: FlyRequest, echo: Echo) -> None:
+    """Say before take-off whether the vehicle can take the planned photos; with
+    ``require_camera`` refuse (FlightError) when it cannot. Written to camera.json."""
+    from gcs_planner.link.camera_check import check_camera
+
+    check = check_camera(link, mission)
+    echo(f"pre-flight: {check.summary()}")
+    for problem in check.problems:
+        echo(f"WARNING: {problem}")
+    atomic_write_text(request.out_dir / "camera.json", json.dumps(check.to_dict(), indent=2) + "\n")
+    if request.require_camera and not check.ok:
+        raise FlightError(f"--require-camera: not flying: {check.problems[0]}")
 
 
 def _write_report(request: FlyRequest, echo: Echo) -> None:

@@ -50,7 +50,7 @@ ARDUPILOT_PARAMS: tuple[ParamSpec, ...] = (
     # ArduCopter 4.7's fence defaults (sim/fence.py acts on them)
     ParamSpec("FENCE_TYPE", INT8, 7), ParamSpec("FENCE_ALT_MAX", REAL32, 100.0),
     ParamSpec("FENCE_ACTION", INT8, 1), ParamSpec("FENCE_MARGIN", REAL32, 2.0),
-    ParamSpec("MNT1_TYPE", INT8, 0),
+    ParamSpec("MNT1_TYPE", INT8, 0), ParamSpec("CAM1_TYPE", INT8, 0),
     ParamSpec("MNT1_PITCH_MIN", REAL32, -90.0), ParamSpec("MNT1_PITCH_MAX", REAL32, 20.0),
     ParamSpec("WPNAV_SPEED"), ParamSpec("WPNAV_RADIUS"), ParamSpec("WPNAV_ACCEL"),
     ParamSpec("WPNAV_SPEED_UP"), ParamSpec("WPNAV_SPEED_DN"), ParamSpec("RTL_ALT", INT32),
@@ -70,6 +70,7 @@ PX4_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec("COM_DISARM_LAND"),
     # geofence (PX4 defaults: Hold on a breach, no ceiling); shown and settable, not acted on
     ParamSpec("GF_ACTION", INT32, 2), ParamSpec("GF_MAX_VER_DIST", REAL32, 0.0),
+    ParamSpec("TRIG_MODE", INT32, 1), ParamSpec("MNT_MODE_IN", INT32, 4),  # camera and gimbal v2 on
 )
 
 
