@@ -62,7 +62,21 @@ def load_site(path: str | Path) -> Site:
     ConfigError
         Naming the file, the key path and what was expected.
     """
-    root, data, kwargs = _read_fields(Site, path, optional=("name", "home"))
+    from gcs_planner.ledger import is_ledger
+
+    if is_ledger(path):  # a CSV/KML/KMZ tower ledger (gcs_planner.ledger_site)
+        from gcs_planner.ledger_site import load_ledger_site
+
+        return load_ledger_site(path)
+    return site_from_mapping(read_yaml(path), path)
+
+
+def site_from_mapping(document: Any, path: str | Path) -> Site:
+    """Validate a site already read into a mapping (a YAML document or a ledger's).
+
+    ``path`` names the source in errors and resolves relative mesh paths.
+    """
+    root, data, kwargs = _read_fields(Site, path, optional=("name", "home"), document=document)
     kwargs["safety"] = _merge_clearance_defaults(kwargs.get("safety"), data, root)
     kwargs["towers"] = _resolve_meshes(kwargs["towers"], data, root, Path(path).parent)
     towers = kwargs["towers"]
@@ -92,13 +106,15 @@ def load_scenario(path: str | Path) -> Scenario:
     return scenario
 
 
-def _read_fields(cls: type, path: str | Path, optional: tuple[str, ...]) -> tuple[Where, dict, dict]:
+def _read_fields(cls: type, path: str | Path, optional: tuple[str, ...],
+                 document: Any = None) -> tuple[Where, dict, dict]:
     """Read a file's top-level mapping and parse it into keyword arguments for ``cls``.
 
     ``source`` is the resolved path and ``name`` defaults to the file's stem.
+    ``document``, when given, is the file's content already read.
     """
     root = Where(str(path))
-    data = expect_mapping(read_yaml(path), root)
+    data = expect_mapping(read_yaml(path) if document is None else document, root)
     if cls is Scenario:
         data = _expand_bounds(data, root)
     kwargs = parse_fields(cls, data, root, skip=("source",), optional=optional)
@@ -109,6 +125,10 @@ def _read_fields(cls: type, path: str | Path, optional: tuple[str, ...]) -> tupl
 
 def is_scenario_file(path: str | Path) -> bool:
     """True if the YAML file is a local scenario (has ``scenario:`` or ``bounds:``)."""
+    from gcs_planner.ledger import is_ledger
+
+    if is_ledger(path):
+        return False
     data = read_yaml(path)
     return isinstance(data, dict) and bool(SCENARIO_KEYS & set(data))
 
@@ -386,4 +406,5 @@ __all__ = [
     "load_config",
     "load_scenario",
     "load_site",
+    "site_from_mapping",
 ]

@@ -30,6 +30,7 @@ COMMANDS: dict[str, str] = {
     "track": "fly:track",
     "batch": "batch:batch",
     "report": "report:report",
+    "import": "ledger:import_ledger",
 }
 
 
