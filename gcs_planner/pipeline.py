@@ -183,14 +183,23 @@ def _bar(desc: str, enabled: bool):
     return wrap
 
 
-def write_plan_outputs(output: PlanOutput, out_dir: str | os.PathLike) -> Path:
-    """Write the four files into ``out_dir`` atomically (temp folder, then rename)."""
+def write_plan_outputs(output: PlanOutput, out_dir: str | os.PathLike, *,
+                       dji_kmz: Any = None) -> Path:
+    """Write the four files into ``out_dir`` atomically (temp folder, then rename).
+
+    ``dji_kmz`` (a :class:`~gcs_planner.mission.wpml.WpmlOptions`) also writes the route
+    as ``mission.kmz`` for DJI Pilot 2.
+    """
     from gcs_planner.mission import write_mission_files
 
     out = Path(out_dir)
     tmp = make_temp_dir(out)
     try:
         write_mission_files(output.mission, tmp, route=output.route)
+        if dji_kmz is not None:
+            from gcs_planner.mission.wpml import write_wpml_kmz
+
+            write_wpml_kmz(output.route, tmp / "mission.kmz", dji_kmz)
         text = json.dumps(output.summary, indent=2, sort_keys=False) + "\n"
         (tmp / SUMMARY_FILE).write_text(text, encoding="utf-8")
         swap_dir(tmp, out)

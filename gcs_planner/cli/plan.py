@@ -21,10 +21,12 @@ TYPICAL_CAPACITY = 700
 @click.option("--seed", type=int, default=None, help="Random seed (default: planner.seed).")
 @click.option("--no-progress", is_flag=True, help="No progress bars on stderr.")
 @click.option("--no-report", is_flag=True, help="Do not write report.html.")
+@click.option("--dji", "dji", type=click.Choice(["m300", "m350", "m30", "m30t"]), default=None,
+              help="Also write mission.kmz (DJI WPML waylines for DJI Pilot 2) for this drone.")
 def plan(site_file: str, out_dir: str, autopilot: str, planner: str | None,
-         seed: int | None, no_progress: bool, no_report: bool) -> None:
+         seed: int | None, no_progress: bool, no_report: bool, dji: str | None) -> None:
     """Plan SITE's inspection route and write mission.plan, .waypoints, .geojson,
-    summary.json and report.html.
+    summary.json and report.html (and mission.kmz with --dji).
 
     Exits 0 only if every leg passed the dense re-check; 3 when planning failed
     (nothing is written), 2 for a bad site file or option.
@@ -44,7 +46,15 @@ def plan(site_file: str, out_dir: str, autopilot: str, planner: str | None,
         click.echo(f"warning: {items} mission items: an ArduCopter without an SD card stores about "
                    f"{TYPICAL_CAPACITY}; fly the line in parts (gcs-planner batch with tower slices)",
                    err=True)
-    path = write_plan_outputs(output, out_dir)
+    if dji is not None:
+        from gcs_planner.mission.wpml import unreachable_viewpoints
+
+        skipped = unreachable_viewpoints(output.route, dji)
+        if skipped:
+            click.echo(f"warning: mission.kmz: {len(skipped)} viewpoint(s) flown without a photo,"
+                       f" out of the gimbal's range: {'; '.join(skipped[:3])}"
+                       f"{' ...' if len(skipped) > 3 else ''}", err=True)
+    path = write_plan_outputs(output, out_dir, dji_kmz=_dji_options(dji))
     if not no_report:
         from gcs_planner.report import write_report
 
@@ -56,6 +66,15 @@ def plan(site_file: str, out_dir: str, autopilot: str, planner: str | None,
         f"~{s['estimated_flight_time_s'] / 60:.1f} min, min clearance "
         f"{s['min_clearance_m']} m"
     )
+
+
+def _dji_options(drone: str | None):
+    """The WPML options for ``--dji DRONE`` (None: no KMZ)."""
+    if drone is None:
+        return None
+    from gcs_planner.mission.wpml import WpmlOptions
+
+    return WpmlOptions(drone=drone)
 
 
 def _check_planner(name: str) -> None:
