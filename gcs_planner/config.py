@@ -60,6 +60,29 @@ class LineSpec:
 
 
 @dataclass(frozen=True)
+class BatterySpec:
+    """What one battery gives and what flying costs (for sorties; gcs_planner.sortie_energy).
+
+    Defaults: a typical 5 kg ArduCopter hexa on a 6S 10 Ah LiPo (22.2 V x 10 Ah = 222 Wh
+    nominal), hovering at ~9 g of thrust per watt (550 W for 5 kg), cruising at 5 m/s
+    slightly below hover power (translational lift), climbing with 50 % of the extra
+    power turned into height (5 kg x 9.81 m/s2 / 0.5 = 98 J = 0.027 Wh per metre).
+    docs/sorties.md gives the DJI M300 RTK values and their source.
+    """
+
+    energy_wh: float = 222.0  #: Wh, the pack's energy
+    reserve: float = 0.25  #: fraction kept unused at landing (0.25: land with 25 % left)
+    hover_power_w: float = 550.0  #: W while hovering, climbing or descending
+    cruise_power_w: float = 520.0  #: W in level flight at the cruise speed
+    climb_wh_per_m: float = 0.027  #: Wh per metre climbed, on top of hover power
+
+    @property
+    def usable_wh(self) -> float:
+        """Energy a sortie may use: the pack less its reserve (Wh)."""
+        return self.energy_wh * (1.0 - self.reserve)
+
+
+@dataclass(frozen=True)
 class UavSpec:
     """The vehicle: size, speeds and the article's heading-angle limit."""
 
@@ -67,6 +90,7 @@ class UavSpec:
     cruise_speed: float = 5.0  #: m/s
     max_speed: float = 10.0  #: m/s
     max_heading_angle: float = 90.0  #: deg, phi: a turn may be at most phi / 2
+    battery: BatterySpec = field(default_factory=BatterySpec)  #: for plan --sorties
 
     @property
     def radius(self) -> float:
@@ -174,6 +198,8 @@ class Site:
     safety: SafetySpec = field(default_factory=SafetySpec)
     planner: PlannerParams = field(default_factory=PlannerParams)
     inspection: InspectionParams = field(default_factory=InspectionParams)
+    #: take-off / landing places with road access (ground altitude AMSL), for sorties
+    launch_points: tuple[GeoPoint, ...] = ()
 
     def tower(self, tower_id: str) -> TowerSpec:
         """The tower with this id (KeyError if none)."""
@@ -227,6 +253,7 @@ def __getattr__(name: str):  # noqa: ANN202 - module-level attribute hook
 __all__ = [
     "DEFAULT_CONDUCTOR_CLEARANCE",
     "AttachmentSpec",
+    "BatterySpec",
     "InspectionParams",
     "LineSpec",
     "PlannerParams",

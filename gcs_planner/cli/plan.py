@@ -23,8 +23,14 @@ TYPICAL_CAPACITY = 700
 @click.option("--no-report", is_flag=True, help="Do not write report.html.")
 @click.option("--dji", "dji", type=click.Choice(["m300", "m350", "m30", "m30t"]), default=None,
               help="Also write mission.kmz (DJI WPML waylines for DJI Pilot 2) for this drone.")
+@click.option("--sorties", is_flag=True,
+              help="Split the towers into sorties that each fit uav.battery with its reserve;"
+                   " writes DIR/sortie-NN/ and DIR/sorties.json.")
+@click.option("--max-items", type=click.IntRange(min=10), default=TYPICAL_CAPACITY,
+              show_default=True, help="With --sorties: mission items one sortie may hold.")
 def plan(site_file: str, out_dir: str, autopilot: str, planner: str | None,
-         seed: int | None, no_progress: bool, no_report: bool, dji: str | None) -> None:
+         seed: int | None, no_progress: bool, no_report: bool, dji: str | None,
+         sorties: bool, max_items: int) -> None:
     """Plan SITE's inspection route and write mission.plan, .waypoints, .geojson,
     summary.json and report.html (and mission.kmz with --dji).
 
@@ -37,6 +43,9 @@ def plan(site_file: str, out_dir: str, autopilot: str, planner: str | None,
     site = load_site(site_file)
     if planner is not None:
         _check_planner(planner)
+    if sorties:
+        _plan_sorties(site, out_dir, autopilot, planner, seed, no_progress, no_report, dji, max_items)
+        return
     output = plan_site(site, autopilot=autopilot, planner=planner, seed=seed,
                        progress=not no_progress)
     for warning in output.warnings:
@@ -66,6 +75,34 @@ def plan(site_file: str, out_dir: str, autopilot: str, planner: str | None,
         f"~{s['estimated_flight_time_s'] / 60:.1f} min, min clearance "
         f"{s['min_clearance_m']} m"
     )
+
+
+def _plan_sorties(site, out_dir: str, autopilot: str, planner: str | None, seed: int | None,
+                  no_progress: bool, no_report: bool, dji: str | None, max_items: int) -> None:
+    """``plan --sorties``: battery-sized sorties, each a complete mission folder."""
+    from gcs_planner.sortie_output import write_sorties
+    from gcs_planner.sorties import plan_sorties, sortie_summary
+
+    echo = (lambda _m: None) if no_progress else (lambda m: click.echo(m, err=True))
+    planned = plan_sorties(site, autopilot=autopilot, planner=planner, seed=seed,
+                           max_items=max_items, echo=echo)
+    for s in planned:
+        warnings = list(s.output.warnings)
+        if dji is not None:
+            from gcs_planner.mission.wpml import unreachable_viewpoints
+
+            skipped = unreachable_viewpoints(s.output.route, dji)
+            if skipped:
+                warnings.append(f"mission.kmz: {len(skipped)} viewpoint(s) flown without a photo,"
+                                f" out of the gimbal's range: {skipped[0]}{' ...' if len(skipped) > 1 else ''}")
+        for warning in warnings:
+            click.echo(f"warning: sortie {s.index}: {warning}", err=True)
+    path = write_sorties(planned, out_dir, dji_kmz=_dji_options(dji), report=not no_report)
+    for s in planned:
+        r = sortie_summary(s)
+        click.echo(f"{path / r['folder']}: towers {r['towers'][0]}-{r['towers'][-1]}, "
+                   f"{r['time_s'] / 60:.1f} min, {r['energy_wh']:.0f} of {r['usable_wh']:.0f} Wh "
+                   f"(margin {100 * r['margin']:.0f} %), {r['items']} items, from {r['takeoff']['from']}")
 
 
 def _dji_options(drone: str | None):

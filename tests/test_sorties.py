@@ -1,0 +1,192 @@
+"""Battery-sized sorties: the energy interface, the splitter, launch points, the command."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+import yaml
+
+from gcs_planner.config import BatterySpec, UavSpec, load_site
+from gcs_planner.errors import ConfigError, PlanningError
+from gcs_planner.geo import GeoPoint, LocalFrame
+from gcs_planner.mission.samples import sample_route
+from gcs_planner.plan_summary import CLIMB_RATE, DESCENT_RATE, flight_time_s
+from gcs_planner.route import Route, RouteWaypoint
+from gcs_planner.sortie_energy import leg_cost, route_cost
+from gcs_planner.sorties import plan_sorties, sortie_site
+
+REPO = Path(__file__).resolve().parents[1]
+LINE100 = REPO / "configs" / "sites" / "line-100.yaml"
+
+
+# --- the energy interface ------------------------------------------------------------
+
+
+def test_leg_cost_by_hand_and_climbs_cost_more_than_descents() -> None:
+    uav = UavSpec(cruise_speed=5.0, battery=BatterySpec(hover_power_w=600.0, cruise_power_w=500.0,
+                                                        climb_wh_per_m=0.03))
+    c = leg_cost(100.0, 10.0, 0.0, 4.0, uav)
+    t = 100 / 5 + 10 / CLIMB_RATE + 4
+    assert c.time_s == pytest.approx(t)
+    assert c.energy_wh == pytest.approx((20 * 500 + (10 / CLIMB_RATE + 4) * 600) / 3600 + 10 * 0.03)
+    up, down = leg_cost(0.0, 20.0, 0.0, 0.0, uav), leg_cost(0.0, 0.0, 20.0, 0.0, uav)
+    assert up.energy_wh > 0 and down.energy_wh > 0
+    # climbing pays the height (climb_wh_per_m) on top of the hover power; descending
+    # is slower (1.5 vs 2.5 m/s) so it costs hover time, but not the height
+    assert up.energy_wh - up.time_s * 600 / 3600 == pytest.approx(20 * 0.03)
+    assert down.energy_wh == pytest.approx(down.time_s * 600 / 3600)
+
+
+def test_route_cost_time_is_todays_estimate_plus_the_landing() -> None:
+    """A second computation: plan_summary.flight_time_s (take-off climb to takeoff_alt, every
+    segment, holds) plus what a battery also pays: the climb from takeoff_alt to the first
+    waypoint and the descent from the last one to the ground."""
+    route = sample_route()
+    z0, z1 = route.waypoints[0].position[2], route.waypoints[-1].position[2]
+    want = flight_time_s(route) + (z0 - route.takeoff_alt) / CLIMB_RATE + z1 / DESCENT_RATE
+    assert route_cost(route, UavSpec()).time_s == pytest.approx(want)
+
+
+# --- the splitter, against a stand-in planner of known cost --------------------------
+
+
+def _line_site(n: int, **uav) -> object:
+    site = load_site(LINE100)
+    return replace(site, uav=replace(site.uav, **uav)) if uav else site
+
+
+def _fake_planner(monkeypatch, per_tower_wh: dict[str, float], items_per_tower: int = 50,
+                  calls: list | None = None) -> None:
+    """plan_site stand-in: a straight climb/hover 'route' whose cost is the towers' sum."""
+    import gcs_planner.pipeline as pipeline
+
+    def fake(site, **_kw):
+        ids = site.inspection.towers
+        wh = sum(per_tower_wh[t] for t in ids)
+        hover = UavSpec().battery.hover_power_w
+        # hover time giving exactly `wh` at the hover power (no climb: z stays 0)
+        route = Route(frame=LocalFrame(site.home), waypoints=(RouteWaypoint((0.0, 0.0, 0.0), 0),
+                                                              RouteWaypoint((0.0, 0.0, 0.0), 0)),
+                      legs=(), takeoff_alt=0.0, cruise_speed=5.0, fence=(), fence_max_alt=100.0,
+                      rally=(), ground_alt_spread=0.0)
+        route = _with_hold(route, wh * 3600 / hover)
+        if calls is not None:
+            calls.append(ids)
+        return SimpleNamespace(route=route, mission=SimpleNamespace(items=(0,) * (items_per_tower * len(ids))),
+                               site=site, warnings=())
+
+    monkeypatch.setattr(pipeline, "plan_site", fake)
+
+
+def _with_hold(route: Route, hold_s: float) -> Route:
+    from gcs_planner.route import Viewpoint
+
+    vp = Viewpoint("x", "t", "head", (0.0, 0.0, 0.0), (1.0, 0.0, 0.0), 0.0, 0.0, 5.0, hold_s)
+    return replace(route, waypoints=(route.waypoints[0], replace(route.waypoints[1], viewpoint=vp)))
+
+
+def test_sorties_fill_the_battery_without_splitting_a_tower(monkeypatch) -> None:
+    site = _line_site(100)
+    ids = [t.id for t in site.towers][:20]
+    site = replace(site, inspection=replace(site.inspection, towers=tuple(ids)))
+    rng = np.random.default_rng(3)
+    cost = {t.id: float(rng.uniform(20, 60)) for t in site.towers}
+    calls: list = []
+    _fake_planner(monkeypatch, cost, calls=calls)
+    sorties = plan_sorties(site)
+    budget = site.uav.battery.usable_wh
+    flown = [t for s in sorties for t in s.tower_ids]
+    assert flown == ids  # every tower once, in line order
+    for s in sorties:
+        assert s.cost.energy_wh == pytest.approx(sum(cost[t] for t in s.tower_ids), rel=1e-9)
+        assert s.cost.energy_wh <= budget and s.margin >= 0
+    # greedy optimality: the next tower would not have fitted in any sortie but the last
+    for s, nxt in zip(sorties, sorties[1:]):
+        assert s.cost.energy_wh + cost[nxt.tower_ids[0]] > budget
+    assert len(calls) <= 2.5 * len(sorties) + 2  # a few plans per sortie, not one per tower
+
+
+def test_item_capacity_and_a_tower_larger_than_a_battery(monkeypatch) -> None:
+    site = _line_site(100)
+    ids = tuple(t.id for t in site.towers[:6])
+    site = replace(site, inspection=replace(site.inspection, towers=ids))
+    _fake_planner(monkeypatch, {t.id: 1.0 for t in site.towers}, items_per_tower=150)
+    sorties = plan_sorties(site, max_items=320)  # energy is no limit; items are
+    assert [len(s.tower_ids) for s in sorties] == [2, 2, 2] and all(s.items <= 320 for s in sorties)
+    big = {t.id: 1.0 for t in site.towers}
+    big[ids[2]] = 500.0  # more than the 166.5 Wh a default battery gives
+    _fake_planner(monkeypatch, big)
+    with pytest.raises(PlanningError, match=rf"tower {ids[2]} alone needs 500 Wh .* 166 Wh usable"):
+        plan_sorties(site)
+
+
+def test_launch_point_nearest_the_first_tower() -> None:
+    site = _line_site(100)
+    t = site.towers[40]
+    frame = LocalFrame(GeoPoint(t.lat, t.lon, t.ground_alt))
+    near = frame.to_geodetic(np.array([60.0, 0.0, 0.0]))
+    far = frame.to_geodetic(np.array([0.0, 900.0, 0.0]))
+    site = replace(site, launch_points=(GeoPoint(far.lat, far.lon, 90.0), GeoPoint(near.lat, near.lon, 95.0)))
+    sub, label = sortie_site(site, 41, 43)
+    assert sub.home == GeoPoint(near.lat, near.lon, 95.0)
+    assert label.startswith("launch_points[1] (60 m from T41")
+    assert sub.inspection.towers == ("T41", "T42", "T43")
+    assert {"T40", "T44"} <= {x.id for x in sub.towers}  # neighbours stay as obstacles
+
+
+def test_battery_and_launch_points_in_the_site_file(tmp_path: Path) -> None:
+    data = yaml.safe_load(LINE100.read_text())
+    data["uav"] = {"battery": {"energy_wh": 548, "reserve": 0.3, "hover_power_w": 730}}
+    data["launch_points"] = [{"lat": 28.2, "lon": 112.9005, "alt": 83}]
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump(data))
+    site = load_site(path)
+    assert site.uav.battery.usable_wh == pytest.approx(548 * 0.7)
+    assert site.launch_points == (GeoPoint(28.2, 112.9005, 83.0),)
+    data["uav"]["battery"]["reserve"] = 1.0
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(ConfigError, match=r"uav.battery.reserve: got 1, expected a value in \[0, 1\)"):
+        load_site(path)
+
+
+# --- the command, on real planning ---------------------------------------------------------
+
+
+@pytest.mark.slow
+def test_plan_sorties_writes_a_folder_per_sortie(tmp_path: Path, capsys) -> None:
+    """Three towers, head photos only, a battery small enough for one tower per sortie."""
+    from gcs_planner.cli import main
+    from gcs_planner.mission.wpml_read import read_wpml_kmz
+
+    data = yaml.safe_load(LINE100.read_text())
+    ids = [t["id"] for t in data["towers"][:3]]
+    data["inspection"] = {"targets": ["head"], "towers": ids}
+    data["uav"] = {"battery": {"energy_wh": 30.0}}
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump(data))
+    out = tmp_path / "out"
+    with pytest.raises(SystemExit) as info:
+        main(["plan", str(path), "-o", str(out), "--sorties", "--dji", "m350", "--no-report",
+              "--no-progress"])
+    captured = capsys.readouterr()
+    assert info.value.code in (0, None), captured.err
+    index = json.loads((out / "sorties.json").read_text())
+    rows = index["sorties"]
+    assert [t for r in rows for t in r["towers"]] == ids
+    for r in rows:
+        folder = out / r["folder"]
+        assert {"mission.plan", "mission.waypoints", "mission.geojson", "summary.json",
+                "mission.kmz"} <= {p.name for p in folder.iterdir()}
+        summary = json.loads((folder / "summary.json").read_text())
+        assert summary["recheck_passed"] is True
+        assert 0 <= r["margin"] and r["energy_wh"] <= r["usable_wh"] == pytest.approx(22.5)
+        assert read_wpml_kmz(folder / "mission.kmz").waypoints
+        home = summary["home"]
+        assert (home["lat"], home["lon"]) == (pytest.approx(r["takeoff"]["lat"]), pytest.approx(r["takeoff"]["lon"]))
+    assert index["totals"]["worst_margin"] == min(r["margin"] for r in rows)
+    assert len(rows) >= 2
