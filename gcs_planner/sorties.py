@@ -120,9 +120,10 @@ def _one_sortie(site: Site, order: list[int], pos: int, size: int, index: int, a
         if fits:
             best = Sortie(index, first, last, tuple(site.towers[i - 1].id for i in order[pos:pos + size]),
                           out.site.home, launch, cost, budget, items, out)
-            if size == remaining or fail == size + 1:
+            grown = int(size * ratio)  # as many towers as the overshoot ratio predicts
+            if size == remaining or fail == size + 1 or grown <= size:
                 break
-            size = max(size + 1, int(size * ratio))
+            size = grown
         else:
             if size == 1:
                 raise PlanningError(

@@ -307,3 +307,13 @@ def test_import_bad_row_exits_2_and_writes_nothing(tmp_path: Path, capsys) -> No
     with pytest.raises(SystemExit) as info:
         main(["import", str(LINE100_CSV), "-o", str(out), "--column", "id"])
     assert info.value.code == 2 and "--column: got 'id', expected FIELD=HEADER" in capsys.readouterr().err
+
+
+def test_example_kml_ledger_is_the_220kv_site() -> None:
+    kml = load_site(REPO / "configs" / "ledgers" / "line-220kv.kml")
+    yml = load_site(REPO / "configs" / "sites" / "line-220kv.yaml")
+    assert [(t.id, t.type, t.height, t.lat, t.lon, t.ground_alt) for t in kml.towers] == \
+        [(t.id, t.type, t.height, t.lat, t.lon, t.ground_alt) for t in yml.towers]
+    assert max(_angle(a.heading, b.heading) for a, b in zip(kml.towers, yml.towers)) < 1.0
+    assert (kml.lines[0].towers, kml.lines[0].voltage_kv, kml.lines[0].sag) == \
+        (yml.lines[0].towers, yml.lines[0].voltage_kv, yml.lines[0].sag)

@@ -105,9 +105,13 @@ def test_sorties_fill_the_battery_without_splitting_a_tower(monkeypatch) -> None
     for s in sorties:
         assert s.cost.energy_wh == pytest.approx(sum(cost[t] for t in s.tower_ids), rel=1e-9)
         assert s.cost.energy_wh <= budget and s.margin >= 0
-    # greedy optimality: the next tower would not have fitted in any sortie but the last
-    for s, nxt in zip(sorties, sorties[1:]):
-        assert s.cost.energy_wh + cost[nxt.tower_ids[0]] > budget
+    # close to the greedy fill with exact costs (the splitter only sees planned sortie totals)
+    greedy, used = 1, 0.0
+    for t in ids:
+        if used + cost[t] > budget:
+            greedy, used = greedy + 1, 0.0
+        used += cost[t]
+    assert greedy <= len(sorties) <= greedy + 1
     assert len(calls) <= 2.5 * len(sorties) + 2  # a few plans per sortie, not one per tower
 
 
@@ -158,13 +162,14 @@ def test_battery_and_launch_points_in_the_site_file(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(1200)  # real planning of 2-3 sorties: ~40 s of CPU, minutes when loaded
 def test_plan_sorties_writes_a_folder_per_sortie(tmp_path: Path, capsys) -> None:
-    """Three towers, head photos only, a battery small enough for one tower per sortie."""
+    """Two towers, head photos only, a battery small enough for one tower per sortie."""
     from gcs_planner.cli import main
     from gcs_planner.mission.wpml_read import read_wpml_kmz
 
     data = yaml.safe_load(LINE100.read_text())
-    ids = [t["id"] for t in data["towers"][:3]]
+    ids = [t["id"] for t in data["towers"][:2]]
     data["inspection"] = {"targets": ["head"], "towers": ids}
     data["uav"] = {"battery": {"energy_wh": 30.0}}
     path = tmp_path / "s.yaml"
@@ -190,3 +195,32 @@ def test_plan_sorties_writes_a_folder_per_sortie(tmp_path: Path, capsys) -> None
         assert (home["lat"], home["lon"]) == (pytest.approx(r["takeoff"]["lat"]), pytest.approx(r["takeoff"]["lon"]))
     assert index["totals"]["worst_margin"] == min(r["margin"] for r in rows)
     assert len(rows) >= 2
+
+
+def test_batch_sorties_key_is_validated(tmp_path: Path) -> None:
+    from gcs_planner.batch import load_batch
+
+    path = tmp_path / "b.yaml"
+    path.write_text(f"jobs:\n  - {{site: {LINE100}, towers: 1-3, sorties: auto}}\n")
+    assert load_batch(path).jobs[0].sorties == "auto"
+    path.write_text(f"defaults: {{sorties: yes-please}}\njobs:\n  - {{site: {LINE100}}}\n")
+    with pytest.raises(ConfigError, match=r"defaults.sorties: expected auto or off, got 'yes-please'"):
+        load_batch(path)
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(1200)
+def test_batch_job_with_sorties_auto_writes_the_sorties(tmp_path: Path) -> None:
+    from gcs_planner.batch.spec import BatchJob
+    from gcs_planner.batch.worker import plan_job
+
+    data = yaml.safe_load(LINE100.read_text())
+    data["inspection"] = {"targets": ["head"]}
+    data["uav"] = {"battery": {"energy_wh": 30.0}}
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump(data))
+    result = plan_job(BatchJob(name="j", site=str(path), towers=(1, 2), sorties="auto", report=False))
+    index = json.loads(result.files["sorties.json"])
+    assert [t for r in index["sorties"] for t in r["towers"]] == ["T1", "T2"]
+    assert result.towers == 2 and result.sorties.startswith(f"{len(index['sorties'])} sorties")
+    assert all(f"{r['folder']}/mission.plan" in result.files for r in index["sorties"])

@@ -41,6 +41,7 @@ class JobResult:
     flight: str = ""  #: "", or the simulated flight's outcome with --fly-sim
     cross_track_rms_m: float | None = None
     photos_taken: int | None = None
+    sorties: str = ""  #: ``sorties: auto``: "N sorties, worst margin M%" (sorties.csv has each)
     error: str = ""
     files: dict[str, bytes] = field(default_factory=dict, repr=False, compare=False)
 

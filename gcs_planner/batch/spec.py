@@ -10,6 +10,7 @@ Example::
         towers: 1-40                              # 1-based, inclusive
         name: line-100-part1
         seed: 3
+        sorties: auto                             # battery-sized sorties (docs/sorties.md)
 
 Paths are relative to the batch file.
 """
@@ -26,7 +27,7 @@ import yaml
 from gcs_planner.errors import ConfigError
 
 _OVERRIDES = {"planner": str, "seed": int, "autopilot": str, "standoff": float, "fly_sim": bool,
-              "report": bool, "speedup": float}
+              "report": bool, "speedup": float, "sorties": str}
 _AUTOPILOTS = ("ardupilot", "px4")
 _NAME_RE = re.compile(r"^[A-Za-z0-9._-]+$")
 
@@ -45,6 +46,7 @@ class BatchJob:
     fly_sim: bool = False  #: also fly the mission on the built-in simulated vehicle
     report: bool = True  #: write report.html into the job's folder
     speedup: float = 30.0  #: simulated-vehicle speed-up for ``fly_sim``
+    sorties: str = "off"  #: "auto": split into battery-sized sorties (plan --sorties)
 
 
 @dataclass(frozen=True)
@@ -111,6 +113,8 @@ def _overrides(src: str, where: str, raw: Any) -> dict[str, Any]:
         out[key] = value
     if "autopilot" in out and out["autopilot"] not in _AUTOPILOTS:
         raise ConfigError(src, f"{where}.autopilot", f"expected one of {', '.join(_AUTOPILOTS)}")
+    if "sorties" in out and out["sorties"] not in ("auto", "off"):
+        raise ConfigError(src, f"{where}.sorties", f"expected auto or off, got {out['sorties']!r}")
     for key in ("standoff", "speedup"):
         if key in out and out[key] <= 0:
             raise ConfigError(src, f"{where}.{key}", "expected a positive number")

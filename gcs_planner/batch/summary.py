@@ -15,7 +15,7 @@ from gcs_planner.fileio import write_atomic
 COLUMNS = (
     "name", "status", "towers", "viewpoints", "dropped", "legs", "length_m",
     "flight_time_s", "min_clearance_m", "planning_time_s", "flight", "cross_track_rms_m",
-    "photos_taken", "error", "site",
+    "photos_taken", "sorties", "error", "site",
 )
 
 
@@ -58,13 +58,14 @@ def index_html(results: Sequence[JobResult], title: str) -> str:
         files = " ".join(
             f'<a href="{html.escape(r.name)}/{f}">{f}</a>'
             for f in ("mission.plan", "mission.waypoints", "mission.geojson", "summary.json", "report.html",
-                      "flight/report.html", "flight/track.png")
+                      "flight/report.html", "flight/track.png", "sorties.csv")
             if r.status != "failed" and (r.files == {} or f in r.files)
         )
         clr = "" if r.min_clearance_m is None else f"{r.min_clearance_m:.2f}"
         flown = "" if not r.flight else (
             f"{r.flight}, photos {r.photos_taken}, RMS {r.cross_track_rms_m:.2f} m"
             if r.cross_track_rms_m is not None else r.flight)
+        flown = "; ".join(x for x in (r.sorties, flown) if x)
         rows.append(
             f'<tr class="{r.status}"><td>{link}</td><td>{r.status}</td><td>{r.towers}</td>'
             f"<td>{r.viewpoints}</td><td>{r.length_m:.0f}</td><td>{r.flight_time_s / 60:.1f}</td>"

@@ -73,6 +73,8 @@ def plan_job(job: BatchJob) -> JobResult:
 
     t0 = time.perf_counter()
     site = job_site(job)
+    if job.sorties == "auto":
+        return _plan_job_sorties(job, site, t0)
     output = plan_site(site, autopilot=job.autopilot, planner=job.planner, seed=job.seed)
     planning_time = time.perf_counter() - t0
     flown: dict = {}
@@ -95,6 +97,33 @@ def plan_job(job: BatchJob) -> JobResult:
         flight_time_s=float(s.get("estimated_flight_time_s", 0.0)),
         min_clearance_m=s.get("min_clearance_m"), planning_time_s=planning_time, files=files,
         **flown,
+    )
+
+
+def _plan_job_sorties(job: BatchJob, site: Site, t0: float) -> JobResult:
+    """``sorties: auto``: the job's towers as battery-sized sorties, one folder each."""
+    from gcs_planner.sortie_output import write_sorties
+    from gcs_planner.sorties import plan_sorties
+
+    sorties = plan_sorties(site, autopilot=job.autopilot, planner=job.planner, seed=job.seed)
+    planning_time = time.perf_counter() - t0
+    with tempfile.TemporaryDirectory(prefix="gcs-batch-") as tmp:
+        folder = write_sorties(sorties, Path(tmp) / job.name, report=job.report)
+        files = {p.relative_to(folder).as_posix(): p.read_bytes()
+                 for p in sorted(folder.rglob("*")) if p.is_file()}
+    summaries = [s.output.summary for s in sorties]
+    clearances = [x["min_clearance_m"] for x in summaries if x.get("min_clearance_m") is not None]
+    return JobResult(
+        name=job.name, status="ok", site=job.site,
+        towers=sum(len(s.tower_ids) for s in sorties),
+        viewpoints=sum(int(x.get("viewpoints_planned", 0)) for x in summaries),
+        dropped=sum(int(x.get("viewpoints_dropped", 0)) for x in summaries),
+        legs=sum(int(x.get("legs", 0)) for x in summaries),
+        length_m=sum(float(x.get("total_length_m", 0.0)) for x in summaries),
+        flight_time_s=sum(s.cost.time_s for s in sorties),
+        min_clearance_m=min(clearances) if clearances else None,
+        planning_time_s=planning_time, files=files,
+        sorties=f"{len(sorties)} sorties, worst margin {min(s.margin for s in sorties):.0%}",
     )
 
 
