@@ -17,7 +17,7 @@ from gcs_planner.geo import GeoPoint, LocalFrame
 from gcs_planner.mission.samples import sample_route
 from gcs_planner.plan_summary import CLIMB_RATE, DESCENT_RATE, flight_time_s
 from gcs_planner.route import Route, RouteWaypoint
-from gcs_planner.sortie_energy import leg_cost, route_cost
+from gcs_planner.sortie_energy import RTL_LOITER_S, leg_cost, route_cost
 from gcs_planner.sorties import plan_sorties, sortie_site
 
 REPO = Path(__file__).resolve().parents[1]
@@ -30,26 +30,35 @@ LINE100 = REPO / "configs" / "sites" / "line-100.yaml"
 def test_leg_cost_by_hand_and_climbs_cost_more_than_descents() -> None:
     uav = UavSpec(cruise_speed=5.0, battery=BatterySpec(hover_power_w=600.0, cruise_power_w=500.0,
                                                         climb_wh_per_m=0.03))
-    c = leg_cost(100.0, 10.0, 0.0, 4.0, uav)
-    t = 100 / 5 + 10 / CLIMB_RATE + 4
-    assert c.time_s == pytest.approx(t)
-    assert c.energy_wh == pytest.approx((20 * 500 + (10 / CLIMB_RATE + 4) * 600) / 3600 + 10 * 0.03)
-    up, down = leg_cost(0.0, 20.0, 0.0, 0.0, uav), leg_cost(0.0, 0.0, 20.0, 0.0, uav)
-    assert up.energy_wh > 0 and down.energy_wh > 0
-    # climbing pays the height (climb_wh_per_m) on top of the hover power; descending
-    # is slower (1.5 vs 2.5 m/s) so it costs hover time, but not the height
-    assert up.energy_wh - up.time_s * 600 / 3600 == pytest.approx(20 * 0.03)
-    assert down.energy_wh == pytest.approx(down.time_s * 600 / 3600)
+    # 100 m level reaches 5 m/s (needs 5^2 / 2.5 = 10 m): 100 / 5 + 5 / 2.5 = 22 s at cruise power
+    c = leg_cost(100.0, 0.0, 0.0, 4.0, uav)
+    assert c.time_s == pytest.approx(22.0 + 4.0)
+    assert c.energy_wh == pytest.approx((22 * 500 + 4 * 600) / 3600)
+    # 4 m up never reaches 2.5 m/s at 1 m/s2 (needs 6.25 m): triangle, 2 * sqrt(4 / 1) = 4 s
+    up = leg_cost(0.0, 4.0, 0.0, 0.0, uav)
+    assert up.time_s == pytest.approx(4.0)
+    assert up.energy_wh == pytest.approx(4 * 600 / 3600 + 4 * 0.03)
+    # a short horizontal hop under a long climb: the climb sets the time and the power
+    both = leg_cost(3.0, 20.0, 0.0, 0.0, uav)
+    assert both.time_s == pytest.approx(20 / CLIMB_RATE + CLIMB_RATE / 1.0)
+    down = leg_cost(0.0, 0.0, 20.0, 0.0, uav)
+    assert down.time_s == pytest.approx(20 / DESCENT_RATE + DESCENT_RATE / 1.0)
+    assert leg_cost(0.0, 20.0, 0.0, 0.0, uav).energy_wh - down.energy_wh == pytest.approx(
+        (both.time_s - down.time_s) * 600 / 3600 + 20 * 0.03)
 
 
-def test_route_cost_time_is_todays_estimate_plus_the_landing() -> None:
-    """A second computation: plan_summary.flight_time_s (take-off climb to takeoff_alt, every
-    segment, holds) plus what a battery also pays: the climb from takeoff_alt to the first
-    waypoint and the descent from the last one to the ground."""
-    route = sample_route()
-    z0, z1 = route.waypoints[0].position[2], route.waypoints[-1].position[2]
-    want = flight_time_s(route) + (z0 - route.takeoff_alt) / CLIMB_RATE + z1 / DESCENT_RATE
+def test_route_cost_by_hand_and_never_below_todays_estimate() -> None:
+    frame = LocalFrame(GeoPoint(28.2, 112.9, 80.0))
+    route = Route(frame=frame, waypoints=(RouteWaypoint((0.0, 0.0, 20.0), 0),
+                                          RouteWaypoint((100.0, 0.0, 20.0), 1)),
+                  legs=(), takeoff_alt=20.0, cruise_speed=5.0, fence=(), fence_max_alt=100.0,
+                  rally=(), ground_alt_spread=0.0)
+    # take-off 20 / 2.5 + 2.5 / 1 = 10.5; level 22; RTL loiter 5; 10 m down at 1.5 m/s:
+    # 10 / 1.5 + 1.5 / 1; the last 10 m at LAND_SPEED 0.5 m/s: 20
+    want = 10.5 + 22.0 + 5.0 + (10 / 1.5 + 1.5) + 20.0
     assert route_cost(route, UavSpec()).time_s == pytest.approx(want)
+    sample = sample_route()
+    assert route_cost(sample, UavSpec()).time_s > flight_time_s(sample)  # ramps, RTL, landing
 
 
 # --- the splitter, against a stand-in planner of known cost --------------------------
@@ -62,7 +71,7 @@ def _line_site(n: int, **uav) -> object:
 
 def _fake_planner(monkeypatch, per_tower_wh: dict[str, float], items_per_tower: int = 50,
                   calls: list | None = None) -> None:
-    """plan_site stand-in: a straight climb/hover 'route' whose cost is the towers' sum."""
+    """plan_site stand-in: a hover-only 'route' on the ground whose cost is the towers' sum."""
     import gcs_planner.pipeline as pipeline
 
     def fake(site, **_kw):
@@ -74,7 +83,7 @@ def _fake_planner(monkeypatch, per_tower_wh: dict[str, float], items_per_tower: 
                                                               RouteWaypoint((0.0, 0.0, 0.0), 0)),
                       legs=(), takeoff_alt=0.0, cruise_speed=5.0, fence=(), fence_max_alt=100.0,
                       rally=(), ground_alt_spread=0.0)
-        route = _with_hold(route, wh * 3600 / hover)
+        route = _with_hold(route, wh * 3600 / hover - RTL_LOITER_S)  # RTL's loiter over home
         if calls is not None:
             calls.append(ids)
         return SimpleNamespace(route=route, mission=SimpleNamespace(items=(0,) * (items_per_tower * len(ids))),

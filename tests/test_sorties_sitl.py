@@ -1,0 +1,103 @@
+"""A planned sortie flown on the real ArduCopter (SITL): the energy the firmware's battery
+monitor counts against the energy the sortie model predicts for the same route.
+
+SITL's battery (BATT_MONITOR 4 in copter.parm; SIM_BATT_CAP_AH) reports volts and amps
+in SYS_STATUS; their product integrated over the vehicle's clock is the energy used. The
+model's two powers are measured on the same flight
+(median volts x amps while hovering and while cruising), so the test checks the model's
+structure: that integrating those powers over the planned legs' times (take-off, level
+legs, climbs, descents, holds, landing) gives the energy the firmware used.
+"""
+
+from __future__ import annotations
+
+import json
+import statistics
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+import yaml
+
+from gcs_planner.config import load_site
+from gcs_planner.sortie_energy import route_cost
+from gcs_planner.sorties import plan_sorties
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def _tlog_energy(tlog: Path, cruise: float) -> dict:
+    """Energy used in the air (Wh) and hover / cruise power (W) from a flight's tlog.
+
+    Power is SYS_STATUS volts x amps; it is integrated over the vehicle's own clock
+    (time_boot_ms: SITL runs faster than the wall clock) from lift-off to touch-down
+    (relative altitude above 0.3 m), the span the sortie model covers.
+    """
+    from pymavlink import mavutil
+
+    log = mavutil.mavlink_connection(str(tlog))
+    speed = climb = alt = 0.0
+    boot_ms = None
+    samples: list[tuple[float, float, bool]] = []  # (vehicle s, W, airborne)
+    hover, level = [], []
+    while True:
+        m = log.recv_match(type=["SYS_STATUS", "VFR_HUD", "GLOBAL_POSITION_INT"])
+        if m is None:
+            break
+        t = m.get_type()
+        if t == "VFR_HUD":
+            speed, climb = m.groundspeed, m.climb
+        elif t == "GLOBAL_POSITION_INT":
+            alt, boot_ms = m.relative_alt / 1000.0, m.time_boot_ms
+        elif t == "SYS_STATUS" and boot_ms is not None and m.current_battery >= 0:
+            watts = m.voltage_battery / 1000.0 * m.current_battery / 100.0
+            samples.append((boot_ms / 1000.0, watts, alt > 0.3))
+            if alt > 3.0 and speed < 0.3 and abs(climb) < 0.2:
+                hover.append(watts)
+            elif alt > 3.0 and abs(speed - cruise) < 0.5 and abs(climb) < 0.2:
+                level.append(watts)
+    air = [i for i, s in enumerate(samples) if s[2]]
+    energy = None
+    if air:
+        span = samples[air[0]:air[-1] + 1]
+        energy = sum(0.5 * (a[1] + b[1]) * (b[0] - a[0]) for a, b in zip(span, span[1:])) / 3600.0
+        airborne_s = span[-1][0] - span[0][0]
+    return {"energy_wh": energy, "airborne_s": airborne_s if air else None,
+            "hover_w": statistics.median(hover) if hover else None,
+            "cruise_w": statistics.median(level) if level else None,
+            "hover_samples": len(hover), "cruise_samples": len(level), "samples": len(samples)}
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(1500)
+def test_sortie_energy_matches_the_firmwares_battery_monitor(arducopter, tmp_path: Path) -> None:
+    from gcs_planner.link.fly_run import FlyRequest, fly
+    from gcs_planner.link.session import LinkSettings
+    from gcs_planner.sortie_output import write_sorties
+
+    data = yaml.safe_load((REPO / "configs" / "sites" / "line-100.yaml").read_text())
+    data["inspection"] = {"targets": ["head"], "towers": [data["towers"][0]["id"]]}
+    path = tmp_path / "site.yaml"
+    path.write_text(yaml.safe_dump(data))
+    site = load_site(path)
+    (sortie,) = plan_sorties(site)
+    out = write_sorties((sortie,), tmp_path / "sorties", report=False)
+    home = sortie.home
+    vehicle = arducopter(home=(home.lat, home.lon, home.alt), speedup=5, params=["camera.parm"])
+    flown = tmp_path / "flight"
+    fly(FlyRequest(target=out / "sortie-01", out_dir=flown, settings=LinkSettings(url=vehicle.url),
+                   report=False), echo=lambda _m: None)
+    measured = _tlog_energy(flown / "flight.tlog", sortie.output.route.cruise_speed)
+    assert measured["energy_wh"] and measured["hover_w"] and measured["cruise_w"], measured
+    battery = replace(site.uav.battery, hover_power_w=measured["hover_w"],
+                      cruise_power_w=measured["cruise_w"], climb_wh_per_m=0.0)
+    predicted = route_cost(sortie.output.route, replace(site.uav, battery=battery))
+    ratio = predicted.energy_wh / measured["energy_wh"]
+    record = {**measured, "predicted_wh": predicted.energy_wh, "predicted_s": predicted.time_s,
+              "ratio": ratio, "time_ratio": predicted.time_s / measured["airborne_s"]}
+    (tmp_path / "energy.json").write_text(json.dumps(record, indent=2))
+    print("sortie energy vs SITL:", json.dumps(record))
+    # the powers are integrated like the firmware does: the energy error is the time error
+    assert abs(ratio - record["time_ratio"]) < 0.03, record
+    # measured 0.90 (the rest: yaw turns at the viewpoints, take-off and WPNav corners)
+    assert 0.85 < ratio < 1.15, record
