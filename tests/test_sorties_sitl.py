@@ -70,13 +70,15 @@ def _tlog_energy(tlog: Path, cruise: float) -> dict:
 
 @pytest.mark.slow
 @pytest.mark.timeout(1500)
-def test_sortie_energy_matches_the_firmwares_battery_monitor(arducopter, tmp_path: Path) -> None:
+@pytest.mark.parametrize("tower", ["T1", "T2", "T6"])  # an end, a suspension, a bend tower
+def test_sortie_energy_matches_the_firmwares_battery_monitor(arducopter, tmp_path: Path,
+                                                             tower: str) -> None:
     from gcs_planner.link.fly_run import FlyRequest, fly
     from gcs_planner.link.session import LinkSettings
     from gcs_planner.sortie_output import write_sorties
 
     data = yaml.safe_load((REPO / "configs" / "sites" / "line-100.yaml").read_text())
-    data["inspection"] = {"targets": ["head"], "towers": [data["towers"][0]["id"]]}
+    data["inspection"] = {"targets": ["head"], "towers": [tower]}
     path = tmp_path / "site.yaml"
     path.write_text(yaml.safe_dump(data))
     site = load_site(path)
@@ -96,7 +98,7 @@ def test_sortie_energy_matches_the_firmwares_battery_monitor(arducopter, tmp_pat
     record = {**measured, "predicted_wh": predicted.energy_wh, "predicted_s": predicted.time_s,
               "ratio": ratio, "time_ratio": predicted.time_s / measured["airborne_s"]}
     (tmp_path / "energy.json").write_text(json.dumps(record, indent=2))
-    print("sortie energy vs SITL:", json.dumps(record))
+    print(f"sortie {tower} energy vs SITL:", json.dumps(record))
     # the powers are integrated like the firmware does: the energy error is the time error
     assert abs(ratio - record["time_ratio"]) < 0.03, record
     # measured 0.90 (the rest: yaw turns at the viewpoints, take-off and WPNav corners)

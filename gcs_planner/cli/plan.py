@@ -53,7 +53,7 @@ def plan(site_file: str, out_dir: str, autopilot: str, planner: str | None,
     items = len(output.mission.items)
     if items > TYPICAL_CAPACITY:
         click.echo(f"warning: {items} mission items: an ArduCopter without an SD card stores about "
-                   f"{TYPICAL_CAPACITY}; fly the line in parts (gcs-planner batch with tower slices)",
+                   f"{TYPICAL_CAPACITY}; fly the line in battery-sized parts (plan --sorties)",
                    err=True)
     if dji is not None:
         from gcs_planner.mission.wpml import unreachable_viewpoints
