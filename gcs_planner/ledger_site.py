@@ -73,6 +73,10 @@ def load_ledger_site(path: str | Path, columns: dict[str, str] | None = None,
 
 def ledger_site_data(ledger: Ledger, dem: str | Path | None = None) -> dict[str, Any]:
     """The site mapping (as a site YAML file would hold it) of a ledger's rows."""
+    launch_rows = [r for r in ledger.rows if _is_launch(r)]
+    ledger = Ledger(ledger.source, tuple(r for r in ledger.rows if not _is_launch(r)))
+    if not ledger.rows:
+        raise ConfigError(ledger.source, None, "only launch points, expected at least one tower")
     towers = [_tower(ledger.source, row) for row in ledger.rows]
     _check_unique_ids(ledger, towers)
     _fill_ground(ledger, towers, dem)
@@ -81,7 +85,34 @@ def ledger_site_data(ledger: Ledger, dem: str | Path | None = None) -> dict[str,
     data: dict[str, Any] = {"name": Path(ledger.source).stem, "towers": towers}
     if lines:
         data["lines"] = [line for line in lines.values()]
+    if launch_rows:
+        data["launch_points"] = _launch_points(Ledger(ledger.source, tuple(launch_rows)), dem)
     return data
+
+
+#: a ledger row of this type is a take-off place (road access), not a tower
+LAUNCH_TYPES = ("launch", "launch_point", "takeoff")
+
+
+def _is_launch(row: LedgerRow) -> bool:
+    cell = row.cells.get("type")
+    return cell is not None and cell.text.strip().lower() in LAUNCH_TYPES
+
+
+def _launch_points(ledger: Ledger, dem: str | Path | None) -> list[dict[str, float]]:
+    """``type: launch`` rows -> ``launch_points`` (lat, lon, ground altitude)."""
+    points = []
+    for row in ledger.rows:
+        point = {}
+        for key in ("lat", "lon", "ground_alt"):
+            cell = row.cells.get(key)
+            if cell is not None and cell.text:
+                point[key] = _value(ledger.source, row, key, cell)
+            elif key != "ground_alt":
+                raise _missing(ledger.source, row, key)
+        points.append(point)
+    _fill_ground(ledger, points, dem)
+    return [{"lat": p["lat"], "lon": p["lon"], "alt": p["ground_alt"]} for p in points]
 
 
 def _check_unique_ids(ledger: Ledger, towers: list[dict]) -> None:
@@ -238,9 +269,10 @@ def line_headings(towers: list[dict]) -> list[float]:
 def _at_row(exc: ConfigError, ledger: Ledger) -> ConfigError:
     """A validator error at ``towers[i].key`` -> the same error at the ledger's row/column."""
     match = re.match(r"^towers\[(\d+)\](?:\.(\w+))?", exc.key or "")
-    if match is None or int(match.group(1)) >= len(ledger.rows):
+    rows = [r for r in ledger.rows if not _is_launch(r)]  # towers[i] is the i-th tower row
+    if match is None or int(match.group(1)) >= len(rows):
         return exc
-    row = ledger.rows[int(match.group(1))]
+    row = rows[int(match.group(1))]
     key = match.group(2)
     where = f"{row.where}"
     if key in _TOWER_KEYS:

@@ -317,3 +317,21 @@ def test_example_kml_ledger_is_the_220kv_site() -> None:
     assert max(_angle(a.heading, b.heading) for a, b in zip(kml.towers, yml.towers)) < 1.0
     assert (kml.lines[0].towers, kml.lines[0].voltage_kv, kml.lines[0].sag) == \
         (yml.lines[0].towers, yml.lines[0].voltage_kv, yml.lines[0].sag)
+
+
+def test_launch_rows_become_launch_points_and_rows_keep_their_numbers(tmp_path: Path) -> None:
+    towers = _towers(4)
+    rows = _rows(towers)
+    rows.insert(1, ["P1", "launch", "", 28.2035, 112.904, 85, ""])
+    rows[3][1] = "ZX"  # tower T3, on file row 5 (header, T1, P1, T2, T3)
+    path = _write_csv(tmp_path / "l.csv", HEADER, rows)
+    with pytest.raises(ConfigError, match=r"row 5, column 'type': unknown tower type 'ZX'"):
+        load_site(path)
+    rows[3][1] = towers[2]["type"]
+    path = _write_csv(tmp_path / "l.csv", HEADER, rows)
+    site = load_site(path)
+    assert [t.id for t in site.towers] == ["T1", "T2", "T3", "T4"]
+    assert [(p.lat, p.lon, p.alt) for p in site.launch_points] == [(28.2035, 112.904, 85.0)]
+    rows[1][3] = ""
+    with pytest.raises(ConfigError, match=r"row 3, column 'lat': empty or missing"):
+        load_site(_write_csv(tmp_path / "l.csv", HEADER, rows))
