@@ -180,7 +180,7 @@ def test_plan_sorties_writes_a_folder_per_sortie(tmp_path: Path, capsys) -> None
     data = yaml.safe_load(LINE100.read_text())
     ids = [t["id"] for t in data["towers"][:2]]
     data["inspection"] = {"targets": ["head"], "towers": ids}
-    data["uav"] = {"battery": {"energy_wh": 30.0}}
+    data["uav"] = {"battery": {"energy_wh": 40.0}}  # 30 Wh usable: one tower each
     path = tmp_path / "s.yaml"
     path.write_text(yaml.safe_dump(data))
     out = tmp_path / "out"
@@ -198,7 +198,7 @@ def test_plan_sorties_writes_a_folder_per_sortie(tmp_path: Path, capsys) -> None
                 "mission.kmz"} <= {p.name for p in folder.iterdir()}
         summary = json.loads((folder / "summary.json").read_text())
         assert summary["recheck_passed"] is True
-        assert 0 <= r["margin"] and r["energy_wh"] <= r["usable_wh"] == pytest.approx(22.5)
+        assert 0 <= r["margin"] and r["energy_wh"] <= r["usable_wh"] == pytest.approx(30.0)
         assert read_wpml_kmz(folder / "mission.kmz").waypoints
         home = summary["home"]
         assert (home["lat"], home["lon"]) == (pytest.approx(r["takeoff"]["lat"]), pytest.approx(r["takeoff"]["lon"]))
@@ -225,7 +225,7 @@ def test_batch_job_with_sorties_auto_writes_the_sorties(tmp_path: Path) -> None:
 
     data = yaml.safe_load(LINE100.read_text())
     data["inspection"] = {"targets": ["head"]}
-    data["uav"] = {"battery": {"energy_wh": 30.0}}
+    data["uav"] = {"battery": {"energy_wh": 40.0}}  # 30 Wh usable: one tower each
     path = tmp_path / "s.yaml"
     path.write_text(yaml.safe_dump(data))
     result = plan_job(BatchJob(name="j", site=str(path), towers=(1, 2), sorties="auto", report=False))
