@@ -3,7 +3,8 @@
 ``DIR/sortie-01/`` ... are what ``plan`` writes for one site (mission.plan,
 mission.waypoints, mission.geojson with fence and rally, summary.json, report.html,
 and mission.kmz when DJI output is asked for); ``DIR/sorties.json`` lists each sortie's
-towers, take-off point, time, energy and margin. The whole folder is built beside
+towers, take-off point, time, energy and margin; ``DIR/sorties.html`` shows them all on
+one map. The whole folder is built beside
 ``DIR`` and swapped in at once, so a failure leaves the old one (or none).
 """
 
@@ -21,6 +22,7 @@ from gcs_planner.sorties import Sortie, sortie_summary
 
 SORTIES_JSON = "sorties.json"
 SORTIES_CSV = "sorties.csv"
+SORTIES_HTML = "sorties.html"  #: all sorties on one map (gcs_planner.sortie_map)
 
 
 def write_sorties(sorties: tuple[Sortie, ...], out_dir: str | Path, *, dji_kmz: Any = None,
@@ -43,6 +45,11 @@ def write_sorties(sorties: tuple[Sortie, ...], out_dir: str | Path, *, dji_kmz: 
         index = {"sorties": rows, "totals": _totals(sorties)}
         (tmp / SORTIES_JSON).write_text(json.dumps(index, indent=2) + "\n", encoding="utf-8")
         (tmp / SORTIES_CSV).write_text(_csv(rows), encoding="utf-8")
+        if sorties:
+            from gcs_planner.sortie_map import sorties_html
+
+            title = f"{sorties[0].output.site.name.split(' towers ')[0]}: sorties"
+            (tmp / SORTIES_HTML).write_text(sorties_html(sorties, title), encoding="utf-8")
         swap_dir(tmp, out)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -73,4 +80,4 @@ def _csv(rows: list[dict]) -> str:
     return buf.getvalue()
 
 
-__all__ = ["SORTIES_CSV", "SORTIES_JSON", "write_sorties"]
+__all__ = ["SORTIES_CSV", "SORTIES_HTML", "SORTIES_JSON", "write_sorties"]

@@ -203,6 +203,7 @@ def test_plan_sorties_writes_a_folder_per_sortie(tmp_path: Path, capsys) -> None
         home = summary["home"]
         assert (home["lat"], home["lon"]) == (pytest.approx(r["takeoff"]["lat"]), pytest.approx(r["takeoff"]["lon"]))
     assert index["totals"]["worst_margin"] == min(r["margin"] for r in rows)
+    assert (out / "sorties.html").read_text().count("<polyline") == len(rows)
     assert len(rows) >= 2
 
 
@@ -233,3 +234,26 @@ def test_batch_job_with_sorties_auto_writes_the_sorties(tmp_path: Path) -> None:
     assert [t for r in index["sorties"] for t in r["towers"]] == ["T1", "T2"]
     assert result.towers == 2 and result.sorties.startswith(f"{len(index['sorties'])} sorties")
     assert all(f"{r['folder']}/mission.plan" in result.files for r in index["sorties"])
+
+
+def test_sorties_map_draws_each_sortie_where_it_flies() -> None:
+    import re
+
+    from gcs_planner.sortie_energy import LegCost
+    from gcs_planner.sortie_map import sorties_html
+    from gcs_planner.sorties import Sortie
+
+    site = load_site(LINE100)
+    sorties = []
+    for k, (first, east) in enumerate(((1, 0.0), (2, 3000.0))):  # the second 3 km east
+        home = GeoPoint(28.2, 112.9 + east / 98_000.0, 80.0)
+        route = replace(sample_route(home=home))
+        out = SimpleNamespace(route=route, site=site)
+        sorties.append(Sortie(k + 1, first, first, (site.towers[first - 1].id,), home, "home",
+                              LegCost(600.0 * (k + 1), 50.0 * (k + 1)), 166.5, 100, out))
+    page = sorties_html(tuple(sorties), "line: sorties")
+    assert page.count("<polyline") == 2
+    rects = [float(x) for x in re.findall(r'<rect x="([0-9.]+)"', page)]
+    assert len(rects) == 2 and rects[1] > rects[0] + 300  # east is right, at the map's scale
+    assert "1: 10 min, 70 %" in page and "2: 20 min, 40 %" in page  # 1 - 50/166.5, 1 - 100/166.5
+    assert page.count("<circle") == 2 and ">T1<" in page and ">T2<" in page

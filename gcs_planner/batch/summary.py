@@ -58,7 +58,7 @@ def index_html(results: Sequence[JobResult], title: str) -> str:
         files = " ".join(
             f'<a href="{html.escape(r.name)}/{f}">{f}</a>'
             for f in ("mission.plan", "mission.waypoints", "mission.geojson", "summary.json", "report.html",
-                      "flight/report.html", "flight/track.png", "sorties.csv")
+                      "flight/report.html", "flight/track.png", "sorties.html", "sorties.csv")
             if r.status != "failed" and (r.files == {} or f in r.files)
         )
         clr = "" if r.min_clearance_m is None else f"{r.min_clearance_m:.2f}"
