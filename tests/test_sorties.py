@@ -1,0 +1,259 @@
+"""Battery-sized sorties: the energy interface, the splitter, launch points, the command."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+import yaml
+
+from gcs_planner.config import BatterySpec, UavSpec, load_site
+from gcs_planner.errors import ConfigError, PlanningError
+from gcs_planner.geo import GeoPoint, LocalFrame
+from gcs_planner.mission.samples import sample_route
+from gcs_planner.plan_summary import CLIMB_RATE, DESCENT_RATE, flight_time_s
+from gcs_planner.route import Route, RouteWaypoint
+from gcs_planner.sortie_energy import RTL_LOITER_S, leg_cost, route_cost
+from gcs_planner.sorties import plan_sorties, sortie_site
+
+REPO = Path(__file__).resolve().parents[1]
+LINE100 = REPO / "configs" / "sites" / "line-100.yaml"
+
+
+# --- the energy interface ------------------------------------------------------------
+
+
+def test_leg_cost_by_hand_and_climbs_cost_more_than_descents() -> None:
+    uav = UavSpec(cruise_speed=5.0, battery=BatterySpec(hover_power_w=600.0, cruise_power_w=500.0,
+                                                        climb_wh_per_m=0.03))
+    # 100 m level reaches 5 m/s (needs 5^2 / 2.5 = 10 m): 100 / 5 + 5 / 2.5 = 22 s at cruise power
+    c = leg_cost(100.0, 0.0, 0.0, 4.0, uav)
+    assert c.time_s == pytest.approx(22.0 + 4.0)
+    assert c.energy_wh == pytest.approx((22 * 500 + 4 * 600) / 3600)
+    # 4 m up never reaches 2.5 m/s at 1 m/s2 (needs 6.25 m): triangle, 2 * sqrt(4 / 1) = 4 s
+    up = leg_cost(0.0, 4.0, 0.0, 0.0, uav)
+    assert up.time_s == pytest.approx(4.0)
+    assert up.energy_wh == pytest.approx(4 * 600 / 3600 + 4 * 0.03)
+    # a short horizontal hop under a long climb: the climb sets the time and the power
+    both = leg_cost(3.0, 20.0, 0.0, 0.0, uav)
+    assert both.time_s == pytest.approx(20 / CLIMB_RATE + CLIMB_RATE / 1.0)
+    down = leg_cost(0.0, 0.0, 20.0, 0.0, uav)
+    assert down.time_s == pytest.approx(20 / DESCENT_RATE + DESCENT_RATE / 1.0)
+    assert leg_cost(0.0, 20.0, 0.0, 0.0, uav).energy_wh - down.energy_wh == pytest.approx(
+        (both.time_s - down.time_s) * 600 / 3600 + 20 * 0.03)
+
+
+def test_route_cost_by_hand_and_never_below_todays_estimate() -> None:
+    frame = LocalFrame(GeoPoint(28.2, 112.9, 80.0))
+    route = Route(frame=frame, waypoints=(RouteWaypoint((0.0, 0.0, 20.0), 0),
+                                          RouteWaypoint((100.0, 0.0, 20.0), 1)),
+                  legs=(), takeoff_alt=20.0, cruise_speed=5.0, fence=(), fence_max_alt=100.0,
+                  rally=(), ground_alt_spread=0.0)
+    # take-off 20 / 2.5 + 2.5 / 1 = 10.5; level 22; RTL loiter 5; 10 m down at 1.5 m/s:
+    # 10 / 1.5 + 1.5 / 1; the last 10 m at LAND_SPEED 0.5 m/s: 20
+    want = 10.5 + 22.0 + 5.0 + (10 / 1.5 + 1.5) + 20.0
+    assert route_cost(route, UavSpec()).time_s == pytest.approx(want)
+    sample = sample_route()
+    assert route_cost(sample, UavSpec()).time_s > flight_time_s(sample)  # ramps, RTL, landing
+
+
+# --- the splitter, against a stand-in planner of known cost --------------------------
+
+
+def _line_site(n: int, **uav) -> object:
+    site = load_site(LINE100)
+    return replace(site, uav=replace(site.uav, **uav)) if uav else site
+
+
+def _fake_planner(monkeypatch, per_tower_wh: dict[str, float], items_per_tower: int = 50,
+                  calls: list | None = None) -> None:
+    """plan_site stand-in: a hover-only 'route' on the ground whose cost is the towers' sum."""
+    import gcs_planner.pipeline as pipeline
+
+    def fake(site, **_kw):
+        ids = site.inspection.towers
+        wh = sum(per_tower_wh[t] for t in ids)
+        hover = UavSpec().battery.hover_power_w
+        # hover time giving exactly `wh` at the hover power (no climb: z stays 0)
+        route = Route(frame=LocalFrame(site.home), waypoints=(RouteWaypoint((0.0, 0.0, 0.0), 0),
+                                                              RouteWaypoint((0.0, 0.0, 0.0), 0)),
+                      legs=(), takeoff_alt=0.0, cruise_speed=5.0, fence=(), fence_max_alt=100.0,
+                      rally=(), ground_alt_spread=0.0)
+        route = _with_hold(route, wh * 3600 / hover - RTL_LOITER_S)  # RTL's loiter over home
+        if calls is not None:
+            calls.append(ids)
+        return SimpleNamespace(route=route, mission=SimpleNamespace(items=(0,) * (items_per_tower * len(ids))),
+                               site=site, warnings=())
+
+    monkeypatch.setattr(pipeline, "plan_site", fake)
+
+
+def _with_hold(route: Route, hold_s: float) -> Route:
+    from gcs_planner.route import Viewpoint
+
+    vp = Viewpoint("x", "t", "head", (0.0, 0.0, 0.0), (1.0, 0.0, 0.0), 0.0, 0.0, 5.0, hold_s)
+    return replace(route, waypoints=(route.waypoints[0], replace(route.waypoints[1], viewpoint=vp)))
+
+
+def test_sorties_fill_the_battery_without_splitting_a_tower(monkeypatch) -> None:
+    site = _line_site(100)
+    ids = [t.id for t in site.towers][:20]
+    site = replace(site, inspection=replace(site.inspection, towers=tuple(ids)))
+    rng = np.random.default_rng(3)
+    cost = {t.id: float(rng.uniform(20, 60)) for t in site.towers}
+    calls: list = []
+    _fake_planner(monkeypatch, cost, calls=calls)
+    sorties = plan_sorties(site)
+    budget = site.uav.battery.usable_wh
+    flown = [t for s in sorties for t in s.tower_ids]
+    assert flown == ids  # every tower once, in line order
+    for s in sorties:
+        assert s.cost.energy_wh == pytest.approx(sum(cost[t] for t in s.tower_ids), rel=1e-9)
+        assert s.cost.energy_wh <= budget and s.margin >= 0
+    # close to the greedy fill with exact costs (the splitter only sees planned sortie totals)
+    greedy, used = 1, 0.0
+    for t in ids:
+        if used + cost[t] > budget:
+            greedy, used = greedy + 1, 0.0
+        used += cost[t]
+    assert greedy <= len(sorties) <= greedy + 1
+    assert len(calls) <= 2.5 * len(sorties) + 2  # a few plans per sortie, not one per tower
+
+
+def test_item_capacity_and_a_tower_larger_than_a_battery(monkeypatch) -> None:
+    site = _line_site(100)
+    ids = tuple(t.id for t in site.towers[:6])
+    site = replace(site, inspection=replace(site.inspection, towers=ids))
+    _fake_planner(monkeypatch, {t.id: 1.0 for t in site.towers}, items_per_tower=150)
+    sorties = plan_sorties(site, max_items=320)  # energy is no limit; items are
+    assert [len(s.tower_ids) for s in sorties] == [2, 2, 2] and all(s.items <= 320 for s in sorties)
+    big = {t.id: 1.0 for t in site.towers}
+    big[ids[2]] = 500.0  # more than the 166.5 Wh a default battery gives
+    _fake_planner(monkeypatch, big)
+    with pytest.raises(PlanningError, match=rf"tower {ids[2]} alone needs 500 Wh .* 166 Wh usable"):
+        plan_sorties(site)
+
+
+def test_launch_point_nearest_the_first_tower() -> None:
+    site = _line_site(100)
+    t = site.towers[40]
+    frame = LocalFrame(GeoPoint(t.lat, t.lon, t.ground_alt))
+    near = frame.to_geodetic(np.array([60.0, 0.0, 0.0]))
+    far = frame.to_geodetic(np.array([0.0, 900.0, 0.0]))
+    site = replace(site, launch_points=(GeoPoint(far.lat, far.lon, 90.0), GeoPoint(near.lat, near.lon, 95.0)))
+    sub, label = sortie_site(site, 41, 43)
+    assert sub.home == GeoPoint(near.lat, near.lon, 95.0)
+    assert label.startswith("launch_points[1] (60 m from T41")
+    assert sub.inspection.towers == ("T41", "T42", "T43")
+    assert {"T40", "T44"} <= {x.id for x in sub.towers}  # neighbours stay as obstacles
+
+
+def test_battery_and_launch_points_in_the_site_file(tmp_path: Path) -> None:
+    data = yaml.safe_load(LINE100.read_text())
+    data["uav"] = {"battery": {"energy_wh": 548, "reserve": 0.3, "hover_power_w": 730}}
+    data["launch_points"] = [{"lat": 28.2, "lon": 112.9005, "alt": 83}]
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump(data))
+    site = load_site(path)
+    assert site.uav.battery.usable_wh == pytest.approx(548 * 0.7)
+    assert site.launch_points == (GeoPoint(28.2, 112.9005, 83.0),)
+    data["uav"]["battery"]["reserve"] = 1.0
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(ConfigError, match=r"uav.battery.reserve: got 1, expected a value in \[0, 1\)"):
+        load_site(path)
+
+
+# --- the command, on real planning ---------------------------------------------------------
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(1200)  # real planning of 2-3 sorties: ~40 s of CPU, minutes when loaded
+def test_plan_sorties_writes_a_folder_per_sortie(tmp_path: Path, capsys) -> None:
+    """Two towers, head photos only, a battery small enough for one tower per sortie."""
+    from gcs_planner.cli import main
+    from gcs_planner.mission.wpml_read import read_wpml_kmz
+
+    data = yaml.safe_load(LINE100.read_text())
+    ids = [t["id"] for t in data["towers"][:2]]
+    data["inspection"] = {"targets": ["head"], "towers": ids}
+    data["uav"] = {"battery": {"energy_wh": 40.0}}  # 30 Wh usable: one tower each
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump(data))
+    out = tmp_path / "out"
+    with pytest.raises(SystemExit) as info:
+        main(["plan", str(path), "-o", str(out), "--sorties", "--dji", "m350", "--no-report",
+              "--no-progress"])
+    captured = capsys.readouterr()
+    assert info.value.code in (0, None), captured.err
+    index = json.loads((out / "sorties.json").read_text())
+    rows = index["sorties"]
+    assert [t for r in rows for t in r["towers"]] == ids
+    for r in rows:
+        folder = out / r["folder"]
+        assert {"mission.plan", "mission.waypoints", "mission.geojson", "summary.json",
+                "mission.kmz"} <= {p.name for p in folder.iterdir()}
+        summary = json.loads((folder / "summary.json").read_text())
+        assert summary["recheck_passed"] is True
+        assert 0 <= r["margin"] and r["energy_wh"] <= r["usable_wh"] == pytest.approx(30.0)
+        assert read_wpml_kmz(folder / "mission.kmz").waypoints
+        home = summary["home"]
+        assert (home["lat"], home["lon"]) == (pytest.approx(r["takeoff"]["lat"]), pytest.approx(r["takeoff"]["lon"]))
+    assert index["totals"]["worst_margin"] == min(r["margin"] for r in rows)
+    assert (out / "sorties.html").read_text().count("<polyline") == len(rows)
+    assert len(rows) >= 2
+
+
+def test_batch_sorties_key_is_validated(tmp_path: Path) -> None:
+    from gcs_planner.batch import load_batch
+
+    path = tmp_path / "b.yaml"
+    path.write_text(f"jobs:\n  - {{site: {LINE100}, towers: 1-3, sorties: auto}}\n")
+    assert load_batch(path).jobs[0].sorties == "auto"
+    path.write_text(f"defaults: {{sorties: yes-please}}\njobs:\n  - {{site: {LINE100}}}\n")
+    with pytest.raises(ConfigError, match=r"defaults.sorties: expected auto or off, got 'yes-please'"):
+        load_batch(path)
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(1200)
+def test_batch_job_with_sorties_auto_writes_the_sorties(tmp_path: Path) -> None:
+    from gcs_planner.batch.spec import BatchJob
+    from gcs_planner.batch.worker import plan_job
+
+    data = yaml.safe_load(LINE100.read_text())
+    data["inspection"] = {"targets": ["head"]}
+    data["uav"] = {"battery": {"energy_wh": 40.0}}  # 30 Wh usable: one tower each
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump(data))
+    result = plan_job(BatchJob(name="j", site=str(path), towers=(1, 2), sorties="auto", report=False))
+    index = json.loads(result.files["sorties.json"])
+    assert [t for r in index["sorties"] for t in r["towers"]] == ["T1", "T2"]
+    assert result.towers == 2 and result.sorties.startswith(f"{len(index['sorties'])} sorties")
+    assert all(f"{r['folder']}/mission.plan" in result.files for r in index["sorties"])
+
+
+def test_sorties_map_draws_each_sortie_where_it_flies() -> None:
+    import re
+
+    from gcs_planner.sortie_energy import LegCost
+    from gcs_planner.sortie_map import sorties_html
+    from gcs_planner.sorties import Sortie
+
+    site = load_site(LINE100)
+    sorties = []
+    for k, (first, east) in enumerate(((1, 0.0), (2, 3000.0))):  # the second 3 km east
+        home = GeoPoint(28.2, 112.9 + east / 98_000.0, 80.0)
+        route = replace(sample_route(home=home))
+        out = SimpleNamespace(route=route, site=site)
+        sorties.append(Sortie(k + 1, first, first, (site.towers[first - 1].id,), home, "home",
+                              LegCost(600.0 * (k + 1), 50.0 * (k + 1)), 166.5, 100, out))
+    page = sorties_html(tuple(sorties), "line: sorties")
+    assert page.count("<polyline") == 2
+    rects = [float(x) for x in re.findall(r'<rect x="([0-9.]+)"', page)]
+    assert len(rects) == 2 and rects[1] > rects[0] + 300  # east is right, at the map's scale
+    assert "1: 10 min, 70 %" in page and "2: 20 min, 40 %" in page  # 1 - 50/166.5, 1 - 100/166.5
+    assert page.count("<circle") == 2 and ">T1<" in page and ">T2<" in page
