@@ -3,7 +3,8 @@
 :func:`plan_site` does everything in memory and raises
 :class:`~gcs_planner.errors.PlanningError` before anything is written;
 :func:`write_plan_outputs` then writes ``mission.plan``, ``mission.waypoints``,
-``mission.geojson`` and ``summary.json`` into a temporary folder next to the output
+``mission.geojson``, ``summary.json`` and ``scene.json`` (what reports draw of the
+site: :mod:`gcs_planner.report.scene_file`) into a temporary folder next to the output
 folder and renames it into place, so a failed run leaves nothing behind.
 """
 
@@ -184,8 +185,10 @@ def _bar(desc: str, enabled: bool):
 
 
 def write_plan_outputs(output: PlanOutput, out_dir: str | os.PathLike) -> Path:
-    """Write the four files into ``out_dir`` atomically (temp folder, then rename)."""
+    """Write the five files into ``out_dir`` atomically (temp folder, then rename)."""
     from gcs_planner.mission import write_mission_files
+    from gcs_planner.report.scene_file import write_scene_file
+    from gcs_planner.report.scene_geometry import scene_geometry
 
     out = Path(out_dir)
     tmp = make_temp_dir(out)
@@ -193,6 +196,8 @@ def write_plan_outputs(output: PlanOutput, out_dir: str | os.PathLike) -> Path:
         write_mission_files(output.mission, tmp, route=output.route)
         text = json.dumps(output.summary, indent=2, sort_keys=False) + "\n"
         (tmp / SUMMARY_FILE).write_text(text, encoding="utf-8")
+        # the site as planned (a batch slice, a moved home): reports need no site file
+        write_scene_file(scene_geometry(output.site, output.route.frame), output.route.frame, tmp)
         swap_dir(tmp, out)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)

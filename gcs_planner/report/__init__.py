@@ -12,7 +12,17 @@
 Only this package imports matplotlib and plotly for reports; nothing here computes a metric.
 """
 
-from gcs_planner.report.data import ReportData, load_report_data
-from gcs_planner.report.html import report_html, write_report
+from __future__ import annotations
+
+import importlib
+from typing import Any
 
 __all__ = ["ReportData", "load_report_data", "report_html", "write_report"]
+_HOME = {"ReportData": "data", "load_report_data": "data", "report_html": "html", "write_report": "html"}
+
+
+def __getattr__(name: str) -> Any:
+    """Import on first use: ``plan`` writes scene.json without loading plotly."""
+    if name in _HOME:
+        return getattr(importlib.import_module(f"gcs_planner.report.{_HOME[name]}"), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -3,8 +3,8 @@
 :func:`load_report_data` reads ``mission.plan`` (required), ``summary.json`` and
 ``mission.geojson`` (optional), rebuilds the :class:`~gcs_planner.route.Route`
 (:mod:`gcs_planner.report.route_files`), places the site's towers and wires when the
-site is known (argument, or ``summary.json``'s ``"site_path"``), and reads the flight
-log when given. What could not be shown is listed in :attr:`ReportData.notes`.
+site is known (argument, else the folder's ``scene.json`` that ``plan`` writes, else
+``summary.json``'s ``"site_path"``), and reads the flight log when given. What could not be shown is listed in :attr:`ReportData.notes`.
 """
 
 from __future__ import annotations
@@ -16,9 +16,11 @@ from typing import Any
 
 from gcs_planner.config import Site
 from gcs_planner.errors import MissionError
+from gcs_planner.geo import LocalFrame
 from gcs_planner.mission.model import Mission
 from gcs_planner.report.flight import FlightData, flight_data
 from gcs_planner.report.route_files import read_json, route_from_files
+from gcs_planner.report.scene_file import SCENE_FILE, read_scene_file
 from gcs_planner.report.scene_geometry import SceneGeometry, scene_geometry
 from gcs_planner.route import Route
 
@@ -50,21 +52,27 @@ def mission_folder(path: str | os.PathLike) -> Path:
     raise MissionError(f"{p}: expected a mission folder with mission.plan (from gcs-planner plan)")
 
 
-def _resolve_site(site: SiteArg, summary: dict[str, Any], folder: Path) -> tuple[Site | None, str | None]:
-    """The site object and, when there is none, why."""
+def _resolve_scene(site: SiteArg, summary: dict[str, Any], folder: Path,
+                   frame: LocalFrame) -> tuple[Site | None, SceneGeometry | None, str | None]:
+    """The site (when known), the geometry to draw and, when there is none, why."""
     if isinstance(site, Site):
-        return site, None
+        return site, scene_geometry(site, frame), None
     from gcs_planner.config import load_site
 
     if site is not None:
-        return load_site(site), None
+        loaded = load_site(site)
+        return loaded, scene_geometry(loaded, frame), None
+    if (folder / SCENE_FILE).is_file():
+        return None, read_scene_file(folder / SCENE_FILE, frame), None
     recorded = summary.get("site_path")
     if not recorded:
-        return None, "no site given (--site) and summary.json records none: towers and wires are not drawn"
+        return None, None, (f"no site given (--site) and no {SCENE_FILE} in {folder.name}: "
+                            "towers and wires are not drawn")
     for p in (Path(recorded), folder / recorded):
         if p.is_file():
-            return load_site(p), None
-    return None, f"site file {recorded} (from summary.json) not found: towers and wires are not drawn"
+            loaded = load_site(p)
+            return loaded, scene_geometry(loaded, frame), None
+    return None, None, f"site file {recorded} (from summary.json) not found: towers and wires are not drawn"
 
 
 def _flight_info(log: Path) -> dict[str, Any]:
@@ -88,9 +96,8 @@ def load_report_data(mission_dir: str | os.PathLike, telemetry: str | os.PathLik
     summary = read_json(folder / "summary.json") or {}
     notes = [] if summary else ["no summary.json: legs are split at the viewpoints, planner unknown"]
     route = route_from_files(mission, summary, read_json(folder / "mission.geojson"))
-    site_obj, why = _resolve_site(site, summary, folder)
+    site_obj, scene, why = _resolve_scene(site, summary, folder, route.frame)
     notes += [why] if why else []
-    scene = scene_geometry(site_obj, route.frame) if site_obj is not None else None
     flight = flight_data(Path(telemetry), mission) if telemetry is not None else None
     title = str(summary.get("site") or (site_obj.name if site_obj else folder.name))
     return ReportData(title, folder, mission, route, summary, site_obj, scene, flight,

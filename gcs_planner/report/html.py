@@ -1,9 +1,11 @@
-"""The self-contained HTML report: one file, plotly.js inside, no network request at all.
+"""The HTML report: one page plus one shared ``plotly.min.js``, no network request at all.
 
 Page: title and notes, the interactive 3-D view (plotly, WebGL), the tables of
 :mod:`gcs_planner.report.tables`, and the matplotlib figures as inline base64 PNGs.
-plotly.js is embedded (``include_plotlyjs=True``), MathJax is off, fonts are the
-browser's own ``sans-serif``, images are ``data:`` URLs. After ``Plotly.newPlot``
+plotly.js (about 4.6 MB) is written once per output folder (``assets``: a plan folder,
+a fly folder, a batch folder) and linked by a relative ``<script src>``, so a batch
+of reports carries one copy and the folder still works offline and when moved.
+MathJax is off, fonts are the browser's own ``sans-serif``, images are ``data:`` URLs. After ``Plotly.newPlot``
 resolves, the page sets ``window.reportReady = true`` (the browser test waits on it).
 """
 
@@ -42,16 +44,39 @@ def table_html(table: Table) -> str:
             f'<table id="table-{table.key}"><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table></div>')
 
 
-def plot_div(data: ReportData) -> str:
-    """The 3-D view as a <div> with plotly.js inline."""
+PLOTLY_JS = "plotly.min.js"
+
+
+def ensure_plotly_js(folder: str | os.PathLike) -> Path:
+    """``folder/plotly.min.js`` (the installed plotly's bundle), written when missing or stale."""
+    from plotly.offline import get_plotlyjs
+
+    from gcs_planner.fileio import write_atomic
+
+    path = Path(folder) / PLOTLY_JS
+    text = get_plotlyjs().encode("utf-8")
+    try:
+        if path.stat().st_size == len(text) and path.read_bytes() == text:
+            return path
+    except OSError:
+        pass
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return write_atomic(path, text)
+
+
+def plot_div(data: ReportData, plotly_src: str | bool = True) -> str:
+    """The 3-D view as a <div>; ``plotly_src``: a relative URL of plotly.min.js, or True
+    to inline it."""
     fig = scene_3d(data.route, data.scene, data.flight)
-    return pio.to_html(fig, full_html=False, include_plotlyjs=True, include_mathjax=False,
+    return pio.to_html(fig, full_html=False, include_plotlyjs=plotly_src, include_mathjax=False,
                        div_id="scene3d", post_script=READY_SCRIPT,
                        config={"displaylogo": False, "responsive": True})
 
 
-def report_html(data: ReportData, figures: bool = True) -> str:
-    """The whole page."""
+def report_html(data: ReportData, figures: bool = True, plotly_src: str | bool = True,
+                mission_label: str | None = None, flight_label: str | None = None) -> str:
+    """The whole page (``plotly_src`` as :func:`plot_div`; labels: how to show the
+    mission folder and the flight log, default their paths)."""
     tables = [towers_table(data), viewpoints_table(data), legs_table(data), metrics_table(data),
               *mission_items_tables(data)]
     figs = report_figures(data) if figures else []
@@ -62,31 +87,59 @@ def report_html(data: ReportData, figures: bool = True) -> str:
     title = html.escape(f"Inspection report: {data.title}")
     return (f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8"><title>{title}</title>'
             f'<meta name="viewport" content="width=device-width, initial-scale=1"><style>{CSS}</style></head>'
-            f"<body><h1>{title}</h1><p>mission {html.escape(str(data.mission_dir))}"
-            f"{_flight_line(data)}</p>{notes}<nav>{nav} <a href=\"#figures\">Figures</a></nav>"
-            f'<h2 id="view3d">3-D view</h2>{plot_div(data)}'
+            f"<body><h1>{title}</h1><p>mission {html.escape(mission_label or str(data.mission_dir))}"
+            f"{_flight_line(data, flight_label)}</p>{notes}<nav>{nav} <a href=\"#figures\">Figures</a></nav>"
+            f'<h2 id="view3d">3-D view</h2>{plot_div(data, plotly_src)}'
             f'{"".join(table_html(t) for t in tables)}<h2 id="figures">Figures</h2>{imgs}</body></html>\n')
 
 
-def _flight_line(data: ReportData) -> str:
-    return f"; flight {html.escape(str(data.flight.source))}" if data.flight is not None else ""
+def _flight_line(data: ReportData, label: str | None) -> str:
+    if data.flight is None:
+        return ""
+    return f"; flight {html.escape(label or str(data.flight.source))}"
+
+
+def display_path(path: str | os.PathLike, start: str | os.PathLike | None = None) -> str:
+    """``path`` relative to ``start`` (default: the current folder) when it lies inside it,
+    else absolute: what the user typed, not a resolved or temporary path."""
+    p = Path(os.path.abspath(path))
+    base = Path(os.path.abspath(start if start is not None else os.getcwd()))
+    try:
+        return p.relative_to(base).as_posix() or "."
+    except ValueError:
+        return str(p)
 
 
 def write_report(mission_dir: str | os.PathLike, out_path: str | os.PathLike,
-                 telemetry: str | os.PathLike | None = None, site: SiteArg = None) -> Path:
+                 telemetry: str | os.PathLike | None = None, site: SiteArg = None, *,
+                 assets: str | os.PathLike | None = None, mission_label: str | None = None) -> Path:
     """Write the HTML report of a mission folder (and flight log) to ``out_path`` atomically.
 
     ``site`` is a :class:`~gcs_planner.config.Site` or a site YAML path; default: the
-    ``site_path`` that summary.json records, else no towers are drawn (noted on the page).
-    Returns the path written. Raises the loaders' GcsPlannerError subclasses.
+    folder's ``scene.json``, else the ``site_path`` that summary.json records, else no
+    towers are drawn (noted on the page). ``assets`` and ``mission_label``: see
+    :func:`write_page`. Returns the path written. Raises the loaders' GcsPlannerError
+    subclasses.
     """
-    return write_page(load_report_data(mission_dir, telemetry, site), out_path)
+    return write_page(load_report_data(mission_dir, telemetry, site), out_path, assets=assets,
+                      mission_label=mission_label)
 
 
-def write_page(data: ReportData, out_path: str | os.PathLike) -> Path:
-    """Write :func:`report_html` of ``data`` to ``out_path`` atomically; the path."""
+def write_page(data: ReportData, out_path: str | os.PathLike, *, assets: str | os.PathLike | None = None,
+               mission_label: str | None = None) -> Path:
+    """Write :func:`report_html` of ``data`` to ``out_path`` atomically; the path.
+
+    ``assets``: the folder holding the shared plotly.min.js (default: the report's own
+    folder), written there when missing and linked relatively. ``mission_label``: how
+    the page names the mission folder (default: its path from the current folder).
+    """
     from gcs_planner.mission.atomic import write_text_atomic
 
     out = Path(out_path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    return Path(write_text_atomic(out, report_html(data)))
+    js = ensure_plotly_js(assets if assets is not None else out.parent)
+    src = Path(os.path.relpath(js, out.parent)).as_posix()
+    flight = display_path(data.flight.source, out.parent) if data.flight is not None else None
+    page = report_html(data, plotly_src=src, flight_label=flight,
+                       mission_label=mission_label or display_path(data.mission_dir))
+    return Path(write_text_atomic(out, page))

@@ -34,13 +34,19 @@ def _line(x, y, z, name: str, meta: str, colour: str, width: float = 2.0, **kw) 
                         line={"color": colour, "width": width}, hoverinfo="name", **kw)
 
 
+INSPECTED_COLOUR, NEIGHBOUR_COLOUR = "#333333", "#9a9a9a"  #: towers inspected / kept as obstacles
+EYE_DIRECTION = np.array([1.0, -1.4, 0.9])  #: camera looks from the south-east, a little above
+EYE_DISTANCE = 1.6  #: camera distance in focus-box diagonals (plotly's default view: 1.25 of the cube)
+
+
 def scene_traces(scene: SceneGeometry) -> list:
-    """Ground surface, one trace per tower, one per wire kind."""
+    """Ground surface, one trace per tower (inspected ones dark), one per wire kind."""
     out: list = [go.Surface(x=scene.ground_x, y=scene.ground_y, z=scene.ground_z, name="ground", meta="ground",
                             colorscale=[[0, "#d9d4c7"], [1, "#b8b09a"]], showscale=False, opacity=0.55,
                             hoverinfo="skip", showlegend=True)]
     for t in scene.towers:
-        out.append(_line(*_broken(t.segments), f"tower {t.id} ({t.type})", "tower", "#555555", 2.0,
+        colour, width = (INSPECTED_COLOUR, 3.0) if t.inspected else (NEIGHBOUR_COLOUR, 2.0)
+        out.append(_line(*_broken(t.segments), f"tower {t.id} ({t.type})", "tower", colour, width,
                          legendgroup="towers"))
     for kind in sorted({w.kind for w in scene.wires}):
         segs = [np.stack([w.points[:-1], w.points[1:]], axis=1) for w in scene.wires if w.kind == kind]
@@ -91,16 +97,64 @@ def flight_traces(flight: FlightData) -> list:
     return out
 
 
+def _extent(traces: list) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper corners of every point the traces draw."""
+    cols = []
+    for tr in traces:
+        x, y, z = (np.asarray(getattr(tr, k), dtype=float) for k in "xyz")
+        if isinstance(tr, go.Surface):
+            x, y = np.meshgrid(x, y)
+        cols.append(np.column_stack([x.ravel(), y.ravel(), z.ravel()]))
+    pts = np.vstack(cols)
+    return np.nanmin(pts, axis=0), np.nanmax(pts, axis=0)
+
+
+def focus_points(route: Route, scene: SceneGeometry | None) -> np.ndarray:
+    """What the first view frames: the inspected towers and their viewpoints (else the route)."""
+    parts = [np.array([v.position for v in route.viewpoints], float).reshape(-1, 3)]
+    if scene is not None:
+        parts += [t.segments.reshape(-1, 3) for t in scene.towers if t.inspected and len(t.segments)]
+    pts = np.vstack(parts)
+    if not len(pts):
+        pts = np.array([w.position for w in route.waypoints], float).reshape(-1, 3)
+    return pts
+
+
+def framed_scene(lo: np.ndarray, hi: np.ndarray, focus: np.ndarray) -> dict:
+    """Plotly ``scene`` layout: equal metres on every axis over the whole box ``lo``..``hi``
+    (nothing clipped: zooming out shows the fence and the neighbours), the camera aimed
+    at and sized to the ``focus`` points.
+
+    With ``aspectmode="manual"`` plotly maps each axis range onto ``aspectratio`` units
+    centred on 0, so the aspect ratios proportional to the ranges give equal scales and a
+    point ``p`` sits at ``(p - mid) / R`` (``R``: the largest range) in camera units.
+    """
+    span = np.maximum(hi - lo, 1e-6)
+    big = float(span.max())
+    mid = (lo + hi) / 2.0
+    f_lo, f_hi = focus.min(axis=0), focus.max(axis=0)
+    centre = ((f_lo + f_hi) / 2.0 - mid) / big
+    diag = max(float(np.linalg.norm(f_hi - f_lo)) / big, 1e-3)
+    eye = centre + EYE_DIRECTION / np.linalg.norm(EYE_DIRECTION) * EYE_DISTANCE * diag
+    ratio = span / big
+    vec = lambda v: {"x": float(v[0]), "y": float(v[1]), "z": float(v[2])}  # noqa: E731
+    return {"aspectmode": "manual", "aspectratio": vec(ratio),
+            "camera": {"center": vec(centre), "eye": vec(eye), "up": vec((0.0, 0.0, 1.0))},
+            **{f"{k}axis": {"range": [float(lo[i]), float(hi[i])], "title": t}
+               for i, (k, t) in enumerate(zip("xyz", ("east (m)", "north (m)", "up (m)")))}}
+
+
 def scene_3d(route: Route, scene: SceneGeometry | None = None, flight: FlightData | None = None) -> go.Figure:
-    """The report's interactive 3-D figure."""
+    """The report's interactive 3-D figure, opened on the inspected tower(s)."""
     traces = (scene_traces(scene) if scene is not None else []) + route_traces(route)
     if flight is not None:
         traces += flight_traces(flight)
     fig = go.Figure(traces)
+    lo, hi = _extent(traces)
     fig.update_layout(
         height=720, margin={"l": 0, "r": 0, "t": 30, "b": 0}, paper_bgcolor="white",
         font={"family": "sans-serif"}, legend={"itemsizing": "constant"},
-        scene={"aspectmode": "data", "xaxis_title": "east (m)", "yaxis_title": "north (m)",
-               "zaxis_title": "up (m)"},
-        title={"text": f"{len(route.legs)} legs, {len(route.viewpoints)} viewpoints", "x": 0.01})
+        scene=framed_scene(lo, hi, focus_points(route, scene)),
+        title={"text": f"{len(route.legs)} legs, {len(route.viewpoints)} viewpoints "
+                       "(scroll out for the whole site)", "x": 0.01})
     return fig

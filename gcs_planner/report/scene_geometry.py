@@ -34,6 +34,7 @@ class TowerGeometry:
     ground_alt: float  #: m AMSL
     base: tuple[float, float, float]  #: ENU of the base centre (mission frame)
     segments: np.ndarray  #: (K, 2, 3) member end points, ENU
+    inspected: bool = True  #: False for a neighbour kept only as an obstacle
 
 
 @dataclass(frozen=True)
@@ -56,7 +57,7 @@ class SceneGeometry:
     ground_z: np.ndarray  #: (ny, nx)
 
 
-def _mover(src: LocalFrame, dst: LocalFrame):
+def frame_mover(src: LocalFrame, dst: LocalFrame):
     """A function mapping ENU points of ``src`` to ENU points of ``dst``."""
     if src.origin == dst.origin:
         return lambda p: np.asarray(p, float)
@@ -76,13 +77,15 @@ def scene_geometry(site: Site, frame: LocalFrame) -> SceneGeometry:
     from gcs_planner.scene_build import line_conductors, place_site_towers
 
     site_frame, placed = place_site_towers(site)
-    move = _mover(site_frame, frame)
+    move = frame_mover(site_frame, frame)
+    chosen = set(site.inspection.towers)
     towers = []
     for spec, p in zip(site.towers, placed):
         ends = np.array([[m.p0, m.p1] for m in p.model.members], float).reshape(-1, 3)
         segs = move(p.to_world(ends)).reshape(-1, 2, 3) if len(ends) else np.zeros((0, 2, 3))
         towers.append(TowerGeometry(spec.id, spec.type, spec.height, spec.heading, spec.lat,
-                                    spec.lon, spec.ground_alt, tuple(move(p.origin)), segs))
+                                    spec.lon, spec.ground_alt, tuple(move(p.origin)), segs,
+                                    not chosen or spec.id in chosen))
     wires = tuple(WireGeometry(c.name, c.kind, move(c.points)) for c in line_conductors(site, placed))
     gx, gy, gz = _ground(towers, wires)
     return SceneGeometry(tuple(towers), wires, gx, gy, gz)
