@@ -4,6 +4,7 @@ isolated, reruns skip complete jobs, --force redoes them."""
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -110,9 +111,27 @@ def test_fly_sim_job_records_flight_report_and_track(tmp_path, line_site):
     assert job["photos_taken"] == job["viewpoints"] > 0
     assert job["cross_track_rms_m"] < 1.0
     for name in ("report.html", "flight/flight.tlog", "flight/telemetry.csv", "flight/track.json",
-                 "flight/report.html"):
+                 "flight/report.html", "thumb.png", "scene.json"):
         assert (out / "flown" / name).is_file(), name
-    assert "simulated flight" in (out / "index.html").read_text()
+    assert job["photos_planned"] == job["viewpoints"] and job["flown_s"] > 0
+    index = (out / "index.html").read_text()
+    assert "simulated flight" in index and 'src="flown/thumb.png"' in index
+    assert f"photos taken {job['photos_taken']} of {job['photos_planned']}" in index
+    assert f"worst clearance {job['min_clearance_m']:.2f} m" in index
+    # issue 17: one plotly.js for the whole batch, reports that draw the towers, no
+    # worker's temporary path anywhere, links that survive moving the folder
+    assert sorted(p.relative_to(out).as_posix() for p in out.rglob("*.js")) == ["plotly.min.js"]
+    flight_page = (out / "flown" / "flight" / "report.html").read_text()
+    assert 'src="../../plotly.min.js"' in flight_page and "not drawn" not in flight_page
+    assert "tower T2" in flight_page
+    for p in out.rglob("*"):
+        if p.is_file() and p.suffix in (".html", ".json", ".csv", ".log"):
+            assert "gcs-batch-" not in p.read_text(), p
+    moved = tmp_path / "moved"
+    out.rename(moved)
+    for href in re.findall(r'(?:href|src)="([^"#]+)"', (moved / "index.html").read_text()):
+        assert (moved / href).exists(), href
+    assert "batch:" in result.output and "-> " + str(out) + " (-o)" in result.output
 
 
 def test_slice_keeps_lines_and_moves_home(line_site):

@@ -9,7 +9,7 @@ import yaml
 
 from gcs_planner.cli import main
 
-FILES = {"mission.plan", "mission.waypoints", "mission.geojson", "summary.json"}
+FILES = {"mission.plan", "mission.waypoints", "mission.geojson", "summary.json", "scene.json"}
 
 
 def _site_file(repo_root, tmp_path, **changes):
@@ -33,12 +33,12 @@ def test_plan_writes_the_four_files_and_the_report(repo_root, tmp_path, capsys):
     code, out, err = _run(["plan", str(site), "-o", str(tmp_path / "out"), "--no-progress",
                            "--autopilot", "px4", "--planner", "layered-connect", "--seed", "3"], capsys)
     assert code == 0, err
-    assert {p.name for p in (tmp_path / "out").iterdir()} == FILES | {"report.html"}
-    assert "plotly" in (tmp_path / "out" / "report.html").read_text()[:6_000_000]
+    assert {p.name for p in (tmp_path / "out").iterdir()} == FILES | {"report.html", "plotly.min.js"}
+    assert 'src="plotly.min.js"' in (tmp_path / "out" / "report.html").read_text()
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert (summary["autopilot"], summary["planner"], summary["seed"]) == ("px4", "layered-connect", 3)
     assert summary["recheck_passed"] is True
-    assert "viewpoints on 1 towers" in out
+    assert "viewpoints on 1 tower," in out
 
 
 def test_bad_config_exits_2(tmp_path, capsys):

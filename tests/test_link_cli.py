@@ -26,7 +26,7 @@ def test_upload_download_clear(tmp_path: Path, capsys: pytest.CaptureFixture[str
     with fake_vehicle(VehicleConfig()) as vehicle:
         code, out, err = run(["upload", str(tmp_path / "m"), "--connect", vehicle.url, "--backend", backend], capsys)
         assert code == 0, err
-        assert "mission: upload of 23 items" in out and "verified" in out
+        assert "mission: upload of 23 items" in out and "verified" in out and f"via {backend}" in out
         assert len(vehicle.lists[0]) == len(mission.items) and len(vehicle.lists[1]) == len(mission.fence)
         code, out, err = run(["download", "--connect", vehicle.url, "--backend", backend,
                               "-o", str(tmp_path / "back.plan")], capsys)

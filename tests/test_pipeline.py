@@ -15,7 +15,7 @@ from gcs_planner.geo import GeoPoint
 from gcs_planner.pipeline import plan_site, write_plan_outputs
 from gcs_planner.scene import build_scene
 
-FILES = {"mission.plan", "mission.waypoints", "mission.geojson", "summary.json"}
+FILES = {"mission.plan", "mission.waypoints", "mission.geojson", "summary.json", "scene.json"}
 
 
 @pytest.fixture(scope="module")

@@ -1,7 +1,7 @@
 # The generated 100-tower line (tools/make_line.py 100 --seed 7) in ten jobs of ten towers.
 # Each slice takes off beside its own first tower. Run:
 #   gcs-planner batch configs/batch/line-100.yaml --workers 2
-output: ../../out/line-100
+output: out/line-100
 defaults:
   seed: 0
   autopilot: ardupilot

@@ -3,7 +3,7 @@
 # SD card (about 700 items), so crews fly it tower by tower. Each job takes off beside
 # its own tower; the neighbouring towers and their conductors stay in its scene.
 #   gcs-planner batch configs/batch/line-220kv-sorties.yaml --fly-sim --workers 2
-output: ../../out/line-220kv-sorties
+output: out/line-220kv-sorties
 defaults:
   seed: 0
   autopilot: ardupilot

@@ -1,5 +1,5 @@
 # Example batch: the example 220 kV line, whole, for both autopilots.
-output: ../../out/batch-line-220kv
+output: out/batch-line-220kv
 defaults:
   seed: 0
 jobs:

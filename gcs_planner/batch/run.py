@@ -9,8 +9,9 @@ from __future__ import annotations
 
 import json
 import shutil
+import tempfile
 import time
-from concurrent.futures import Future, as_completed
+from concurrent.futures import FIRST_COMPLETED, Future, wait
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Callable
@@ -19,8 +20,21 @@ from gcs_planner.batch.executors import ExecutorChoice, open_executor
 from gcs_planner.batch.spec import BatchJob, BatchSpec
 from gcs_planner.errors import GcsPlannerError
 from gcs_planner.fileio import make_temp_dir, swap_dir
+from gcs_planner.wording import display_path
 
 JOB_MARKER = "job.json"
+STAGE_POLL_S = 1.0  #: s between looks at what the running jobs are doing
+
+
+def _stages(folder: Path) -> dict[str, str]:
+    """job name -> its last reported stage."""
+    out = {}
+    for p in sorted(folder.glob("*.stage")):
+        try:
+            out[p.stem] = p.read_text().strip()
+        except OSError:
+            continue
+    return out
 
 
 @dataclass(frozen=True)
@@ -41,6 +55,8 @@ class JobResult:
     flight: str = ""  #: "", or the simulated flight's outcome with --fly-sim
     cross_track_rms_m: float | None = None
     photos_taken: int | None = None
+    photos_planned: int | None = None  #: with --fly-sim: photos the flown mission planned
+    flown_s: float | None = None  #: with --fly-sim: the flight's duration (vehicle time)
     error: str = ""
     files: dict[str, bytes] = field(default_factory=dict, repr=False, compare=False)
 
@@ -64,13 +80,16 @@ def is_complete(folder: Path, job: BatchJob) -> bool:
         return False
 
 
-def run_job(job: BatchJob) -> JobResult:
-    """Plan one job (runs in a worker process): never raises for a job's own failure."""
+def run_job(job: BatchJob, label: str | None = None, progress_dir: str | None = None) -> JobResult:
+    """Plan one job (runs in a worker process): never raises for a job's own failure.
+
+    ``label``: how the job's reports name its folder; ``progress_dir``: where it says
+    what it is doing (see :func:`plan_job`)."""
     from gcs_planner.batch.worker import plan_job  # heavy imports stay in the worker
 
     t0 = time.perf_counter()
     try:
-        return plan_job(job)
+        return plan_job(job, label, progress_dir)
     except GcsPlannerError as exc:
         return JobResult(job.name, "failed", job.site, error=str(exc),
                          planning_time_s=time.perf_counter() - t0)
@@ -111,13 +130,21 @@ def run_batch(
     *,
     force: bool = False,
     on_result: Callable[[JobResult, int, int], None] | None = None,
+    on_stages: Callable[[dict[str, str]], None] | None = None,
 ) -> list[JobResult]:
     """Run every job of ``spec``; results in the spec's job order.
+
+    ``on_stages`` is called about once a second with what each running job is doing
+    ("planning", "flying: item 12 of 175", ...), as the workers report it.
 
     Failed jobs are reported, never raised. On KeyboardInterrupt the pending jobs are
     cancelled, finished folders stay, and the interrupt propagates.
     """
     out.mkdir(parents=True, exist_ok=True)
+    if any(job.report for job in spec.jobs):  # the one copy every job's report links
+        from gcs_planner.report.html import ensure_plotly_js
+
+        ensure_plotly_js(out)
     results: dict[str, JobResult] = {}
     todo = []
     for job in spec.jobs:
@@ -130,18 +157,25 @@ def run_batch(
         if on_result:
             on_result(r, done, total)
     if todo:
-        with open_executor(choice) as ex:
-            futures: dict[Future, BatchJob] = {ex.submit(run_job, job): job for job in todo}
+        with tempfile.TemporaryDirectory(prefix="gcs-batch-progress-") as progress, open_executor(choice) as ex:
+            futures: dict[Future, BatchJob] = {
+                ex.submit(run_job, job, display_path(out / job.name), progress): job for job in todo}
+            pending = set(futures)
             try:
-                for fut in as_completed(futures):
-                    job = futures[fut]
-                    result = fut.result()
-                    if result.status == "ok":
-                        write_job_folder(out, result, job)
-                    results[job.name] = result
-                    done += 1
-                    if on_result:
-                        on_result(result, done, total)
+                while pending:
+                    finished, pending = wait(pending, timeout=STAGE_POLL_S, return_when=FIRST_COMPLETED)
+                    for fut in finished:
+                        job = futures[fut]
+                        result = fut.result()
+                        if result.status == "ok":
+                            write_job_folder(out, result, job)
+                        results[job.name] = result
+                        Path(progress, f"{job.name}.stage").unlink(missing_ok=True)
+                        done += 1
+                        if on_result:
+                            on_result(result, done, total)
+                    if on_stages:
+                        on_stages(_stages(Path(progress)))
             except KeyboardInterrupt:
                 for fut in futures:
                     fut.cancel()

@@ -2,7 +2,7 @@
 
 Example::
 
-    output: out/line-100          # optional; the CLI's -o wins
+    output: out/line-100          # optional, relative to the current folder; the CLI's -o wins
     defaults: {planner: layered-connect, seed: 0, autopilot: ardupilot, standoff: 5.0}
     jobs:
       - site: ../sites/line-220kv.yaml            # a whole site
@@ -11,7 +11,8 @@ Example::
         name: line-100-part1
         seed: 3
 
-Paths are relative to the batch file.
+Site paths are relative to the batch file; ``output`` is relative to the folder the
+command runs in, like ``-o`` (so a batch file in the repository does not write into it).
 """
 
 from __future__ import annotations
@@ -53,7 +54,7 @@ class BatchSpec:
 
     source: str
     jobs: tuple[BatchJob, ...]
-    output: str | None = None
+    output: str | None = None  #: as written: relative to the current folder
 
 
 def load_batch(path: str | Path) -> BatchSpec:
@@ -83,8 +84,7 @@ def load_batch(path: str | Path) -> BatchSpec:
     output = raw.get("output")
     if output is not None and not isinstance(output, str):
         raise ConfigError(src, "output", "expected a folder path string")
-    out = str((path.parent / output).resolve()) if output else None
-    return BatchSpec(source=src, jobs=jobs, output=out)
+    return BatchSpec(source=src, jobs=jobs, output=output or None)
 
 
 def _check_keys(src: str, where: str, raw: dict, allowed: set[str]) -> None:

@@ -1,4 +1,9 @@
-"""Batch summaries: summary.csv, summary.json and an index.html linking every job."""
+"""Batch summaries: summary.csv, summary.json and an index.html linking every job.
+
+Every link and path in them is relative to the batch folder, so the folder can be moved
+or copied whole: index.html's links, its thumbnails (``<job>/thumb.png``) and the site
+paths (relative to the folder) keep working.
+"""
 
 from __future__ import annotations
 
@@ -6,6 +11,7 @@ import csv
 import html
 import io
 import json
+import os
 from pathlib import Path
 from typing import Sequence
 
@@ -15,22 +21,25 @@ from gcs_planner.fileio import write_atomic
 COLUMNS = (
     "name", "status", "towers", "viewpoints", "dropped", "legs", "length_m",
     "flight_time_s", "min_clearance_m", "planning_time_s", "flight", "cross_track_rms_m",
-    "photos_taken", "error", "site",
+    "photos_taken", "photos_planned", "flown_s", "error", "site",
 )
 
 
-def summary_csv(results: Sequence[JobResult]) -> str:
-    """CSV text with one row per job, in :data:`COLUMNS` order."""
+def summary_csv(results: Sequence[JobResult], out: Path | None = None) -> str:
+    """CSV text with one row per job, in :data:`COLUMNS` order (sites relative to ``out``)."""
     buf = io.StringIO()
     writer = csv.DictWriter(buf, fieldnames=COLUMNS, extrasaction="ignore", lineterminator="\n")
     writer.writeheader()
     for r in results:
-        writer.writerow(_rounded(r.summary_row()))
+        writer.writerow(_rounded(r.summary_row(), out))
     return buf.getvalue()
 
 
-def _rounded(row: dict) -> dict:
-    return {k: (round(v, 3) if isinstance(v, float) else v) for k, v in row.items()}
+def _rounded(row: dict, out: Path | None = None) -> dict:
+    row = {k: (round(v, 3) if isinstance(v, float) else v) for k, v in row.items()}
+    if out is not None and row.get("site"):
+        row["site"] = Path(os.path.relpath(os.path.abspath(row["site"]), os.path.abspath(out))).as_posix()
+    return row
 
 
 def totals(results: Sequence[JobResult]) -> dict:
@@ -45,44 +54,63 @@ def totals(results: Sequence[JobResult]) -> dict:
         "viewpoints": sum(r.viewpoints for r in planned),
         "length_m": round(sum(r.length_m for r in planned), 1),
         "flight_time_s": round(sum(r.flight_time_s for r in planned), 1),
+        "min_clearance_m": min((r.min_clearance_m for r in planned if r.min_clearance_m is not None), default=None),
+        "flown": sum(r.flown_s is not None for r in planned),
+        "flown_s": round(sum(r.flown_s or 0.0 for r in planned), 1),
+        "photos_taken": sum(r.photos_taken or 0 for r in planned),
+        "photos_planned": sum(r.photos_planned or 0 for r in planned),
     }
 
 
+def _totals_line(t: dict) -> str:
+    clr = "–" if t["min_clearance_m"] is None else f"{t['min_clearance_m']:.2f} m"
+    line = (f"{t['jobs']} jobs: {t['ok']} planned, {t['skipped']} already complete, {t['failed']} failed; "
+            f"{t['towers']} towers, {t['viewpoints']} viewpoints, {t['length_m'] / 1000:.2f} km, "
+            f"{t['flight_time_s'] / 60:.1f} min of flight planned; worst clearance {clr}")
+    if t["flown"]:
+        line += (f"; {t['flown']} flown: photos taken {t['photos_taken']} of {t['photos_planned']}, "
+                 f"{t['flown_s'] / 60:.1f} min flown (vehicle time)")
+    return html.escape(line) + "."
+
+
 def index_html(results: Sequence[JobResult], title: str) -> str:
-    """A self-contained page: totals and a table linking each job's folder and files."""
+    """A page with the totals and, per job, a thumbnail and links to its files (all relative)."""
     t = totals(results)
     rows = []
     for r in results:
-        link = (f'<a href="{html.escape(r.name)}/">{html.escape(r.name)}</a>'
-                if r.status != "failed" else html.escape(r.name))
+        ok = r.status != "failed"
+        name = html.escape(r.name)
+        link = f'<a href="{name}/">{name}</a>' if ok else name
+        has = (lambda f: ok and (r.files == {} or f in r.files))  # noqa: E731 - skipped jobs: files unknown
+        thumb = (f'<a href="{name}/report.html"><img class="thumb" src="{name}/thumb.png" alt="{name}" '
+                 f'width="120" height="120"></a>' if has("thumb.png") and has("report.html") else "")
         files = " ".join(
-            f'<a href="{html.escape(r.name)}/{f}">{f}</a>'
+            f'<a href="{name}/{f}">{f}</a>'
             for f in ("mission.plan", "mission.waypoints", "mission.geojson", "summary.json", "report.html",
                       "flight/report.html", "flight/track.png")
-            if r.status != "failed" and (r.files == {} or f in r.files)
+            if has(f)
         )
         clr = "" if r.min_clearance_m is None else f"{r.min_clearance_m:.2f}"
+        photos = "" if r.photos_taken is None else f"{r.photos_taken} / {r.photos_planned if r.photos_planned is not None else '?'}"
         flown = "" if not r.flight else (
-            f"{r.flight}, photos {r.photos_taken}, RMS {r.cross_track_rms_m:.2f} m"
-            if r.cross_track_rms_m is not None else r.flight)
+            f"{r.flight}, RMS {r.cross_track_rms_m:.2f} m" if r.cross_track_rms_m is not None else r.flight)
+        flown_min = "" if r.flown_s is None else f"{r.flown_s / 60:.1f}"
         rows.append(
-            f'<tr class="{r.status}"><td>{link}</td><td>{r.status}</td><td>{r.towers}</td>'
+            f'<tr class="{r.status}"><td>{thumb}</td><td>{link}</td><td>{r.status}</td><td>{r.towers}</td>'
             f"<td>{r.viewpoints}</td><td>{r.length_m:.0f}</td><td>{r.flight_time_s / 60:.1f}</td>"
-            f"<td>{clr}</td><td>{r.planning_time_s:.1f}</td><td>{html.escape(flown)}</td><td>{files}</td>"
-            f"<td>{html.escape(r.error)}</td></tr>"
+            f"<td>{clr}</td><td>{r.planning_time_s:.1f}</td><td>{html.escape(flown)}</td><td>{photos}</td>"
+            f"<td>{flown_min}</td><td>{files}</td><td>{html.escape(r.error)}</td></tr>"
         )
     return f"""<!doctype html>
 <html><head><meta charset="utf-8"><title>{html.escape(title)}</title>
 <style>body{{font-family:sans-serif;margin:2em}}table{{border-collapse:collapse}}
 td,th{{border:1px solid #ccc;padding:4px 8px;text-align:left}}tr.failed{{background:#fdd}}
-tr.skipped{{color:#555}}</style></head><body>
+tr.skipped{{color:#555}}img.thumb{{display:block;border:1px solid #ddd}}</style></head><body>
 <h1>{html.escape(title)}</h1>
-<p>{t['jobs']} jobs: {t['ok']} planned, {t['skipped']} already complete, {t['failed']} failed;
-{t['towers']} towers, {t['viewpoints']} viewpoints, {t['length_m'] / 1000:.2f} km,
-{t['flight_time_s'] / 60:.1f} min of flight.</p>
-<table><tr><th>job</th><th>status</th><th>towers</th><th>viewpoints</th><th>length (m)</th>
-<th>flight (min)</th><th>min clearance (m)</th><th>planning (s)</th><th>simulated flight</th>
-<th>files</th><th>error</th></tr>
+<p id="totals">{_totals_line(t)}</p>
+<table><tr><th></th><th>job</th><th>status</th><th>towers</th><th>viewpoints</th><th>length (m)</th>
+<th>flight (min, planned)</th><th>min clearance (m)</th><th>planning (s)</th><th>simulated flight</th>
+<th>photos taken / planned</th><th>flown (min)</th><th>files</th><th>error</th></tr>
 {chr(10).join(rows)}
 </table></body></html>
 """
@@ -90,8 +118,8 @@ tr.skipped{{color:#555}}</style></head><body>
 
 def write_summaries(out: Path, results: Sequence[JobResult], title: str, executor: str) -> None:
     """Write summary.csv, summary.json and index.html into ``out`` (each atomically)."""
-    write_atomic(out / "summary.csv", summary_csv(results))
+    write_atomic(out / "summary.csv", summary_csv(results, out))
     doc = {"title": title, "executor": executor, "totals": totals(results),
-           "jobs": [_rounded(r.summary_row()) for r in results]}
+           "jobs": [_rounded(r.summary_row(), out) for r in results]}
     write_atomic(out / "summary.json", json.dumps(doc, indent=2) + "\n")
     write_atomic(out / "index.html", index_html(results, title))

@@ -67,11 +67,35 @@ def _home_beside(tower: TowerSpec, offset_m: float = 40.0) -> GeoPoint:
     return GeoPoint(p.lat, p.lon, tower.ground_alt)
 
 
-def plan_job(job: BatchJob) -> JobResult:
-    """Plan one job (and optionally fly it on the simulator); return its files as bytes."""
+def _stager(progress_dir: str | None, name: str):
+    """A function telling the client what this job is doing (a one-line file it polls).
+
+    Best effort: a worker on another machine has no such folder and stays silent."""
+    def stage(text: str) -> None:
+        if progress_dir is None:
+            return
+        try:
+            from gcs_planner.fileio import write_atomic
+
+            write_atomic(Path(progress_dir) / f"{name}.stage", text)
+        except OSError:
+            pass
+
+    return stage
+
+
+def plan_job(job: BatchJob, label: str | None = None, progress_dir: str | None = None) -> JobResult:
+    """Plan one job (and optionally fly it on the simulator); return its files as bytes.
+
+    ``label``: how the reports name the job's folder (the client's output folder, not
+    this worker's temporary one). The reports link ``../plotly.min.js`` (the batch
+    folder's one copy, which the client writes) and the folder gets ``thumb.png``.
+    """
     from gcs_planner.pipeline import plan_site, write_plan_outputs
 
+    stage = _stager(progress_dir, job.name)
     t0 = time.perf_counter()
+    stage("planning")
     site = job_site(job)
     output = plan_site(site, autopilot=job.autopilot, planner=job.planner, seed=job.seed)
     planning_time = time.perf_counter() - t0
@@ -80,12 +104,15 @@ def plan_job(job: BatchJob) -> JobResult:
         folder = write_plan_outputs(output, Path(tmp) / job.name)
         if job.report:
             from gcs_planner.report import write_report
+            from gcs_planner.report.thumbnail import write_thumbnail
 
-            write_report(folder, folder / "report.html", site=site)
+            stage("writing report.html")
+            write_report(folder, folder / "report.html", site=site, assets=tmp, mission_label=label)
+            write_thumbnail(folder)
         if job.fly_sim:
-            flown = _fly(job, folder)
+            flown = _fly(job, folder, Path(tmp), label, stage)
         files = {p.relative_to(folder).as_posix(): p.read_bytes()
-                 for p in sorted(folder.rglob("*")) if p.is_file()}
+                 for p in sorted(folder.rglob("*")) if p.is_file()}  # not ../plotly.min.js
     s = output.summary
     return JobResult(
         name=job.name, status="ok", site=job.site,
@@ -98,7 +125,7 @@ def plan_job(job: BatchJob) -> JobResult:
     )
 
 
-def _fly(job: BatchJob, folder: Path) -> dict:
+def _fly(job: BatchJob, folder: Path, assets: Path, label: str | None, stage) -> dict:
     """Fly the planned mission on the built-in simulated vehicle into ``folder/flight``.
 
     A failed flight is recorded in the result (its logs are kept), not raised: the
@@ -112,16 +139,24 @@ def _fly(job: BatchJob, folder: Path) -> dict:
 
     out = folder / "flight"
     request = FlyRequest(target=folder, out_dir=out, sim=True, speedup=job.speedup,
-                         autopilot=Autopilot(job.autopilot), report=job.report)
+                         autopilot=Autopilot(job.autopilot), report=job.report, assets=assets,
+                         mission_label=label)
     log: list[str] = []
+
+    def echo(line: str) -> None:
+        log.append(line)
+        stage(f"flying: {line}" if line.startswith("item ") else "flying")
+
+    stage("flying")
     try:
-        outcome = fly(request, echo=log.append).outcome.value
+        outcome = fly(request, echo=echo).outcome.value
     except GcsPlannerError as exc:
         outcome = f"failed: {exc}"
-    (out / "fly.log").write_text("\n".join(log) + "\n")
+    (out / "fly.log").write_text("\n".join(log).replace(str(folder), label or job.name) + "\n")
     try:
         track = json.loads((out / "track.json").read_text())
     except (OSError, ValueError):
         return {"flight": outcome}
     return {"flight": outcome, "cross_track_rms_m": track.get("cross_track_rms_m"),
-            "photos_taken": track.get("photos_taken")}
+            "photos_taken": track.get("photos_taken"), "photos_planned": track.get("photos_planned"),
+            "flown_s": track.get("duration_s")}

@@ -7,13 +7,15 @@ from pathlib import Path
 
 import click
 
-from gcs_planner.errors import ConfigError, PlanningError
+from gcs_planner.errors import PlanningError
+from gcs_planner.wording import count
 
 
 @click.command()
 @click.argument("batch_file", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("-o", "--output", type=click.Path(file_okay=False, path_type=Path),
-              help="Output folder (default: the batch file's 'output').")
+              help="Output folder (default: the batch file's 'output:', relative to the current "
+                   "folder, else ./BATCH_FILE_STEM).")
 @click.option("--workers", type=click.IntRange(1, 256), default=1, show_default=True,
               help="Local worker processes.")
 @click.option("--scheduler", metavar="tcp://HOST:8786",
@@ -38,14 +40,12 @@ def batch(batch_file: Path, output: Path | None, workers: int, scheduler: str | 
         raise click.UsageError("give --scheduler or --dask-local, not both")
     flags = {**({"fly_sim": True} if fly_sim else {}), **({"report": False} if no_report else {})}
     spec = with_overrides(load_batch(batch_file), **flags)
-    out = output or (Path(spec.output) if spec.output else None)
-    if out is None:
-        raise ConfigError(str(batch_file), "output", "no output folder: give -o or set 'output'")
+    out, why = output_folder(output, spec.output, batch_file)
     choice = ExecutorChoice(workers=workers, scheduler=scheduler, dask_local=dask_local)
-    click.echo(f"batch: {len(spec.jobs)} jobs on {choice.label} -> {out}", err=True)
+    click.echo(f"batch: {count(len(spec.jobs), 'job')} on {choice.label} -> {out} ({why})", err=True)
     bar = _Progress(len(spec.jobs), enabled=not no_progress)
     try:
-        results = run_batch(spec, out, choice, force=force, on_result=bar.update)
+        results = run_batch(spec, out, choice, force=force, on_result=bar.update, on_stages=bar.stages)
     except KeyboardInterrupt:
         bar.close()
         click.echo("batch: interrupted; finished jobs are complete, the others were not written",
@@ -63,6 +63,16 @@ def batch(batch_file: Path, output: Path | None, workers: int, scheduler: str | 
         raise PlanningError(f"{t['failed']} of {t['jobs']} jobs failed (see {out / 'summary.csv'})")
 
 
+def output_folder(option: Path | None, from_file: str | None, batch_file: Path) -> tuple[Path, str]:
+    """Where the batch writes, and why there: -o, else the file's ``output:`` (relative to
+    the current folder), else ``./<batch file stem>``."""
+    if option is not None:
+        return option, "-o"
+    if from_file:
+        return Path(from_file), f"'output:' of {batch_file.name}"
+    return Path(batch_file.stem), "default: the batch file's name in the current folder"
+
+
 class _Progress:
     """A tqdm bar that shows jobs done, failed and the ETA."""
 
@@ -77,6 +87,11 @@ class _Progress:
         self.failed += result.status == "failed"
         self.bar.set_postfix(failed=self.failed, last=result.name, refresh=False)
         self.bar.update(1)
+
+    def stages(self, running: dict[str, str]) -> None:
+        """Show what the running jobs are doing (the bar moves only when a job ends)."""
+        now = "; ".join(f"{name}: {what}" for name, what in running.items())
+        self.bar.set_description_str(now[:90], refresh=True)
 
     def close(self) -> None:
         self.bar.close()

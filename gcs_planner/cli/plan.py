@@ -31,6 +31,7 @@ def plan(site_file: str, out_dir: str, autopilot: str, planner: str | None,
     """
     from gcs_planner.config import load_site
     from gcs_planner.pipeline import plan_site, write_plan_outputs
+    from gcs_planner.wording import count
 
     site = load_site(site_file)
     if planner is not None:
@@ -51,8 +52,8 @@ def plan(site_file: str, out_dir: str, autopilot: str, planner: str | None,
         write_report(path, path / "report.html", site=site)
     s = output.summary
     click.echo(
-        f"{path}: {s['viewpoints_planned']} viewpoints on {len(s['towers'])} towers, "
-        f"{s['legs']} legs ({s['legs_planned']} planned), {s['total_length_m']:.0f} m, "
+        f"{path}: {count(s['viewpoints_planned'], 'viewpoint')} on {count(len(s['towers']), 'tower')}, "
+        f"{count(s['legs'], 'leg')} ({s['legs_planned']} planned), {s['total_length_m']:.0f} m, "
         f"~{s['estimated_flight_time_s'] / 60:.1f} min, min clearance "
         f"{s['min_clearance_m']} m"
     )

@@ -43,5 +43,7 @@ def download_to_file(settings: LinkSettings, out: Path) -> str:
     mission = download_mission(settings)
     writer = write_waypoints if out.suffix == ".waypoints" else write_plan
     writer(mission, out)
-    return (f"{out}: {len(mission.items)} mission items, {len(mission.fence)} fence, "
-            f"{len(mission.rally)} rally ({mission.flavour.value})")
+    from gcs_planner.wording import count
+
+    return (f"{out}: {count(len(mission.items), 'mission item')}, {count(len(mission.fence), 'fence item')}, "
+            f"{count(len(mission.rally), 'rally point')} ({mission.flavour.value})")

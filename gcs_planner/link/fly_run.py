@@ -30,6 +30,8 @@ class FlyRequest:
     autopilot: Autopilot = Autopilot.ARDUPILOT  #: for --sim and for planning a site
     flight: FlightOptions = FlightOptions()
     report: bool = True  #: write report.html (plan, flown track, photos) at the end
+    assets: Path | None = None  #: folder of the shared plotly.min.js (default: ``out_dir``)
+    mission_label: str | None = None  #: how the report names the mission folder
 
 
 def is_mission(target: Path) -> bool:
@@ -110,7 +112,8 @@ def _write_report(request: FlyRequest, echo: Echo) -> None:
     site = None if is_mission(request.target) else request.target
     mission_dir = out / "mission" if site is not None else request.target
     try:
-        path = write_report(mission_dir, out / "report.html", telemetry=out / "telemetry.csv", site=site)
+        path = write_report(mission_dir, out / "report.html", telemetry=out / "telemetry.csv", site=site,
+                            assets=request.assets, mission_label=request.mission_label)
     except (GcsPlannerError, OSError, ValueError) as exc:
         echo(f"no report: {exc}")
         return

@@ -97,8 +97,10 @@ class TransferReport:
 
     def summary(self) -> str:
         """One line for the console."""
+        from gcs_planner.wording import count
+
         verified = ", verified by read-back" if self.verified else ""
         return (
-            f"{self.operation} of {self.items} items in {self.seconds:.2f} s "
-            f"({self.retries} retries, {len(self.resent_items)} items re-sent{verified})"
+            f"{self.operation} of {count(self.items, 'item')} in {self.seconds:.2f} s via {self.backend.value} "
+            f"({count(self.retries, 'retry', 'retries')}, {count(len(self.resent_items), 'item')} re-sent{verified})"
         )

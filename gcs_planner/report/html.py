@@ -22,6 +22,7 @@ from gcs_planner.report.plot3d import scene_3d
 from gcs_planner.report.pngs import png_data_url, report_figures
 from gcs_planner.report.tables import (Table, legs_table, metrics_table, mission_items_tables,
                                        towers_table, viewpoints_table)
+from gcs_planner.wording import display_path
 
 READY_SCRIPT = "window.reportReady = true; document.body.setAttribute('data-plot-ready', '1');"
 CSS = """
@@ -97,17 +98,6 @@ def _flight_line(data: ReportData, label: str | None) -> str:
     if data.flight is None:
         return ""
     return f"; flight {html.escape(label or str(data.flight.source))}"
-
-
-def display_path(path: str | os.PathLike, start: str | os.PathLike | None = None) -> str:
-    """``path`` relative to ``start`` (default: the current folder) when it lies inside it,
-    else absolute: what the user typed, not a resolved or temporary path."""
-    p = Path(os.path.abspath(path))
-    base = Path(os.path.abspath(start if start is not None else os.getcwd()))
-    try:
-        return p.relative_to(base).as_posix() or "."
-    except ValueError:
-        return str(p)
 
 
 def write_report(mission_dir: str | os.PathLike, out_path: str | os.PathLike,

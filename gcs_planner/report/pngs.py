@@ -15,6 +15,7 @@ from gcs_planner.report import figures as F
 from gcs_planner.report.data import ReportData
 
 PNG_DPI = 90
+INLINE_COLOURS = 64  #: palette of the inline PNGs: line plots on white need few; ~4x smaller files
 
 
 def report_figures(data: ReportData) -> list[tuple[str, Figure]]:
@@ -35,9 +36,20 @@ def png_bytes(fig: Figure, dpi: int = PNG_DPI) -> bytes:
     return buf.getvalue()
 
 
+def palette_png(data: bytes, colours: int = INLINE_COLOURS) -> bytes:
+    """A PNG re-encoded with an adaptive palette of ``colours`` (the page's inline copies)."""
+    from PIL import Image
+
+    image = Image.open(io.BytesIO(data)).convert("RGB").quantize(colors=colours, method=Image.Quantize.FASTOCTREE)
+    buf = io.BytesIO()
+    image.save(buf, format="PNG", optimize=True)
+    return buf.getvalue()
+
+
 def png_data_url(fig: Figure) -> str:
-    """A figure as a ``data:image/png;base64`` URL."""
-    return "data:image/png;base64," + base64.b64encode(png_bytes(fig)).decode("ascii")
+    """A figure as a ``data:image/png;base64`` URL (palette PNG; :func:`write_pngs` keeps
+    full colour)."""
+    return "data:image/png;base64," + base64.b64encode(palette_png(png_bytes(fig))).decode("ascii")
 
 
 def slug(caption: str) -> str:
