@@ -54,3 +54,22 @@ class SimError(GcsPlannerError):
     """The built-in simulated vehicle could not start or run (exit 7)."""
 
     exit_code = 7
+
+
+#: every exit code of the ``gcs-planner`` command, the same for every sub-command
+EXIT_CODES: tuple[tuple[int, str, str], ...] = (  #: (code, short name, meaning)
+    (0, "ok", "success"),
+    (1, "other", "any other error of ours (a bug if you see it: please report it)"),
+    (ConfigError.exit_code, "bad input", "bad input: a file, a key, an option or its value (usage errors too)"),
+    (PlanningError.exit_code, "planning failed", "planning failed: no safe route, path or re-check (nothing written)"),
+    (MissionError.exit_code, "mission file", "a mission file cannot be read or encoded"),
+    (LinkError.exit_code, "link/vehicle", "the link or the vehicle failed or refused a request"),
+    (FlightError.exit_code, "flight", "the flight was aborted, failed safe or did not finish"),
+    (SimError.exit_code, "simulator", "the built-in simulated vehicle could not start or run"),
+    (130, "interrupted", "interrupted (Ctrl-C)"),
+)
+
+
+def exit_code_table() -> str:
+    """The exit codes as aligned text lines (``--help`` and the README show it)."""
+    return "\n".join(f"  {code:>3}  {meaning}" for code, _, meaning in EXIT_CODES)

@@ -145,7 +145,7 @@ def _fly(job: BatchJob, folder: Path, assets: Path, label: str | None, stage) ->
 
     def echo(line: str) -> None:
         log.append(line)
-        stage(f"flying: {line}" if line.startswith("item ") else "flying")
+        stage(f"flying, {line.split(',')[0]}" if line.startswith("item ") else "flying")
 
     stage("flying")
     try:

@@ -13,7 +13,11 @@ import sys
 import click
 
 from gcs_planner import __version__
-from gcs_planner.errors import GcsPlannerError
+from gcs_planner.errors import EXIT_CODES, GcsPlannerError, exit_code_table
+
+#: what every sub-command's --help ends with
+COMMAND_EPILOG = ("Exit codes: " + ", ".join(f"{c} {short}" for c, short, _ in EXIT_CODES)
+                  + " (gcs-planner --help explains them).")
 
 #: command name -> "module:function" (module relative to gcs_planner.cli)
 COMMANDS: dict[str, str] = {
@@ -55,10 +59,13 @@ class LazyGroup(click.Group):
             if exc.name == full:  # the command's module is not written yet
                 return None
             raise
-        return getattr(module, attr)
+        command = getattr(module, attr)
+        if not command.epilog:
+            command.epilog = COMMAND_EPILOG
+        return command
 
 
-@click.group(cls=LazyGroup)
+@click.group(cls=LazyGroup, epilog="\b\nExit codes (every command):\n" + exit_code_table())
 @click.version_option(__version__, prog_name="gcs-planner")
 def cli() -> None:
     """Plan, upload and fly UAV inspection missions around transmission towers."""

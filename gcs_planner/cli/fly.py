@@ -52,7 +52,9 @@ def track(log: Path, plan_dir: Path, out_dir: Path | None) -> None:
     """Compare a flight's .tlog with its plan: cross-track error, photos, duration."""
     from gcs_planner.link.session import read_mission_dir, write_track
 
-    report = write_track(log, read_mission_dir(plan_dir), out_dir or log.parent)
+    from gcs_planner.cli.outputs import make_folder
+
+    report = write_track(log, read_mission_dir(plan_dir), make_folder(out_dir or log.parent, "-o"))
     click.echo(f"cross-track RMS {report['cross_track_rms_m']:.2f} m, max {report['cross_track_max_m']:.2f} m; "
                f"photos {report['photos_taken']} of {report['photos_planned']}; "
                f"duration {report['duration_s']:.0f} s")

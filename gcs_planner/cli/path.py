@@ -9,7 +9,9 @@ from typing import Any
 import click
 import numpy as np
 
-from gcs_planner.errors import PlanningError
+from gcs_planner.cli.choices import PlannerChoice
+from gcs_planner.cli.outputs import parent_folder
+from gcs_planner.errors import ConfigError
 
 #: the JSON keys, in order; other tools read them: keep this stable
 KEYS = (
@@ -21,7 +23,8 @@ KEYS = (
 
 @click.command("path")
 @click.argument("scenario", type=click.Path(exists=True, dir_okay=False))
-@click.option("--planner", "planner_name", default=None, help="registered planner (default: the scenario's)")
+@click.option("--planner", "planner_name", type=PlannerChoice(), default=None,
+              help="Planner (default: the scenario's).")
 @click.option("--seed", type=int, default=None, help="random seed (default: the scenario's)")
 @click.option("--simplify", "do_simplify", is_flag=True, help="shortcut the path under the heading limit")
 @click.option("--json", "as_json", is_flag=True, help="print only the JSON object")
@@ -35,12 +38,14 @@ def path(scenario: str, planner_name: str | None, seed: int | None, do_simplify:
     from gcs_planner.planning.scenario import budget_from_scenario, problem_from_scenario
 
     sc = load_scenario(scenario)
+    if plot:
+        parent_folder(plot, "--plot")
     name = planner_name or sc.planner.planner
     seed = sc.planner.seed if seed is None else seed
     try:
         planner = get_planner(name)
     except ValueError as exc:
-        raise PlanningError(f"--planner: {exc}") from None
+        raise ConfigError(str(scenario), "planner", str(exc)) from None  # the scenario's own name
     problem = problem_from_scenario(sc)
     result = planner.solve(problem, budget_from_scenario(sc, time_s), seed)
     route = _final_path(result, problem, seed, do_simplify)

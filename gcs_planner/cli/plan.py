@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from gcs_planner.errors import ConfigError
+from gcs_planner.cli.choices import PlannerChoice
 
 #: items an ArduCopter stores in its on-board storage without an SD card (PX4: ~2000)
 TYPICAL_CAPACITY = 700
@@ -16,8 +16,8 @@ TYPICAL_CAPACITY = 700
               help="Output folder (replaced atomically).")
 @click.option("--autopilot", type=click.Choice(["ardupilot", "px4"]), default="ardupilot",
               show_default=True, help="Mission flavour.")
-@click.option("--planner", "planner", default=None,
-              help="Planner name (default: the site's planner.planner).")
+@click.option("--planner", "planner", type=PlannerChoice(), default=None,
+              help="Planner (default: the site's planner.planner).")
 @click.option("--seed", type=int, default=None, help="Random seed (default: planner.seed).")
 @click.option("--no-progress", is_flag=True, help="No progress bars on stderr.")
 @click.option("--no-report", is_flag=True, help="Do not write report.html.")
@@ -34,8 +34,6 @@ def plan(site_file: str, out_dir: str, autopilot: str, planner: str | None,
     from gcs_planner.wording import count
 
     site = load_site(site_file)
-    if planner is not None:
-        _check_planner(planner)
     output = plan_site(site, autopilot=autopilot, planner=planner, seed=seed,
                        progress=not no_progress)
     for warning in output.warnings:
@@ -49,6 +47,8 @@ def plan(site_file: str, out_dir: str, autopilot: str, planner: str | None,
     if not no_report:
         from gcs_planner.report import write_report
 
+        if not no_progress:  # figures and the 3-D view take seconds: say so
+            click.echo(f"writing {path / 'report.html'} ...", err=True)
         write_report(path, path / "report.html", site=site)
     s = output.summary
     click.echo(
@@ -58,12 +58,3 @@ def plan(site_file: str, out_dir: str, autopilot: str, planner: str | None,
         f"{s['min_clearance_m']} m"
     )
 
-
-def _check_planner(name: str) -> None:
-    """Unknown planner names are a usage error (exit 2), listing the known ones."""
-    from gcs_planner.planning.base import get_planner
-
-    try:
-        get_planner(name)
-    except ValueError as exc:
-        raise ConfigError(None, "--planner", str(exc)) from None

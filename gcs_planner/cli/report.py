@@ -12,9 +12,9 @@ import click
 @click.option("--telemetry", "telemetry", type=click.Path(exists=True, dir_okay=False, path_type=Path),
               help="Flight log to compare with the plan: telemetry.csv or flight.tlog from fly.")
 @click.option("--site", "site", type=click.Path(exists=True, dir_okay=False, path_type=Path),
-              help="Site YAML for towers and wires (default: the site_path summary.json records).")
+              help="Site YAML for towers and wires (default: the folder's scene.json).")
 @click.option("-o", "--output", "out", required=True, type=click.Path(dir_okay=False, path_type=Path),
-              help="HTML file to write (self-contained, works offline).")
+              help="HTML file to write (works offline; plotly.min.js is written beside it).")
 @click.option("--png", "png_dir", type=click.Path(file_okay=False, path_type=Path),
               help="Also write the figures as PNG files into this folder.")
 def report(mission_dir: Path, telemetry: Path | None, site: Path | None, out: Path,
@@ -23,6 +23,11 @@ def report(mission_dir: Path, telemetry: Path | None, site: Path | None, out: Pa
     from gcs_planner.report.data import load_report_data
     from gcs_planner.report.html import write_page
     from gcs_planner.report.pngs import write_pngs
+
+    if png_dir is not None:
+        from gcs_planner.cli.outputs import make_folder
+
+        make_folder(png_dir, "--png")
 
     data = load_report_data(mission_dir, telemetry, site)
     for note in data.notes:

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import click
 
+from gcs_planner.cli.outputs import parent_folder
 from gcs_planner.config import Site, load_config
 from gcs_planner.errors import ConfigError
 
@@ -48,6 +49,7 @@ def scene(path: str, export: str | None) -> None:
     for line in scene_summary(built):
         click.echo(line)
     if export is not None:
+        parent_folder(export, "--export")
         try:
             built.export(export)
         except OSError as exc:

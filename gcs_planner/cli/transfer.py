@@ -7,6 +7,7 @@ from pathlib import Path
 import click
 
 from gcs_planner.cli.link_options import link_options, settings_from
+from gcs_planner.cli.outputs import parent_folder
 
 
 @click.command("upload")
@@ -35,6 +36,7 @@ def download(url: str, backend: str, signing_key: Path | None, autopilot: str | 
 
     if out.suffix not in (".plan", ".waypoints"):
         raise click.BadParameter("expected a .plan or .waypoints file name", param_hint="-o")
+    parent_folder(out, "-o")
     with_settings = settings_from(url, backend, signing_key, autopilot, timeout)
     click.echo(download_to_file(with_settings, out))
 

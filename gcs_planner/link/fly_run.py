@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import contextlib
 import json
-import sys
 from collections.abc import Iterator
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
@@ -47,7 +46,7 @@ def load_or_plan(target: Path, autopilot: Autopilot, out_dir: Path, echo: Echo) 
     from gcs_planner.pipeline import plan_site, write_plan_outputs
 
     echo(f"planning {target} for {autopilot.value} ...")
-    output = plan_site(load_site(target), autopilot=autopilot.value, progress=sys.stderr.isatty())
+    output = plan_site(load_site(target), autopilot=autopilot.value, progress=True)  # bars as plan's
     write_plan_outputs(output, out_dir / "mission")
     return output.mission
 
@@ -81,6 +80,7 @@ def fly(request: FlyRequest, echo: Echo = print) -> FlightResult:
         result = _fly_native(settings, mission, request, echo)
     _write_outputs(out, mission, result, echo)
     if request.report:
+        echo(f"writing {out / 'report.html'} ...")
         _write_report(request, echo)
     if result.outcome is not FlightOutcome.COMPLETED:
         raise FlightError(f"flight ended {result.outcome.value} at item {result.last_item} of "

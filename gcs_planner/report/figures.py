@@ -269,3 +269,6 @@ def _tree_3d(ax, edges, path, start, goal, obstacles, title) -> None:
     if len(pts):
         ax.auto_scale_xyz(pts[:, 0], pts[:, 1], pts[:, 2])
     ax.set(xlabel="x (m)", ylabel="y (m)", zlabel="z (m)", title=title)
+    # constrained layout does not see a 3-D axes' z label: shrink the box so the label
+    # stays inside the panel instead of running into the XZ panel's "z (m)"
+    ax.set_box_aspect(None, zoom=0.8)
