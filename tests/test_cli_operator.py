@@ -48,7 +48,7 @@ def test_exit_codes_follow_the_table(argv, code, tmp_path, capsys):
     assert got == code, err
     assert code in {c for c, _, _ in EXIT_CODES}
     if code:
-        assert "Traceback" not in err and err.strip()
+        assert "Traceback" not in err and err.startswith("error: ") and err.count("\n") == 1, err
 
 
 def test_the_table_is_in_help_and_readme():

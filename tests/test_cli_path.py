@@ -55,10 +55,12 @@ def test_defaults_come_from_the_scenario(scenario: Path) -> None:
     assert (record["planner"], record["seed"], record["status"]) == ("layered-connect", 3, "exact_solution")
 
 
-def test_unknown_planner_is_a_planning_error(scenario: Path) -> None:
+def test_unknown_planner_is_bad_input(scenario: Path) -> None:
+    """Exit 2 like `plan --planner nope` (issue 17: it was 3), one line naming the choices."""
     out = _run("path", str(scenario), "--planner", "nope")
-    assert out.returncode == 3
-    assert out.stderr.startswith("error: --planner: unknown planner 'nope'")
+    assert out.returncode == 2
+    assert out.stderr.startswith("error: gcs-planner path: Invalid value for '--planner': 'nope'")
+    assert "layered-connect" in out.stderr and out.stderr.count("\n") == 1
     assert "Traceback" not in out.stderr
 
 
