@@ -21,6 +21,7 @@ from typing import Any
 import websocket
 
 CHROMIUM = "/usr/bin/chromium"
+WS_TIMEOUT = 180.0  #: s a page may take to answer: WebGL in swiftshader on a busy 2-core machine blocks it
 INSTALL_HINT = ("chromium is not installed: run `apt-get update && apt-get install -y chromium` "
                 "(as root; `make test` does it) and run the tests again")
 FLAGS = (
@@ -80,7 +81,7 @@ class CdpPage:
     events: list[dict[str, Any]] = field(default_factory=list)
 
     def __post_init__(self) -> None:
-        self.ws = websocket.create_connection(self.url, timeout=30, suppress_origin=True)
+        self.ws = websocket.create_connection(self.url, timeout=WS_TIMEOUT, suppress_origin=True)
         self._next = 0
 
     def send(self, method: str, **params: Any) -> dict[str, Any]:

@@ -17,7 +17,7 @@ from gcs_planner.report.scene_geometry import SceneGeometry
 from gcs_planner.route import Route
 
 PALETTE = ("#1f77b4", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22", "#7f7f7f")
-CAMERA_DEPTH = 4.0  #: m, reach of a drawn camera frustum
+CAMERA_DEPTH = 2.5  #: m, reach of a drawn camera frustum (short: 48 of them sit around one tower)
 
 
 def _broken(segments: np.ndarray) -> tuple[list, list, list]:
@@ -70,7 +70,7 @@ def route_traces(route: Route) -> list:
         pos = np.array([v.position for v in vps], float)
         labels = [f"{v.label}<br>heading {v.heading_deg:.0f}°, pitch {v.gimbal_pitch_deg:.0f}°" for v in vps]
         frusta = np.concatenate([frustum_segments(v, CAMERA_DEPTH) for v in vps])
-        out.append(_line(*_broken(frusta), "cameras (heading, pitch)", "viewpoints", "#1f77b4", 3.0))
+        out.append(_line(*_broken(frusta), "cameras (heading, pitch)", "viewpoints", "#1f77b4", 2.0))
         photo = [i for i, v in enumerate(vps) if v.photo]
         out.append(go.Scatter3d(x=pos[photo, 0], y=pos[photo, 1], z=pos[photo, 2], mode="markers",
                                 marker={"size": 3, "color": "#d62728"}, name="photo points", meta="photos",
