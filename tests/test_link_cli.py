@@ -43,7 +43,7 @@ def test_upload_download_clear(tmp_path: Path, capsys: pytest.CaptureFixture[str
             code, out, err = run(["clear", "--connect", vehicle.url, "--backend", backend], capsys)
             assert code == 0 and len(vehicle.lists[0]) <= 1  # ArduPilot keeps home
         else:
-            assert code == 0 and "cleared the fence list" in out
+            assert code == 0 and "cleared the fence list via native" in out
             assert vehicle.lists[0] == [] and vehicle.lists[1] == [] and vehicle.lists[2] == []
 
 

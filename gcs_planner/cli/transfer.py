@@ -53,5 +53,5 @@ def clear(url: str, backend: str, signing_key: Path | None, autopilot: str | Non
     kinds = list(MissionType) if all_lists else [MissionType.MISSION]
     with open_transport(settings_from(url, backend, signing_key, autopilot, timeout)) as transport:
         for kind in kinds:
-            transport.clear(kind)
-            click.echo(f"cleared the {kind.name.lower()} list")
+            report = transport.clear(kind)
+            click.echo(f"cleared the {kind.name.lower()} list via {report.backend.value}")
