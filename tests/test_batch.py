@@ -62,8 +62,11 @@ def _files(out: Path) -> dict[str, bytes]:
 
 def test_pool_and_dask_give_identical_missions(tmp_path, line_site):
     spec = load_batch(_batch(tmp_path, line_site))
-    pool = run_batch(spec, tmp_path / "pool", ExecutorChoice(workers=2))
+    seen: list[dict[str, str]] = []
+    pool = run_batch(spec, tmp_path / "pool", ExecutorChoice(workers=2), on_stages=seen.append)
     dask = run_batch(spec, tmp_path / "dask", ExecutorChoice(dask_local=2))
+    # issue 17: the bar says what running jobs do, not only when one ends (6 jobs, 2 workers)
+    assert any(set(s.values()) == {"planning"} and len(s) <= 2 for s in seen), seen
     assert [r.status for r in pool] == ["ok"] * 6, [r.error for r in pool]
     assert [r.status for r in dask] == ["ok"] * 6, [r.error for r in dask]
     a, b = _files(tmp_path / "pool"), _files(tmp_path / "dask")

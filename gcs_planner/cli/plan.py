@@ -24,7 +24,7 @@ TYPICAL_CAPACITY = 700
 def plan(site_file: str, out_dir: str, autopilot: str, planner: str | None,
          seed: int | None, no_progress: bool, no_report: bool) -> None:
     """Plan SITE's inspection route and write mission.plan, .waypoints, .geojson,
-    summary.json and report.html.
+    summary.json, scene.json (what reports draw) and report.html.
 
     Exits 0 only if every leg passed the dense re-check; 3 when planning failed
     (nothing is written), 2 for a bad site file or option.
