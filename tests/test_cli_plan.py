@@ -30,9 +30,11 @@ def _run(argv, capsys):
 
 def test_plan_writes_the_four_files_and_the_report(repo_root, tmp_path, capsys):
     site = _site_file(repo_root, tmp_path, inspection={"targets": ["head"]})
-    code, out, err = _run(["plan", str(site), "-o", str(tmp_path / "out"), "--no-progress",
+    code, out, err = _run(["plan", str(site), "-o", str(tmp_path / "out"),
                            "--autopilot", "px4", "--planner", "layered-connect", "--seed", "3"], capsys)
     assert code == 0, err
+    # issue 17: no silent stretch: bars for towers and legs, then a line for the report
+    assert "legs" in err and f"writing {tmp_path / 'out' / 'report.html'} ..." in err
     assert {p.name for p in (tmp_path / "out").iterdir()} == FILES | {"report.html", "plotly.min.js"}
     assert 'src="plotly.min.js"' in (tmp_path / "out" / "report.html").read_text()
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
