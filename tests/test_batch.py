@@ -4,6 +4,7 @@ isolated, reruns skip complete jobs, --force redoes them."""
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -61,8 +62,11 @@ def _files(out: Path) -> dict[str, bytes]:
 
 def test_pool_and_dask_give_identical_missions(tmp_path, line_site):
     spec = load_batch(_batch(tmp_path, line_site))
-    pool = run_batch(spec, tmp_path / "pool", ExecutorChoice(workers=2))
+    seen: list[dict[str, str]] = []
+    pool = run_batch(spec, tmp_path / "pool", ExecutorChoice(workers=2), on_stages=seen.append)
     dask = run_batch(spec, tmp_path / "dask", ExecutorChoice(dask_local=2))
+    # issue 17: the bar says what running jobs do, not only when one ends (6 jobs, 2 workers)
+    assert any(set(s.values()) == {"planning"} and len(s) <= 2 for s in seen), seen
     assert [r.status for r in pool] == ["ok"] * 6, [r.error for r in pool]
     assert [r.status for r in dask] == ["ok"] * 6, [r.error for r in dask]
     a, b = _files(tmp_path / "pool"), _files(tmp_path / "dask")
@@ -110,9 +114,27 @@ def test_fly_sim_job_records_flight_report_and_track(tmp_path, line_site):
     assert job["photos_taken"] == job["viewpoints"] > 0
     assert job["cross_track_rms_m"] < 1.0
     for name in ("report.html", "flight/flight.tlog", "flight/telemetry.csv", "flight/track.json",
-                 "flight/report.html"):
+                 "flight/report.html", "thumb.png", "scene.json"):
         assert (out / "flown" / name).is_file(), name
-    assert "simulated flight" in (out / "index.html").read_text()
+    assert job["photos_planned"] == job["viewpoints"] and job["flown_s"] > 0
+    index = (out / "index.html").read_text()
+    assert "simulated flight" in index and 'src="flown/thumb.png"' in index
+    assert f"photos taken {job['photos_taken']} of {job['photos_planned']}" in index
+    assert f"worst clearance {job['min_clearance_m']:.2f} m" in index
+    # issue 17: one plotly.js for the whole batch, reports that draw the towers, no
+    # worker's temporary path anywhere, links that survive moving the folder
+    assert sorted(p.relative_to(out).as_posix() for p in out.rglob("*.js")) == ["plotly.min.js"]
+    flight_page = (out / "flown" / "flight" / "report.html").read_text()
+    assert 'src="../../plotly.min.js"' in flight_page and "not drawn" not in flight_page
+    assert "tower T2" in flight_page
+    for p in out.rglob("*"):
+        if p.is_file() and p.suffix in (".html", ".json", ".csv", ".log"):
+            assert "gcs-batch-" not in p.read_text(), p
+    moved = tmp_path / "moved"
+    out.rename(moved)
+    for href in re.findall(r'(?:href|src)="([^"#]+)"', (moved / "index.html").read_text()):
+        assert (moved / href).exists(), href
+    assert "batch:" in result.output and "-> " + str(out) + " (-o)" in result.output
 
 
 def test_slice_keeps_lines_and_moves_home(line_site):

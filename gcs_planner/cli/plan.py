@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from gcs_planner.errors import ConfigError
+from gcs_planner.cli.choices import PlannerChoice
 
 #: items an ArduCopter stores in its on-board storage without an SD card (PX4: ~2000)
 TYPICAL_CAPACITY = 700
@@ -16,8 +16,8 @@ TYPICAL_CAPACITY = 700
               help="Output folder (replaced atomically).")
 @click.option("--autopilot", type=click.Choice(["ardupilot", "px4"]), default="ardupilot",
               show_default=True, help="Mission flavour.")
-@click.option("--planner", "planner", default=None,
-              help="Planner name (default: the site's planner.planner).")
+@click.option("--planner", "planner", type=PlannerChoice(), default=None,
+              help="Planner (default: the site's planner.planner).")
 @click.option("--seed", type=int, default=None, help="Random seed (default: planner.seed).")
 @click.option("--no-progress", is_flag=True, help="No progress bars on stderr.")
 @click.option("--no-report", is_flag=True, help="Do not write report.html.")
@@ -32,17 +32,16 @@ def plan(site_file: str, out_dir: str, autopilot: str, planner: str | None,
          seed: int | None, no_progress: bool, no_report: bool, dji: str | None,
          sorties: bool, max_items: int) -> None:
     """Plan SITE's inspection route and write mission.plan, .waypoints, .geojson,
-    summary.json and report.html (and mission.kmz with --dji).
+    summary.json, scene.json (what reports draw) and report.html (and mission.kmz with --dji).
 
     Exits 0 only if every leg passed the dense re-check; 3 when planning failed
     (nothing is written), 2 for a bad site file or option.
     """
     from gcs_planner.config import load_site
     from gcs_planner.pipeline import plan_site, write_plan_outputs
+    from gcs_planner.wording import count
 
     site = load_site(site_file)
-    if planner is not None:
-        _check_planner(planner)
     if sorties:
         _plan_sorties(site, out_dir, autopilot, planner, seed, no_progress, no_report, dji, max_items)
         return
@@ -67,11 +66,13 @@ def plan(site_file: str, out_dir: str, autopilot: str, planner: str | None,
     if not no_report:
         from gcs_planner.report import write_report
 
+        if not no_progress:  # figures and the 3-D view take seconds: say so
+            click.echo(f"writing {path / 'report.html'} ...", err=True)
         write_report(path, path / "report.html", site=site)
     s = output.summary
     click.echo(
-        f"{path}: {s['viewpoints_planned']} viewpoints on {len(s['towers'])} towers, "
-        f"{s['legs']} legs ({s['legs_planned']} planned), {s['total_length_m']:.0f} m, "
+        f"{path}: {count(s['viewpoints_planned'], 'viewpoint')} on {count(len(s['towers']), 'tower')}, "
+        f"{count(s['legs'], 'leg')} ({s['legs_planned']} planned), {s['total_length_m']:.0f} m, "
         f"~{s['estimated_flight_time_s'] / 60:.1f} min, min clearance "
         f"{s['min_clearance_m']} m"
     )
@@ -114,12 +115,3 @@ def _dji_options(drone: str | None):
 
     return WpmlOptions(drone=drone)
 
-
-def _check_planner(name: str) -> None:
-    """Unknown planner names are a usage error (exit 2), listing the known ones."""
-    from gcs_planner.planning.base import get_planner
-
-    try:
-        get_planner(name)
-    except ValueError as exc:
-        raise ConfigError(None, "--planner", str(exc)) from None

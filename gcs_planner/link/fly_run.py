@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import contextlib
 import json
-import sys
 from collections.abc import Iterator
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
@@ -35,6 +34,8 @@ class FlyRequest:
     max_item_range: float = DEFAULT_MAX_ITEM_RANGE_M  #: m, refuse items farther from home
     fence: bool = True  #: enable the fence (ceiling, action) before arming; False = --no-fence
     require_camera: bool = False  #: refuse to fly when the vehicle cannot take the planned photos
+    assets: Path | None = None  #: folder of the shared plotly.min.js (default: ``out_dir``)
+    mission_label: str | None = None  #: how the report names the mission folder
 
 
 def is_mission(target: Path) -> bool:
@@ -50,7 +51,7 @@ def load_or_plan(target: Path, autopilot: Autopilot, out_dir: Path, echo: Echo) 
     from gcs_planner.pipeline import plan_site, write_plan_outputs
 
     echo(f"planning {target} for {autopilot.value} ...")
-    output = plan_site(load_site(target), autopilot=autopilot.value, progress=sys.stderr.isatty())
+    output = plan_site(load_site(target), autopilot=autopilot.value, progress=True)  # bars as plan's
     write_plan_outputs(output, out_dir / "mission")
     return output.mission
 
@@ -85,6 +86,7 @@ def fly(request: FlyRequest, echo: Echo = print) -> FlightResult:
         result = _fly_native(settings, mission, request, echo)
     _write_outputs(out, mission, result, echo)
     if request.report:
+        echo(f"writing {out / 'report.html'} ...")
         _write_report(request, echo)
     if result.outcome is not FlightOutcome.COMPLETED:
         raise FlightError(f"flight ended {result.outcome.value} at item {result.last_item} of "
@@ -136,7 +138,8 @@ def _write_report(request: FlyRequest, echo: Echo) -> None:
     site = None if is_mission(request.target) else request.target
     mission_dir = out / "mission" if site is not None else request.target
     try:
-        path = write_report(mission_dir, out / "report.html", telemetry=out / "telemetry.csv", site=site)
+        path = write_report(mission_dir, out / "report.html", telemetry=out / "telemetry.csv", site=site,
+                            assets=request.assets, mission_label=request.mission_label)
     except (GcsPlannerError, OSError, ValueError) as exc:
         echo(f"no report: {exc}")
         return
