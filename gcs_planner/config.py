@@ -114,33 +114,43 @@ class SafetySpec:
 
 @dataclass(frozen=True)
 class PlannerParams:
-    """Planner parameters; defaults are the article's Table 3.
+    """The ``planner:`` section: a preset's name, the settings every planner reads, and
+    the algorithm's own settings (``None``: the preset's value).
 
-    The planning package owns their meaning and may add fields; the YAML loader parses
-    every field of this dataclass by its type, so a new field is configurable at once.
+    Which algorithm a name selects, each algorithm's settings and their defaults are in
+    :mod:`gcs_planner.planning.presets` (docs/planning.md). An algorithm setting that is
+    not ``None`` must belong to the selected algorithm: the loader refuses it otherwise
+    (``planner.alpha: not a setting of rrt ...``), so whatever a file says reaches the
+    planner. The YAML loader parses every field by its type: a new field is configurable
+    at once, and must be declared by an algorithm's settings class or by this class.
     """
 
-    #: name in gcs_planner.planning's registry; ours by default: the article's literal
-    #: "layered" fails most narrow problems (docs/benchmarks.md), select it by name.
-    planner: str = "layered-bridge"
-    max_heading_angle: float = 90.0  #: deg, phi
-    step: float = 0.3  #: m, steer step
-    dh: float = 0.3  #: m, layer step
-    alpha: int = 40  #: added-node threshold
-    beta: int = 80  #: failed-node threshold
-    r: float = 3.0  #: gamma = r * beta
-    goal_tolerance: float = 0.3  #: m
-    goal_bias: float = 0.0  #: probability of sampling the goal (article: none)
-    connect_goal: bool = False  #: try a straight connection to the goal (article: no)
-    count_heading_failures: bool = True  #: heading rejections count in n - m
+    #: a preset of gcs_planner.planning.presets (the YAML key may also be ``name``)
+    planner: str = "bilayered"
+    max_heading_angle: float = 90.0  #: deg, phi: a turn may be at most phi / 2
+    step: float = 0.3  #: m, steer step (route legs: the finest step, scaled to each box)
+    dh: float = 0.3  #: m, layer step (route legs: equal to the leg's step)
+    goal_tolerance: float = 0.3  #: m, a path may end this close to the goal
     max_iterations: int = 200_000
     time_budget: float = 10.0  #: s
     seed: int = 0
-
-    @property
-    def gamma(self) -> float:
-        """The stuck threshold r * beta."""
-        return self.r * self.beta
+    # -- algorithm settings: None keeps the preset's value (see presets.SETTINGS) --------
+    alpha: int | None = None  #: layered, bilayered: added-node threshold (Table 3: 40)
+    beta: int | None = None  #: layered, bilayered: failed-node threshold (Table 3: 80)
+    r: float | None = None  #: layered, bilayered: gamma = r * beta (Table 3: 3)
+    goal_bias: float | None = None  #: rrt, layered: probability of sampling the goal
+    connect_goal: bool | None = None  #: rrt, layered: straight connection to the goal
+    count_heading_failures: bool | None = None  #: layered: heading rejections count in n - m
+    batch: int | None = None  #: bilayered: samples per round
+    uniform_share: float | None = None  #: bilayered: share of uniform 3-D samples
+    extend_candidates: int | None = None  #: bilayered: nearest nodes tried per sample
+    reach_steps: int | None = None  #: bilayered: steps of one straight extension at most
+    candidates: int | None = None  #: bilayered: nodes of the other tree tried per new node
+    tries: int | None = None  #: bilayered: straight connections per new node at most
+    bridges: bool | None = None  #: bilayered: also try two-segment connections
+    bridge_reach: float | None = None  #: bilayered: bridge vertex at this share of the gap
+    connect_cap: int | None = None  #: bilayered: connection sweeps per round at most
+    max_reversals: int | None = None  #: bilayered: vertical reversals of a joined path (-1: any)
 
     @property
     def max_turn_rad(self) -> float:

@@ -72,6 +72,7 @@ def load_site(path: str | Path) -> Site:
     kwargs.setdefault("home", GeoPoint(first.lat, first.lon, first.ground_alt))
     site = Site(**kwargs)
     _check_site(site, data, root)
+    _check_planner(site.planner, data, root)
     return site
 
 
@@ -89,7 +90,25 @@ def load_scenario(path: str | Path) -> Scenario:
     root, data, kwargs = _read_fields(Scenario, path, optional=("name",))
     scenario = Scenario(**kwargs)
     _check_scenario(scenario, data, root)
+    _check_planner(scenario.planner, data, root)
     return scenario
+
+
+def _check_planner(params: Any, data: dict, root: Where) -> None:
+    """The ``planner:`` section names a preset and only settings of its algorithm."""
+    from gcs_planner.planning.common import SettingError
+    from gcs_planner.planning.presets import check_params
+
+    try:
+        check_params(params)
+    except SettingError as exc:
+        section = data.get("planner")
+        where = root.key("planner", data).key(exc.key, section)
+        raise where.error(str(exc).split(": ", 1)[1]) from None
+    except ValueError as exc:
+        section = data.get("planner")
+        key = "name" if isinstance(section, dict) and "name" in section else "planner"
+        raise root.key("planner", data).key(key, section).error(str(exc)) from None
 
 
 def _read_fields(cls: type, path: str | Path, optional: tuple[str, ...]) -> tuple[Where, dict, dict]:

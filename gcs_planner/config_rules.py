@@ -135,6 +135,15 @@ RANGES: dict[str, Range] = {
     "PlannerParams.max_iterations": POSITIVE,
     "PlannerParams.time_budget": POSITIVE,
     "PlannerParams.seed": NON_NEGATIVE,
+    "PlannerParams.batch": POSITIVE,
+    "PlannerParams.uniform_share": FRACTION,
+    "PlannerParams.extend_candidates": POSITIVE,
+    "PlannerParams.reach_steps": POSITIVE,
+    "PlannerParams.candidates": POSITIVE,
+    "PlannerParams.tries": POSITIVE,
+    "PlannerParams.bridge_reach": Range(0.0, 1.0, lo_open=True, hi_open=True),
+    "PlannerParams.connect_cap": POSITIVE,
+    "PlannerParams.max_reversals": Range(lo=-1.0),
     "InspectionParams.standoff": POSITIVE,
     "InspectionParams.hold_time": NON_NEGATIVE,
     "InspectionParams.transit_clearance": NON_NEGATIVE,
@@ -160,4 +169,5 @@ CHOICES: dict[str, tuple[str, ...]] = {
 ALIASES: dict[str, dict[str, str]] = {
     "LineSpec": {"voltage": "voltage_kv"},
     "Scenario": {"scenario": "name"},
+    "PlannerParams": {"name": "planner"},
 }

@@ -4,15 +4,17 @@ A leg whose straight segment is free (``checker.segment_free`` with the UAV radi
 needs no search. A blocked leg is planned with the chosen planner inside a box around
 its two endpoints (``margin`` on every side, clipped to the scene bounds and kept above
 the ground clearance), with the steer step and the layer step scaled to the box:
-``step = clamp(extent / STEP_DIVISOR, MIN_STEP, MAX_STEP)``. The article's 0.3 m step
-suits its 36 m workspace; a 400 m span would need ~10^6 steps at that size. A failed
+``step = clamp(extent / STEP_DIVISOR, planner.step, MAX_STEP)`` (the file's
+``planner.step`` is the finest step). The article's 0.3 m step suits its 36 m
+workspace; a 400 m span would need ~10^6 steps at that size. A failed
 attempt is retried once with twice the margin, a fresh seed and twice the budget. The
 budget is counted in iterations (:data:`LEG_ITERATIONS`), so plans are reproducible
 whatever the machine's load; wall-clock time is only a safety cap.
-Route legs always turn on the straight connection to the goal
-(``PlannerParams.connect_goal``): without it the article's tree reaches a 3-D goal
-only by landing within the goal tolerance by chance.
-The found path is simplified under the heading limit (:mod:`gcs_planner.planning`).
+Route legs turn on the straight connection to the goal for the single-tree algorithms
+unless the file sets ``planner.connect_goal``: without it the article's tree reaches a
+3-D goal only by landing within the goal tolerance by chance.
+The found path is simplified under the heading limit as flown, with the leg's step
+(:mod:`gcs_planner.planning.simplify`).
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ from gcs_planner.types import CollisionChecker, Points, Vec3
 
 #: extent / STEP_DIVISOR is the steer step of a leg's local search.
 STEP_DIVISOR = 100.0
-MIN_STEP = 0.3  #: m, the article's step: the finest we go
+MIN_STEP = 0.3  #: m, the article's step: the finest step unless the file's planner.step says otherwise
 MAX_STEP = 5.0  #: m
 #: iterations of a leg's first attempt (the second gets twice as many): the budget that
 #: decides success, so that results do not depend on the machine's load
@@ -42,7 +44,8 @@ TIME_CAP_FACTOR = 4.0
 MIN_MARGIN = 10.0  #: m, smallest box margin around a blocked leg's endpoints
 MARGIN_FACTOR = 0.25  #: margin grows with the leg's length
 
-Simplifier = Callable[[Points, CollisionChecker, float, float], Points]
+#: (path, checker, radius, max_turn_rad, step=, goal_tolerance=) -> path
+Simplifier = Callable[..., Points]
 
 
 @dataclass(frozen=True)
@@ -56,7 +59,7 @@ class LegSpace:
     floor_z: float  #: lowest z any planned point may have (ground + clearance)
     planner: Planner
     params: PlannerParams
-    simplify: Simplifier | None = None  #: (path, checker, radius, max_turn_rad) -> path
+    simplify: Simplifier | None = None  #: see :data:`Simplifier`
 
 
 @dataclass(frozen=True)
@@ -71,9 +74,9 @@ class PlannedLeg:
     time_s: float
 
 
-def scaled_step(extent: float) -> float:
+def scaled_step(extent: float, finest: float = MIN_STEP) -> float:
     """Steer and layer step (m) for a search box whose largest side is ``extent``."""
-    return float(np.clip(extent / STEP_DIVISOR, MIN_STEP, MAX_STEP))
+    return float(np.clip(extent / STEP_DIVISOR, finest, max(finest, MAX_STEP)))
 
 
 def local_box(a: Vec3, b: Vec3, margin: float, space: LegSpace) -> tuple[Vec3, Vec3]:
@@ -97,7 +100,7 @@ def plan_leg(a: Vec3, b: Vec3, seed: int, space: LegSpace, label: str) -> Planne
     for attempt in (1, 2):
         result, step = _search(a, b, margin * attempt, seed + 7919 * (attempt - 1), attempt, space)
         if result.success:
-            path = _finish(result.path, a, b, space)
+            path = _finish(result.path, a, b, space, step)
             return PlannedLeg(
                 path, result.planner or space.planner.name, result.stats, step, attempt,
                 time.perf_counter() - t0,
@@ -114,13 +117,16 @@ def _search(
     a: Vec3, b: Vec3, margin: float, seed: int, attempt: int, space: LegSpace
 ) -> tuple[PlanResult, float]:
     lo, hi = local_box(a, b, margin, space)
-    step = scaled_step(float(np.max(hi - lo)))
+    step = scaled_step(float(np.max(hi - lo)), space.params.step)
+    connect = space.params.connect_goal
+    if connect is None and hasattr(getattr(space.planner, "settings", None), "connect_goal"):
+        connect = True
     params = dataclasses.replace(
         space.params,
         step=step,
         dh=step,
         goal_tolerance=max(space.params.goal_tolerance, step),
-        connect_goal=True,
+        connect_goal=connect,
         seed=seed,
         time_budget=space.params.time_budget * attempt,
         max_iterations=min(space.params.max_iterations, LEG_ITERATIONS) * attempt,
@@ -134,8 +140,8 @@ def _search(
     return space.planner.solve(problem, budget, np.random.default_rng(seed)), step
 
 
-def _finish(path: Points, a: Vec3, b: Vec3, space: LegSpace) -> Points:
-    """Pin the path's ends to the stops exactly, then simplify it."""
+def _finish(path: Points, a: Vec3, b: Vec3, space: LegSpace, step: float) -> Points:
+    """Pin the path's ends to the stops exactly, then simplify it with the leg's step."""
     pts = np.asarray(path, float)
     pts = np.vstack([a, pts[1:]]) if np.allclose(pts[0], a, atol=1e-9) else np.vstack([a, pts])
     if not np.allclose(pts[-1], b, atol=1e-9):
@@ -145,7 +151,8 @@ def _finish(path: Points, a: Vec3, b: Vec3, space: LegSpace) -> Points:
             raise PlanningError("planned path ends short of its goal and cannot connect")
     if space.simplify is not None:
         pts = np.asarray(
-            space.simplify(pts, space.checker, space.uav_radius, space.params.max_turn_rad), float
+            space.simplify(pts, space.checker, space.uav_radius, space.params.max_turn_rad,
+                           step=step, goal_tolerance=max(space.params.goal_tolerance, step)), float
         )
     return dedupe(pts)
 

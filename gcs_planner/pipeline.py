@@ -133,11 +133,13 @@ def _limits(site: Site, view: SiteView) -> LimitSpec:
 
 def _space(site: Site, view: SiteView, planner_name: str) -> LegSpace:
     from gcs_planner.planning.base import get_planner
+    from gcs_planner.planning.presets import check_params
 
     try:
         planner = get_planner(planner_name)
+        check_params(site.planner, planner_name)
     except ValueError as exc:
-        raise PlanningError(str(exc)) from None
+        raise PlanningError(f"planner {planner_name}: {exc}") from None
     limited = LimitedChecker(view.checker, view.ground_z, site.safety.ground_clearance,
                              site.safety.max_altitude_agl)
     return LegSpace(

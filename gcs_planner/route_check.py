@@ -66,9 +66,14 @@ def max_turn_deg(path: Points) -> float:
 
 
 def recheck(
-    path: Points, checker: CollisionChecker, radius: float, limits: LimitSpec, name: str
+    path: Points, checker: CollisionChecker, radius: float, limits: LimitSpec, name: str,
+    step: float = 0.0, goal_tolerance: float = 0.0,
 ) -> LegCheck:
-    """Re-check one leg densely; PlanningError naming the leg and the failed rule."""
+    """Re-check one leg densely; PlanningError naming the leg and the failed rule.
+
+    ``step`` > 0 (a planned leg's steer step) also checks the heading limit as flown
+    (:func:`~gcs_planner.planning.heading.flight_problems`); a direct leg has one segment.
+    """
     t0 = time.perf_counter()
     pts = samples_along(path)
     agl = pts[:, 2] - ground_many(limits.ground_z, pts[:, 0], pts[:, 1])
@@ -81,6 +86,10 @@ def recheck(
                                 f"safety.max_altitude_agl = {limits.max_agl:g} m"))
     turn = max_turn_deg(path)
     problems = check_path(path, checker, radius, limits.max_turn_rad)
+    if step > 0 and not problems:
+        from gcs_planner.planning.heading import flight_problems
+
+        problems = flight_problems(path, step, limits.max_turn_rad, goal_tolerance)
     if problems:
         raise PlanningError(f"{name}: re-check failed: {problems[0]}")
     clear = min(float(checker.clearance(p)) for p in pts[::CLEARANCE_STRIDE])

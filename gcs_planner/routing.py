@@ -176,7 +176,8 @@ def plan_route(
         a, b = stops[i], stops[i + 1]
         name = f"leg {i} {a.label} -> {b.label}"
         p = plan_leg(np.array(a.position), np.array(b.position), seed + i, space, name)
-        check = recheck(p.path, space.checker, space.uav_radius, req.limits, name)
+        check = recheck(p.path, space.checker, space.uav_radius, req.limits, name,
+                        p.step, max(space.params.goal_tolerance, p.step))
         planned.append(p)
         checks.append(check)
         legs.append(_leg(i, a, b, p, check))

@@ -232,8 +232,8 @@ def format_scenario_summary(sc: Scenario, scene: Any | None = None) -> str:
         out.append(f"tower #{i} {t.type} height {t.height:g} m at ({t.x:g}, {t.y:g}) heading {t.heading:g}")
     out.append(f"boxes {len(sc.boxes)}  uav radius {sc.uav.radius:g} m  tower clearance {sc.tower_clearance:g} m")
     p = sc.planner
-    out.append(f"planner {p.planner}: step {p.step:g} m, dh {p.dh:g} m, alpha {p.alpha}, beta {p.beta},"
-               f" r {p.r:g}, phi {p.max_heading_angle:g} deg, seed {p.seed}")
+    out.append(f"planner {p.planner}: step {p.step:g} m, dh {p.dh:g} m, phi {p.max_heading_angle:g} deg,"
+               f" seed {p.seed}; {_settings_line(p)}")
     if sc.max_nodes is not None:
         out.append(f"max nodes {sc.max_nodes}")
     for label, p in (("start", sc.start), ("goal", sc.goal)):
@@ -242,3 +242,17 @@ def format_scenario_summary(sc: Scenario, scene: Any | None = None) -> str:
             out.append(f"{label} {'free' if free else 'NOT free'} for radius {sc.uav.radius:g} m,"
                        f" clearance {scene.clearance(np.asarray(p, float)):.2f} m")
     return "\n".join(out)
+
+
+def _settings_line(p: Any) -> str:
+    """The algorithm settings the planner will use (preset + file), as ``k v`` pairs."""
+    import dataclasses
+
+    from gcs_planner.planning.presets import preset, resolve
+
+    try:
+        settings = resolve(p.planner, p)
+    except ValueError as exc:
+        return str(exc)
+    pairs = ", ".join(f"{f.name} {getattr(settings, f.name)}" for f in dataclasses.fields(settings))
+    return f"{preset(p.planner).algorithm}: {pairs}"

@@ -96,8 +96,9 @@ def test_units_aliases_and_overrides() -> None:
     assert table[220.0] == 6.5 and table[1100.0] == 10.0
     assert table[110.0] == dict(DEFAULT_CONDUCTOR_CLEARANCE)[110.0]  # merged, not replaced
     assert site.safety.conductor_clearance_for(220) == pytest.approx(6.5 + 2.0)
+    assert site.planner.planner == "layered-goalbias"  # YAML key ``name``
     assert site.planner.alpha == 50 and site.planner.connect_goal is True
-    assert site.planner.beta == PlannerParams().beta
+    assert site.planner.beta is None  # not written: the preset's value
 
 
 def test_a_new_planner_field_is_configurable_without_code(tmp_path: Path) -> None:

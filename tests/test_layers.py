@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from gcs_planner.config import PlannerParams
+from gcs_planner.planning.layered import LayeredSettings
 from gcs_planner.planning.layers import LayerState, evaluate, g_term, h_term, k_term, next_layer
 
 ALPHA, BETA, GAMMA = 40, 80, 240  # Table 3
@@ -34,7 +34,7 @@ def test_evaluation_sums_the_terms(added: int, failed: int, f: float) -> None:
 
 
 def test_gamma_is_r_times_beta() -> None:
-    assert PlannerParams(beta=80, r=3.0).gamma == 240
+    assert LayerState.start(LayeredSettings(beta=80, r=3.0), 0.3, 0.2, 0.0, 6.0).gamma == 240
 
 
 def test_reversal_at_upper_bound() -> None:
@@ -51,7 +51,7 @@ def test_step_inside_bounds_keeps_direction_and_clamps() -> None:
 
 
 def test_layer_changes_only_when_f_reaches_one_then_counters_restart() -> None:
-    lay = LayerState.from_params(PlannerParams(), height=0.2, z_min=0.0, z_max=6.0)
+    lay = LayerState.start(LayeredSettings(), 0.3, height=0.2, z_min=0.0, z_max=6.0)
     changed = [lay.record(True) for _ in range(41)] + [lay.record(False) for _ in range(80)]
     assert not any(changed)  # g = 0.5, h = 0: f = 0.5
     assert lay.record(False)  # 81st failure: g + h = 1
@@ -60,6 +60,6 @@ def test_layer_changes_only_when_f_reaches_one_then_counters_restart() -> None:
 
 
 def test_stuck_layer_changes_on_failures_alone() -> None:
-    lay = LayerState.from_params(PlannerParams(), height=0.2, z_min=0.0, z_max=6.0)
+    lay = LayerState.start(LayeredSettings(), 0.3, height=0.2, z_min=0.0, z_max=6.0)
     changed = [lay.record(False) for _ in range(241)]
     assert changed.index(True) == 240  # k = 1 once failed > gamma = 240

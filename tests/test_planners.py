@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from gcs_planner.analysis.path import check_path
+from gcs_planner.planning.heading import flight_problems
 from gcs_planner.planning.base import REGISTRY, Budget, PlanningProblem, PlanStatus, get_planner
 from gcs_planner.planning.boxworld import BoxWorld
 from gcs_planner.types import FreeSpace
@@ -44,7 +45,10 @@ def test_solution_respects_endpoints_heading_and_clearance(name: str) -> None:
     assert np.linalg.norm(path[-1] - problem.goal) <= problem.goal_tolerance + 1e-9
     limit = problem.params.max_turn_rad
     assert check_path(path, WALL, problem.uav_radius, limit, BOUNDS) == []
-    assert result.stats.nodes == len(result.tree_nodes) or name == "layered-connect"
+    # the limit as flown: no sub-step segment (but a last approach), turns with points
+    # closer than the step merged
+    assert flight_problems(path, problem.params.step, limit, problem.goal_tolerance) == []
+    assert result.stats.nodes == len(result.tree_nodes)
 
 
 @pytest.mark.parametrize("name", PLANNERS)

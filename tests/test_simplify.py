@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from gcs_planner.analysis.path import check_path
 from gcs_planner.planning.boxworld import BoxWorld
-from gcs_planner.planning.heading import path_length, vertical_reversals
+from gcs_planner.planning.heading import flight_problems, path_length, vertical_reversals
 from gcs_planner.planning.simplify import prune_collinear, simplify
 from gcs_planner.types import FreeSpace
 
@@ -55,6 +55,34 @@ def test_output_valid_whenever_input_is(walk, seed: int, world: str) -> None:
     assert len(out) <= len(path)
     assert path_length(out) <= path_length(path) + 1e-9
     assert vertical_reversals(out) <= vertical_reversals(path)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
+@given(paths, st.integers(0, 2**16), st.sampled_from(["free", "boxes"]), st.sampled_from([0.1, 0.3, 0.6]))
+def test_output_keeps_the_limit_as_flown_whenever_input_does(walk, seed: int, world: str, step: float) -> None:
+    # the limit as flown: no segment under the step (a last one up to the tolerance),
+    # turns measured with points closer than the step merged into one corner
+    checker = FreeSpace() if world == "free" else WORLD
+    path = _walk(*walk)
+    assume(check_path(path, checker, RADIUS, LIMIT, BOUNDS) == [])
+    assume(flight_problems(path, step, LIMIT, step) == [])
+    out = simplify(path, checker, RADIUS, LIMIT, seed, step=step, goal_tolerance=step)
+    assert flight_problems(out, step, LIMIT, step) == []
+    assert check_path(out, checker, RADIUS, LIMIT, BOUNDS) == []
+    assert np.array_equal(out[0], path[0]) and np.array_equal(out[-1], path[-1])
+
+
+def test_partial_shortcut_leaving_a_sub_step_segment_is_refused() -> None:
+    # a right-angle corner cut by two 44-deg vertices 5 cm apart: every vertex is under
+    # the limit, but flown it is a 88-deg corner; with the step the simplifier may not
+    # make one (with step 0, the old vertex rule, it may)
+    path = np.array([[0, 0, 0], [5, 0, 0], [5.0354, 0.0354, 0], [5.0354, 5, 0]], float)
+    assert flight_problems(path, 0.3, LIMIT) != []
+    corner = np.array([[0, 0, 0], [4, 0, 0], [4.7, 0.7, 0], [4.7, 5, 0]], float)
+    assert flight_problems(corner, 0.3, LIMIT) == []
+    for seed in range(20):
+        out = simplify(corner, FreeSpace(), RADIUS, LIMIT, seed, step=0.3, goal_tolerance=0.3)
+        assert flight_problems(out, 0.3, LIMIT) == [], out
 
 
 @settings(max_examples=20, deadline=None)

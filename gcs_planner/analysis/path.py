@@ -13,7 +13,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gcs_planner.planning.heading import path_length, turn_angles, vertical_reversals
+from gcs_planner.planning.heading import (
+    flown_turn_angles,
+    path_length,
+    segment_lengths,
+    turn_angles,
+    vertical_reversals,
+)
 from gcs_planner.types import CollisionChecker, Points, Vec3
 
 #: spacing of the dense re-check (m)
@@ -30,8 +36,11 @@ class PathMetrics:
     waypoints: int
     vertical_travel_m: float  #: sum of |dz| over all segments
     vertical_reversals: int  #: sign changes of the climb/descent (moves > 0.05 m)
-    max_turn_deg: float  #: largest turn at an interior vertex
+    #: largest turn as flown: points closer than the step merged into one corner
+    #: (:func:`~gcs_planner.planning.heading.flown_turn_angles`)
+    max_turn_deg: float
     min_clearance_m: float  #: raw centreline clearance (inf without obstacles or checker)
+    min_segment_m: float = math.inf  #: shortest segment (inf for fewer than two points)
 
 
 def densify(path: Points, step: float = DENSE_STEP) -> Points:
@@ -47,14 +56,18 @@ def densify(path: Points, step: float = DENSE_STEP) -> Points:
     return np.vstack(out)
 
 
-def path_metrics(path: Points, checker: CollisionChecker | None = None, radius: float = 0.0) -> PathMetrics:
+def path_metrics(
+    path: Points, checker: CollisionChecker | None = None, radius: float = 0.0, step: float = 0.0
+) -> PathMetrics:
     """Length, waypoints, vertical travel and reversals, max turn, dense clearance.
 
     ``radius`` is accepted for symmetry with :func:`check_path`; the clearance is
-    reported raw (see the module docstring).
+    reported raw (see the module docstring). ``step`` is the planner's steer step: the
+    turn is measured with points closer than it merged (0: every vertex counts).
     """
     p = np.asarray(path, float).reshape(-1, 3)
-    turns = turn_angles(p)
+    turns = flown_turn_angles(p, step)
+    lengths = segment_lengths(p)
     clearance = math.inf
     if checker is not None and len(p):
         clearance = min(float(checker.clearance(q)) for q in densify(p))
@@ -65,6 +78,7 @@ def path_metrics(path: Points, checker: CollisionChecker | None = None, radius: 
         vertical_reversals=vertical_reversals(p, REVERSAL_DZ),
         max_turn_deg=math.degrees(float(turns.max())) if len(turns) else 0.0,
         min_clearance_m=clearance,
+        min_segment_m=float(lengths.min()) if len(lengths) else math.inf,
     )
 
 

@@ -15,7 +15,7 @@ from gcs_planner.errors import PlanningError
 KEYS = (
     "planner", "seed", "status", "success", "time_s", "iterations", "nodes",
     "collision_checks", "length_m", "waypoints", "vertical_reversals",
-    "vertical_travel_m", "max_turn_deg", "min_clearance_m", "path",
+    "vertical_travel_m", "max_turn_deg", "min_clearance_m", "min_segment_m", "path",
 )
 
 
@@ -35,10 +35,13 @@ def path(scenario: str, planner_name: str | None, seed: int | None, do_simplify:
     from gcs_planner.planning.scenario import budget_from_scenario, problem_from_scenario
 
     sc = load_scenario(scenario)
+    from gcs_planner.planning.presets import check_params
+
     name = planner_name or sc.planner.planner
     seed = sc.planner.seed if seed is None else seed
     try:
         planner = get_planner(name)
+        check_params(sc.planner, name)
     except ValueError as exc:
         raise PlanningError(f"--planner: {exc}") from None
     problem = problem_from_scenario(sc)
@@ -59,20 +62,22 @@ def _final_path(result: Any, problem: Any, seed: int, do_simplify: bool) -> np.n
         return result.path
     from gcs_planner.planning.simplify import simplify
 
-    return simplify(result.path, problem.checker, problem.uav_radius, problem.params.max_turn_rad, seed)
+    return simplify(result.path, problem.checker, problem.uav_radius, problem.params.max_turn_rad, seed,
+                    step=problem.params.step, goal_tolerance=problem.goal_tolerance)
 
 
 def result_record(name: str, seed: int, result: Any, route: np.ndarray, problem: Any) -> dict[str, Any]:
     """The stable JSON object of one planning run (``KEYS`` in order)."""
     from gcs_planner.analysis.path import path_metrics
 
-    m = path_metrics(route, problem.checker, problem.uav_radius) if len(route) else None
+    m = path_metrics(route, problem.checker, problem.uav_radius, problem.params.step) if len(route) else None
     s = result.stats
     values = (
         name, seed, result.status.value, result.success, round(s.wall_time_s, 6), s.iterations,
         s.nodes, s.collision_checks,
         _num(m and m.length_m), m.waypoints if m else 0, m.vertical_reversals if m else None,
         _num(m and m.vertical_travel_m), _num(m and m.max_turn_deg), _num(m and m.min_clearance_m),
+        _num(m and m.min_segment_m),
         np.round(route, 4).tolist(),
     )
     return dict(zip(KEYS, values))

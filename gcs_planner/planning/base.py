@@ -2,14 +2,15 @@
 
 CONTRACT (fields may be added, not renamed). Modelled on OMPL's split: outcomes are
 values (:class:`PlanStatus`), misuse raises. A planner is any object with
-``solve(problem, budget, rng) -> PlanResult``; :func:`get_planner` builds one by name.
+``solve(problem, budget, rng) -> PlanResult``; :func:`get_planner` builds one by preset
+name (:mod:`gcs_planner.planning.presets`).
 """
 
 from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
-from typing import Callable, Protocol
+from typing import Any, Callable, Protocol
 
 import numpy as np
 
@@ -43,7 +44,7 @@ class PlanningProblem:
     bounds_max: Vec3
     checker: CollisionChecker
     uav_radius: float
-    goal_tolerance: float = 0.3
+    goal_tolerance: float = 0.3  #: a path may end this close to the goal (the goal test)
     params: PlannerParams = field(default_factory=PlannerParams)
 
 
@@ -79,6 +80,7 @@ class PlanResult:
     tree_parents: np.ndarray  #: (N,) int, -1 for the root
     stats: PlanStats
     planner: str = ""
+    settings: Any = None  #: the algorithm settings the run used (preset + problem.params)
 
     @property
     def success(self) -> bool:
@@ -98,26 +100,16 @@ class Planner(Protocol):
         ...
 
 
-#: name -> factory; planner modules register themselves here.
+#: preset name -> factory (filled by gcs_planner.planning.registry).
 REGISTRY: dict[str, Callable[[], Planner]] = {}
 
 
-def register(name: str) -> Callable[[Callable[[], Planner]], Callable[[], Planner]]:
-    """Decorator adding a planner factory to :data:`REGISTRY`."""
-
-    def deco(factory: Callable[[], Planner]) -> Callable[[], Planner]:
-        REGISTRY[name] = factory
-        return factory
-
-    return deco
-
-
 def get_planner(name: str) -> Planner:
-    """Build the planner registered as ``name`` (ValueError lists the known ones)."""
-    import gcs_planner.planning.registry  # noqa: F401  (imports every planner module)
+    """Build the planner of preset ``name`` (ValueError lists the known ones)."""
+    import gcs_planner.planning.registry  # noqa: F401  (fills REGISTRY)
+    from gcs_planner.planning.presets import preset
 
-    try:
-        return REGISTRY[name]()
-    except KeyError:
-        known = ", ".join(sorted(REGISTRY))
-        raise ValueError(f"unknown planner {name!r}; expected one of: {known}") from None
+    factory = REGISTRY.get(name)
+    if factory is None:
+        preset(name)  # raises the one-line error naming the presets
+    return factory()

@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
+
+from gcs_planner.config import PlannerParams
 
 from gcs_planner.planning.base import Budget, PlanningProblem, PlanResult, PlanStats, PlanStatus
 from gcs_planner.planning.tree import Tree
@@ -60,6 +64,41 @@ class CountedChecker:
         return np.array([self._checker.segment_free(p, q, self._radius) for p, q in zip(P, Q)])
 
 
+#: PlannerParams fields every algorithm reads; every other field is an algorithm setting
+GENERAL = ("planner", "max_heading_angle", "step", "dh", "goal_tolerance", "max_iterations", "time_budget", "seed")
+SETTING_FIELDS = tuple(f.name for f in dataclasses.fields(PlannerParams) if f.name not in GENERAL)
+
+
+def explicit_settings(params: PlannerParams) -> dict[str, Any]:
+    """The algorithm settings ``params`` sets (its setting fields that are not None)."""
+    return {k: v for k in SETTING_FIELDS if (v := getattr(params, k)) is not None}
+
+
+class SettingError(ValueError):
+    """A ``planner:`` setting the chosen algorithm does not have; ``key`` names it."""
+
+    def __init__(self, key: str, message: str) -> None:
+        super().__init__(message)
+        self.key = key
+
+
+def with_settings(defaults: Any, params: PlannerParams, algorithm: str) -> Any:
+    """``defaults`` (a settings dataclass) with the settings ``params`` sets applied.
+
+    ValueError ``planner.<key>: not a setting of <algorithm>`` for one it does not have:
+    a setting is used or refused, never ignored.
+    """
+    given = explicit_settings(params)
+    if not given:
+        return defaults
+    own = {f.name for f in dataclasses.fields(defaults)}
+    for key in given:
+        if key not in own:
+            raise SettingError(key, f"planner.{key}: not a setting of {algorithm}; its settings: "
+                               f"{', '.join(sorted(own))}")
+    return dataclasses.replace(defaults, **given)
+
+
 def out_of_budget(counters: Counters, budget: Budget, nodes: int) -> bool:
     """True once the time, iteration or node budget is spent."""
     if budget.max_nodes is not None and nodes >= budget.max_nodes:
@@ -71,13 +110,16 @@ def out_of_budget(counters: Counters, budget: Budget, nodes: int) -> bool:
 
 
 def steer(near: Vec3, target: Vec3, step: float) -> Vec3 | None:
-    """New_State: move from ``near`` toward ``target`` by at most ``step``; None if equal."""
+    """New_State: move from ``near`` toward ``target`` by exactly ``step``.
+
+    None when ``target`` is closer than one step: an edge shorter than the step would be a
+    corner the heading check cannot see (the limit holds on the path as flown only if
+    every edge is a full step; the goal test covers the last approach).
+    """
     d = target - near
     dist = float(np.linalg.norm(d))
-    if dist < 1e-9:
+    if dist < step * (1.0 - 1e-9) or dist < 1e-9:
         return None
-    if dist <= step:
-        return target.copy()
     return near + d * (step / dist)
 
 
@@ -103,6 +145,7 @@ def make_result(
     tree: Tree,
     counters: Counters,
     second: Tree | None = None,
+    settings: Any = None,
 ) -> PlanResult:
     """Freeze a run into a :class:`PlanResult`; a ``second`` tree (bidirectional search)
     is appended to the first in ``tree_nodes`` / ``tree_parents`` (its root's parent -1)."""
@@ -127,4 +170,5 @@ def make_result(
         tree_parents=parents,
         stats=stats,
         planner=name,
+        settings=settings,
     )

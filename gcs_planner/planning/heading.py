@@ -114,3 +114,57 @@ def path_length(path: Points) -> float:
     if len(p) < 2:
         return 0.0
     return float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum())
+
+
+#: points closer than this are the same point repeated (m)
+_REPEAT = 1e-6
+#: relative slack on "shorter than one step": a segment of step * (1 - 1e-6) still counts
+_STEP_SLACK = 1e-6
+
+
+def segment_lengths(path: Points) -> np.ndarray:
+    """Lengths of the segments of ``path`` ((K,3) -> (K-1,))."""
+    p = np.asarray(path, float).reshape(-1, 3)
+    return row_norms(np.diff(p, axis=0)) if len(p) > 1 else np.zeros(0)
+
+
+def flown_turn_angles(path: Points, step: float) -> np.ndarray:
+    """Turns (rad) of ``path`` as flown: points closer than ``step`` merged into one corner.
+
+    A run of segments shorter than ``step`` is one corner, so the turn there is the angle
+    between the full-length segment entering it and the one leaving it: a corner cut into
+    centimetre pieces, each under the limit, is measured as the one bend it is. With no
+    short segment this equals :func:`turn_angles`. ``step <= 0`` merges nothing.
+    """
+    p = np.asarray(path, float).reshape(-1, 3)
+    d = np.diff(p, axis=0)
+    n = row_norms(d)
+    keep = n >= step * (1.0 - _STEP_SLACK) if step > 0 else n > _EPS_LEN
+    d, n = d[keep & (n > _EPS_LEN)], n[keep & (n > _EPS_LEN)]
+    if len(d) < 2:
+        return np.zeros(0)
+    c = np.einsum("ij,ij->i", d[:-1], d[1:]) / (n[:-1] * n[1:])
+    return np.arccos(np.clip(c, -1.0, 1.0))
+
+
+def flight_problems(path: Points, step: float, max_turn_rad: float, goal_tolerance: float = 0.0) -> list[str]:
+    """How ``path`` breaks the heading limit as flown; empty when it keeps it.
+
+    The limit as flown: no repeated point; no segment shorter than ``step`` except a last
+    approach no longer than ``goal_tolerance``; no turn above ``max_turn_rad`` measured
+    by :func:`flown_turn_angles`.
+    """
+    lengths = segment_lengths(path)
+    out: list[str] = []
+    short_ok = step * (1.0 - _STEP_SLACK)
+    for k, length in enumerate(lengths):
+        last = k == len(lengths) - 1
+        if length <= _REPEAT:
+            out.append(f"point {k + 1} repeats point {k}")
+        elif length < short_ok and not (last and length <= goal_tolerance + 1e-9):
+            out.append(f"segment {k} -> {k + 1} is {length:.4f} m, shorter than the step {step:g} m")
+    limit = math.degrees(max_turn_rad)
+    for theta in flown_turn_angles(path, step):
+        if theta > max_turn_rad + 1e-7:
+            out.append(f"a corner turns {math.degrees(theta):.2f} deg > {limit:.2f} deg")
+    return out

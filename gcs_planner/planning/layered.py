@@ -4,32 +4,47 @@ Samples keep x, y uniform but take z from the current layer (Random_State(height
 Extend is the classic one (nearest node, steer step, heading check, FCL sweep), and
 Height_State moves the layer with f = g + h + k (:mod:`gcs_planner.planning.layers`).
 
-Readings of the ambiguous points, each a :class:`~gcs_planner.config.PlannerParams`
-field: ``count_heading_failures`` (heading rejections count in n - m; default yes),
+Readings of the ambiguous points, each a field of :class:`LayeredSettings`:
+``count_heading_failures`` (heading rejections count in n - m; default yes),
 ``goal_bias`` (the article has none: 0), ``connect_goal`` (a straight goal connection
 once the layer is within dh of the goal's height; the article has none: off). The goal
-is reached when a new node lies within ``goal_tolerance`` of it.
+is reached when a new node lies within the problem's ``goal_tolerance`` of it.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-from gcs_planner.planning.base import register
 from gcs_planner.planning.layers import LayerState
 from gcs_planner.planning.rrt import Extension, TreeSearch
 from gcs_planner.types import Points, Vec3
+
+
+@dataclass(frozen=True)
+class LayeredSettings:
+    """Settings of the article's layered RRT; defaults are its Table 3 and its text."""
+
+    alpha: int = 40  #: g(m) = 0.5 once more than alpha nodes were added in the layer
+    beta: int = 80  #: h(n - m) = 0.5 once more than beta nodes failed in the layer
+    r: float = 3.0  #: k(n - m) = 1 once more than gamma = r * beta failed
+    goal_bias: float = 0.0  #: probability of sampling the goal (the article: none)
+    connect_goal: bool = False  #: straight goal connection near the goal's layer (article: no)
+    count_heading_failures: bool = True  #: heading rejections count in n - m
 
 
 class LayeredRRT(TreeSearch):
     """Algorithm 1 of the article with Height_State after every Extend."""
 
     name = "layered"
+    algorithm = "layered"
+    settings = LayeredSettings()
 
     def _setup(self, problem, rng) -> None:  # type: ignore[no-untyped-def]
         super()._setup(problem, rng)
-        self.layer = LayerState.from_params(
-            self.params, float(problem.start[2]), float(self.lo[2]), float(self.hi[2])
+        self.layer = LayerState.start(
+            self.run_settings, self.params.dh, float(problem.start[2]), float(self.lo[2]), float(self.hi[2])
         )
 
     def sample(self) -> Vec3:
@@ -44,7 +59,7 @@ class LayeredRRT(TreeSearch):
         if outcome is Extension.ADDED:
             changed = self.layer.record(True)
         elif outcome is Extension.COLLISION or (
-            outcome is Extension.HEADING and self.params.count_heading_failures
+            outcome is Extension.HEADING and self.run_settings.count_heading_failures
         ):
             changed = self.layer.record(False)
         else:
@@ -55,19 +70,3 @@ class LayeredRRT(TreeSearch):
     def may_connect(self, index: int) -> bool:
         """Only once the layer has reached the goal's height (within one layer step)."""
         return abs(self.layer.height - float(self.goal[2])) <= abs(self.params.dh) + 1e-9
-
-
-@register("layered")
-def _layered() -> LayeredRRT:
-    return LayeredRRT()
-
-
-@register("layered-collisionfail")
-def _layered_collision_only() -> LayeredRRT:
-    # the other reading of newnodeF: only collision rejections count as failures
-    return LayeredRRT("layered-collisionfail", count_heading_failures=False)
-
-
-@register("layered-goalbias")
-def _layered_goalbias() -> LayeredRRT:
-    return LayeredRRT("layered-goalbias", goal_bias=0.05, connect_goal=True)

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from gcs_planner.config import PlannerParams
 
 
 def g_term(added: int, alpha: float) -> float:
@@ -66,11 +65,12 @@ class LayerState:
     changes: int = 0
 
     @classmethod
-    def from_params(
-        cls, params: PlannerParams, height: float, z_min: float, z_max: float
+    def start(
+        cls, settings: object, dh: float, height: float, z_min: float, z_max: float
     ) -> LayerState:
-        """Start at ``height`` with Table 3's thresholds from ``params``."""
-        return cls(height, abs(params.dh), z_min, z_max, params.alpha, params.beta, params.gamma)
+        """Start at ``height``; ``settings`` has the thresholds ``alpha``, ``beta``, ``r``."""
+        alpha, beta, r = settings.alpha, settings.beta, settings.r  # type: ignore[attr-defined]
+        return cls(height, abs(dh), z_min, z_max, alpha, beta, r * beta)
 
     def record(self, added: bool) -> bool:
         """Count one accepted or failed node; change layer if f >= 1. True if it changed."""

@@ -1,3 +1,9 @@
-"""Imports every planner module so that each registers its names (see base.get_planner)."""
+"""Fills :data:`~gcs_planner.planning.base.REGISTRY` with every preset's name."""
 
-from gcs_planner.planning import batch, bridge, connect, layered, reach, rrt, wide  # noqa: F401
+from functools import partial
+
+from gcs_planner.planning.base import REGISTRY
+from gcs_planner.planning.presets import PRESETS, make_planner
+
+for _name in PRESETS:
+    REGISTRY[_name] = partial(make_planner, _name)

@@ -7,14 +7,14 @@ Extend, goal test); :class:`ClassicRRT` samples uniformly in 3-D. The layered RR
 
 from __future__ import annotations
 
-import dataclasses
 import enum
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from gcs_planner.config import PlannerParams
-from gcs_planner.planning.base import Budget, PlanningProblem, PlanResult, PlanStatus, register
+from gcs_planner.planning.base import Budget, PlanningProblem, PlanResult, PlanStatus
 from gcs_planner.planning.common import (
     CountedChecker,
     Counters,
@@ -22,10 +22,21 @@ from gcs_planner.planning.common import (
     make_result,
     out_of_budget,
     steer,
+    with_settings,
 )
 from gcs_planner.planning.heading import heading_ok
 from gcs_planner.planning.tree import Tree
 from gcs_planner.types import Points, Vec3
+
+
+@dataclass(frozen=True)
+class RRTSettings:
+    """Settings of classic RRT."""
+
+    #: probability of sampling the goal; OMPL's RRT uses 0.05: without any the tree
+    #: never lands within 0.3 m of a goal in a 36 m box
+    goal_bias: float = 0.05
+    connect_goal: bool = False  #: after every new node, try a straight edge to the goal
 
 
 class Extension(enum.Enum):
@@ -41,17 +52,20 @@ class TreeSearch:
     """One growing tree from the start: the article's Algorithms 1 and 2.
 
     Subclasses provide :meth:`sample` and may react to each extension in
-    :meth:`after_extend`. ``overrides`` replace fields of the problem's
-    :class:`PlannerParams` (that is how registered variants differ).
+    :meth:`after_extend`. ``settings`` is the algorithm's settings dataclass (a
+    preset's); the settings ``problem.params`` sets replace its fields for one solve.
     """
 
     name = "tree-search"
+    algorithm = "tree-search"
     kdtree = True
+    settings: Any = None
 
-    def __init__(self, name: str | None = None, **overrides: Any) -> None:
+    def __init__(self, name: str | None = None, settings: Any = None) -> None:
         if name is not None:
             self.name = name
-        self.overrides = overrides
+        if settings is not None:
+            self.settings = settings
 
     # -- public -------------------------------------------------------------------
     def solve(self, problem: PlanningProblem, budget: Budget, rng: Any) -> PlanResult:
@@ -59,16 +73,18 @@ class TreeSearch:
         self._setup(problem, np.random.default_rng(rng))
         invalid = endpoint_status(problem, self.check)
         if invalid is not None:
-            return make_result(self.name, invalid, None, self.tree, self.counters)
+            return self._result(invalid, None)
         while not out_of_budget(self.counters, budget, self.tree.size):
             self.counters.iterations += 1
             outcome, index = self.extend(self.sample())
             path = self.after_extend(outcome, index)
             if path is not None:
-                return make_result(self.name, PlanStatus.EXACT_SOLUTION, path, self.tree, self.counters)
+                return self._result(PlanStatus.EXACT_SOLUTION, path)
         done = self.goal is None and budget.max_nodes is not None and self.tree.size >= budget.max_nodes
-        status = PlanStatus.GROWTH_DONE if done else PlanStatus.TIMEOUT
-        return make_result(self.name, status, None, self.tree, self.counters)
+        return self._result(PlanStatus.GROWTH_DONE if done else PlanStatus.TIMEOUT, None)
+
+    def _result(self, status: PlanStatus, path: Points | None) -> PlanResult:
+        return make_result(self.name, status, path, self.tree, self.counters, settings=self.run_settings)
 
     # -- hooks --------------------------------------------------------------------
     def sample(self) -> Vec3:
@@ -79,9 +95,9 @@ class TreeSearch:
         """Goal test (and optional connection) after an Extend; a path ends the search."""
         if outcome is not Extension.ADDED or self.goal is None:
             return None
-        if np.linalg.norm(self.tree.nodes[index] - self.goal) <= self.params.goal_tolerance:
+        if np.linalg.norm(self.tree.nodes[index] - self.goal) <= self.goal_tolerance:
             return self.finish(index)
-        if self.params.connect_goal and self.may_connect(index):
+        if self.run_settings.connect_goal and self.may_connect(index):
             return self.connect_goal(index)
         return None
 
@@ -109,13 +125,15 @@ class TreeSearch:
     def finish(self, index: int) -> Points:
         """FinalPath: root to ``index``, ending on the goal itself when that edge is legal."""
         path = self.tree.path_to(index)
-        if np.linalg.norm(path[-1] - self.goal) > 1e-9 and self._edge_ok(index, self.goal):
+        if np.linalg.norm(path[-1] - self.goal) > 1e-6 and self._edge_ok(index, self.goal):
             path = np.vstack([path, self.goal])
         return path
 
     def connect_goal(self, index: int) -> Points | None:
-        """A straight edge from node ``index`` to the goal, if heading and sweep allow."""
-        if not self._edge_ok(index, self.goal):
+        """A straight edge of at least one step from node ``index`` to the goal, if
+        heading and sweep allow (a shorter one would hide a corner from the check)."""
+        gap = float(np.linalg.norm(self.goal - self.tree.nodes[index]))
+        if gap < self.params.step * (1.0 - 1e-9) or not self._edge_ok(index, self.goal):
             return None
         return np.vstack([self.tree.path_to(index), self.goal])
 
@@ -128,7 +146,9 @@ class TreeSearch:
     # -- setup --------------------------------------------------------------------------
     def _setup(self, problem: PlanningProblem, rng: np.random.Generator) -> None:
         self.problem = problem
-        self.params: PlannerParams = dataclasses.replace(problem.params, **self.overrides)
+        self.params: PlannerParams = problem.params
+        self.run_settings = with_settings(self.settings, problem.params, self.algorithm)
+        self.goal_tolerance = float(problem.goal_tolerance)
         self.rng = rng
         self.counters = Counters()
         self.check = CountedChecker(problem, self.counters)
@@ -140,28 +160,19 @@ class TreeSearch:
 
     def goal_sample(self) -> bool:
         """True with probability ``goal_bias`` (never without a goal)."""
-        return self.goal is not None and self.params.goal_bias > 0 and self.rng.random() < self.params.goal_bias
+        bias = self.run_settings.goal_bias
+        return self.goal is not None and bias > 0 and self.rng.random() < bias
 
 
 class ClassicRRT(TreeSearch):
     """Uniform 3-D samples, steer step, goal bias, heading check, sweep check."""
 
     name = "rrt"
+    algorithm = "rrt"
+    settings = RRTSettings()
 
     def sample(self) -> Vec3:
         """Uniform in the bounds, or the goal with probability ``goal_bias``."""
         if self.goal_sample():
             return self.goal
         return self.rng.uniform(self.lo, self.hi)
-
-
-@register("rrt")
-def _rrt() -> ClassicRRT:
-    # OMPL's RRT defaults to a goal bias of 0.05; without any the tree never lands
-    # within 0.3 m of a goal in a 36 m box, so the classic baseline uses the same.
-    return ClassicRRT(goal_bias=0.05)
-
-
-@register("rrt-nobias")
-def _rrt_nobias() -> ClassicRRT:
-    return ClassicRRT("rrt-nobias", goal_bias=0.0)

@@ -1,9 +1,11 @@
 """Path simplification under the heading limit: shortcuts, then collinear pruning.
 
 A shortcut joins two points of the path by a straight edge, checked with the same
-swept-volume query as the planners. It is kept only if the turns at both of its ends
-stay within the limit (the path's first vertex is free to turn), the number of
-vertical reversals does not grow, and the waypoint count does not grow. Shortcut ends
+swept-volume query as the planners. It is kept only if the path keeps the heading limit
+as flown (:func:`~gcs_planner.planning.heading.flight_problems`: no segment shorter than
+the step but a last approach within the goal tolerance, and every turn measured with
+points closer than the step merged), the number of vertical reversals does not grow,
+and the waypoint count does not grow. Shortcut ends
 are vertices or, half of the time, points inside segments (partial shortcuts), which
 helps where a turn limit blocks vertex-to-vertex shortcuts. Pure and seeded.
 """
@@ -14,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from gcs_planner.planning.heading import path_heading_ok, turn_angles, vertical_reversals
+from gcs_planner.planning.heading import flight_problems, turn_angles, vertical_reversals
 from gcs_planner.types import CollisionChecker, Points
 
 _COLLINEAR_RAD = 1e-6  #: vertices turning less than this are dropped
@@ -29,6 +31,8 @@ def simplify(
     rng_or_seed: Any = 0,
     attempts: int = 200,
     max_failures: int = 60,
+    step: float = 0.0,
+    goal_tolerance: float = 0.0,
 ) -> Points:
     """Shorten ``path`` keeping it valid; returns a new (K', 3) array with K' <= K.
 
@@ -39,6 +43,9 @@ def simplify(
     max_turn_rad : the largest turn allowed at a vertex (phi / 2).
     rng_or_seed : seed or ``numpy.random.Generator``; same seed, same output.
     attempts : shortcut attempts at most; ``max_failures`` consecutive failures stop early.
+    step, goal_tolerance : the planner's steer step and goal tolerance: no new segment is
+        shorter than ``step`` (a last one may be as short as ``goal_tolerance``) and turns
+        are measured with points closer than ``step`` merged. 0: vertex turns only.
     """
     rng = np.random.default_rng(rng_or_seed)
     p = _dedupe(np.asarray(path, float))
@@ -50,7 +57,8 @@ def simplify(
         if len(p) < 3 or fails >= max_failures:
             break
         candidate = _shortcut(p, rng)
-        if candidate is not None and _acceptable(candidate, p, checker, radius, max_turn_rad, reversals):
+        if candidate is not None and _acceptable(candidate, p, checker, radius, max_turn_rad, reversals,
+                                                 step, goal_tolerance):
             p, fails = candidate, 0
         else:
             fails += 1
@@ -94,13 +102,14 @@ def _shortcut(p: Points, rng: np.random.Generator) -> Points | None:
 
 
 def _acceptable(
-    cand: Points, old: Points, checker: CollisionChecker, radius: float, max_turn: float, reversals: int
+    cand: Points, old: Points, checker: CollisionChecker, radius: float, max_turn: float, reversals: int,
+    step: float, goal_tolerance: float,
 ) -> bool:
-    """Fewer or equal waypoints, shorter, legal turns, no new reversal, free new edges."""
+    """Fewer or equal waypoints, shorter, the limit as flown, no new reversal, free new edges."""
     cand = _dedupe(cand)
     if len(cand) > len(old) or _length(cand) >= _length(old) - 1e-9:
         return False
-    if not path_heading_ok(cand, max_turn) or vertical_reversals(cand) > reversals:
+    if flight_problems(cand, step, max_turn, goal_tolerance) or vertical_reversals(cand) > reversals:
         return False
     old_edges = {(tuple(a), tuple(b)) for a, b in zip(old[:-1], old[1:])}
     return all(

@@ -6,6 +6,7 @@ uav:
 safety:
   conductor_clearance: {220: 6.5, 1100: 10}
 planner:
+  name: layered-goalbias
   alpha: 50
   goal_bias: 0.05
   connect_goal: true

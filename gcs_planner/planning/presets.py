@@ -1,0 +1,142 @@
+"""Planner presets: a name -> one of the three algorithms with its settings.
+
+Shaped like OMPL: an algorithm is one class with one frozen settings dataclass (its
+declared parameters); a preset is a name for an algorithm with some settings changed,
+one for each reading the benchmark compares (docs/planning.md). A ``planner:`` section
+names a preset and may change any setting of that preset's algorithm; a setting of
+another algorithm is refused (:func:`check_params`), so none is silently ignored.
+
+The three algorithms:
+
+- ``rrt``: classic RRT (:class:`~gcs_planner.planning.rrt.ClassicRRT`);
+- ``layered``: the article's height-layered RRT, its readings as settings
+  (:class:`~gcs_planner.planning.layered.LayeredRRT`);
+- ``bilayered``: ours, two layered trees joined by straight and two-segment
+  connections (:class:`~gcs_planner.planning.bilayered.BiLayered`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any, Callable
+
+from gcs_planner.config import PlannerParams
+from gcs_planner.planning.common import GENERAL, SETTING_FIELDS, explicit_settings, with_settings
+from gcs_planner.planning.bilayered import BiLayered, BiLayeredSettings
+from gcs_planner.planning.layered import LayeredRRT, LayeredSettings
+from gcs_planner.planning.rrt import ClassicRRT, RRTSettings
+
+@dataclass(frozen=True)
+class Algorithm:
+    """One planning algorithm: its class and its settings dataclass."""
+
+    name: str
+    cls: Callable[..., Any]  #: (preset name, settings) -> planner
+    settings: type
+    summary: str
+
+
+@dataclass(frozen=True)
+class Preset:
+    """A name for an algorithm with some of its settings changed."""
+
+    name: str
+    algorithm: str
+    changes: tuple[tuple[str, Any], ...] = ()
+    summary: str = ""
+
+    def settings(self) -> Any:
+        """The algorithm's settings with this preset's changes."""
+        return dataclasses.replace(ALGORITHMS[self.algorithm].settings(), **dict(self.changes))
+
+
+ALGORITHMS: dict[str, Algorithm] = {
+    a.name: a
+    for a in (
+        Algorithm("rrt", ClassicRRT, RRTSettings, "classic RRT, uniform 3-D samples (LaValle)"),
+        Algorithm("layered", LayeredRRT, LayeredSettings, "the article's height-layered RRT, read literally"),
+        Algorithm("bilayered", BiLayered, BiLayeredSettings,
+                  "ours: two layered trees, long swept extensions, straight and bridge connections"),
+    )
+}
+
+#: the default of sites and scenarios (docs/planning.md gives the measurement)
+DEFAULT = "bilayered"
+
+PRESETS: dict[str, Preset] = {
+    p.name: p
+    for p in (
+        Preset("rrt", "rrt", summary="the classic baseline (goal bias 0.05, as OMPL's RRT)"),
+        Preset("rrt-nobias", "rrt", (("goal_bias", 0.0),), "classic RRT without goal bias"),
+        Preset("layered", "layered", summary="the article's method: no goal bias, no goal connection"),
+        Preset("layered-collisionfail", "layered", (("count_heading_failures", False),),
+               "the other reading of newnodeF: only collisions count as failures"),
+        Preset("layered-goalbias", "layered", (("goal_bias", 0.05), ("connect_goal", True)),
+               "the article's tree with goal bias and a straight goal connection"),
+        Preset("bilayered", "bilayered", summary="ours, the default: wide batched rounds"),
+        Preset("layered-wide", "bilayered", summary="former name of bilayered's defaults"),
+        Preset("layered-reach", "bilayered",
+               (("batch", 16), ("uniform_share", 0.1), ("candidates", 8), ("reach_steps", 20), ("connect_cap", 8),
+                ("max_reversals", -1)),
+               "ours in narrow rounds of 16 samples, runs of 20 steps"),
+        Preset("layered-bridge", "bilayered",
+               (("batch", 16), ("uniform_share", 0.1), ("candidates", 8), ("reach_steps", 1), ("connect_cap", 8),
+                ("max_reversals", -1)),
+               "ours in rounds of 16, one step per extension, bridges"),
+        Preset("layered-batch", "bilayered",
+               (("batch", 16), ("uniform_share", 0.1), ("candidates", 8), ("reach_steps", 1), ("connect_cap", 8),
+                ("bridges", False), ("max_reversals", -1)),
+               "ours in rounds of 16, one step per extension, straight connections only"),
+        Preset("layered-connect", "bilayered",
+               (("batch", 1), ("uniform_share", 0.1), ("candidates", 8), ("reach_steps", 1), ("tries", 2),
+                ("connect_cap", 2), ("bridges", False), ("max_reversals", -1)),
+               "ours one sample at a time, straight connections only"),
+    )
+}
+
+#: names that were planners once and are no more: the one-line reason
+RETIRED = {
+    "layered-bridge-step6": "it replaced the file's step by 6 m; use bilayered (runs of reach_steps steps "
+                            "swept at once) or set planner.step",
+}
+
+def preset(name: str) -> Preset:
+    """The preset called ``name``; ValueError naming the known ones."""
+    try:
+        return PRESETS[name]
+    except KeyError:
+        pass
+    known = ", ".join(PRESETS)
+    if name in RETIRED:
+        raise ValueError(f"planner {name!r} was removed: {RETIRED[name]} (presets: {known})")
+    raise ValueError(f"unknown planner {name!r}; expected one of: {known}")
+
+
+def resolve(name: str, params: PlannerParams) -> Any:
+    """Settings of preset ``name`` with the ones ``params`` sets applied (ValueError
+    ``planner.<key>: not a setting of <algorithm> ...`` for another algorithm's)."""
+    p = preset(name)
+    return with_settings(p.settings(), params, f"{p.algorithm} (planner {name!r})")
+
+
+def check_params(params: PlannerParams, name: str | None = None) -> None:
+    """ValueError (one line) unless every setting ``params`` sets reaches planner ``name``
+    (default: ``params.planner``)."""
+    resolve(name or params.planner, params)
+
+
+def make_planner(name: str) -> Any:
+    """A planner for preset ``name``: its algorithm with the preset's settings."""
+    p = preset(name)
+    return ALGORITHMS[p.algorithm].cls(name, p.settings())
+
+
+def unclaimed_fields() -> list[str]:
+    """PlannerParams setting fields no algorithm declares (must be empty: a test checks)."""
+    own = {f.name for a in ALGORITHMS.values() for f in dataclasses.fields(a.settings)}
+    return [k for k in SETTING_FIELDS if k not in own]
+
+
+__all__ = ["ALGORITHMS", "DEFAULT", "GENERAL", "PRESETS", "RETIRED", "Algorithm", "Preset", "check_params",
+           "explicit_settings", "make_planner", "preset", "resolve", "unclaimed_fields"]

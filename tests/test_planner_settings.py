@@ -1,0 +1,152 @@
+"""Every ``planner:`` setting a file can hold reaches the planner, or is refused by name."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gcs_planner.config import PlannerParams
+from gcs_planner.config_load import load_scenario
+from gcs_planner.errors import ConfigError
+from gcs_planner.legs import LegSpace, plan_leg
+from gcs_planner.planning import layers
+from gcs_planner.planning.base import Budget, get_planner
+from gcs_planner.planning.boxworld import BoxWorld
+from gcs_planner.planning.common import GENERAL
+from gcs_planner.planning.presets import ALGORITHMS, unclaimed_fields
+from gcs_planner.planning.scenario import budget_from_scenario, problem_from_scenario
+
+SCENARIO = """\
+scenario: settings
+bounds: {{min: [0, 0, 0], max: [6, 6, 3]}}
+start: [0.5, 0.5, 0.5]
+goal: [5.5, 0.5, 2.0]
+boxes:
+  - [[2.8, 0, 0], [3.2, 4.5, 3]]
+uav: {{size: [0.4, 0.4, 0.2]}}
+planner: {{{planner}}}
+"""
+WALL = BoxWorld([((2.8, 0.0, 0.0), (3.2, 4.5, 3.0))])
+
+#: for every algorithm setting, a value no preset uses
+SETTINGS = {
+    "alpha": 41, "beta": 97, "r": 2.5, "goal_bias": 0.07, "connect_goal": True,
+    "count_heading_failures": False, "batch": 7, "uniform_share": 0.21, "extend_candidates": 5,
+    "reach_steps": 9, "candidates": 11, "tries": 3, "bridges": False, "bridge_reach": 0.4,
+    "connect_cap": 13, "max_reversals": 3,
+}
+
+
+def _load(tmp_path: Path, section: str):
+    path = tmp_path / "s.yaml"
+    path.write_text(SCENARIO.format(planner=section))
+    return load_scenario(path)
+
+
+def _yaml(value) -> str:
+    return str(value).lower() if isinstance(value, bool) else str(value)
+
+
+def test_every_field_is_a_general_or_an_algorithm_setting() -> None:
+    fields = {f.name for f in dataclasses.fields(PlannerParams)}
+    assert fields == set(GENERAL) | set(SETTINGS)
+    assert unclaimed_fields() == []
+
+
+@pytest.mark.parametrize("key", sorted(SETTINGS))
+def test_algorithm_setting_from_yaml_reaches_the_planner(tmp_path: Path, key: str) -> None:
+    owners = [a for a in ALGORITHMS.values() if key in {f.name for f in dataclasses.fields(a.settings)}]
+    assert owners
+    for algorithm in owners:
+        sc = _load(tmp_path, f"name: {algorithm.name}, {key}: {_yaml(SETTINGS[key])}")
+        default = getattr(algorithm.settings(), key)
+        assert default != SETTINGS[key]  # else the test could not fail
+        result = get_planner(algorithm.name).solve(problem_from_scenario(sc, WALL), Budget(iterations=300), 0)
+        assert getattr(result.settings, key) == SETTINGS[key], algorithm.name
+        if key == "batch":  # and the planner acted on it: rounds of 7 samples
+            assert result.stats.iterations % 7 == 0
+
+
+def test_a_setting_of_another_algorithm_is_refused_by_name(tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match=r"s\.yaml: planner\.alpha: not a setting of rrt .*its settings: "
+                                          r"connect_goal, goal_bias"):
+        _load(tmp_path, "name: rrt, alpha: 40")
+    with pytest.raises(ConfigError, match=r"planner\.goal_bias: not a setting of bilayered"):
+        _load(tmp_path, "goal_bias: 0.1")  # the default preset is bilayered
+
+
+def test_unknown_and_retired_names_are_refused_naming_the_presets(tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match=r"planner\.name: unknown planner 'nope'; expected one of: rrt, "):
+        _load(tmp_path, "name: nope")
+    with pytest.raises(ConfigError, match=r"planner\.planner: planner 'layered-bridge-step6' was removed"):
+        _load(tmp_path, "planner: layered-bridge-step6")
+    with pytest.raises(ConfigError, match=r"planner\.batch: got 0, expected a value > 0"):
+        _load(tmp_path, "batch: 0")
+
+
+def test_general_settings_from_yaml_reach_the_planner(tmp_path: Path, monkeypatch) -> None:
+    sc = _load(tmp_path, "name: layered-goalbias, max_heading_angle: 80, step: 0.5, dh: 0.4, "
+                         "goal_tolerance: 0.45, max_iterations: 1234, time_budget: 7.5, seed: 9")
+    problem = problem_from_scenario(sc, WALL)
+    assert problem.goal_tolerance == 0.45
+    assert budget_from_scenario(sc) == Budget(time_s=7.5, iterations=1234, max_nodes=None)
+    seen = []
+    real = layers.LayerState.start.__func__
+    monkeypatch.setattr(layers.LayerState, "start", classmethod(
+        lambda cls, s, dh, *a: seen.append(dh) or real(cls, s, dh, *a)))
+    for name in ("layered-goalbias", "bilayered"):
+        result = get_planner(name).solve(problem, Budget(iterations=20_000), 1)
+        assert result.success and result.planner == name
+        child = np.flatnonzero(result.tree_parents >= 0)
+        edges = np.linalg.norm(result.tree_nodes[child] - result.tree_nodes[result.tree_parents[child]], axis=1)
+        assert np.allclose(edges, 0.5)  # every tree edge is one step of 0.5 m
+    assert seen and set(seen) == {0.4}
+    ours = get_planner("bilayered")
+    ours._setup(problem, np.random.default_rng(0))
+    assert math.isclose(ours.extender.max_turn, math.radians(40.0))  # phi / 2 of phi = 80
+
+
+def test_max_heading_angle_bounds_every_turn(tmp_path: Path) -> None:
+    from gcs_planner.planning.heading import flown_turn_angles
+
+    sc = _load(tmp_path, "max_heading_angle: 40")
+    problem = problem_from_scenario(sc, WALL)
+    result = get_planner(sc.planner.planner).solve(problem, Budget(iterations=40_000), 2)
+    assert result.success
+    assert np.degrees(flown_turn_angles(result.path, problem.params.step)).max() <= 20.0 + 1e-6
+
+
+def test_seed_from_yaml_is_the_cli_default(tmp_path: Path) -> None:
+    import json
+
+    from click.testing import CliRunner
+
+    from gcs_planner.cli.path import path as path_cmd
+
+    (tmp_path / "s.yaml").write_text(SCENARIO.format(planner="seed: 9"))
+    out = CliRunner().invoke(path_cmd, [str(tmp_path / "s.yaml"), "--json"])
+    assert out.exit_code == 0, out.output
+    assert json.loads(out.output.splitlines()[-1])["seed"] == 9
+
+
+def test_site_step_is_the_legs_finest_step_and_connect_goal_is_kept() -> None:
+    wall = BoxWorld([(np.array([9.0, -20.0, 0.0]), np.array([11.0, 20.0, 20.0]))])
+    for params, want_step, want_connect in ((PlannerParams(planner="layered-goalbias", step=2.0), 2.0, True),
+                                            (PlannerParams(planner="layered-goalbias", connect_goal=False), None, False)):
+        planner = get_planner(params.planner)
+        seen = []
+        solve = planner.solve
+        planner.solve = lambda problem, budget, rng: seen.append(problem) or solve(problem, budget, rng)
+        space = LegSpace(wall, 0.3, np.array([-500.0, -500, 0]), np.array([500.0, 500, 200]), 2.0, planner, params)
+        try:
+            plan_leg(np.array([0, 0, 5.0]), np.array([20, 0, 5.0]), 0, space, "L")
+        except Exception:  # noqa: BLE001 - only the problems it was given matter here
+            pass
+        assert seen
+        if want_step is not None:
+            assert seen[0].params.step == want_step
+        assert seen[0].params.connect_goal is want_connect
