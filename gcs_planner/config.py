@@ -131,10 +131,10 @@ class PlannerParams:
     step: float = 0.3  #: m, steer step (route legs: the finest step, scaled to each box)
     dh: float = 0.3  #: m, layer step (route legs: equal to the leg's step)
     goal_tolerance: float = 0.3  #: m, a path may end this close to the goal
-    max_iterations: int = 200_000
-    time_budget: float = 10.0  #: s
-    seed: int = 0
-    # -- algorithm settings: None keeps the preset's value (see presets.SETTINGS) --------
+    max_iterations: int = 200_000  #: iterations at most (route legs: at most 25 000 per attempt)
+    time_budget: float = 10.0  #: s of wall-clock time at most (route legs: a safety cap only)
+    seed: int = 0  #: random seed (the CLI's --seed overrides it)
+    # -- algorithm settings: None keeps the preset's value (gcs_planner.planning.presets) --
     alpha: int | None = None  #: layered, bilayered: added-node threshold (Table 3: 40)
     beta: int | None = None  #: layered, bilayered: failed-node threshold (Table 3: 80)
     r: float | None = None  #: layered, bilayered: gamma = r * beta (Table 3: 3)

@@ -43,16 +43,45 @@ class LimitedChecker:
     def point_free(self, p: Vec3, radius: float) -> bool:  # noqa: D102
         return self._agl_ok(p) and bool(self.inner.point_free(p, radius))
 
+    def points_free(self, P: Points, radius: float) -> np.ndarray:
+        """Vectorised :meth:`point_free`: the band with one ground call, then the scene
+        (its own ``points_free`` when it has one) for the rows inside the band."""
+        P = np.asarray(P, float).reshape(-1, 3)
+        agl = P[:, 2] - ground_many(self.ground_z, P[:, 0], P[:, 1])
+        ok = (agl >= self.min_agl - 1e-9) & (agl <= self.max_agl + 1e-9)
+        idx = np.flatnonzero(ok)
+        many = getattr(self.inner, "points_free", None)
+        if many is not None:
+            ok[idx] = np.asarray(many(P[idx], radius), bool)
+        else:
+            ok[idx] = [bool(self.inner.point_free(q, radius)) for q in P[idx]]
+        return ok
+
     def segment_free(self, p: Vec3, q: Vec3, radius: float) -> bool:  # noqa: D102
         p, q = np.asarray(p, float), np.asarray(q, float)
         if not self._band_ok(p, q):
             return False
         return bool(self.inner.segment_free(p, q, radius))
 
+    def bands_ok(self, P: Points, Q: Points) -> np.ndarray:
+        """:meth:`_band_ok` of every row at once: all rows' samples in one ground call
+        (a planner round asks for ~50 rows; one call per row cost most of a leg's time)."""
+        P, Q = np.asarray(P, float).reshape(-1, 3), np.asarray(Q, float).reshape(-1, 3)
+        if len(P) == 0:
+            return np.zeros(0, bool)
+        n = np.maximum(1, np.ceil(np.linalg.norm(Q - P, axis=1) / AGL_SAMPLE)).astype(np.int64)
+        row = np.repeat(np.arange(len(P)), n + 1)
+        start = np.cumsum(n + 1) - (n + 1)
+        t = (np.arange(row.size) - start[row]) / n[row]
+        pts = P[row] + t[:, None] * (Q - P)[row]
+        agl = pts[:, 2] - ground_many(self.ground_z, pts[:, 0], pts[:, 1])
+        good = (agl >= self.min_agl - 1e-9) & (agl <= self.max_agl + 1e-9)
+        return np.logical_and.reduceat(good, start)
+
     def segments_free(self, P: Points, Q: Points, radius: float) -> np.ndarray:
-        """Vectorised :meth:`segment_free` (altitude in Python, collision batched)."""
+        """Vectorised :meth:`segment_free` (altitude band and collision batched)."""
         P, Q = np.asarray(P, float), np.asarray(Q, float)
-        ok = np.array([self._band_ok(p, q) for p, q in zip(P, Q)], dtype=bool)
+        ok = self.bands_ok(P, Q)
         if ok.any():
             batch = getattr(self.inner, "segments_free", None)
             idx = np.flatnonzero(ok)

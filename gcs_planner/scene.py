@@ -347,6 +347,21 @@ class Scene:
         self.counters.collisions += int(np.count_nonzero(inside & ~free))
         return free
 
+    def points_free(self, P: Points, radius: float) -> np.ndarray:
+        """Vectorised :meth:`point_free` over rows of ``P``: bool (N,).
+
+        From :func:`batch_min_rows` rows on, zero-length sweeps of the batch sweeper (a
+        capsule of no length is the ball; measured: the same answers as the FCL loop on
+        5000 random points around a tower, 6.7x faster); below that the FCL loop.
+        """
+        P = np.asarray(P, float).reshape(-1, 3)
+        if len(P) < batch_min_rows(len(self.parts)):
+            return np.fromiter((self.point_free(p, radius) for p in P.tolist()), bool, len(P))
+        free, inside = self.batch_sweeper.segments_free(P, P, radius)
+        self.counters.points += len(P)
+        self.counters.collisions += int(np.count_nonzero(inside & ~free))
+        return free
+
     @property
     def batch_sweeper(self):
         """The scene's :class:`gcs_planner.scene_batch.BatchSweeper` (built on first use)."""

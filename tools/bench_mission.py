@@ -9,6 +9,11 @@ encoding). The baseline of the ratio column is the first planner of the run (def
 classic "rrt"), measured in the same run. ``--seeds-for layered=3`` runs a slow planner
 on fewer seeds (the seed count is in the table). Target: under 5 s per tower.
 Writes docs/bench/mission.json.
+
+``--per-tower`` plans each tower as its own sortie (``slice_towers``, as
+configs/batch/line-220kv-sorties.yaml does: the neighbours stay as obstacles, full
+photo-point list) and prints one row per planner and tower type: median seconds per
+sortie and the share in leg planning (target: under 2 s per tower on one core).
 """
 
 from __future__ import annotations
@@ -30,6 +35,36 @@ from gcs_planner.pipeline import plan_site  # noqa: E402
 PLANNERS = ("rrt", "layered-connect", "layered")
 
 
+def per_tower(site, planners: list[str], seeds: int) -> dict:
+    """Each tower as its own sortie; medians per planner and tower type."""
+    from gcs_planner.batch.worker import slice_towers
+
+    out: dict = {}
+    for name in planners:
+        rows: dict[str, list[dict]] = {}
+        for seed in range(seeds):  # seeds outside: a load change hits every tower alike
+            for i, tower in enumerate(site.towers, start=1):
+                r = run_once(slice_towers(site, i, i), name, seed)
+                r["tower"] = tower.id
+                rows.setdefault(tower.type, []).append(r)
+                print(f"  {name} seed {seed} {tower.id} ({tower.type}): {r['total_s']:.2f} s "
+                      f"{'ok' if r['ok'] else 'FAILED ' + r['error']}", file=sys.stderr, flush=True)
+        out[name] = {}
+        for kind, runs in sorted(rows.items()):
+            ok = [r for r in runs if r["ok"]]
+            med = lambda key: statistics.median(r[key] for r in ok) if ok else float("nan")  # noqa: E731
+            out[name][kind] = {"sorties": len(runs), "failures": len(runs) - len(ok),
+                               "median_total_s": med("total_s"), "median_planning_s": med("planning_s"),
+                               "median_length_m": med("length_m"),
+                               "max_total_s": max((r["total_s"] for r in ok), default=float("nan"))}
+    print(f"{'planner':<16}{'type':<6}{'sorties':>8}{'total s':>9}{'plan s':>8}{'max s':>8}{'route m':>9}{'fail':>6}")
+    for name, kinds in out.items():
+        for kind, r in kinds.items():
+            print(f"{name:<16}{kind:<6}{r['sorties']:>8}{r['median_total_s']:>9.2f}{r['median_planning_s']:>8.2f}"
+                  f"{r['max_total_s']:>8.2f}{r['median_length_m']:>9.0f}{r['failures']:>6}")
+    return out
+
+
 def run_once(site, planner: str, seed: int) -> dict:
     """One full plan; its timing split, or the failure."""
     t0 = time.perf_counter()
@@ -40,7 +75,8 @@ def run_once(site, planner: str, seed: int) -> dict:
     t = out.summary["timing"]
     return {"ok": True, "total_s": t["total_s"], "planning_s": t["planning_s"],
             "checking_s": t["checking_s"], "legs_planned": out.summary["legs_planned"],
-            "legs": out.summary["legs"], "viewpoints": out.summary["viewpoints_planned"]}
+            "legs": out.summary["legs"], "viewpoints": out.summary["viewpoints_planned"],
+            "length_m": out.summary["total_length_m"]}
 
 
 def summarise(runs: list[dict], towers: int) -> dict:
@@ -77,8 +113,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seeds-for", action="append", default=[], metavar="NAME=N",
                     help="fewer (or more) seeds for one planner")
     ap.add_argument("--out", type=Path, default=REPO / "docs" / "bench" / "mission.json")
+    ap.add_argument("--per-tower", action="store_true", help="one sortie per tower, rows per tower type")
     args = ap.parse_args(argv)
     site = load_site(args.site)
+    if args.per_tower:
+        doc = _json_safe({"site": args.site.name, "seeds": args.seeds, "target_per_tower_s": 2.0,
+                          "per_tower_type": per_tower(site, args.planners, args.seeds)})
+        out = args.out.with_name(args.out.stem + "-per-tower.json")
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
+        return 0
     towers = len(site.towers)
     seeds = {name: args.seeds for name in args.planners}
     seeds.update({k: int(v) for k, v in (s.split("=") for s in args.seeds_for)})

@@ -13,6 +13,7 @@ clearance). Writes docs/bench/planners.json and the tables of docs/benchmarks.md
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import os
@@ -32,24 +33,32 @@ from ompl_baseline import OMPL_PLANNERS, solve_ompl  # noqa: E402
 from gcs_planner.analysis.path import check_path, path_metrics  # noqa: E402
 from gcs_planner.config_load import load_scenario  # noqa: E402
 from gcs_planner.planning.base import Budget, get_planner  # noqa: E402
+from gcs_planner.planning.heading import flight_problems  # noqa: E402
+from gcs_planner.planning.presets import PRESETS  # noqa: E402
 from gcs_planner.planning.scenario import problem_from_scenario  # noqa: E402
 from gcs_planner.planning.simplify import simplify  # noqa: E402
 
-OURS = ["layered-wide", "layered-reach", "layered-bridge-step6", "layered-bridge", "layered-batch", "layered-connect", "layered-goalbias", "layered", "layered-collisionfail", "rrt"]
+#: every preset but the aliases of another's settings (layered-wide: bilayered's defaults)
+OURS = ["bilayered", "layered-reach", "layered-bridge", "layered-batch", "layered-connect", "layered-goalbias",
+        "layered", "layered-collisionfail", "rrt"]
 #: planners that time out often (each failure costs the whole budget): run with --slow-seeds
 SLOW = {"layered", "layered-collisionfail", "layered-goalbias", "rrt"}
-BIDIRECTIONAL = {"layered-wide", "layered-reach", "layered-connect", "layered-batch", "layered-bridge", "layered-bridge-step6"}  #: their tree_nodes hold two trees
+#: their tree_nodes hold two trees
+BIDIRECTIONAL = {name for name, p in PRESETS.items() if p.algorithm == "bilayered"}
 GOAL_SCENARIOS = ["paper-open-start", "paper-narrow-start", "tension-both-sides", "crossarm-viewpoint"]
 GROWTH = "paper-free-growth"
 
 
 def _path_record(path: np.ndarray, problem, max_turn: float) -> dict:
     bounds = (problem.bounds_min, problem.bounds_max)
-    m = path_metrics(path)
+    step = problem.params.step
+    m = path_metrics(path, step=step)  # max turn as flown: points closer than the step merged
     bad = check_path(path, problem.checker, problem.uav_radius, problem.params.max_turn_rad, bounds)
+    flown = flight_problems(path, step, problem.params.max_turn_rad, problem.goal_tolerance)
     return {
         "length_m": m.length_m, "waypoints": m.waypoints, "vertical_reversals": m.vertical_reversals,
         "vertical_travel_m": m.vertical_travel_m, "max_turn_deg": m.max_turn_deg,
+        "min_segment_m": m.min_segment_m, "flight_violations": len(flown),
         "heading_violations": sum("turns" in v for v in bad),
         "clearance_violations": sum("turns" not in v for v in bad),
     }
@@ -74,7 +83,9 @@ def run_one(name: str, problem, budget_s: float, seed: int) -> dict:
            "nodes": nodes, **extra}
     if ok:
         rec["raw"] = _path_record(path, problem, max_turn)
-        simple = simplify(path, problem.checker, problem.uav_radius, max_turn, seed)
+        simple = simplify(path, problem.checker, problem.uav_radius, max_turn, seed,
+                          step=problem.params.step if name not in OMPL_PLANNERS else 0.0,
+                          goal_tolerance=problem.goal_tolerance)
         rec["simplified"] = _path_record(simple, problem, max_turn)
     return rec
 
@@ -113,6 +124,10 @@ def summarise(runs: list[dict], budget_s: float, dz_min: float) -> dict:
         "reversals_simplified_max": max((r["simplified"]["vertical_reversals"] for r in good), default=math.nan),
         "vtravel_ratio_simplified": med("vertical_travel_m", "simplified") / dz_min if dz_min > 0 else math.nan,
         "max_turn_raw_deg": max((r["raw"]["max_turn_deg"] for r in good), default=math.nan),
+        "max_turn_simplified_deg": max((r["simplified"]["max_turn_deg"] for r in good), default=math.nan),
+        "min_segment_m": min((r[p].get("min_segment_m", math.nan) for r in good for p in ("raw", "simplified")),
+                             default=math.nan),
+        "flight_violations": sum(1 for r in good for p in ("raw", "simplified") if r[p].get("flight_violations", 0)),
         "heading_violations": sum(r[p]["heading_violations"] for r in good for p in ("raw", "simplified")),
         "clearance_violations": sum(r[p]["clearance_violations"] for r in good for p in ("raw", "simplified")),
         "checks_per_solution": _q([r["collision_checks"] for r in good], 50),
@@ -153,9 +168,10 @@ def markdown(report: dict) -> str:
         base = data["summary"].get("ompl-rrtconnect", {}).get("time_median_s", math.nan)
         lines += [f"### {sc}", "",
                   "| planner | runs | success | t median (s) | t p90 (s) | x RRTConnect | length raw / simpl. (m) "
-                  "| waypoints simpl. | reversals raw / simpl. (max) | vert. travel / min | max turn raw (deg) "
-                  "| checks / solution | heading, clearance violations |",
-                  "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+                  "| waypoints simpl. | reversals raw / simpl. (max) | vert. travel / min "
+                  "| max turn flown raw / simpl. (deg) | min segment (m) "
+                  "| checks / solution | heading, clearance violations | paths breaking the limit as flown |",
+                  "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
         for name, s in data["summary"].items():
             ratio = s["time_median_s"] / base if base and math.isfinite(base) and base > 0 else math.nan
             lines.append(
@@ -163,8 +179,9 @@ def markdown(report: dict) -> str:
                 f"| {_fmt(ratio, 2)} | {_fmt(s['length_raw_m'], 1)} / {_fmt(s['length_simplified_m'], 1)} "
                 f"| {_fmt(s['waypoints_simplified'], 0)} | {_fmt(s['reversals_raw'], 0)} / {_fmt(s['reversals_simplified'], 0)} "
                 f"({_fmt(s['reversals_simplified_max'], 0)}) | {_fmt(s['vtravel_ratio_simplified'], 2)} "
-                f"| {_fmt(s['max_turn_raw_deg'], 1)} | {_fmt(s['checks_per_solution'], 0)} "
-                f"| {s['heading_violations']}, {s['clearance_violations']} |")
+                f"| {_fmt(s['max_turn_raw_deg'], 1)} / {_fmt(s.get('max_turn_simplified_deg', math.nan), 1)} "
+                f"| {_fmt(s.get('min_segment_m', math.nan), 3)} | {_fmt(s['checks_per_solution'], 0)} "
+                f"| {s['heading_violations']}, {s['clearance_violations']} | {s.get('flight_violations', '-')} |")
         lines += ["", "Where the samples of our planners go (median share of iterations; closest tree node to the goal):", "",
                   "| planner | heading-rejected | collision-rejected | closest to goal (m) |", "| --- | --- | --- | --- |"]
         for name, s in data["summary"].items():
@@ -184,9 +201,9 @@ def markdown(report: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def update_doc(md: str, doc: Path) -> None:
+def update_doc(md: str, doc: Path, marker: str = "bench_planners") -> None:
     """Replace the text between the BEGIN/END markers of docs/benchmarks.md."""
-    begin, end = "<!-- BEGIN bench_planners -->", "<!-- END bench_planners -->"
+    begin, end = f"<!-- BEGIN {marker} -->", f"<!-- END {marker} -->"
     text = doc.read_text() if doc.exists() else f"# Benchmarks\n\n{begin}\n{end}\n"
     if begin not in text:
         text += f"\n{begin}\n{end}\n"
@@ -219,7 +236,15 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--doc", type=Path, default=REPO / "docs/benchmarks.md")
     ap.add_argument("--render", action="store_true", help="only re-summarise --json into --doc")
     ap.add_argument("--merge", action="store_true", help="keep the other planners' runs of --json")
+    ap.add_argument("--plain", action="store_true",
+                    help="every planner on tools/plain_checker.py (one FCL mesh, spheres, 0.1 m motion "
+                         "resolution); writes docs/bench/planners-plain.json and its own doc section")
     args = ap.parse_args(argv)
+    marker = "bench_planners"
+    if args.plain:
+        marker = "bench_planners_plain"
+        if args.json == REPO / "docs/bench/planners.json":
+            args.json = REPO / "docs/bench/planners-plain.json"
     if args.render:
         render(args.json, args.doc)
         return
@@ -231,9 +256,9 @@ def main(argv: list[str] | None = None) -> None:
     def save() -> None:
         report["wall_s"] = time.perf_counter() - t0
         write_atomic(args.json, json.dumps(report, indent=1, default=float))
-        update_doc(markdown(report), args.doc)
+        update_doc(markdown(report), args.doc, marker)
 
-    if args.growth_seeds and not args.merge:
+    if args.growth_seeds and not args.merge and not args.plain:
         problem = problem_from_scenario(load_scenario(REPO / f"configs/scenarios/{GROWTH}.yaml"))
         for name in ["rrt", "layered", "layered-collisionfail"]:
             report["growth"][name] = [growth_run(name, problem, 2000, s) for s in range(args.growth_seeds)]
@@ -246,6 +271,10 @@ def main(argv: list[str] | None = None) -> None:
         report["scenarios"] = old.get("scenarios", {})
     for sc in args.scenarios:
         problem = problem_from_scenario(load_scenario(REPO / f"configs/scenarios/{sc}.yaml"))
+        if args.plain:
+            from plain_checker import PlainChecker
+
+            problem = dataclasses.replace(problem, checker=PlainChecker.from_scene(problem.checker))
         dz_min = abs(float(problem.goal[2] - problem.start[2]))
         kept = {k: v for k, v in report["scenarios"].get(sc, {}).get("runs", {}).items() if k not in args.planners}
         runs: dict[str, list[dict]] = {name: [] for name in args.planners}

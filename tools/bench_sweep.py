@@ -122,7 +122,7 @@ def measure(scene, anchors, size: int, repeats: int, rng) -> dict:
             "agree": agree}
 
 
-PLANNERS = ("layered-wide", "layered-bridge-step6", "layered-batch")
+PLANNERS = ("bilayered", "layered-reach", "layered-batch")
 PLAN_SCENES = ("tension-both-sides", "crossarm-viewpoint", "paper-narrow-start")
 
 

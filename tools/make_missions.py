@@ -2,7 +2,7 @@
 """Regenerate the example missions in missions/ from configs/sites/*.yaml (`make missions`).
 
 Each site is planned with its own planner and seed (:data:`PLANNER` None; the default is
-our layered-bridge), for ArduPilot; sites with several towers are planned for PX4 too.
+our bilayered, docs/planning.md), for ArduPilot; sites with several towers are planned for PX4 too.
 (The article's "layered" planner takes about a minute per tower and fails some window
 legs; see docs/bench/mission.json.) Output folders: ``missions/<site-file-stem>/``
 and ``missions/<site-file-stem>-px4/``. The files are deterministic (seeded planners,
@@ -24,7 +24,7 @@ from gcs_planner.config import load_site  # noqa: E402
 from gcs_planner.pipeline import PlanOutput, plan_site, write_plan_outputs  # noqa: E402
 
 
-PLANNER = None  #: None: each site's own planner (the default, layered-bridge)
+PLANNER = None  #: None: each site's own planner (the default, bilayered)
 
 
 def golden(output: PlanOutput) -> PlanOutput:

@@ -18,8 +18,8 @@ from gcs_planner.planning.base import PlanningProblem
 
 OMPL_PLANNERS = {"ompl-rrt": "RRT", "ompl-rrtconnect": "RRTConnect", "ompl-rrtstar": "RRTstar", "ompl-bitstar": "BITstar",
                  "ompl-rrtconnect-step6": "RRTConnect", "ompl-rrtconnect-step12": "RRTConnect"}
-#: planners run with a range other than the problem's step (m): layered-bridge-step6's own
-#: step, and layered-wide's reach (40 steps of 0.3 m swept at once)
+#: planners run with a range other than the problem's step (m): 6 m (the step of the
+#: retired layered-bridge-step6) and 12 m (bilayered's longest run: 40 steps of 0.3 m)
 OMPL_RANGE = {"ompl-rrtconnect-step6": 6.0, "ompl-rrtconnect-step12": 12.0}
 
 

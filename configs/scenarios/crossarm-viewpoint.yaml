@@ -21,4 +21,4 @@ boxes:
   - [[-4.1, -6.15, 21.2], [4.1, -5.85, 23.15]]    # C jumper
   - [[-20, 3.9, 29.0], [20, 4.1, 30.15]]          # GW1
   - [[-20, -4.1, 29.0], [20, -3.9, 30.15]]        # GW2
-planner: {planner: layered-wide, step: 0.3, dh: 0.3, goal_tolerance: 0.3}  # the fastest of ours here (docs/benchmarks.md)
+planner: {name: bilayered, step: 0.3, dh: 0.3, goal_tolerance: 0.3}  # the default (docs/planning.md)

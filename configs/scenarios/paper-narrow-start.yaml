@@ -12,4 +12,4 @@ boxes:
   - [[1.2, 1.2, 0], [20, 11.5, 12]]     # tower 1 along x
   - [[1.2, 1.2, 0], [11.5, 20, 12]]     # tower 1 along y
   - [[21.5, 14, 0], [26, 22, 24]]       # tower 2, inspected at (20, 18, 14)
-planner: {planner: layered-wide, step: 0.3, dh: 0.3, goal_tolerance: 0.3}  # the fastest of ours here (docs/benchmarks.md)
+planner: {name: bilayered, step: 0.3, dh: 0.3, goal_tolerance: 0.3}  # the default (docs/planning.md)

@@ -38,12 +38,8 @@ safety:
   geofence_margin: 30.0
 
 planner:
-  planner: layered-bridge   # ours; "layered" is the article's literal method
-  step: 0.3
-  dh: 0.3
-  alpha: 40
-  beta: 80
-  r: 3.0
+  name: bilayered   # the default (docs/planning.md); "layered" is the article's literal method
+  step: 0.3         # the finest step: each leg scales it to its search box
   seed: 0
 
 inspection:

@@ -109,9 +109,12 @@ def check_path(
     for k, theta in enumerate(turn_angles(p), start=1):
         if theta > max_turn_rad + 1e-7:
             problems.append(f"waypoint {k} turns {math.degrees(theta):.2f} deg > {limit:.2f} deg")
+    many = getattr(checker, "points_free", None)  # one call per segment where the checker can
     for k, (a, b) in enumerate(zip(p[:-1], p[1:])):
+        dense = densify(np.vstack([a, b]))
         if not checker.segment_free(a, b, radius):
             problems.append(f"segment {k} -> {k + 1} is not free (radius {radius} m)")
-        elif not all(checker.point_free(q, radius) for q in densify(np.vstack([a, b]))):
+        elif not (bool(np.all(many(dense, radius))) if many is not None
+                  else all(checker.point_free(q, radius) for q in dense)):
             problems.append(f"segment {k} -> {k + 1} fails the 5 cm dense re-check")
     return problems

@@ -138,5 +138,50 @@ def unclaimed_fields() -> list[str]:
     return [k for k in SETTING_FIELDS if k not in own]
 
 
-__all__ = ["ALGORITHMS", "DEFAULT", "GENERAL", "PRESETS", "RETIRED", "Algorithm", "Preset", "check_params",
+__all__ = ["ALGORITHMS", "DEFAULT", "GENERAL", "PRESETS", "RETIRED", "Algorithm", "Preset", "check_params", "settings_table",
            "explicit_settings", "make_planner", "preset", "resolve", "unclaimed_fields"]
+
+
+def _field_docs(cls: type) -> dict[str, str]:
+    """Each field's ``#:`` comment (trailing, or the lines just above it) in ``cls``'s source."""
+    import inspect
+    import re
+
+    docs: dict[str, str] = {}
+    above: list[str] = []
+    for line in inspect.getsource(cls).splitlines():
+        text = line.strip()
+        if text.startswith("#:"):
+            above.append(text[2:].strip())
+            continue
+        m = re.match(r"(\w+): [^=]+=[^#]*(?:#:\s*(.*))?$", text)
+        if m:
+            docs[m.group(1)] = " ".join(above + ([m.group(2)] if m.group(2) else []))
+        above = []
+    return docs
+
+
+def settings_table() -> str:
+    """Markdown tables of every algorithm's settings and every preset (docs/planning.md)."""
+    from gcs_planner.config import PlannerParams
+
+    out = ["| setting | algorithms | default | meaning |", "| --- | --- | --- | --- |"]
+    general = _field_docs(PlannerParams)
+    for name in GENERAL:
+        out.append(f"| `{name}` | all | `{getattr(PlannerParams(), name)}` | {general.get(name, '')} |")
+    rows: dict[str, list[str]] = {}
+    for a in ALGORITHMS.values():
+        docs = _field_docs(a.settings)
+        for f in dataclasses.fields(a.settings):
+            rows.setdefault(f.name, []).append(f"{a.name} `{getattr(a.settings(), f.name)}`")
+            general.setdefault(f"doc:{f.name}", docs.get(f.name, ""))
+    for key, cells in rows.items():
+        algos = ", ".join(c.split(" ")[0] for c in cells)
+        defaults = ", ".join(cells)
+        out.append(f"| `{key}` | {algos} | {defaults} | {general[f'doc:{key}']} |")
+    out += ["", "| preset | algorithm | changes | what it is |", "| --- | --- | --- | --- |"]
+    for p in PRESETS.values():
+        changes = ", ".join(f"`{k}: {v}`" for k, v in p.changes) or "-"
+        mark = " (default)" if p.name == DEFAULT else ""
+        out.append(f"| `{p.name}`{mark} | {p.algorithm} | {changes} | {p.summary} |")
+    return "\n".join(out) + "\n"
