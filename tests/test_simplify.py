@@ -121,3 +121,15 @@ def test_obstacle_keeps_a_detour() -> None:
 def test_prune_collinear_keeps_the_geometry() -> None:
     line = np.array([[0, 0, 0], [1, 1, 1], [2, 2, 2], [2, 3, 2]], float)
     assert np.array_equal(prune_collinear(line), line[[0, 2, 3]])
+
+
+def test_short_last_approach_never_starts_with_a_sharp_turn() -> None:
+    # the goal tolerance lets the last segment be shorter than the step; flown, its turn
+    # is merged away, but a vertex turning 59 deg into it must still be refused (the
+    # route re-check's rule; a route leg failed it before)
+    from gcs_planner.planning.simplify import _acceptable
+
+    old = np.array([[0, 0, 0], [3, 0, 0], [6, 0, 0], [6, 2, 0]], float)
+    cand = np.array([[0, 0, 0], [3, 0, 0], [6, 1.8, 0], [6, 2, 0]], float)
+    assert flight_problems(cand, 0.3, LIMIT, 0.3) == []  # as flown it is legal
+    assert not _acceptable(cand, old, FreeSpace(), RADIUS, LIMIT, 0, 0.3, 0.3)

@@ -1,8 +1,8 @@
 """Path simplification under the heading limit: shortcuts, then collinear pruning.
 
 A shortcut joins two points of the path by a straight edge, checked with the same
-swept-volume query as the planners. It is kept only if the path keeps the heading limit
-as flown (:func:`~gcs_planner.planning.heading.flight_problems`: no segment shorter than
+swept-volume query as the planners. It is kept only if every vertex turns within the
+limit and the path keeps the heading limit as flown (:func:`~gcs_planner.planning.heading.flight_problems`: no segment shorter than
 the step but a last approach within the goal tolerance, and every turn measured with
 points closer than the step merged), the number of vertical reversals does not grow,
 and the waypoint count does not grow. Shortcut ends
@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from gcs_planner.planning.heading import flight_problems, turn_angles, vertical_reversals
+from gcs_planner.planning.heading import flight_problems, path_heading_ok, turn_angles, vertical_reversals
 from gcs_planner.types import CollisionChecker, Points
 
 _COLLINEAR_RAD = 1e-6  #: vertices turning less than this are dropped
@@ -109,7 +109,11 @@ def _acceptable(
     cand = _dedupe(cand)
     if len(cand) > len(old) or _length(cand) >= _length(old) - 1e-9:
         return False
-    if flight_problems(cand, step, max_turn, goal_tolerance) or vertical_reversals(cand) > reversals:
+    # both rules: as flown, and at every vertex (a short last approach merged away by
+    # the first must still not start with a sharp turn)
+    if not path_heading_ok(cand, max_turn) or flight_problems(cand, step, max_turn, goal_tolerance):
+        return False
+    if vertical_reversals(cand) > reversals:
         return False
     old_edges = {(tuple(a), tuple(b)) for a, b in zip(old[:-1], old[1:])}
     return all(
