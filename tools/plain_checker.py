@@ -7,7 +7,10 @@ free when its states every ``resolution`` metres (ends included) are, as OMPL's
 ``DiscreteMotionValidator`` checks. No broad phase of ours, no capsule sweep, no batch
 sweeper: our planner and OMPL see exactly the same checker, so their times compare the
 search alone. Exported scenes are raw; the article's scenarios have no inflation
-(``tower_clearance`` 0), so the mesh is the planning geometry.
+(``tower_clearance`` 0), so the mesh is the planning geometry. A mesh has no inside: a
+ball wholly inside a block touches no triangle and passes; trees grown from free starts
+in 0.1 m steps (less than the ball's diameter) never get there, so plans are unaffected
+(tests/test_plain_checker.py checks every other answer against the scene).
 """
 
 from __future__ import annotations
