@@ -150,3 +150,17 @@ def test_site_step_is_the_legs_finest_step_and_connect_goal_is_kept() -> None:
         if want_step is not None:
             assert seen[0].params.step == want_step
         assert seen[0].params.connect_goal is want_connect
+
+
+def test_cli_planner_without_the_files_settings_is_a_usage_error(tmp_path: Path, capsys) -> None:
+    from gcs_planner.cli import main
+
+    site = Path(__file__).resolve().parents[1] / "configs" / "sites" / "single-tower.yaml"
+    text = site.read_text() + "\nplanner: {name: layered, alpha: 45}\n"
+    (tmp_path / "s.yaml").write_text(text)
+    with pytest.raises(SystemExit) as exit_info:
+        main(["plan", str(tmp_path / "s.yaml"), "-o", str(tmp_path / "o"), "--planner", "rrt"])
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err
+    assert "--planner: planner.alpha: not a setting of rrt" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "o").exists()

@@ -21,7 +21,7 @@ KEYS = (
 
 @click.command("path")
 @click.argument("scenario", type=click.Path(exists=True, dir_okay=False))
-@click.option("--planner", "planner_name", default=None, help="registered planner (default: the scenario's)")
+@click.option("--planner", "planner_name", default=None, help="planner preset, docs/planning.md (default: the scenario's)")
 @click.option("--seed", type=int, default=None, help="random seed (default: the scenario's)")
 @click.option("--simplify", "do_simplify", is_flag=True, help="shortcut the path under the heading limit")
 @click.option("--json", "as_json", is_flag=True, help="print only the JSON object")

@@ -17,7 +17,7 @@ TYPICAL_CAPACITY = 700
 @click.option("--autopilot", type=click.Choice(["ardupilot", "px4"]), default="ardupilot",
               show_default=True, help="Mission flavour.")
 @click.option("--planner", "planner", default=None,
-              help="Planner name (default: the site's planner.planner).")
+              help="Planner preset, docs/planning.md (default: the site's planner.name).")
 @click.option("--seed", type=int, default=None, help="Random seed (default: planner.seed).")
 @click.option("--no-progress", is_flag=True, help="No progress bars on stderr.")
 @click.option("--no-report", is_flag=True, help="Do not write report.html.")
@@ -34,7 +34,7 @@ def plan(site_file: str, out_dir: str, autopilot: str, planner: str | None,
 
     site = load_site(site_file)
     if planner is not None:
-        _check_planner(planner)
+        _check_planner(planner, site.planner)
     output = plan_site(site, autopilot=autopilot, planner=planner, seed=seed,
                        progress=not no_progress)
     for warning in output.warnings:
@@ -58,11 +58,15 @@ def plan(site_file: str, out_dir: str, autopilot: str, planner: str | None,
     )
 
 
-def _check_planner(name: str) -> None:
-    """Unknown planner names are a usage error (exit 2), listing the known ones."""
+def _check_planner(name: str, params=None) -> None:  # noqa: ANN001 - PlannerParams
+    """Unknown planner names, and a site's settings the named planner does not have, are
+    a usage error (exit 2), listing the known names or the planner's settings."""
     from gcs_planner.planning.base import get_planner
+    from gcs_planner.planning.presets import check_params
 
     try:
         get_planner(name)
+        if params is not None:
+            check_params(params, name)
     except ValueError as exc:
         raise ConfigError(None, "--planner", str(exc)) from None
