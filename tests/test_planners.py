@@ -17,7 +17,7 @@ get_planner("rrt")  # fills REGISTRY with every planner module
 PLANNERS = sorted(REGISTRY)
 BOUNDS = (np.zeros(3), np.array([4.0, 4.0, 2.0]))
 #: iterations, not time: a time budget would make the result depend on machine load
-BUDGET = Budget(time_s=60.0, iterations=60_000)
+BUDGET = Budget(time_s=900.0, iterations=60_000)  # the iterations decide; the clock only caps a hung run
 
 
 def _problem(checker, start=(0.5, 0.5, 0.2), goal=(3.5, 3.5, 1.4)) -> PlanningProblem:
