@@ -22,10 +22,11 @@ from dataclasses import dataclass
 from typing import Any, Callable
 
 from gcs_planner.config import PlannerParams
-from gcs_planner.planning.common import GENERAL, SETTING_FIELDS, explicit_settings, with_settings
 from gcs_planner.planning.bilayered import BiLayered, BiLayeredSettings
+from gcs_planner.planning.common import GENERAL, SETTING_FIELDS, explicit_settings, with_settings
 from gcs_planner.planning.layered import LayeredRRT, LayeredSettings
 from gcs_planner.planning.rrt import ClassicRRT, RRTSettings
+
 
 @dataclass(frozen=True)
 class Algorithm:
@@ -100,6 +101,7 @@ RETIRED = {
     "layered-bridge-step6": "it replaced the file's step by 6 m; use bilayered (runs of reach_steps steps "
                             "swept at once) or set planner.step",
 }
+
 
 def preset(name: str) -> Preset:
     """The preset called ``name``; ValueError naming the known ones."""
