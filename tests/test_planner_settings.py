@@ -11,12 +11,13 @@ import pytest
 
 from gcs_planner.config import PlannerParams
 from gcs_planner.config_load import load_scenario
-from gcs_planner.errors import ConfigError
+from gcs_planner.errors import ConfigError, PlanningError
 from gcs_planner.legs import LegSpace, plan_leg
 from gcs_planner.planning import layers
-from gcs_planner.planning.base import Budget, get_planner
+from gcs_planner.planning.base import Budget, PlanResult, PlanStats, PlanStatus, get_planner
 from gcs_planner.planning.boxworld import BoxWorld
 from gcs_planner.planning.common import GENERAL
+from gcs_planner.planning.layered import LayeredSettings
 from gcs_planner.planning.presets import ALGORITHMS, unclaimed_fields
 from gcs_planner.planning.scenario import budget_from_scenario, problem_from_scenario
 
@@ -133,23 +134,35 @@ def test_seed_from_yaml_is_the_cli_default(tmp_path: Path) -> None:
     assert json.loads(out.output.splitlines()[-1])["seed"] == 9
 
 
-def test_site_step_is_the_legs_finest_step_and_connect_goal_is_kept() -> None:
+class _Spy:
+    """A planner that records the problems it is given and finds nothing (fast)."""
+
+    name = "spy"
+    settings = LayeredSettings()  #: it has connect_goal, as the single-tree algorithms
+
+    def __init__(self) -> None:
+        self.problems: list = []
+
+    def solve(self, problem, budget, rng):  # noqa: ANN001, ANN201
+        self.problems.append(problem)
+        empty = np.zeros((0, 3))
+        return PlanResult(PlanStatus.TIMEOUT, empty, empty, np.zeros(0, int), PlanStats(), "spy")
+
+
+@pytest.mark.parametrize("params, step, connect", [
+    (PlannerParams(planner="layered-goalbias", step=2.0), 2.0, True),  # unset: turned on for legs
+    (PlannerParams(planner="layered-goalbias", connect_goal=False), 0.3, False),  # the file's word
+])
+def test_site_step_is_the_legs_finest_step_and_connect_goal_is_kept(params, step, connect) -> None:
     wall = BoxWorld([(np.array([9.0, -20.0, 0.0]), np.array([11.0, 20.0, 20.0]))])
-    for params, want_step, want_connect in ((PlannerParams(planner="layered-goalbias", step=2.0), 2.0, True),
-                                            (PlannerParams(planner="layered-goalbias", connect_goal=False), None, False)):
-        planner = get_planner(params.planner)
-        seen = []
-        solve = planner.solve
-        planner.solve = lambda problem, budget, rng: seen.append(problem) or solve(problem, budget, rng)
-        space = LegSpace(wall, 0.3, np.array([-500.0, -500, 0]), np.array([500.0, 500, 200]), 2.0, planner, params)
-        try:
-            plan_leg(np.array([0, 0, 5.0]), np.array([20, 0, 5.0]), 0, space, "L")
-        except Exception:  # noqa: BLE001 - only the problems it was given matter here
-            pass
-        assert seen
-        if want_step is not None:
-            assert seen[0].params.step == want_step
-        assert seen[0].params.connect_goal is want_connect
+    spy = _Spy()
+    space = LegSpace(wall, 0.3, np.array([-500.0, -500, 0]), np.array([500.0, 500, 200]), 2.0, spy, params)
+    with pytest.raises(PlanningError):
+        plan_leg(np.array([0, 0, 5.0]), np.array([20, 0, 5.0]), 0, space, "L")
+    assert len(spy.problems) == 2  # two attempts
+    for problem in spy.problems:
+        assert problem.params.step >= step and problem.params.dh == problem.params.step
+        assert problem.params.connect_goal is connect
 
 
 def test_cli_planner_without_the_files_settings_is_a_usage_error(tmp_path: Path, capsys) -> None:
