@@ -80,7 +80,7 @@ def plan_site(
     mission = build_mission(plan.route, autopilot=autopilot)
     timing = _timing(plan, t0, t_scene, t_vp, t_route, time.perf_counter())
     summary = build_summary(site.name, autopilot, name, seed, plan.route,
-                            [t.tower_id for t in per_tower], _leg_stats(plan), timing)
+                            [t.tower_id for t in per_tower], _leg_stats(plan), timing, mission)
     summary["home"] = {"lat": site.home.lat, "lon": site.home.lon, "alt": site.home.alt}
     summary["site_file"] = Path(site.source).name  # a name, not a path: golden files stay portable
     warnings = ((moved,) if moved else ()) + tuple(d for t in per_tower for d in t.dropped)

@@ -1,10 +1,10 @@
 """summary.json of a planned mission: what was planned, how long it flies, how safe it is.
 
 Deterministic content only, except the ``"timing"`` object (wall-clock seconds), which
-golden-file comparisons leave out. Flight time estimate: horizontal distance at the
-cruise speed, climbs at :data:`CLIMB_RATE` and descents at :data:`DESCENT_RATE`
-(ArduCopter's default WPNAV_SPEED_UP / WPNAV_SPEED_DN), the hold at each viewpoint, and
-the take-off climb from the ground.
+golden-file comparisons leave out. Flight time: ArduCopter's WPNav model of
+:mod:`gcs_planner.mission.flight_time` (S-curve legs, stops and holds, take-off, RTL and
+landing) with the firmware's default parameters; ``estimated_flight_time_s`` is the
+mission's whole flight, MISSION_START to disarm, and ``flight_estimate`` splits it.
 """
 
 from __future__ import annotations
@@ -12,23 +12,29 @@ from __future__ import annotations
 import math
 from typing import Any
 
-import numpy as np
-
+from gcs_planner.mission.flight_time import estimate, estimate_route
 from gcs_planner.route import Route
 
-CLIMB_RATE = 2.5  #: m/s
-DESCENT_RATE = 1.5  #: m/s
+CLIMB_RATE = 2.5  #: m/s, ArduCopter's default WPNAV_SPEED_UP
+DESCENT_RATE = 1.5  #: m/s, ArduCopter's default WPNAV_SPEED_DN
 
 
 def flight_time_s(route: Route) -> float:
-    """Estimated time (s) from lift-off to the return point, holds included."""
-    pts = np.array([w.position for w in route.waypoints], float)
-    d = np.diff(pts, axis=0)
-    horizontal = float(np.hypot(d[:, 0], d[:, 1]).sum())
-    up = float(d[:, 2][d[:, 2] > 0].sum()) + max(route.takeoff_alt, 0.0)
-    down = float(-d[:, 2][d[:, 2] < 0].sum())
-    holds = sum(v.hold_s for v in route.viewpoints)
-    return horizontal / route.cruise_speed + up / CLIMB_RATE + down / DESCENT_RATE + holds
+    """Estimated time (s) from lift-off to the return point, holds included (WPNav model)."""
+    return estimate_route(route).total_s
+
+
+def flight_estimate(mission: Any) -> dict[str, Any]:
+    """The ``flight_estimate`` object of summary.json: the mission's time by phase, distances."""
+    est = estimate(mission)
+    return {
+        "model": "ArduCopter WPNav (gcs_planner.mission.flight_time), firmware default parameters",
+        "total_s": round(est.total_s, 1),
+        "phases_s": {k: round(v, 1) for k, v in est.phases().items()},
+        "horizontal_m": round(est.horizontal_m, 1),
+        "climb_m": round(est.climb_m, 1),
+        "descent_m": round(est.descent_m, 1),
+    }
 
 
 def leg_table(route: Route, stats: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -74,10 +80,12 @@ def build_summary(
     tower_ids: list[str],
     leg_stats: list[dict[str, Any]],
     timing: dict[str, float],
+    mission: Any = None,
 ) -> dict[str, Any]:
-    """The summary.json object."""
+    """The summary.json object; with the ``mission`` built from ``route``, its whole flight time."""
     vps = route.viewpoints
     clear = [leg.min_clearance_m for leg in route.legs]
+    flight = flight_estimate(mission) if mission is not None else None
     return {
         "site": site_name,
         "autopilot": autopilot,
@@ -91,7 +99,8 @@ def build_summary(
         "legs_direct": sum(1 for leg in route.legs if leg.planner == "direct"),
         "legs_planned": sum(1 for leg in route.legs if leg.planner != "direct"),
         "total_length_m": round(sum(leg.length_m for leg in route.legs), 3),
-        "estimated_flight_time_s": round(flight_time_s(route), 1),
+        "estimated_flight_time_s": flight["total_s"] if flight else round(flight_time_s(route), 1),
+        **({"flight_estimate": flight} if flight else {}),
         "takeoff_alt_m": round(route.takeoff_alt, 3),
         "max_alt_m": round(max(w.position[2] for w in route.waypoints), 3),
         "min_clearance_m": _finite(min(clear)) if clear else None,
