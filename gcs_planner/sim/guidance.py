@@ -83,6 +83,8 @@ class Guidance:
             accel_xy=max(0.5, P.si("WPNAV_ACCEL")),
             accel_z=max(0.5, P.si("WPNAV_ACCEL_Z")),
             leash=self.leash,
+            jerk=max(0.1, P.values.get("WPNAV_JERK", 1.0)),
+            input_tc=max(0.05, P.values.get("ATC_INPUT_TC", 0.15)),
         )
 
     # -- behaviours -----------------------------------------------------------
@@ -96,11 +98,11 @@ class Guidance:
         self.task = Task.HOLD
         self.nav.hold(pos)
 
-    def takeoff(self, pos: Vec, alt: float) -> None:
-        """Climb vertically from ``pos`` to height ``alt`` (m above home)."""
+    def takeoff(self, pos: Vec, alt: float, spool_s: float = 0.0) -> None:
+        """Climb vertically from ``pos`` to height ``alt`` (m above home) after ``spool_s`` s."""
         self.task = Task.TAKEOFF
         self.nav.hold(pos)
-        self.nav.start_leg((pos[0], pos[1], alt), self.limits())
+        self.nav.start_leg((pos[0], pos[1], alt), self.limits(), delay=spool_s)
         self.set_yaw_hold()
 
     def goto(self, dest: Vec, v_end: float = 0.0, face: bool = True) -> None:

@@ -96,6 +96,7 @@ class MissionExecutor:
         self._do_next = 0  # where to look for the next DO item
         self._do_limit = 0  # DO items before this index belong to the active NAV item
         self._reached_at: float | None = None
+        self._arrived_at: float | None = None  # when a stop was first reached (settling)
         self._delay_until = 0.0
         self._fast = False
 
@@ -227,12 +228,13 @@ class MissionExecutor:
         v, g = self.v, self.v.guidance
         here = v.position
         self._reached_at = None
+        self._arrived_at = None
         self._fast = False
         c = item.command
         if c == Cmd.NAV_TAKEOFF:
             alt = item.z - v.home.alt if item.frame in _AMSL_FRAMES else item.z
             v.begin_flight()
-            g.takeoff(here, max(alt, here[2]))
+            g.takeoff(here, max(alt, here[2]), self.v.config.control.takeoff_spool_s)
         elif c in _WAYPOINTS or c in (Cmd.NAV_LOITER_TIME, Cmd.NAV_LOITER_UNLIM):
             self._start_waypoint(item)
         elif c == Cmd.NAV_LAND:
@@ -292,7 +294,13 @@ class MissionExecutor:
             g, v = self.v.guidance, self.v
             done = g.nav.leg_done if self._fast else g.arrived(v.position, v.wp_radius)
             if not done:
+                self._arrived_at = None
                 return False
+            if not self._fast:
+                # The firmware counts a stop reached a moment after arriving (measured).
+                self._arrived_at = v.time_s if self._arrived_at is None else self._arrived_at
+                if v.time_s - self._arrived_at < v.config.control.stop_settle_s:
+                    return False
             self._reached_at = v.time_s
             v.emit(StatusText(SEVERITY_INFO, f"Reached command #{item.seq}"))
         return True

@@ -74,6 +74,11 @@ class ControlParams:
     max_accel_z: float = 4.0  # m/s^2, controller output limit (vertical)
     leash_xy: float = 3.0  # m, target may lead the vehicle by at most this much
     corner_dv: float = 0.5  # m/s, largest velocity jump of the target at a waypoint corner
+    # Measured on ArduCopter 4.7 SITL (docs/fidelity.md): a stopping waypoint counts as
+    # reached ~0.5 s after the vehicle arrives, and take-off climbs ~2.5 s after the start
+    # (motor spool-up, TKOFF_SLEW_TIME).
+    stop_settle_s: float = 0.5  # s
+    takeoff_spool_s: float = 2.5  # s
 
 
 #: ArduCopter parameter names -> defaults, in ArduPilot units.
@@ -96,6 +101,7 @@ ARDUPILOT_DEFAULTS: Mapping[str, float] = MappingProxyType(
         "DISARM_DELAY": 10.0,  # s
         "WP_YAW_BEHAVIOR": 2.0,  # 0 never, 1 face next wp, 2 except RTL, 3 along track
         "ATC_SLEW_YAW": 6000.0,  # cdeg/s
+        "ATC_INPUT_TC": 0.15,  # s, attitude input time constant (sets the S-curve jerk rise time)
         "ANGLE_MAX": 3500.0,  # cdeg
         "PILOT_TKOFF_ALT": 0.0,  # cm
     }

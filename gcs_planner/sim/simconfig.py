@@ -25,4 +25,6 @@ class SimConfig:
     disarm_delay_s: float = 10.0  # s, initial DISARM_DELAY
     initial_heading_deg: float = 0.0  # deg clockwise from north
     prearm_interval_s: float = 30.0  # s between repeated "PreArm:" messages
-    land_detect_s: float = 0.5  # s on the ground while descending before "landed"
+    # s on the ground while descending before "landed" (ArduCopter 4.7 SITL: 2.07 s from
+    # ground contact to disarm, docs/fidelity.md)
+    land_detect_s: float = 2.0

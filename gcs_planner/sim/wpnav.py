@@ -1,11 +1,14 @@
 """Position-target generation along straight legs, like ArduPilot's WPNAV.
 
-A target point moves from a leg's origin to its destination with a trapezoidal speed
-profile: it accelerates at the leg's acceleration, cruises at the leg's speed (the
-horizontal and vertical limits WPNAV_SPEED, WPNAV_SPEED_UP / DN projected on the leg),
-and brakes so that it arrives at the destination with the leg's end speed (zero for a
-stop, more for a corner that may be cut). The target waits for a vehicle that lags by
-more than a leash. The controller gets position, velocity and acceleration feed-forward.
+A leg that starts and ends at rest follows ArduCopter's jerk-limited S-curve
+(:mod:`gcs_planner.mission.scurve`, WPNAV_JERK and ATC_INPUT_TC on top of the speed and
+acceleration limits), so that short legs between photo points take as long as on the
+real firmware. Other legs (entered moving, or ending in a corner that may be cut) use a
+trapezoidal speed profile: the target accelerates at the leg's acceleration, cruises at
+the leg's speed (the horizontal and vertical limits WPNAV_SPEED, WPNAV_SPEED_UP / DN
+projected on the leg), and brakes so that it arrives at the destination with the leg's
+end speed; it waits for a vehicle that lags by more than a leash. The controller gets
+position, velocity and acceleration feed-forward.
 """
 
 from __future__ import annotations
@@ -13,6 +16,8 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass
+
+from gcs_planner.mission.scurve import Profile, leg
 
 Vec = tuple[float, float, float]
 
@@ -27,6 +32,8 @@ class NavLimits:
     accel_xy: float = 2.5  # m/s^2, WPNAV_ACCEL
     accel_z: float = 1.0  # m/s^2, WPNAV_ACCEL_Z
     leash: float = 3.0  # m, largest lead of the target over the vehicle
+    jerk: float = 1.0  # m/s^3, WPNAV_JERK
+    input_tc: float = 0.15  # s, ATC_INPUT_TC (rise time of the jerk)
 
 
 class NavState(enum.Enum):
@@ -76,9 +83,12 @@ class WpNav:
         self.v_end = 0.0
         self.limits = NavLimits()
         self.sink_rate = 0.0
+        self._profile: Profile | None = None  # S-curve of a rest-to-rest leg
+        self._t = 0.0  # s into the profile
 
     def hold(self, pos: Vec) -> None:
         """Hold a fixed point."""
+        self._profile = None
         self.state = NavState.HOLD
         self.pos = self.dest = tuple(pos)  # type: ignore[assignment]
         self.vel = self.acc = (0.0, 0.0, 0.0)
@@ -91,8 +101,11 @@ class WpNav:
         self.sink_rate = rate
 
     def start_leg(self, dest: Vec, limits: NavLimits, v_end: float = 0.0,
-                  origin: Vec | None = None) -> None:
-        """Move the target from ``origin`` (default: where it is) to ``dest``."""
+                  origin: Vec | None = None, delay: float = 0.0) -> None:
+        """Move the target from ``origin`` (default: where it is) to ``dest``.
+
+        ``delay`` (s) holds a rest-to-rest leg's target at its origin first (take-off spool-up).
+        """
         o = tuple(origin) if origin is not None else self.pos
         d = (dest[0] - o[0], dest[1] - o[1], dest[2] - o[2])
         n = math.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)
@@ -103,6 +116,10 @@ class WpNav:
         self.origin, self.dest, self.unit, self.length = o, tuple(dest), unit, n  # type: ignore[assignment]
         self.s, self.v, self.v_end, self.limits = 0.0, keep, v_end, limits
         self.pos = o  # type: ignore[assignment]
+        self._profile, self._t = None, -max(0.0, delay)
+        if keep < 1e-3 and v_end <= 0.0 and n > 1e-6:
+            accel = _leg_limit(unit, limits.accel_xy, limits.accel_z, limits.accel_z)
+            self._profile = Profile(leg(n, self.leg_speed, accel, limits.jerk, limits.input_tc), n)
 
     @property
     def leg_speed(self) -> float:
@@ -124,7 +141,27 @@ class WpNav:
         if self.state is not NavState.LEG or self.s >= self.length:
             self.vel = self.acc = (0.0, 0.0, 0.0)
             return
-        self._advance(dt, vehicle)
+        if self._profile is not None:
+            self._follow_profile(dt, vehicle)
+        else:
+            self._advance(dt, vehicle)
+
+    def _follow_profile(self, dt: float, vehicle: Vec) -> None:
+        # Like WPNav's track time scaling: the profile's clock slows, and stops, while the
+        # vehicle lags the target by half a leash to a whole leash.
+        lag = math.dist(vehicle, self.pos)
+        leash = self.limits.leash
+        scale = min(1.0, max(0.0, 2.0 * (leash - lag) / leash)) if leash > 0 else 1.0
+        self._t += dt * scale
+        s, v, a = self._profile.at(self._t)  # type: ignore[union-attr]
+        v, a = v * scale, a * scale
+        if s >= self.length - 1e-9:  # interpolation round-off must not leave a creeping target
+            s, v, a = self.length, 0.0, 0.0
+        u, o = self.unit, self.origin
+        self.s, self.v = s, v
+        self.pos = (o[0] + u[0] * s, o[1] + u[1] * s, o[2] + u[2] * s)
+        self.vel = (u[0] * v, u[1] * v, u[2] * v)
+        self.acc = (u[0] * a, u[1] * a, u[2] * a)
 
     def _advance(self, dt: float, vehicle: Vec) -> None:
         L, u = self.limits, self.unit
