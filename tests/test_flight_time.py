@@ -126,3 +126,28 @@ def test_single_tower_estimate_is_within_ten_percent_of_the_real_firmware() -> N
     docs/fidelity.md); the old estimate said 289 s."""
     est = estimate(read_mission_dir(REPO / "missions" / "single-tower"))
     assert abs(est.total_s / 577.0 - 1.0) < 0.10
+
+
+def _route(takeoff_alt: float, points, holds):
+    from gcs_planner.route import Route, RouteWaypoint, Viewpoint
+
+    wps = []
+    for k, (p, hold) in enumerate(zip(points, holds)):
+        vp = None if hold is None else Viewpoint("T1", f"t{k}", "head", p, (p[0] + 5, p[1], p[2]), 0.0, 0.0, 5.0, hold)
+        wps.append(RouteWaypoint(p, max(0, k - 1), vp))
+    return Route(FRAME, tuple(wps), (), takeoff_alt, 5.0, (), 60.0, (), 0.0)
+
+
+def test_route_estimate_starts_where_the_route_starts() -> None:
+    """A sub-route without take-off (the report's per-leg times) starts airborne at its first vertex."""
+    from gcs_planner.mission.flight_time import estimate_route
+    from gcs_planner.plan_summary import flight_time_s
+
+    p = WpNavParams()
+    one_leg = _route(0.0, [(0.0, 0.0, 20.0), (10.0, 0.0, 20.0)], [None, 2.0])
+    # the first vertex is passed through (the firmware: 0.3 s at a zero-length waypoint)
+    expected = p.transit_extra_s + leg(10.0, 5.0, 2.5, 1.0, 0.15).duration + 2.0 + p.stop_extra_s
+    assert flight_time_s(one_leg) == pytest.approx(expected)
+    with_takeoff = _route(20.0, [(0.0, 0.0, 20.0), (10.0, 0.0, 20.0)], [None, 2.0])
+    climb = leg(20.0, 2.5, 1.0, 1.0, 0.15).duration + p.takeoff_extra_s
+    assert estimate_route(with_takeoff).total_s == pytest.approx(expected + climb, abs=0.3)

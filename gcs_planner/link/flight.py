@@ -16,13 +16,11 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
-
-from gcs_planner.analysis.tracking import planned_route
 from gcs_planner.errors import FlightError, LinkError
-from gcs_planner.geo import LocalFrame
 from gcs_planner.link.commands import Commander, is_armed, mode_name
 from gcs_planner.link.connection import VehicleLink
+from gcs_planner.link.remaining import Progress, read_nav_params
+from gcs_planner.mission.flight_time import WpNavParams
 from gcs_planner.mission.model import Mission
 
 END_MODES = frozenset({"RTL", "LAND"})
@@ -63,24 +61,8 @@ class FlightResult:
     events: tuple[str, ...] = field(default=())
 
 
-class _Progress:
-    """Item k of N, distance to the next NAV item, elapsed and estimated remaining time."""
-
-    def __init__(self, mission: Mission) -> None:
-        self.seqs, self.points = planned_route(mission)
-        self.frame = LocalFrame(mission.home)
-        self.speed = max(mission.cruise_speed, 0.5)
-        self.total = len(mission.items)
-        legs = np.linalg.norm(np.diff(self.points, axis=0), axis=1) if len(self.points) > 1 else np.zeros(0)
-        self.remaining_after = np.concatenate([np.cumsum(legs[::-1])[::-1], [0.0]]) if len(legs) else np.zeros(1)
-
-    def line(self, seq: int, pos: Any, elapsed: float) -> str:
-        k = next((i for i, s in enumerate(self.seqs) if s >= seq), len(self.seqs) - 1)
-        here = self.frame.to_enu(pos.lat / 1e7, pos.lon / 1e7, self.frame.origin.alt + pos.relative_alt / 1e3)
-        dist = float(np.linalg.norm(self.points[k] - here)) if len(self.points) else 0.0
-        eta = (dist + float(self.remaining_after[min(k, len(self.remaining_after) - 1)])) / self.speed
-        return (f"item {seq} of {self.total - 1}, {dist:.0f} m to next, "
-                f"elapsed {elapsed:.0f} s, ~{eta:.0f} s left (vehicle time)")
+#: the progress line and its remaining time (kept under its old name for callers)
+_Progress = Progress
 
 
 @dataclass
@@ -110,6 +92,7 @@ class MissionFlight:
         self.events: list[str] = []
         self.texts: list[str] = []
         self._our_mode: str | None = None
+        self.nav_params: WpNavParams | None = None  #: the vehicle's, read by fly()
         self._texts = link.subscribe(("STATUSTEXT",), self._on_text)
 
     def _on_text(self, msg: Any) -> bool:
@@ -180,7 +163,7 @@ class MissionFlight:
     # ------------------------------------------------------------- monitor
     def monitor(self) -> FlightResult:
         """Follow the flight until the vehicle disarms (or the link is lost for good)."""
-        watch = _Watch(time.monotonic(), _Progress(self.mission))
+        watch = _Watch(time.monotonic(), Progress(self.mission, self.nav_params))
         while (outcome := self._step(watch)) is None:
             time.sleep(0.05)
         return self._result(outcome, watch.start, watch.elapsed, watch.seq)
@@ -266,6 +249,9 @@ class MissionFlight:
         """wait_ready, start and monitor; Ctrl-C requests RTL/hold and returns INTERRUPTED."""
         start = time.monotonic()
         try:
+            self.nav_params = read_nav_params(self.link)
+            est = Progress(self.mission, self.nav_params).estimate.total_s
+            self.echo(f"estimated flight time {est:.0f} s (vehicle time, from the vehicle's WPNAV parameters)")
             self.wait_ready()
             self.start()
             return self.monitor()

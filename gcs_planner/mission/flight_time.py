@@ -204,6 +204,8 @@ def estimate_route(route: "Route", params: WpNavParams | None = None) -> FlightE
     wps = route.waypoints
     if route.takeoff_alt > 0.0:
         out.append(walk.takeoff(-1, _CMD.MAV_CMD_NAV_TAKEOFF, route.takeoff_alt))
+    elif wps:
+        walk.pos = tuple(map(float, wps[0].position))  # already airborne at the first vertex
     for k, w in enumerate(wps):
         hold = w.viewpoint.hold_s if w.viewpoint is not None else 0.0
         fast = hold <= 0.0 and k + 1 < len(wps)
