@@ -57,3 +57,25 @@ def test_builtin_vehicle_matches_the_model_within_ten_percent() -> None:
     est = estimate_items(items, HOME, params)
     flown = flown_seconds(ap, items)
     assert flown == pytest.approx(est.total_s, rel=0.10), (flown, est.total_s, est.phases())
+
+
+def transit_mission() -> list[MissionItem]:
+    """Take-off, then a chain of short waypoints passed without stopping (a planned detour), RTL."""
+    items = [MissionItem(0, 0, 16, x=round(HOME.lat * 1e7), y=round(HOME.lon * 1e7), z=HOME.alt),
+             MissionItem(0, REL, 22, z=20.0), MissionItem(0, 2, 178, param1=1.0, param2=5.0, param3=-1.0)]
+    chain = [(0, 0, 20.0), (3, 1, 20.5), (5, 3, 21.5), (6, 6, 21.0), (8, 7, 20.0), (11, 7, 19.5),
+             (12, 10, 19.5), (15, 11, 20.0), (16, 14, 21.0), (19, 15, 21.0)]
+    items += [wp(*p) for p in chain] + [wp(19, 15, 20.0, hold=2.0), MissionItem(0, 2, 20)]
+    return [replace(i, seq=k) for k, i in enumerate(items)]
+
+
+def test_builtin_vehicle_passes_waypoints_as_the_model_says() -> None:
+    """Waypoints without a hold overlap the next leg's S-curve (old sim: corner-speed trapezoid)."""
+    ap = Autopilot(HOME, SimConfig(ekf_ready_after_s=1.0, wind=WindParams()), 0)
+    items = transit_mission()
+    est = estimate_items(items, HOME)
+    transit = est.phases()["transit"]
+    assert transit > 15.0  # the chain matters in the total
+    flown = flown_seconds(ap, items)
+    # old sim: 80.8 s flown for 92.7 s modelled; now 86.5 s
+    assert flown == pytest.approx(est.total_s, rel=0.10), (flown, est.total_s, est.phases())

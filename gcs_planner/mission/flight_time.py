@@ -144,14 +144,17 @@ class FlightEstimate:
 
     @property
     def horizontal_m(self) -> float:
+        """Horizontal metres flown."""
         return sum(i.horizontal_m for i in self.items)
 
     @property
     def climb_m(self) -> float:
+        """Metres climbed."""
         return sum(i.climb_m for i in self.items)
 
     @property
     def descent_m(self) -> float:
+        """Metres descended."""
         return sum(i.descent_m for i in self.items)
 
     def phases(self) -> dict[str, float]:

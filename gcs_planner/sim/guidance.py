@@ -105,10 +105,11 @@ class Guidance:
         self.nav.start_leg((pos[0], pos[1], alt), self.limits(), delay=spool_s)
         self.set_yaw_hold()
 
-    def goto(self, dest: Vec, v_end: float = 0.0, face: bool = True) -> None:
-        """Fly a leg from the current target to ``dest``; ``v_end`` > 0 cuts the corner."""
+    def goto(self, dest: Vec, v_end: float = 0.0, face: bool = True, cut: float = 0.0) -> None:
+        """Fly a leg from the current target to ``dest``; ``v_end`` > 0 cuts the corner at
+        that speed, ``cut`` > 0 blends S-curves into the next leg (WpNav.start_leg)."""
         self.task = Task.GOTO
-        self.nav.start_leg(dest, self.limits(), v_end)
+        self.nav.start_leg(dest, self.limits(), v_end, cut=cut)
         d = (dest[0] - self.nav.origin[0], dest[1] - self.nav.origin[1])
         self._leg_yaw = math.atan2(d[1], d[0]) if math.hypot(*d) > 1.0 else None
         if face and self.yaw_mode is YawMode.HOLD:

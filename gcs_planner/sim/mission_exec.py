@@ -21,11 +21,12 @@ from typing import TYPE_CHECKING, Sequence
 
 from gcs_planner.geo import heading_to_yaw, yaw_to_heading
 from gcs_planner.mission.items import MissionItem
+from gcs_planner.mission.scurve import axis_limit, leg
 from gcs_planner.sim.events import (
     SEVERITY_INFO, SEVERITY_WARNING, MissionCurrent, MissionItemReached, StatusText,
 )
 from gcs_planner.sim.guidance import Task, YawMode
-from gcs_planner.sim.wpnav import Vec, corner_speed
+from gcs_planner.sim.wpnav import Vec
 
 if TYPE_CHECKING:  # pragma: no cover
     from gcs_planner.sim.autopilot import Autopilot
@@ -251,22 +252,28 @@ class MissionExecutor:
         v.begin_flight()
         start = g.nav.dest if g.task in (Task.GOTO, Task.TAKEOFF, Task.HOLD) else v.position
         dest = self.location(item, start)
-        v_end = 0.0
+        cut = 0.0
         nxt = self._next_nav(self.current + 1)
         if item.command in _WAYPOINTS and item.param1 <= 0.0 and nxt is not None \
                 and nxt.command in _WAYPOINTS:
-            v_end = self._corner(g.nav.pos, dest, self.location(nxt, dest))
-            self._fast = v_end > 0.0
+            # A fast waypoint: as WPNav, the next leg's S-curve starts while this one brakes.
+            cut = 0.5 * min(self._ramp_s(g.nav.pos, dest), self._ramp_s(dest, self.location(nxt, dest)))
+            self._fast = True
         if g.yaw_mode is not YawMode.ROI:
             g.set_yaw_default()
-        g.goto(dest, v_end)
+        g.goto(dest, cut=cut)
 
-    def _corner(self, a: Vec, b: Vec, c: Vec) -> float:
-        u1, u2 = _unit(a, b), _unit(b, c)
-        if u1 is None or u2 is None:
+    def _ramp_s(self, a: Vec, b: Vec) -> float:
+        """Seconds of the acceleration ramp of a rest-to-rest S-curve leg from ``a`` to ``b``."""
+        n = math.dist(a, b)
+        u = _unit(a, b)
+        if u is None or n <= 1e-6:
             return 0.0
         lim = self.v.guidance.limits()
-        return corner_speed(u1, u2, lim.speed_xy, self.v.config.control.corner_dv)
+        h = math.hypot(u[0], u[1])
+        speed = axis_limit(h, u[2], lim.speed_xy, lim.speed_up, lim.speed_dn)
+        accel = axis_limit(h, u[2], lim.accel_xy, lim.accel_z, lim.accel_z)
+        return leg(n, speed, accel, lim.jerk, lim.input_tc).ramp.duration
 
     def _next_nav(self, index: int) -> MissionItem | None:
         for item in self.items[index:]:

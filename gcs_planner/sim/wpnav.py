@@ -85,10 +85,12 @@ class WpNav:
         self.sink_rate = 0.0
         self._profile: Profile | None = None  # S-curve of a rest-to-rest leg
         self._t = 0.0  # s into the profile
+        self._cut = 0.0  # s before the profile's end at which the leg counts as done
+        self._carry_in = 0.0  # s into its profile the next leg starts (a cut leg's overlap)
 
     def hold(self, pos: Vec) -> None:
         """Hold a fixed point."""
-        self._profile = None
+        self._profile, self._carry_in = None, 0.0
         self.state = NavState.HOLD
         self.pos = self.dest = tuple(pos)  # type: ignore[assignment]
         self.vel = self.acc = (0.0, 0.0, 0.0)
@@ -101,11 +103,15 @@ class WpNav:
         self.sink_rate = rate
 
     def start_leg(self, dest: Vec, limits: NavLimits, v_end: float = 0.0,
-                  origin: Vec | None = None, delay: float = 0.0) -> None:
+                  origin: Vec | None = None, delay: float = 0.0, cut: float = 0.0) -> None:
         """Move the target from ``origin`` (default: where it is) to ``dest``.
 
-        ``delay`` (s) holds a rest-to-rest leg's target at its origin first (take-off spool-up).
+        ``delay`` (s) holds a rest-to-rest leg's target at its origin first (take-off
+        spool-up). ``cut`` (s) makes an S-curve leg count as done that long before its end
+        and the next leg start that far into its own S-curve: WPNav's fast waypoint, whose
+        braking overlaps the next leg's acceleration (the overlap is twice ``cut``).
         """
+        carry, self._carry_in = self._carry_in, 0.0
         o = tuple(origin) if origin is not None else self.pos
         d = (dest[0] - o[0], dest[1] - o[1], dest[2] - o[2])
         n = math.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)
@@ -116,8 +122,8 @@ class WpNav:
         self.origin, self.dest, self.unit, self.length = o, tuple(dest), unit, n  # type: ignore[assignment]
         self.s, self.v, self.v_end, self.limits = 0.0, keep, v_end, limits
         self.pos = o  # type: ignore[assignment]
-        self._profile, self._t = None, -max(0.0, delay)
-        if keep < 1e-3 and v_end <= 0.0 and n > 1e-6:
+        self._profile, self._t, self._cut = None, (carry if carry > 0.0 else -max(0.0, delay)), cut
+        if (keep < 1e-3 or carry > 0.0) and v_end <= 0.0 and n > 1e-6:
             accel = _leg_limit(unit, limits.accel_xy, limits.accel_z, limits.accel_z)
             self._profile = Profile(leg(n, self.leg_speed, accel, limits.jerk, limits.input_tc), n)
 
@@ -160,6 +166,8 @@ class WpNav:
         u, o = self.unit, self.origin
         self.s, self.v = s, v
         self.pos = (o[0] + u[0] * s, o[1] + u[1] * s, o[2] + u[2] * s)
+        if self._cut > 0.0 and self._t >= self._profile.duration - self._cut:  # type: ignore[union-attr]
+            self.s, self._carry_in = self.length, self._cut  # done: the next leg takes over
         self.vel = (u[0] * v, u[1] * v, u[2] * v)
         self.acc = (u[0] * a, u[1] * a, u[2] * a)
 
