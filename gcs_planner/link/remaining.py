@@ -40,7 +40,10 @@ def read_nav_params(link: Any, timeout: float = 1.5) -> WpNavParams:
                         link.send(link.mav.param_request_read_encode(
                             link.target_system, link.target_component, name.encode(), -1))
                 deadline = time.monotonic() + timeout / 2.0
-                while len(found) < len(VEHICLE_PARAMS) and (msg := sub.get(deadline - time.monotonic())) is not None:
+                while len(found) < len(VEHICLE_PARAMS):
+                    msg = sub.get(deadline - time.monotonic())
+                    if msg is None:
+                        break
                     name = msg.param_id.rstrip("\x00") if isinstance(msg.param_id, str) else msg.param_id
                     if name in VEHICLE_PARAMS:
                         found[name] = float(msg.param_value)

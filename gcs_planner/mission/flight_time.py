@@ -243,7 +243,8 @@ class _Walk:
         e, n, _ = self.frame.to_enu(item.lat, item.lon, self.home.alt)
         return (float(e), float(n), float(z))
 
-    def _leg(self, dest: tuple[float, float, float], speed: float | None = None) -> tuple[float, float, float, float, float]:
+    def _leg(self, dest: tuple[float, float, float],
+             speed: float | None = None) -> tuple[float, float, float, float, float]:
         """(seconds, ramp seconds, horizontal, climb, descent) of a rest-to-rest leg to ``dest``."""
         dx, dy, dz = (d - s for d, s in zip(dest, self.pos))
         h = math.hypot(dx, dy)
@@ -269,7 +270,8 @@ class _Walk:
             return self._rtl(item)
         if c == _CMD.MAV_CMD_NAV_LAND:
             return self._land(item)
-        hold = max(0.0, item.param1) if c in (_CMD.MAV_CMD_NAV_WAYPOINT, _CMD.MAV_CMD_NAV_LOITER_TIME) else 0.0
+        holds = c in (_CMD.MAV_CMD_NAV_WAYPOINT, _CMD.MAV_CMD_NAV_LOITER_TIME)
+        hold = max(0.0, item.param1) if holds else 0.0
         fast = (c == _CMD.MAV_CMD_NAV_WAYPOINT and hold <= 0.0 and next_nav is not None
                 and next_nav.command == _CMD.MAV_CMD_NAV_WAYPOINT)
         return self.waypoint(item.seq, c, self.target(item), hold, fast)

@@ -73,7 +73,7 @@ class ControlParams:
     max_accel_xy: float = 5.0  # m/s^2, controller output limit (horizontal)
     max_accel_z: float = 4.0  # m/s^2, controller output limit (vertical)
     leash_xy: float = 3.0  # m, target may lead the vehicle by at most this much
-    corner_dv: float = 0.5  # m/s, largest velocity jump of the target at a waypoint corner
+    corner_dv: float = 0.5  # m/s, wpnav.corner_speed bound (missions blend S-curves instead)
     # Measured on ArduCopter 4.7 SITL (docs/fidelity.md): a stopping waypoint counts as
     # reached ~0.5 s after the vehicle arrives, and take-off climbs ~2.5 s after the start
     # (motor spool-up, TKOFF_SLEW_TIME).
