@@ -251,7 +251,9 @@ class MissionFlight:
         try:
             self.nav_params = read_nav_params(self.link)
             est = Progress(self.mission, self.nav_params).estimate.total_s
-            self.echo(f"estimated flight time {est:.0f} s (vehicle time, from the vehicle's WPNAV parameters)")
+            source = ("the vehicle's WPNAV parameters" if self.link.autopilot.value == "ardupilot"
+                      else "ArduCopter's default WPNAV parameters")
+            self.echo(f"estimated flight time {est:.0f} s (vehicle time, from {source})")
             self.wait_ready()
             self.start()
             return self.monitor()
