@@ -5,6 +5,7 @@ from __future__ import annotations
 import click
 
 from gcs_planner.cli.choices import PlannerChoice
+from gcs_planner.errors import ConfigError
 
 #: items an ArduCopter stores in its on-board storage without an SD card (PX4: ~2000)
 TYPICAL_CAPACITY = 700

@@ -21,11 +21,12 @@ from typing import TYPE_CHECKING, Sequence
 
 from gcs_planner.geo import heading_to_yaw, yaw_to_heading
 from gcs_planner.mission.items import MissionItem
+from gcs_planner.mission.scurve import axis_limit, leg
 from gcs_planner.sim.events import (
     SEVERITY_INFO, SEVERITY_WARNING, MissionCurrent, MissionItemReached, StatusText,
 )
 from gcs_planner.sim.guidance import Task, YawMode
-from gcs_planner.sim.wpnav import Vec, corner_speed
+from gcs_planner.sim.wpnav import Vec
 
 if TYPE_CHECKING:  # pragma: no cover
     from gcs_planner.sim.autopilot import Autopilot
@@ -96,6 +97,7 @@ class MissionExecutor:
         self._do_next = 0  # where to look for the next DO item
         self._do_limit = 0  # DO items before this index belong to the active NAV item
         self._reached_at: float | None = None
+        self._arrived_at: float | None = None  # when a stop was first reached (settling)
         self._delay_until = 0.0
         self._fast = False
 
@@ -232,12 +234,13 @@ class MissionExecutor:
         v, g = self.v, self.v.guidance
         here = v.position
         self._reached_at = None
+        self._arrived_at = None
         self._fast = False
         c = item.command
         if c == Cmd.NAV_TAKEOFF:
             alt = item.z - v.home.alt if item.frame in _AMSL_FRAMES else item.z
             v.begin_flight()
-            g.takeoff(here, max(alt, here[2]))
+            g.takeoff(here, max(alt, here[2]), self.v.config.control.takeoff_spool_s)
         elif c in _WAYPOINTS or c in (Cmd.NAV_LOITER_TIME, Cmd.NAV_LOITER_UNLIM):
             self._start_waypoint(item)
         elif c == Cmd.NAV_LAND:
@@ -254,22 +257,28 @@ class MissionExecutor:
         v.begin_flight()
         start = g.nav.dest if g.task in (Task.GOTO, Task.TAKEOFF, Task.HOLD) else v.position
         dest = self.location(item, start)
-        v_end = 0.0
+        cut = 0.0
         nxt = self._next_nav(self.current + 1)
         if item.command in _WAYPOINTS and item.param1 <= 0.0 and nxt is not None \
                 and nxt.command in _WAYPOINTS:
-            v_end = self._corner(g.nav.pos, dest, self.location(nxt, dest))
-            self._fast = v_end > 0.0
+            # A fast waypoint: as WPNav, the next leg's S-curve starts while this one brakes.
+            cut = 0.5 * min(self._ramp_s(g.nav.pos, dest), self._ramp_s(dest, self.location(nxt, dest)))
+            self._fast = True
         if g.yaw_mode is not YawMode.ROI:
             g.set_yaw_default()
-        g.goto(dest, v_end)
+        g.goto(dest, cut=cut)
 
-    def _corner(self, a: Vec, b: Vec, c: Vec) -> float:
-        u1, u2 = _unit(a, b), _unit(b, c)
-        if u1 is None or u2 is None:
+    def _ramp_s(self, a: Vec, b: Vec) -> float:
+        """Seconds of the acceleration ramp of a rest-to-rest S-curve leg from ``a`` to ``b``."""
+        n = math.dist(a, b)
+        u = _unit(a, b)
+        if u is None or n <= 1e-6:
             return 0.0
         lim = self.v.guidance.limits()
-        return corner_speed(u1, u2, lim.speed_xy, self.v.config.control.corner_dv)
+        h = math.hypot(u[0], u[1])
+        speed = axis_limit(h, u[2], lim.speed_xy, lim.speed_up, lim.speed_dn)
+        accel = axis_limit(h, u[2], lim.accel_xy, lim.accel_z, lim.accel_z)
+        return leg(n, speed, accel, lim.jerk, lim.input_tc).ramp.duration
 
     def _next_nav(self, index: int) -> MissionItem | None:
         for item in self.items[index:]:
@@ -297,7 +306,13 @@ class MissionExecutor:
             g, v = self.v.guidance, self.v
             done = g.nav.leg_done if self._fast else g.arrived(v.position, v.wp_radius)
             if not done:
+                self._arrived_at = None
                 return False
+            if not self._fast:
+                # The firmware counts a stop reached a moment after arriving (measured).
+                self._arrived_at = v.time_s if self._arrived_at is None else self._arrived_at
+                if v.time_s - self._arrived_at < v.config.control.stop_settle_s:
+                    return False
             self._reached_at = v.time_s
             v.emit(StatusText(SEVERITY_INFO, f"Reached command #{item.seq}"))
         return True
