@@ -11,18 +11,17 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any, Callable, Iterator
 
 import numpy as np
 
 from gcs_planner.config import Site
 from gcs_planner.errors import PlanningError
-from gcs_planner.fileio import make_temp_dir, swap_dir
+from gcs_planner.outdir import output_folder
 from gcs_planner.inspection import PlacementRules, TowerViewpoints, tower_viewpoints
 from gcs_planner.legs import LegSpace
 from gcs_planner.limited_checker import LimitedChecker
@@ -183,18 +182,21 @@ def _bar(desc: str, enabled: bool):
     return wrap
 
 
-def write_plan_outputs(output: PlanOutput, out_dir: str | os.PathLike) -> Path:
-    """Write the four files into ``out_dir`` atomically (temp folder, then rename)."""
+def write_plan_outputs(output: PlanOutput, out_dir: str | os.PathLike, *, force: bool = False,
+                       finish: Callable[[Path], None] | None = None) -> Path:
+    """Write the mission files and summary.json into ``out_dir``, old-whole or new-whole.
+
+    ``finish(stage)`` adds more files (the report) before the folder is published, so an
+    interrupt at any point leaves the previous complete folder (see :mod:`gcs_planner.outdir`).
+    A non-empty folder that is not one of our outputs is refused unless ``force``.
+    """
     from gcs_planner.mission import write_mission_files
 
     out = Path(out_dir)
-    tmp = make_temp_dir(out)
-    try:
-        write_mission_files(output.mission, tmp, route=output.route)
+    with output_folder(out, "plan", force=force) as stage:
+        write_mission_files(output.mission, stage, route=output.route)
         text = json.dumps(output.summary, indent=2, sort_keys=False) + "\n"
-        (tmp / SUMMARY_FILE).write_text(text, encoding="utf-8")
-        swap_dir(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+        (stage / SUMMARY_FILE).write_text(text, encoding="utf-8")
+        if finish is not None:
+            finish(stage)
     return out

@@ -33,7 +33,7 @@ def test_plan_writes_the_four_files_and_the_report(repo_root, tmp_path, capsys):
     code, out, err = _run(["plan", str(site), "-o", str(tmp_path / "out"), "--no-progress",
                            "--autopilot", "px4", "--planner", "layered-connect", "--seed", "3"], capsys)
     assert code == 0, err
-    assert {p.name for p in (tmp_path / "out").iterdir()} == FILES | {"report.html"}
+    assert {p.name for p in (tmp_path / "out").iterdir()} == FILES | {"report.html", ".gcs-planner.json"}
     assert "plotly" in (tmp_path / "out" / "report.html").read_text()[:6_000_000]
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert (summary["autopilot"], summary["planner"], summary["seed"]) == ("px4", "layered-connect", 3)

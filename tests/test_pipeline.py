@@ -62,8 +62,10 @@ def test_summary_is_consistent_with_the_route(output):
 
 
 def test_outputs_are_written_atomically(output, tmp_path):
+    from gcs_planner.outdir import MARKER
+
     out = write_plan_outputs(output, tmp_path / "m")
-    assert {p.name for p in out.iterdir()} == FILES
+    assert {p.name for p in out.iterdir()} == FILES | {MARKER}
     assert json.loads((out / "summary.json").read_text())["legs"] == len(output.route.legs)
     write_plan_outputs(output, tmp_path / "m")  # replacing an existing folder works
     assert sorted(p.name for p in tmp_path.iterdir()) == ["m"]
@@ -75,8 +77,10 @@ def test_a_failed_write_leaves_nothing(output, tmp_path, monkeypatch):
     def boom(*a, **k):
         raise OSError("disk full")
 
+    from gcs_planner.outdir import OutputError
+
     monkeypatch.setattr(mission, "write_mission_files", boom)
-    with pytest.raises(OSError):
+    with pytest.raises(OutputError, match="disk full"):  # one line for the CLI, no traceback
         write_plan_outputs(output, tmp_path / "m")
     assert list(tmp_path.iterdir()) == []
 

@@ -8,7 +8,6 @@ to a temporary sibling and renamed, so an interrupted run leaves only complete f
 from __future__ import annotations
 
 import json
-import shutil
 import time
 from concurrent.futures import Future, as_completed
 from dataclasses import asdict, dataclass, field, replace
@@ -18,7 +17,7 @@ from typing import Callable
 from gcs_planner.batch.executors import ExecutorChoice, open_executor
 from gcs_planner.batch.spec import BatchJob, BatchSpec
 from gcs_planner.errors import GcsPlannerError
-from gcs_planner.fileio import make_temp_dir, swap_dir
+from gcs_planner.outdir import MARKER, folder_lock, output_folder, read_marker
 
 JOB_MARKER = "job.json"
 
@@ -58,6 +57,9 @@ def job_settings(job: BatchJob) -> dict:
 
 def is_complete(folder: Path, job: BatchJob) -> bool:
     """True if ``folder`` holds a finished run of exactly this job."""
+    marker = read_marker(folder)
+    if marker is not None and not marker.get("complete"):
+        return False
     try:
         return json.loads((folder / JOB_MARKER).read_text()) == job_settings(job)
     except (OSError, ValueError):
@@ -80,19 +82,22 @@ def run_job(job: BatchJob) -> JobResult:
 
 
 def write_job_folder(out: Path, result: JobResult, job: BatchJob) -> None:
-    """Write a job's files to ``out/<name>`` atomically (temp folder, then rename)."""
+    """Write a job's files to ``out/<name>``, old-whole or new-whole (:mod:`gcs_planner.outdir`).
+
+    The batch holds the lock of ``out``; a user's files in the job folder are kept.
+    """
     final = out / job.name
-    tmp = make_temp_dir(final)
-    try:
+    if final.resolve().parent != out.resolve():  # names are checked by the spec; never escape
+        raise GcsPlannerError(f"{final}: job folder outside the batch folder {out}")
+    with output_folder(final, "batch-job", force=True, lock=False) as tmp:
         for name, data in result.files.items():
+            if name == MARKER:  # the plan's own marker: the job folder gets its own
+                continue
             (tmp / name).parent.mkdir(parents=True, exist_ok=True)
             (tmp / name).write_bytes(data)
         summary = result.summary_row()
         (tmp / "job-result.json").write_text(json.dumps(summary, indent=2) + "\n")
         (tmp / JOB_MARKER).write_text(json.dumps(job_settings(job), indent=2) + "\n")
-        swap_dir(tmp, final)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
 
 
 def _skipped(out: Path, job: BatchJob) -> JobResult:
@@ -118,6 +123,12 @@ def run_batch(
     cancelled, finished folders stay, and the interrupt propagates.
     """
     out.mkdir(parents=True, exist_ok=True)
+    with folder_lock(out):
+        return _run_locked(spec, out, choice, force, on_result)
+
+
+def _run_locked(spec: BatchSpec, out: Path, choice: ExecutorChoice, force: bool,
+                on_result: Callable[[JobResult, int, int], None] | None) -> list[JobResult]:
     results: dict[str, JobResult] = {}
     todo = []
     for job in spec.jobs:

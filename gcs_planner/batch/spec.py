@@ -24,6 +24,7 @@ from typing import Any
 import yaml
 
 from gcs_planner.errors import ConfigError
+from gcs_planner.outdir import check_job_name
 
 _OVERRIDES = {"planner": str, "seed": int, "autopilot": str, "standoff": float, "fly_sim": bool,
               "report": bool, "speedup": float}
@@ -127,8 +128,9 @@ def _job(src: str, base: Path, i: int, raw: Any, defaults: dict[str, Any]) -> Ba
         raise ConfigError(src, f"{where}.site", "expected the path of a site YAML file")
     site_path = (base / site).resolve()
     towers = _slice(src, f"{where}.towers", raw.get("towers"))
-    name = raw.get("name") or site_path.stem + (f"-t{towers[0]}-{towers[1]}" if towers else "")
-    if not isinstance(name, str) or not _NAME_RE.match(name):
+    name = raw["name"] if "name" in raw else site_path.stem + (f"-t{towers[0]}-{towers[1]}" if towers else "")
+    check_job_name(src, f"{where}.name", name)
+    if not _NAME_RE.match(name):
         raise ConfigError(src, f"{where}.name", "expected a folder-safe name (letters, digits, . _ -)")
     values = {**defaults, **_overrides(src, where, raw)}
     return BatchJob(name=name, site=str(site_path), towers=towers, **values)

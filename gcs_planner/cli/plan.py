@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import click
 
 from gcs_planner.errors import ConfigError
@@ -13,7 +15,8 @@ TYPICAL_CAPACITY = 700
 @click.command("plan")
 @click.argument("site_file", metavar="SITE", type=click.Path(dir_okay=False))
 @click.option("-o", "--output", "out_dir", required=True, type=click.Path(file_okay=False),
-              help="Output folder (replaced atomically).")
+              help="Output folder: replaced whole (old or new, never half); a non-empty folder "
+                   "that is not a gcs-planner output is refused unless --force.")
 @click.option("--autopilot", type=click.Choice(["ardupilot", "px4"]), default="ardupilot",
               show_default=True, help="Mission flavour.")
 @click.option("--planner", "planner", default=None,
@@ -21,8 +24,10 @@ TYPICAL_CAPACITY = 700
 @click.option("--seed", type=int, default=None, help="Random seed (default: planner.seed).")
 @click.option("--no-progress", is_flag=True, help="No progress bars on stderr.")
 @click.option("--no-report", is_flag=True, help="Do not write report.html.")
+@click.option("--force", is_flag=True,
+              help="Write our files into a non-empty folder that is not ours (only our files).")
 def plan(site_file: str, out_dir: str, autopilot: str, planner: str | None,
-         seed: int | None, no_progress: bool, no_report: bool) -> None:
+         seed: int | None, no_progress: bool, no_report: bool, force: bool) -> None:
     """Plan SITE's inspection route and write mission.plan, .waypoints, .geojson,
     summary.json and report.html.
 
@@ -30,9 +35,11 @@ def plan(site_file: str, out_dir: str, autopilot: str, planner: str | None,
     (nothing is written), 2 for a bad site file or option.
     """
     from gcs_planner.config import load_site
+    from gcs_planner.outdir import check_writable
     from gcs_planner.pipeline import plan_site, write_plan_outputs
 
     site = load_site(site_file)
+    check_writable(Path(out_dir), force=force)  # refuse before minutes of planning
     if planner is not None:
         _check_planner(planner)
     output = plan_site(site, autopilot=autopilot, planner=planner, seed=seed,
@@ -44,11 +51,12 @@ def plan(site_file: str, out_dir: str, autopilot: str, planner: str | None,
         click.echo(f"warning: {items} mission items: an ArduCopter without an SD card stores about "
                    f"{TYPICAL_CAPACITY}; fly the line in parts (gcs-planner batch with tower slices)",
                    err=True)
-    path = write_plan_outputs(output, out_dir)
-    if not no_report:
+    def report(stage: Path) -> None:
         from gcs_planner.report import write_report
 
-        write_report(path, path / "report.html", site=site)
+        write_report(stage, stage / "report.html", site=site)
+
+    path = write_plan_outputs(output, out_dir, force=force, finish=None if no_report else report)
     s = output.summary
     click.echo(
         f"{path}: {s['viewpoints_planned']} viewpoints on {len(s['towers'])} towers, "

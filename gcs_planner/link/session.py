@@ -65,7 +65,11 @@ def read_mission_dir(path: Path) -> Mission:
     """The mission.plan of a planned-mission folder (or a .plan / .waypoints file)."""
     from gcs_planner.mission.formats import read_plan, read_waypoints
 
+    from gcs_planner.outdir import check_complete
+
     path = Path(path)
+    if path.is_dir():
+        check_complete(path)
     plan = path / "mission.plan" if path.is_dir() else path
     if not plan.is_file():
         raise MissionError(f"{path}: expected a mission folder with mission.plan, or a .plan file")

@@ -83,7 +83,10 @@ def load_report_data(mission_dir: str | os.PathLike, telemetry: str | os.PathLik
     """
     from gcs_planner.mission.formats import read_plan
 
+    from gcs_planner.outdir import check_complete
+
     folder = mission_folder(mission_dir)
+    check_complete(folder)
     mission = read_plan(folder / "mission.plan")
     summary = read_json(folder / "summary.json") or {}
     notes = [] if summary else ["no summary.json: legs are split at the viewpoints, planner unknown"]

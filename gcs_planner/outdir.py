@@ -1,0 +1,300 @@
+"""Output folders that never lose a user's files and are old-whole or new-whole.
+
+Every folder this tool writes (``plan -o``, a batch job, ``fly -o``) carries a
+completeness marker, :data:`MARKER`, written last. A folder is published in one of two
+ways:
+
+- **swap** (the folder is absent or one of ours): everything is written into a
+  temporary sibling, the marker last, and the sibling replaces the folder by rename
+  (``renameat2(RENAME_EXCHANGE)`` where Linux has it, so the path never disappears).
+  Files a user added to one of our folders are carried over, never deleted.
+- **in place** (the folder cannot be renamed, e.g. ``-o .``, or it is a user's non-empty
+  folder and ``--force`` was given): the marker is first rewritten as incomplete, each
+  of our files is renamed in (each atomically), stale files that *we* wrote before are
+  removed, and the marker is written complete last. Nothing else is touched.
+
+Readers call :func:`check_complete`: a folder whose marker says incomplete (an
+interrupted in-place write) is refused. A folder without a marker (made by hand or by
+an older version) is read as it is.
+
+A lock file beside the folder, held with ``flock`` and naming the holder's pid, keeps
+two writers apart; the second gets a one-line error naming the first.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import errno
+import fcntl
+import json
+import os
+import shutil
+import signal
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterator
+
+from gcs_planner.errors import ConfigError, GcsPlannerError
+from gcs_planner.fileio import make_temp_dir, write_atomic
+
+#: completeness marker written last into every output folder
+MARKER = ".gcs-planner.json"
+_RENAME_EXCHANGE = 2
+
+
+class OutputError(GcsPlannerError):
+    """The output folder cannot be used (not ours, locked, incomplete): exit 2."""
+
+    exit_code = 2
+
+
+@dataclass(frozen=True)
+class FolderState:
+    """What an existing path holds, as far as publishing is concerned."""
+
+    exists: bool
+    ours: bool  #: holds our marker
+    empty: bool
+    files: tuple[str, ...] = ()  #: the files our marker lists (relative paths)
+    complete: bool = True
+
+
+def read_marker(folder: Path) -> dict | None:
+    """The marker's content, or None when there is none (or it is unreadable)."""
+    try:
+        data = json.loads((folder / MARKER).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    return data if isinstance(data, dict) else None
+
+
+def folder_state(folder: Path) -> FolderState:
+    """Whether ``folder`` exists, is ours, is empty, and which files we wrote."""
+    if not folder.exists():
+        return FolderState(False, False, True)
+    if not folder.is_dir():
+        raise OutputError(f"{folder}: exists and is not a folder")
+    marker = read_marker(folder)
+    empty = not any(folder.iterdir())
+    if marker is None or marker.get("tool") != "gcs-planner":
+        return FolderState(True, False, empty)
+    files = tuple(str(f) for f in marker.get("files", []) if isinstance(f, str))
+    return FolderState(True, True, empty, files, bool(marker.get("complete")))
+
+
+def check_complete(folder: str | os.PathLike[str]) -> None:
+    """Refuse a folder whose marker says an in-place write was interrupted."""
+    path = Path(folder)
+    marker = read_marker(path) if path.is_dir() else None
+    if marker is not None and marker.get("tool") == "gcs-planner" and not marker.get("complete"):
+        raise OutputError(f"{path}: incomplete output (a write into it was interrupted); "
+                          "write it again")
+
+
+def check_writable(folder: Path, *, force: bool = False) -> FolderState:
+    """Refuse a non-empty folder that is not one of our outputs, unless ``force``."""
+    state = folder_state(folder)
+    if state.exists and not state.ours and not state.empty and not force:
+        raise OutputError(
+            f"{folder}: folder is not empty and is not a gcs-planner output (no {MARKER}); "
+            "choose an empty or new folder, or pass --force to add our files to it "
+            "(nothing else in it is touched)")
+    return state
+
+
+# --- the lock -----------------------------------------------------------------------
+
+def lock_path(folder: Path) -> Path:
+    """The lock file of ``folder``: a hidden sibling (the folder itself gets swapped)."""
+    full = Path(os.path.abspath(folder))
+    return full.parent / f".{full.name or 'root'}.gcs-lock"
+
+
+@contextlib.contextmanager
+def folder_lock(folder: Path) -> Iterator[Path]:
+    """Hold the folder's writer lock; OutputError naming the holder's pid if taken."""
+    path = lock_path(folder)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"{folder}: cannot create the folder's parent: {exc.strerror or exc}") from None
+    while True:
+        try:
+            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as exc:
+            raise OutputError(f"{path}: cannot create the lock file: {exc.strerror or exc}") from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = _read_pid(fd)
+            os.close(fd)
+            who = f"pid {holder}" if holder else "another process"
+            raise OutputError(f"{folder}: another gcs-planner ({who}) is writing this folder "
+                              f"(lock {path}); wait for it or choose another folder") from None
+        # The holder before us may have unlinked the file after we opened it: retry on
+        # the path's current file, or two writers would hold locks on different inodes.
+        try:
+            same = os.fstat(fd).st_ino == os.stat(path).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        os.close(fd)
+    try:
+        os.ftruncate(fd, 0)
+        os.write(fd, f"{os.getpid()}\n".encode())
+        yield path
+    finally:
+        with contextlib.suppress(OSError):
+            path.unlink()
+        os.close(fd)
+
+
+def _read_pid(fd: int) -> int | None:
+    try:
+        return int(os.pread(fd, 32, 0).decode().strip() or 0) or None
+    except (OSError, ValueError):
+        return None
+
+
+# --- publishing ---------------------------------------------------------------------
+
+def _can_rename(folder: Path) -> bool:
+    """False for the working folder, its ancestors and mount points (rename fails EBUSY)."""
+    full = Path(os.path.realpath(folder))
+    cwd = Path(os.path.realpath(os.getcwd()))
+    if full == cwd or full in cwd.parents or full.parent == full:
+        return False
+    return not (full.exists() and os.path.ismount(full))
+
+
+@contextlib.contextmanager
+def _signals_held() -> Iterator[None]:
+    """Defer SIGINT/SIGTERM/SIGHUP for the few system calls of a swap (main thread only)."""
+    held = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}
+    try:
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    except (ValueError, OSError):  # not available: swap unprotected
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def _exchange(a: Path, b: Path) -> bool:
+    """Atomically exchange two paths (Linux renameat2); False when unsupported."""
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        fn = libc.renameat2
+    except (OSError, AttributeError):
+        return False
+    at_fdcwd = -100
+    rc = fn(at_fdcwd, os.fsencode(a), at_fdcwd, os.fsencode(b), _RENAME_EXCHANGE)
+    if rc == 0:
+        return True
+    err = ctypes.get_errno()
+    if err in (errno.EINVAL, errno.ENOSYS, errno.ENOTSUP):
+        return False
+    raise OSError(err, os.strerror(err), str(b))
+
+
+def _listing(folder: Path) -> list[str]:
+    """Every file under ``folder`` (relative, sorted), the marker excluded."""
+    return sorted(str(p.relative_to(folder)) for p in folder.rglob("*")
+                  if p.is_file() and p.name != MARKER)
+
+
+def _write_marker(folder: Path, kind: str, files: list[str], complete: bool) -> None:
+    doc = {"tool": "gcs-planner", "kind": kind, "complete": complete, "files": files,
+           "pid": os.getpid()}
+    write_atomic(folder / MARKER, json.dumps(doc, indent=1) + "\n", fsync=True)
+
+
+def _carry_user_files(old: Path, ours: tuple[str, ...], new: Path) -> None:
+    """Copy into ``new`` the top-level entries of ``old`` that we did not write."""
+    top_ours = {f.split("/", 1)[0] for f in ours} | {MARKER}
+    for entry in old.iterdir():
+        if (entry.name in top_ours or entry.name.startswith(".gcs-stage-")
+                or (new / entry.name).exists()):
+            continue
+        if entry.is_dir() and not entry.is_symlink():
+            shutil.copytree(entry, new / entry.name, symlinks=True)
+        else:
+            shutil.copy2(entry, new / entry.name, follow_symlinks=False)
+
+
+def _publish_swap(stage: Path, final: Path, kind: str, state: FolderState) -> None:
+    _write_marker(stage, kind, _listing(stage), True)
+    if state.exists:
+        _carry_user_files(final, state.files, stage)
+    with _signals_held():
+        if state.exists and _exchange(stage, final):
+            pass  # stage now holds the old folder
+        elif state.exists:
+            old = Path(tempfile.mkdtemp(prefix=f".{final.name}.old-", dir=final.parent))
+            os.replace(final, old / final.name)
+            os.replace(stage, final)
+            stage = old
+        else:
+            os.replace(stage, final)
+            return
+    shutil.rmtree(stage, ignore_errors=True)
+
+
+def _publish_in_place(stage: Path, final: Path, kind: str, state: FolderState) -> None:
+    new_files = _listing(stage)
+    with _signals_held():
+        _write_marker(final, kind, sorted(set(new_files) | set(state.files)), False)
+    for rel in new_files:
+        target = final / rel
+        target.parent.mkdir(parents=True, exist_ok=True)
+        if target.is_dir() and not target.is_symlink():
+            raise OutputError(f"{target}: is a folder; cannot write our file over it")
+        os.replace(stage / rel, target)
+    for rel in set(state.files) - set(new_files):  # stale files of our own earlier run only
+        with contextlib.suppress(OSError):
+            (final / rel).unlink()
+    _write_marker(final, kind, new_files, True)
+
+
+@contextlib.contextmanager
+def output_folder(folder: str | os.PathLike[str], kind: str, *, force: bool = False,
+                  lock: bool = True) -> Iterator[Path]:
+    """Yield an empty staging folder; on success publish it as ``folder`` (see module doc).
+
+    On any exception (an interrupt too) the staging folder is removed and ``folder`` is
+    left as it was. ``kind`` ("plan", "batch-job", "flight") is recorded in the marker.
+    """
+    final = Path(os.path.abspath(folder))
+    state = check_writable(final, force=force)
+    with folder_lock(final) if lock else contextlib.nullcontext():
+        in_place = state.exists and (not state.ours or not _can_rename(final))
+        try:
+            stage = (Path(tempfile.mkdtemp(prefix=".gcs-stage-", dir=final)) if in_place
+                     else make_temp_dir(final))
+        except OSError as exc:
+            raise OutputError(f"{final}: cannot write here: {exc.strerror or exc}") from None
+        try:
+            yield stage
+            state = folder_state(final)  # re-read under the lock
+            if in_place:
+                _publish_in_place(stage, final, kind, state)
+            else:
+                _publish_swap(stage, final, kind, state)
+        except OSError as exc:
+            raise OutputError(f"{final}: cannot write: {exc.strerror or exc}") from None
+        finally:
+            shutil.rmtree(stage, ignore_errors=True)
+
+
+def check_job_name(src: str, key: str, name: object) -> str:
+    """A batch job's name is one path component: no ``.``, ``..``, separators or empties."""
+    if (not isinstance(name, str) or name.strip(" .") == "" or "/" in name or "\\" in name
+            or "\0" in name or name.startswith(".")):
+        raise ConfigError(src, key, f"expected a folder name (letters, digits, . _ -, not starting "
+                                    f"with '.'), got {name!r}")
+    return name
