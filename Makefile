@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.installed
 DEMO_SITE ?= configs/sites/line-220kv.yaml
 DEMO_OUT  ?= out/demo
 
-.PHONY: venv browser test demo missions bench clean
+.PHONY: venv browser test fuzz demo missions bench clean
 
 venv: $(STAMP)
 
@@ -25,6 +25,11 @@ browser:
 
 test: $(STAMP) browser
 	$(PY) -m pytest -q
+
+# The hostile-input mutation fuzzer at length (make test runs it with 60 examples).
+FUZZ_EXAMPLES ?= 3000
+fuzz: $(STAMP)
+	GCS_FUZZ_EXAMPLES=$(FUZZ_EXAMPLES) $(PY) -m pytest -q tests/test_hostile_input.py -k mutant
 
 # The example line, one sortie per tower (the whole line is more than one battery and
 # more than ArduCopter's ~700 stored items): plan, fly on the built-in vehicle, report.

@@ -155,8 +155,11 @@ def _resolve_meshes(
 def _check_mesh_file(path: Path, where: Where) -> None:
     if path.suffix.lower() not in MESH_SUFFIXES:
         raise where.error(f"{path.name}: expected a mesh file ({', '.join(MESH_SUFFIXES)})")
-    if not path.is_file():
+    if not path.exists():
         raise where.error(f"mesh file {str(path)!r} not found, expected an existing file")
+    from gcs_planner.input_file import check_input_file
+
+    check_input_file(path, lambda reason: where.error(f"mesh file {path.name}: {reason}"))
     try:
         import trimesh
 
@@ -342,8 +345,10 @@ def _check_scenario(sc: Scenario, data: dict, root: Where) -> None:
     lo, hi = np.asarray(sc.bounds_min), np.asarray(sc.bounds_max)
     if not (lo < hi).all():
         raise root.key("bounds_min", data).error(
-            f"bounds min {tuple(lo)} not below max {tuple(hi)} on every axis, expected min < max"
+            f"bounds min {tuple(lo.tolist())} not below max {tuple(hi.tolist())} on every axis, "
+            "expected min < max"
         )
+    _check_workspace_size(lo, hi, sc.planner.step, data, root)
     for key in ("start", "goal"):
         p = getattr(sc, key)
         if p is not None and not ((lo <= p) & (np.asarray(p) <= hi)).all():
@@ -356,6 +361,22 @@ def _check_scenario(sc: Scenario, data: dict, root: Where) -> None:
                 "expected [[xmin, ymin, zmin], [xmax, ymax, zmax]] with min < max"
             )
     _check_scenario_towers(sc, lo, hi, data, root)
+
+
+def _check_workspace_size(lo: np.ndarray, hi: np.ndarray, step: float, data: dict, root: Where) -> None:
+    """Refuse workspaces whose size makes the planners' work explode (a 227 TiB allocation)."""
+    from gcs_planner.config_rules import MAX_SCENARIO_CELLS, MAX_SCENARIO_EXTENT_M
+
+    extent = hi - lo
+    if float(extent.max()) > MAX_SCENARIO_EXTENT_M:
+        raise root.key("bounds_max", data).error(
+            f"workspace extent {float(extent.max()):g} m, expected at most {MAX_SCENARIO_EXTENT_M:g} m "
+            "per axis (a local scenario)")
+    cells = float(np.prod(extent / step))
+    if cells > MAX_SCENARIO_CELLS:
+        raise root.key("bounds_max", data).error(
+            f"workspace spans {cells:.3g} cells of planner.step {step:g} m, expected at most "
+            f"{MAX_SCENARIO_CELLS:.0e} (shrink the bounds or raise the step)")
 
 
 def _check_scenario_towers(sc: Scenario, lo: np.ndarray, hi: np.ndarray, data: dict, root: Where) -> None:

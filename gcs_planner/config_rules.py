@@ -100,6 +100,13 @@ UNITS: dict[str, str] = {
     "Scenario.tower_clearance": "m",
 }
 
+#: m; the largest standoff a site or batch job may ask for
+MAX_STANDOFF_M = 200.0
+#: m per axis of a local scenario (the article's workspaces are tens of metres)
+MAX_SCENARIO_EXTENT_M = 5_000.0
+#: cells of bounds volume / step^3 a scenario may span (planner structures scale with it)
+MAX_SCENARIO_CELLS = 1e12
+
 RANGES: dict[str, Range] = {
     "GeoPoint.lat": Range(-90.0, 90.0),
     "GeoPoint.lon": Range(-180.0, 180.0),
@@ -135,7 +142,11 @@ RANGES: dict[str, Range] = {
     "PlannerParams.max_iterations": POSITIVE,
     "PlannerParams.time_budget": POSITIVE,
     "PlannerParams.seed": NON_NEGATIVE,
-    "InspectionParams.standoff": POSITIVE,
+    # beyond ~200 m no inspection camera resolves a pin, and the placement search grows
+    # with the standoff: 1e6 passed validate and planned for >600 s
+    "InspectionParams.standoff": Range(0.0, MAX_STANDOFF_M, lo_open=True),
+    "BatchJob.speedup": Range(0.0, 1000.0, lo_open=True),
+    "BatchJob.seed": NON_NEGATIVE,
     "InspectionParams.hold_time": NON_NEGATIVE,
     "InspectionParams.transit_clearance": NON_NEGATIVE,
     "ScenarioTower.height": POSITIVE,
@@ -147,6 +158,7 @@ RANGES: dict[str, Range] = {
 HEADINGS: frozenset[str] = frozenset({"TowerSpec.heading", "ScenarioTower.heading"})
 
 CHOICES: dict[str, tuple[str, ...]] = {
+    "BatchJob.autopilot": ("ardupilot", "px4"),
     "AttachmentSpec.kind": ("conductor", "ground_wire"),
     "AttachmentSpec.side": ("back", "ahead", "both"),
     # the kinds of gcs_planner.towers.model.Target

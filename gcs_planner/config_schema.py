@@ -82,12 +82,13 @@ _MarkedLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_SEQUENCE_TAG, _
 def read_yaml(path: str | Path) -> Any:
     """Read a YAML file safely; malformed YAML is a ConfigError with line and column."""
     name = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ConfigError(name, None, "file not found, expected a YAML file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(name, None, f"cannot read file ({exc}), expected UTF-8 YAML") from None
+    from gcs_planner.input_file import read_input_text
+
+    def fail(reason: str) -> ConfigError:
+        hint = ", expected a YAML file" if reason == "file not found" else ""
+        return ConfigError(name, None, reason + hint)
+
+    text = read_input_text(path, fail)
     try:
         return yaml.load(text, Loader=_MarkedLoader)  # noqa: S506 - a SafeLoader subclass
     except _DuplicateKey as exc:

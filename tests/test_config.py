@@ -204,6 +204,9 @@ def test_every_rule_names_a_real_field() -> None:
 
     classes = {c.__name__: c for c in vars(config).values() if dataclasses.is_dataclass(c)}
     classes["GeoPoint"] = GeoPoint
+    from gcs_planner.batch.spec import BatchJob  # batch files share the range table
+
+    classes["BatchJob"] = BatchJob
     tables = [config_rules.UNITS, config_rules.RANGES, config_rules.CHOICES, dict.fromkeys(config_rules.HEADINGS)]
     for table in tables:
         for rule in table:

@@ -23,12 +23,15 @@ from typing import Any
 
 import yaml
 
+from gcs_planner.config_schema import Where, parse_value
 from gcs_planner.errors import ConfigError
+from gcs_planner.input_file import read_input_text
 from gcs_planner.outdir import check_job_name
 
 _OVERRIDES = {"planner": str, "seed": int, "autopilot": str, "standoff": float, "fly_sim": bool,
               "report": bool, "speedup": float}
-_AUTOPILOTS = ("ardupilot", "px4")
+#: the range-table rule of each override (gcs_planner.config_rules), when not BatchJob.<key>
+_RULES = {"standoff": "InspectionParams.standoff"}
 _NAME_RE = re.compile(r"^[A-Za-z0-9._-]+$")
 
 
@@ -61,10 +64,9 @@ def load_batch(path: str | Path) -> BatchSpec:
     """Read and validate a batch YAML file (ConfigError names file and key)."""
     path = Path(path)
     src = str(path)
+    text = read_input_text(path, lambda reason: ConfigError(src, None, reason))
     try:
-        raw = yaml.safe_load(path.read_text())
-    except FileNotFoundError:
-        raise ConfigError(src, None, "file not found") from None
+        raw = yaml.safe_load(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
@@ -96,7 +98,11 @@ def _check_keys(src: str, where: str, raw: dict, allowed: set[str]) -> None:
 
 
 def _overrides(src: str, where: str, raw: Any) -> dict[str, Any]:
-    """Validate a mapping of per-job overrides (also used for ``defaults``)."""
+    """Validate a mapping of per-job overrides (also used for ``defaults``).
+
+    Values go through the site schema's parser and range table (NaN, inf, negative
+    seeds, a standoff out of range are refused the same way in every file kind).
+    """
     if not isinstance(raw, dict):
         raise ConfigError(src, where, "expected a mapping")
     out: dict[str, Any] = {}
@@ -104,18 +110,19 @@ def _overrides(src: str, where: str, raw: Any) -> dict[str, Any]:
         if key not in _OVERRIDES:
             continue
         kind = _OVERRIDES[key]
-        ok = isinstance(value, kind) and not (kind is int and isinstance(value, bool))
-        if kind is float and isinstance(value, int) and not isinstance(value, bool):
-            value, ok = float(value), True
-        if not ok:
-            raise ConfigError(src, f"{where}.{key}", f"expected {kind.__name__}, got {value!r}")
-        out[key] = value
-    if "autopilot" in out and out["autopilot"] not in _AUTOPILOTS:
-        raise ConfigError(src, f"{where}.autopilot", f"expected one of {', '.join(_AUTOPILOTS)}")
-    for key in ("standoff", "speedup"):
-        if key in out and out[key] <= 0:
-            raise ConfigError(src, f"{where}.{key}", "expected a positive number")
+        out[key] = parse_value(kind, value, Where(src, f"{where}.{key}"), _RULES.get(key, f"BatchJob.{key}"))
+    if "planner" in out:
+        _check_planner(src, f"{where}.planner", out["planner"])
     return out
+
+
+def _check_planner(src: str, key: str, name: str) -> None:
+    from gcs_planner.planning.base import get_planner
+
+    try:
+        get_planner(name)
+    except ValueError as exc:
+        raise ConfigError(src, key, str(exc)) from None
 
 
 def _job(src: str, base: Path, i: int, raw: Any, defaults: dict[str, Any]) -> BatchJob:

@@ -60,8 +60,13 @@ class LazyGroup(click.Group):
 
 @click.group(cls=LazyGroup)
 @click.version_option(__version__, prog_name="gcs-planner")
-def cli() -> None:
+@click.option("--max-input-mb", type=click.FloatRange(min=0.001), default=None,
+              help="Refuse input files larger than this (default 20 MB, or $GCS_PLANNER_MAX_INPUT_MB).")
+def cli(max_input_mb: float | None) -> None:
     """Plan, upload and fly UAV inspection missions around transmission towers."""
+    from gcs_planner.input_file import set_max_input_mb
+
+    set_max_input_mb(max_input_mb)
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -252,12 +252,9 @@ def plan_from_dict(root: Any, path: str | os.PathLike[str] = "<plan>") -> Missio
 def read_plan(path: str | os.PathLike[str]) -> Mission:
     """Read a QGroundControl ``.plan`` file; MissionError("file: key: reason") if broken."""
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise MissionError(f"{p}: cannot read: {exc.strerror or exc}") from exc
-    except UnicodeDecodeError as exc:
-        raise MissionError(f"{p}: not UTF-8 text: {exc.reason}") from exc
+    from gcs_planner.input_file import read_input_text
+
+    text = read_input_text(p, lambda reason: MissionError(f"{p}: cannot read: {reason}"))
     try:
         root = json.loads(text)
     except json.JSONDecodeError as exc:

@@ -82,12 +82,9 @@ def _parse_line(path: Path, lineno: int, text: str) -> MissionItem:
 
 
 def _read_lines(path: Path) -> list[MissionItem]:
-    try:
-        lines = path.read_text(encoding="utf-8").splitlines()
-    except OSError as exc:
-        raise MissionError(f"{path}: cannot read: {exc.strerror or exc}") from exc
-    except UnicodeDecodeError as exc:
-        raise MissionError(f"{path}: not UTF-8 text: {exc.reason}") from exc
+    from gcs_planner.input_file import read_input_text
+
+    lines = read_input_text(path, lambda reason: MissionError(f"{path}: cannot read: {reason}")).splitlines()
     if not lines or lines[0].strip() != HEADER:
         found = lines[0].strip()[:40] if lines else "an empty file"
         raise MissionError(f"{path}: line 1: expected {HEADER!r}, found {found!r}")

@@ -1,0 +1,2 @@
+jobs:
+  - {site: valid-site.yaml, speedup: .inf}

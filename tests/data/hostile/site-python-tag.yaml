@@ -1,0 +1,1 @@
+towers: !!python/object/apply:os.system ["echo pwned"]
