@@ -65,6 +65,7 @@ class VehicleConfig:
     signing_key: bytes | None = None
     home: tuple[int, int, float] = (473977420, 85455940, 488.0)
     arm_refusals: int = 0  # refuse this many arm commands ("Arm: Need Position Estimate")
+    battery_pct: int | None = None  # SYS_STATUS.battery_remaining to report (None: no SYS_STATUS)
 
 
 @dataclass
@@ -140,6 +141,9 @@ class FakeVehicle:
         lat, lon, alt = self.config.home
         self.send(self.conn.mav.gps_raw_int_encode(0, 3, lat, lon, int(alt * 1000), 80, 120, 0, 0, 12))
         self.send(self.conn.mav.home_position_encode(lat, lon, int(alt * 1000), 0, 0, 0, [1, 0, 0, 0], 0, 0, 0))
+        if self.config.battery_pct is not None:
+            self.send(self.conn.mav.sys_status_encode(0, 0, 0, 0, 12600, 0, self.config.battery_pct,
+                                                      0, 0, 0, 0, 0, 0))
         self.send(self.conn.mav.statustext_encode(mavlink.MAV_SEVERITY_CRITICAL, b"PreArm: Need Position Estimate")
                   if self.arm_refused < self.config.arm_refusals else self.conn.mav.system_time_encode(0, 0))
 

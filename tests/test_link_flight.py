@@ -44,6 +44,10 @@ def test_signed_flight_survives_a_link_blackout(tmp_path: Path) -> None:
     assert result.outcome is FlightOutcome.COMPLETED, lines
     assert any(e.startswith("link lost") for e in result.events)
     assert any(e.startswith("link regained") for e in result.events)
+    # the outage is recorded (for flight.json / track.json), and a lost link never ends the
+    # flight by default: the vehicle flies on (FS_GCS_ENABLE=0), we listen until it lands
+    assert len(result.outages) == 1 and 0.5 < result.outages[0]["duration_s"] < 10, result.outages
+    assert FlightOptions().reconnect_timeout is None
     track = read_track(tlog, mission.home)
     gaps = (track.t[1:] - track.t[:-1]).max()
     assert gaps > 1.0  # 10 Hz samples: the blackout is a hole in the log; everything around it is kept

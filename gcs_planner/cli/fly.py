@@ -21,9 +21,11 @@ from gcs_planner.cli.link_options import link_options, settings_from
 @click.option("-o", "--output", "out_dir", required=True, type=click.Path(file_okay=False, path_type=Path),
               help="Folder for flight.tlog, telemetry.csv, flight.json, track.json, track.png, report.html.")
 @click.option("--no-report", is_flag=True, help="Do not write report.html.")
+@click.option("--battery-reserve", type=click.IntRange(0, 100), default=30, show_default=True,
+              help="Refuse to arm when the vehicle reports less battery than this (%).")
 def fly(target: Path, url: str | None, backend: str, signing_key: Path | None, autopilot: str | None,
         timeout: float, sim: bool, speedup: float, on_interrupt: str, ready_timeout: float,
-        out_dir: Path, no_report: bool) -> None:
+        out_dir: Path, no_report: bool, battery_reserve: int) -> None:
     """Fly SITE (planned first) or MISSION_DIR on --connect URL or on --sim."""
     from gcs_planner.link.connection import Autopilot
     from gcs_planner.link.flight import FlightOptions
@@ -35,7 +37,8 @@ def fly(target: Path, url: str | None, backend: str, signing_key: Path | None, a
     request = FlyRequest(
         target=target, out_dir=out_dir, settings=settings, sim=sim, speedup=speedup,
         autopilot=Autopilot(autopilot or "ardupilot"),
-        flight=FlightOptions(on_interrupt=on_interrupt, ready_timeout=ready_timeout),
+        flight=FlightOptions(on_interrupt=on_interrupt, ready_timeout=ready_timeout,
+                             battery_reserve_pct=battery_reserve),
         report=not no_report,
     )
     result = run(request, click.echo)

@@ -21,6 +21,7 @@ import numpy as np
 from gcs_planner.analysis.tracking import planned_route
 from gcs_planner.errors import FlightError, LinkError
 from gcs_planner.geo import LocalFrame
+from gcs_planner.link import preflight
 from gcs_planner.link.commands import Commander, is_armed, mode_name
 from gcs_planner.link.connection import VehicleLink
 from gcs_planner.mission.model import Mission
@@ -45,9 +46,12 @@ class FlightOptions:
     on_interrupt: str = "rtl"  #: "rtl" or "hold"
     ready_timeout: float = 120.0  #: until GPS fix, home and a successful arm
     link_timeout: float = 3.0  #: heartbeat silence reported as a lost link
-    reconnect_timeout: float = 60.0  #: then give up (the vehicle flies on by itself)
+    #: give up after this much silence; None: listen until the vehicle is seen landed and
+    #: disarmed (with FS_GCS_ENABLE=0 it flies its mission on without us)
+    reconnect_timeout: float | None = None
     max_duration: float = 3600.0
     battery_low_pct: int = 20
+    battery_reserve_pct: int = 30  #: refuse to arm below this battery_remaining
     progress_period: float = 1.0
 
 
@@ -61,6 +65,8 @@ class FlightResult:
     last_item: int
     items_total: int
     events: tuple[str, ...] = field(default=())
+    #: link outages: start (flight vehicle time, s, when known), duration (wall s)
+    outages: tuple[dict, ...] = field(default=())
 
 
 class _Progress:
@@ -94,6 +100,8 @@ class _Watch:
     seq: int = 0
     last_print: float = 0.0
     lost_since: float | None = None
+    lost_at_s: float = 0.0
+    outages: list = field(default_factory=list)
     battery_warned: bool = False
     failsafe: bool = False
 
@@ -133,6 +141,9 @@ class MissionFlight:
                 raise FlightError(f"vehicle not ready within {self.options.ready_timeout:g} s: "
                                   f"no GPS 3-D fix or no home position; last messages: {self.texts[-3:]}")
             time.sleep(0.2)
+        self._event(preflight.check_battery(preflight.battery_percent(self.link),
+                                            self.options.battery_reserve_pct))
+        self._event(preflight.gcs_failsafe_line(preflight.read_param(self.link, "FS_GCS_ENABLE", 1.0)))
         self._set_mode("GUIDED")
         while not (result := self.cmd.arm()).accepted:
             if time.monotonic() > deadline:
@@ -183,15 +194,21 @@ class MissionFlight:
         watch = _Watch(time.monotonic(), _Progress(self.mission))
         while (outcome := self._step(watch)) is None:
             time.sleep(0.05)
-        return self._result(outcome, watch.start, watch.elapsed, watch.seq)
+        return self._result(outcome, watch.start, watch.elapsed, watch.seq, tuple(watch.outages))
 
     def _step(self, w: "_Watch") -> FlightOutcome | None:
         """One look at the latest telemetry; an outcome when the flight is over."""
         self._update_clock(w)
         if not self._link_alive(w):
             assert w.lost_since is not None
-            too_long = time.monotonic() - w.lost_since > self.options.reconnect_timeout
-            return FlightOutcome.LINK_LOST if too_long else None
+            limit = self.options.reconnect_timeout
+            if limit is not None and time.monotonic() - w.lost_since > limit:
+                self._close_outage(w)
+                return FlightOutcome.LINK_LOST
+            if time.monotonic() - w.start > self.options.max_duration:
+                self._close_outage(w)
+                return FlightOutcome.TIMEOUT
+            return None
         hb = self.link.latest("HEARTBEAT")
         self._check_mode(w, self._mode(hb))
         if not is_armed(hb):
@@ -221,13 +238,23 @@ class MissionFlight:
         age = self.link.heartbeat_age()
         if age > self.options.link_timeout:
             if w.lost_since is None:
-                w.lost_since = time.monotonic()
-                self._event(f"link lost: no heartbeat for {age:.1f} s; waiting for it to come back")
+                w.lost_since = time.monotonic() - age
+                w.lost_at_s = w.elapsed
+                self._event(f"link lost at {w.elapsed:.0f} s: no heartbeat for {age:.1f} s; "
+                            "listening until it comes back and the vehicle lands")
             return False
         if w.lost_since is not None:
-            self._event(f"link regained after {time.monotonic() - w.lost_since:.1f} s")
-            w.lost_since = None
+            gap = self._close_outage(w)
+            self._event(f"link regained after {gap:.1f} s (the vehicle was on its own)")
         return True
+
+    def _close_outage(self, w: "_Watch") -> float:
+        """Record the outage in progress; its length (wall s)."""
+        assert w.lost_since is not None
+        gap = time.monotonic() - w.lost_since
+        w.outages.append({"start_s": round(w.lost_at_s, 1), "duration_s": round(gap, 1)})
+        w.lost_since = None
+        return gap
 
     def _check_mode(self, w: "_Watch", mode: str) -> None:
         if mode != self._our_mode and self._our_mode == "AUTO" and not self._normal_end(mode, w.seq):
@@ -247,9 +274,10 @@ class MissionFlight:
         last = len(self.mission.items) - 1
         return mode in END_MODES and seq >= last - 1
 
-    def _result(self, outcome: FlightOutcome, start: float, elapsed: float, seq: int) -> FlightResult:
+    def _result(self, outcome: FlightOutcome, start: float, elapsed: float, seq: int,
+                outages: tuple[dict, ...] = ()) -> FlightResult:
         return FlightResult(outcome, time.monotonic() - start, elapsed, seq, len(self.mission.items),
-                            tuple(self.events))
+                            tuple(self.events), outages)
 
     def interrupt(self) -> None:
         """Ctrl-C: ask for RTL or hold (LOITER) per ``on_interrupt``."""

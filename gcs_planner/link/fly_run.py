@@ -126,6 +126,11 @@ def _write_outputs(out: Path, mission: Mission, result: FlightResult, echo: Echo
     except (LinkError, ValueError, IndexError) as exc:
         echo(f"no tracking report: {exc}")
         return
+    if result.outages:  # the vehicle flew on while we could not hear it
+        report["link_outages"] = list(result.outages)
+        atomic_write_text(out / "track.json", json.dumps(report, indent=2, default=str) + "\n")
+        echo(f"link outages: {len(result.outages)}, "
+             f"{sum(o['duration_s'] for o in result.outages):.0f} s in all (in track.json)")
     echo(f"tracking: cross-track RMS {report['cross_track_rms_m']:.2f} m, max "
          f"{report['cross_track_max_m']:.2f} m; photos {report['photos_taken']} of "
          f"{report['photos_planned']}; {out / 'track.json'}")
