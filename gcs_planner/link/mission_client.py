@@ -62,12 +62,17 @@ class RetryTimer:
     RFC 6298's ``SRTT + 4 RTTVAR`` on robust statistics: the median of the last 16
     round trips and their median absolute deviation, so the few samples a vehicle's own
     slow re-request inflates (ArduPilot re-asks only after ~1 s) do not drag it up.
+    It is never below 1.5x the slowest of those round trips nor below ``floor``: a
+    round trip is bimodal (the vehicle's loop, our receive thread busy with telemetry
+    and the tlog), and a median of 2 ms with a floor of 8 ms re-sent items whose
+    requests were merely 8-22 ms late: 3-14 spurious retries per 241-item upload on a
+    lossless loopback under fly's load (tools/probe in docs/reliability.md).
     Only exchanges without a re-send of ours are sampled (Karn's rule); each further
     retry waits one base longer (linear: losses here are random, not congestion), up
     to the ceiling.
     """
 
-    def __init__(self, ceiling: float, floor: float = 0.008) -> None:
+    def __init__(self, ceiling: float, floor: float = 0.02) -> None:
         self.ceiling, self.floor = ceiling, min(floor, ceiling)
         self.samples: deque[float] = deque(maxlen=16)
         self._base: float | None = None
@@ -88,7 +93,7 @@ class RetryTimer:
         if self._base is None:
             srtt = statistics.median(self.samples)
             rttvar = statistics.median(abs(s - srtt) for s in self.samples)
-            self._base = max(self.floor, srtt + 4.0 * rttvar)
+            self._base = max(self.floor, srtt + 4.0 * rttvar, 1.5 * max(self.samples))
         return min(self.ceiling, self._base * (1 + attempt))
 
     def first_timeout(self, default: float, attempt: int) -> float:
