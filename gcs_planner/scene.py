@@ -25,6 +25,7 @@ from collections.abc import Iterable, Sequence
 import fcl
 import numpy as np
 
+from gcs_planner import interrupts
 from gcs_planner.scene_parts import (  # noqa: F401 - PlacedTower, Conductor re-exported
     Block,
     Conductor,
@@ -272,6 +273,8 @@ class Scene:
         flag = self._flag
         flag.hit = False
         self._inflated[0].collide(obj, flag, self._callback)
+        if interrupts.pending:  # a Ctrl-C inside the callback was swallowed by Cython
+            interrupts.check()
         return flag.hit
 
     def point_free(self, p: Vec3, radius: float) -> bool:
@@ -426,6 +429,8 @@ class Scene:
         self._probe.setTranslation(np.asarray(p, float))
         data = fcl.DistanceData(fcl.DistanceRequest(enable_nearest_points=True))
         mgr.distance(self._probe, data, fcl.defaultDistanceCallback)
+        if interrupts.pending:
+            interrupts.check()
         res = data.result
         dist = max(float(res.min_distance) + _PROBE, 0.0)
         if dist == 0.0 or res.nearest_points[0] is None:

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from typing import Iterator
 
 from gcs_planner.errors import GcsPlannerError
+from gcs_planner.interrupts import die_with_parent
 
 
 @dataclass(frozen=True)
@@ -42,11 +43,26 @@ def open_executor(choice: ExecutorChoice) -> Iterator[Executor]:
             yield ex
         return
     workers = max(1, min(choice.workers, os.cpu_count() or 1, 64))
-    ex = ProcessPoolExecutor(max_workers=workers)
+    # workers die with us (SIGKILL included) and leave Ctrl-C to us: killed, not awaited
+    ex = ProcessPoolExecutor(max_workers=workers, initializer=die_with_parent,
+                             initargs=(os.getpid(),))
     try:
         yield ex
+    except BaseException:
+        _kill_workers(ex)
+        raise
     finally:
         ex.shutdown(wait=True, cancel_futures=True)
+
+
+def _kill_workers(ex: ProcessPoolExecutor) -> None:
+    """Stop the pool's processes now: an interrupted batch must end within 2 s."""
+    for proc in list((getattr(ex, "_processes", None) or {}).values()):
+        with contextlib.suppress(Exception):
+            proc.kill()
+    for proc in list((getattr(ex, "_processes", None) or {}).values()):
+        with contextlib.suppress(Exception):
+            proc.join(1.0)
 
 
 @contextlib.contextmanager

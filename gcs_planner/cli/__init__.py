@@ -33,6 +33,17 @@ COMMANDS: dict[str, str] = {
 }
 
 
+class RunInterrupted(GcsPlannerError):
+    """The run was stopped by a signal; exit 128 + its number (130 for Ctrl-C)."""
+
+    def __init__(self, signum: int) -> None:
+        import signal
+
+        super().__init__(f"interrupted by {signal.Signals(signum).name}; "
+                         "output folders are the previous ones or the new ones, whole")
+        self.exit_code = 128 + signum
+
+
 class LazyGroup(click.Group):
     """A group whose sub-commands are imported on first use."""
 
@@ -41,6 +52,17 @@ class LazyGroup(click.Group):
 
     def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
         return self._load(cmd_name)
+
+    def invoke(self, ctx: click.Context):  # noqa: ANN201 - click's signature
+        """Run the command; an interrupt (Ctrl-C, SIGTERM, SIGHUP) becomes one line."""
+        from gcs_planner import interrupts
+
+        try:
+            return super().invoke(ctx)
+        except KeyboardInterrupt as exc:
+            signum = getattr(exc, "signum", 2)
+            interrupts.clear()
+            raise RunInterrupted(signum) from None
 
     @staticmethod
     def _load(name: str) -> click.Command | None:
@@ -71,8 +93,14 @@ def cli(max_input_mb: float | None) -> None:
 
 def main(argv: list[str] | None = None) -> None:
     """Console entry point: run the CLI, turning library errors into exit codes."""
+    from gcs_planner import interrupts
+
+    interrupts.install()
     try:
         cli.main(args=argv, prog_name="gcs-planner", standalone_mode=False)
+    except RunInterrupted as exc:
+        click.echo(str(exc), err=True)
+        sys.exit(exc.exit_code)
     except GcsPlannerError as exc:
         click.echo(f"error: {exc}", err=True)
         sys.exit(exc.exit_code)

@@ -46,11 +46,11 @@ def batch(batch_file: Path, output: Path | None, workers: int, scheduler: str | 
     bar = _Progress(len(spec.jobs), enabled=not no_progress)
     try:
         results = run_batch(spec, out, choice, force=force, on_result=bar.update)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
         bar.close()
         click.echo("batch: interrupted; finished jobs are complete, the others were not written",
                    err=True)
-        sys.exit(130)
+        sys.exit(128 + getattr(exc, "signum", 2))  # 130 for Ctrl-C, 143 for SIGTERM
     bar.close()
     write_summaries(out, results, title=f"gcs-planner batch: {batch_file.name}", executor=choice.label)
     t = totals(results)

@@ -1,0 +1,131 @@
+"""Interrupts stop the run: inside FCL callbacks, in plan's report gap, and batch workers.
+
+Signals are sent at observable points (a C callback running, the staging folder
+existing, the workers existing), never after a sleep.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from gcs_planner import interrupts
+from gcs_planner.config_load import load_scenario
+from gcs_planner.scene_build import scene_from_scenario
+
+REPO = Path(__file__).resolve().parent.parent
+GCS = str(Path(sys.executable).parent / "gcs-planner")
+
+
+@pytest.fixture
+def our_handlers():
+    saved = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
+    interrupts.install()
+    yield
+    interrupts.clear()
+    for s, h in saved.items():
+        signal.signal(s, h)
+
+
+@pytest.mark.usefixtures("our_handlers")
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_inside_an_fcl_callback_stops_the_query(sig, monkeypatch):
+    scene = scene_from_scenario(load_scenario(REPO / "configs" / "scenarios" / "paper-open-start.yaml"))
+    real = scene._callback
+    calls = {"n": 0}
+
+    def callback(*args):
+        calls["n"] += 1
+        if calls["n"] == 1:
+            signal.raise_signal(sig)  # delivered while FCL's C++ is calling us
+        return real(*args)
+
+    monkeypatch.setattr(scene, "_callback", callback)
+    with pytest.raises(KeyboardInterrupt):
+        for z in (1.0, 5.0, 10.0, 14.0):  # near the towers: the broad phase calls back
+            for x in range(2, 30, 2):
+                scene.point_free((float(x), 12.0, z), 0.5)
+    assert calls["n"] >= 1
+
+
+def _wait_for(predicate, timeout=300.0):
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        if time.monotonic() > deadline:
+            raise AssertionError("condition not reached")
+        time.sleep(0.005)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_plan_interrupted_while_writing_keeps_the_previous_folder_whole(tmp_path, sig):
+    site = REPO / "configs" / "sites" / "single-tower.yaml"
+    out = tmp_path / "out"
+    first = subprocess.run([GCS, "plan", str(site), "-o", str(out), "--no-progress"],
+                           capture_output=True, text=True, timeout=600)
+    assert first.returncode == 0, first.stderr
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    proc = subprocess.Popen([GCS, "plan", str(site), "-o", str(out), "--no-progress", "--seed", "5"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        # the staging folder exists from the first file written to the report's end:
+        # the gap in which a signal used to leave 4 of 5 files
+        _wait_for(lambda: any(p.name.startswith(".out.tmp-") for p in tmp_path.iterdir())
+                  or proc.poll() is not None)
+        proc.send_signal(sig)
+        _, err = proc.communicate(timeout=30)
+    finally:
+        proc.kill()
+    if proc.returncode == 0:
+        pytest.skip("the run finished before the signal landed (machine too fast for the gap)")
+    assert proc.returncode == 128 + sig, err
+    lines = [line for line in err.splitlines() if not line.startswith("warning: ")]
+    assert len(lines) == 1 and lines[0].startswith(f"interrupted by {signal.Signals(sig).name}"), err
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]  # no staging, no lock left
+
+
+def _children(pid):
+    out = subprocess.run(["pgrep", "-P", str(pid)], capture_output=True, text=True).stdout
+    return [int(x) for x in out.split()]
+
+
+def _alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    try:  # a zombie has died; only its parent has not reaped it yet
+        return Path(f"/proc/{pid}/stat").read_text().split()[2] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM, signal.SIGINT])
+def test_batch_workers_die_with_their_parent(tmp_path, sig):
+    batch = tmp_path / "b.yaml"
+    site = REPO / "configs" / "sites" / "line-220kv.yaml"
+    batch.write_text(f"jobs:\n  - {{site: {site}, towers: 1-1, name: A}}\n"
+                     f"  - {{site: {site}, towers: 2-2, name: B}}\n")
+    proc = subprocess.Popen([GCS, "batch", str(batch), "-o", str(tmp_path / "out"), "--workers", "2"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        _wait_for(lambda: len(_children(proc.pid)) >= 2 or proc.poll() is not None, 120)
+        workers = _children(proc.pid)
+        assert len(workers) >= 2, proc.poll()
+        t0 = time.monotonic()
+        proc.send_signal(sig)
+        proc.wait(timeout=30)
+        took = time.monotonic() - t0
+        _wait_for(lambda: not any(_alive(w) for w in workers), 10)
+    finally:
+        proc.kill()
+        proc.communicate(timeout=30)
+    if sig != signal.SIGKILL:
+        assert proc.returncode == 128 + sig
+        assert took < 2.0 * 3, took  # 2 s asked; x3 for a machine shared with 7 others
