@@ -19,11 +19,13 @@ pytestmark = pytest.mark.usefixtures("reply_path")
 UPLOAD_FAILURES = [
     (Fault.COUNT_NO_RESPONSE, "no answer to MISSION_COUNT"),
     (Fault.REQUEST0_NO_RESPONSE, "no answer to MISSION_COUNT"),
-    (Fault.REQUEST1_NO_RESPONSE, "stopped asking after item 0.*PARTIAL mission \\(0 of 8"),
+    # after a failure the list is read back (not guessed) and a partial one cleared
+    (Fault.REQUEST1_NO_RESPONSE, "stopped asking after item 0.*read back: the vehicle holds 1 mission "
+                                 "items: the first 1 of the new 8; the mission list has been cleared"),
     (Fault.REQUEST0_BAD_SEQ, "asked for item 15 of a 8-item list"),
     (Fault.REQUEST1_BAD_SEQ, "asked for item 15 of a 8-item list"),
     (Fault.REQUEST0_ERROR_ACK, "refused before any item: ERROR"),
-    (Fault.REQUEST1_ERROR_ACK, "refused after item 0: ERROR.*PARTIAL"),
+    (Fault.REQUEST1_ERROR_ACK, "refused after item 0: ERROR.*read back: "),
     (Fault.FINAL_ACK_ERROR, "refused after item 7: ERROR"),
     (Fault.FINAL_ACK_EARLY, "ACCEPTED after asking for only 7 of 8"),
 ]
@@ -40,11 +42,11 @@ def test_partial_upload_is_cleared_on_request() -> None:
     items = sample_items()
     with fake_vehicle(VehicleConfig(fault=Fault.REQUEST1_NO_RESPONSE)) as vehicle:
         with transport("native", vehicle.url) as client:
-            with pytest.raises(LinkError, match="PARTIAL"):
-                upload_verified(client, items, client.autopilot)
+            with pytest.raises(LinkError, match="holds 1 mission items.*NOT cleared: run gcs-planner clear"):
+                upload_verified(client, items, client.autopilot, clear_on_failure=False)
             assert len(vehicle.lists[0]) == 1  # ArduPilot-like: item 0 stayed
             with pytest.raises(LinkError, match="has been cleared"):
-                upload_verified(client, items, client.autopilot, clear_on_failure=True)
+                upload_verified(client, items, client.autopilot)  # a partial list: cleared by default
             assert vehicle.lists[0] == []
 
 

@@ -12,9 +12,12 @@ from gcs_planner.cli.link_options import link_options, settings_from
 @click.command("upload")
 @click.argument("mission_dir", type=click.Path(exists=True, path_type=Path))
 @link_options()
-@click.option("--clear-on-failure", is_flag=True, help="Clear the vehicle's list if the upload fails.")
+@click.option("--clear-on-failure/--keep-on-failure", default=None,
+              help="After a failed upload the list is read back and reported; by default it is "
+                   "cleared when it is neither empty nor the new one whole (spliced). "
+                   "--clear-on-failure: always clear; --keep-on-failure: never.")
 def upload(mission_dir: Path, url: str, backend: str, signing_key: Path | None,
-           autopilot: str | None, timeout: float, clear_on_failure: bool) -> None:
+           autopilot: str | None, timeout: float, clear_on_failure: bool | None) -> None:
     """Upload MISSION_DIR's mission.plan (mission, fence, rally) and verify it by read-back."""
     from gcs_planner.link.session import open_transport, read_mission_dir, upload_mission
 

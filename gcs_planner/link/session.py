@@ -87,7 +87,8 @@ def check_flavour(mission: Mission, autopilot: Autopilot) -> None:
                            f"{autopilot.value}: plan it again with --autopilot {autopilot.value}")
 
 
-def upload_mission(transport: MissionTransport, mission: Mission, echo: Echo, clear_on_failure: bool = False) -> list[TransferReport]:
+def upload_mission(transport: MissionTransport, mission: Mission, echo: Echo,
+                   clear_on_failure: bool | None = None) -> list[TransferReport]:
     """Upload and verify the mission, fence and rally lists (empty lists are skipped)."""
     autopilot = transport.autopilot  # type: ignore[attr-defined]
     check_flavour(mission, autopilot)

@@ -32,6 +32,7 @@ from typing import Protocol
 import numpy as np
 
 from gcs_planner.errors import LinkError
+from gcs_planner.link.after_failure import after_failure
 from gcs_planner.link.connection import Autopilot
 from gcs_planner.link.results import TransferReport, TransferTimeout
 from gcs_planner.mission.items import MissionItem, MissionType
@@ -113,19 +114,30 @@ def compare_missions(
     return diffs
 
 
+class UploadInterrupted(LinkError):
+    """Ctrl-C (or SIGTERM) during an upload, after the vehicle's list was read back."""
+
+    def __init__(self, message: str, interrupt: BaseException) -> None:
+        super().__init__(message)
+        self.exit_code = 128 + getattr(interrupt, "signum", 2)
+
+
 def upload_verified(
     transport: MissionTransport,
     items: Sequence[MissionItem],
     autopilot: Autopilot,
     mission_type: int = MissionType.MISSION,
-    clear_on_failure: bool = False,
+    clear_on_failure: bool | None = None,
     attempts: int = 2,
 ) -> TransferReport:
     """Upload, read back and compare; return the report with ``verified=True`` or raise.
 
     A transfer that broke off because the vehicle fell silent (:class:`TransferTimeout`)
     is started again from MISSION_COUNT, up to ``attempts`` times in all; a refusal or
-    a read-back that differs is not retried.
+    a read-back that differs is not retried. After a failure, or Ctrl-C, the list is
+    read back and described (:mod:`gcs_planner.link.after_failure`); ``clear_on_failure``
+    True clears it, False never, None (default) clears a list that is neither empty nor
+    the new one whole.
 
     Raises
     ------
@@ -134,15 +146,20 @@ def upload_verified(
         ``clear_on_failure`` the list was then cleared and the message says so), the
         read-back failed, or the read-back differs from what was sent.
     """
+    def failed(message: str) -> str:
+        return after_failure(transport, items, autopilot, mission_type, message, clear_on_failure)
+
     for attempt in range(1, attempts + 1):
         try:
             report = _upload_and_compare(transport, items, autopilot, mission_type)
         except TransferTimeout as exc:
             if attempt < attempts:
                 continue
-            raise LinkError(_after_failure(transport, str(exc), mission_type, clear_on_failure)) from exc
+            raise LinkError(failed(str(exc))) from exc
         except LinkError as exc:
-            raise LinkError(_after_failure(transport, str(exc), mission_type, clear_on_failure)) from exc
+            raise LinkError(failed(str(exc))) from exc
+        except KeyboardInterrupt as exc:  # the list may be spliced: say so, clear it
+            raise UploadInterrupted(failed("upload interrupted"), exc) from None
         notes = report.notes + ((f"succeeded on attempt {attempt}",) if attempt > 1 else ())
         return replace(report, verified=True, notes=notes)
     raise AssertionError("unreachable")  # pragma: no cover
@@ -163,13 +180,3 @@ def _upload_and_compare(
         shown = "; ".join(diffs[:3]) + (f"; and {len(diffs) - 3} more" if len(diffs) > 3 else "")
         raise LinkError(f"verification failed, the vehicle holds a different list: {shown}")
     return report
-
-
-def _after_failure(transport: MissionTransport, message: str, mission_type: int, clear: bool) -> str:
-    if not clear:
-        return message
-    try:
-        transport.clear(mission_type)
-    except LinkError as exc:
-        return f"{message}; clearing it failed too ({exc})"
-    return f"{message}; the list has been cleared"
