@@ -34,3 +34,48 @@ def test_241_items_through_a_lossless_relay_need_no_retries(arducopter):
     assert len(held) == 241
     # before: 2 and 21 retries (4 and 42 items re-sent) for the same upload (issue 19)
     assert all(r.retries <= 1 for r in reports), [r.summary() for r in reports]
+
+
+def _msgid(datagram: bytes) -> int:
+    if datagram[:1] == b"\xfd" and len(datagram) >= 10:
+        return int.from_bytes(datagram[7:10], "little")
+    return datagram[5] if datagram[:1] == b"\xfe" and len(datagram) > 5 else -1
+
+
+def test_a_broken_upload_over_an_old_mission_is_read_back_and_cleared(arducopter):
+    import pytest
+
+    from gcs_planner.errors import LinkError
+    from gcs_planner.link.verify import upload_verified
+
+    vehicle = arducopter(speedup=5)
+    gcs_port = _free_udp_port()
+    from dataclasses import replace
+
+    new = sample_items(241)
+    old = [replace(item, z=item.z + 7.0) for item in sample_items(165)]  # another mission
+    items_up = {"n": 0, "cut": False}
+
+    def drop_if(direction: str, data: bytes) -> bool:
+        # the vehicle is the relay's client here: "down" is towards the vehicle
+        if direction != "down" or _msgid(data) != 73 or not items_up["cut"]:
+            return False
+        items_up["n"] += 1
+        return items_up["n"] > 60  # the first 60 new items arrive, the rest never
+
+    with LossyRelay(("127.0.0.1", gcs_port), port=vehicle.port, drop_if=drop_if):
+        with connect(f"udpin:127.0.0.1:{gcs_port}", LinkOptions(heartbeat_timeout=30.0)) as link:
+            link.wait_heartbeat(30.0)
+            client = MissionClient(link)
+            upload_verified(client, old, link.autopilot)
+            items_up["cut"] = True
+            with pytest.raises(LinkError) as info:
+                upload_verified(client, new, link.autopilot)
+            items_up["cut"] = False
+            held, _ = client.download()
+    message = str(info.value)
+    print("real ArduCopter, broken upload over 165 items:", message)
+    assert "PARTIAL" not in message and "read back: " in message
+    assert "not ours (the old list's tail)" in message  # the splice the issue saw, now said
+    assert "has been cleared" in message or "list is empty" in message
+    assert len(held) <= 1  # cleared (ArduPilot keeps home at 0)
