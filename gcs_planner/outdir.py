@@ -291,6 +291,25 @@ def output_folder(folder: str | os.PathLike[str], kind: str, *, force: bool = Fa
             shutil.rmtree(stage, ignore_errors=True)
 
 
+@contextlib.contextmanager
+def written_in_place(folder: str | os.PathLike[str], kind: str) -> Iterator[Path]:
+    """For outputs that grow while they are written (a flight's tlog): lock the folder,
+    mark it incomplete, yield it, and mark it complete when the block ends normally.
+
+    A killed run leaves the marker incomplete, and readers say so.
+    """
+    final = Path(os.path.abspath(folder))
+    state = check_writable(final)
+    with folder_lock(final):
+        try:
+            final.mkdir(parents=True, exist_ok=True)
+            _write_marker(final, kind, list(state.files), False)
+        except OSError as exc:
+            raise OutputError(f"{final}: cannot write: {exc.strerror or exc}") from None
+        yield final
+        _write_marker(final, kind, _listing(final), True)
+
+
 def check_job_name(src: str, key: str, name: object) -> str:
     """A batch job's name is one path component: no ``.``, ``..``, separators or empties."""
     if (not isinstance(name, str) or name.strip(" .") == "" or "/" in name or "\\" in name

@@ -183,17 +183,18 @@ def _bar(desc: str, enabled: bool):
 
 
 def write_plan_outputs(output: PlanOutput, out_dir: str | os.PathLike, *, force: bool = False,
-                       finish: Callable[[Path], None] | None = None) -> Path:
+                       finish: Callable[[Path], None] | None = None, lock: bool = True) -> Path:
     """Write the mission files and summary.json into ``out_dir``, old-whole or new-whole.
 
     ``finish(stage)`` adds more files (the report) before the folder is published, so an
     interrupt at any point leaves the previous complete folder (see :mod:`gcs_planner.outdir`).
-    A non-empty folder that is not one of our outputs is refused unless ``force``.
+    A non-empty folder that is not one of our outputs is refused unless ``force``;
+    ``lock=False`` when the caller already holds the folder's lock.
     """
     from gcs_planner.mission import write_mission_files
 
     out = Path(out_dir)
-    with output_folder(out, "plan", force=force) as stage:
+    with output_folder(out, "plan", force=force, lock=lock) as stage:
         write_mission_files(output.mission, stage, route=output.route)
         text = json.dumps(output.summary, indent=2, sort_keys=False) + "\n"
         (stage / SUMMARY_FILE).write_text(text, encoding="utf-8")

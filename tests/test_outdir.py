@@ -179,3 +179,30 @@ def test_batch_job_names_that_are_not_one_folder_are_refused(tmp_path, name):
     batch.write_text(json.dumps({"jobs": [{"site": "s.yaml", "name": name}]}))
     with pytest.raises(ConfigError, match=r"jobs\[0\]\.name"):
         load_batch(batch)
+
+
+def test_a_growing_output_is_marked_incomplete_until_it_ends(tmp_path):
+    from gcs_planner.outdir import written_in_place
+
+    out = tmp_path / "flight"
+    with written_in_place(out, "flight") as folder:
+        (folder / "flight.tlog").write_bytes(b"\x00")
+        with pytest.raises(OutputError, match="incomplete output"):
+            check_complete(out)  # a reader during the flight (or after a SIGKILL)
+        with pytest.raises(OutputError, match="another gcs-planner"):
+            _publish(out, {"a.txt": "1"})  # a second writer
+    check_complete(out)
+    assert json.loads((out / MARKER).read_text())["files"] == ["flight.tlog"]
+
+
+def test_a_second_plan_into_a_folder_being_written_is_refused_at_once(tmp_path, repo_root, capsys):
+    from gcs_planner.cli import main
+
+    out = tmp_path / "out"
+    site = repo_root / "configs" / "sites" / "single-tower.yaml"
+    with folder_lock(out):  # the first writer
+        with pytest.raises(SystemExit) as exc:
+            main(["plan", str(site), "-o", str(out), "--no-progress"])
+    err = capsys.readouterr().err
+    assert exc.value.code == 2 and f"another gcs-planner (pid {os.getpid()})" in err
+    assert err.count("\n") == 1 and not out.exists()

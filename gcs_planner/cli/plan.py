@@ -3,10 +3,14 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import click
 
 from gcs_planner.errors import ConfigError
+
+if TYPE_CHECKING:
+    from gcs_planner.config import Site
 
 #: items an ArduCopter stores in its on-board storage without an SD card (PX4: ~2000)
 TYPICAL_CAPACITY = 700
@@ -35,11 +39,18 @@ def plan(site_file: str, out_dir: str, autopilot: str, planner: str | None,
     (nothing is written), 2 for a bad site file or option.
     """
     from gcs_planner.config import load_site
-    from gcs_planner.outdir import check_writable
-    from gcs_planner.pipeline import plan_site, write_plan_outputs
+    from gcs_planner.outdir import check_writable, folder_lock
 
     site = load_site(site_file)
     check_writable(Path(out_dir), force=force)  # refuse before minutes of planning
+    with folder_lock(Path(out_dir)):  # a second plan into the same folder: a clear error
+        _plan_into(site, out_dir, autopilot, planner, seed, no_progress, no_report, force)
+
+
+def _plan_into(site: "Site", out_dir: str, autopilot: str, planner: str | None, seed: int | None,
+               no_progress: bool, no_report: bool, force: bool) -> None:
+    from gcs_planner.pipeline import plan_site, write_plan_outputs
+
     if planner is not None:
         _check_planner(planner)
     output = plan_site(site, autopilot=autopilot, planner=planner, seed=seed,
@@ -51,12 +62,14 @@ def plan(site_file: str, out_dir: str, autopilot: str, planner: str | None,
         click.echo(f"warning: {items} mission items: an ArduCopter without an SD card stores about "
                    f"{TYPICAL_CAPACITY}; fly the line in parts (gcs-planner batch with tower slices)",
                    err=True)
+
     def report(stage: Path) -> None:
         from gcs_planner.report import write_report
 
         write_report(stage, stage / "report.html", site=site)
 
-    path = write_plan_outputs(output, out_dir, force=force, finish=None if no_report else report)
+    path = write_plan_outputs(output, out_dir, force=force, finish=None if no_report else report,
+                              lock=False)
     s = output.summary
     click.echo(
         f"{path}: {s['viewpoints_planned']} viewpoints on {len(s['towers'])} towers, "

@@ -69,8 +69,18 @@ def fly(request: FlyRequest, echo: Echo = print) -> FlightResult:
     Raises FlightError unless the flight COMPLETED (the tlog, CSV and track are written
     in every case that got as far as flying).
     """
-    out = request.out_dir
-    out.mkdir(parents=True, exist_ok=True)
+    from gcs_planner.outdir import written_in_place
+
+    with written_in_place(request.out_dir, "flight") as out:
+        result = _fly_into(request, out, echo)
+    # the logs are complete (marker written) whatever the outcome
+    if result.outcome is not FlightOutcome.COMPLETED:
+        raise FlightError(f"flight ended {result.outcome.value} at item {result.last_item} of "
+                          f"{result.items_total - 1}; logs in {request.out_dir}")
+    return result
+
+
+def _fly_into(request: FlyRequest, out: Path, echo: Echo) -> FlightResult:
     mission = load_or_plan(request.target, request.autopilot, out, echo)
     with _vehicle(request, mission, echo) as settings:
         if settings.backend == "mavsdk":  # MAVSDK transfers on its own connection first
@@ -80,9 +90,6 @@ def fly(request: FlyRequest, echo: Echo = print) -> FlightResult:
     _write_outputs(out, mission, result, echo)
     if request.report:
         _write_report(request, echo)
-    if result.outcome is not FlightOutcome.COMPLETED:
-        raise FlightError(f"flight ended {result.outcome.value} at item {result.last_item} of "
-                          f"{result.items_total - 1}; logs in {out}")
     return result
 
 
