@@ -3,8 +3,9 @@
 python-fcl calls our collision callback from C++ through Cython; a KeyboardInterrupt
 raised there is printed as "Exception ignored in: 'fcl.fcl.CollisionCallBack'" and
 swallowed, and the run went on for 35-43 s and replaced the output folder. The CLI
-installs :func:`install`: the handler remembers the signal before raising, and the
-scene's query loops call :func:`check` after every FCL call, which raises it again.
+installs :func:`install`: the handler counts the signal before raising, and the scene
+compares the count before and after every FCL call: if it moved and we are still
+running, the interrupt was swallowed inside the call, and :func:`check` raises it again.
 SIGTERM and SIGHUP are turned into the same interrupt, so ``finally`` blocks (staging
 folders, the lock file, the vehicle's RTL) run for them too.
 """
@@ -16,8 +17,9 @@ import os
 import signal
 from typing import Any
 
-#: the signal number received and not yet handled, else 0 (read on the hot path)
-pending = 0
+#: signals received so far (read before and after every FCL call)
+received = 0
+_last = 0  #: the number of the last one
 _HANDLED = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 
@@ -30,8 +32,9 @@ class Interrupted(KeyboardInterrupt):
 
 
 def _handler(signum: int, frame: Any) -> None:
-    global pending
-    pending = signum
+    global received, _last
+    received += 1
+    _last = signum
     raise Interrupted(signum)
 
 
@@ -42,16 +45,10 @@ def install() -> None:
             signal.signal(sig, _handler)
 
 
-def check() -> None:
-    """Raise the interrupt a C callback swallowed (cheap: one global read)."""
-    if pending:
-        raise Interrupted(pending)
-
-
-def clear() -> None:
-    """Forget a handled interrupt (the CLI's top level, tests)."""
-    global pending
-    pending = 0
+def check(before: int) -> None:
+    """After a C call that began when ``received`` was ``before``: re-raise a swallowed one."""
+    if received != before:
+        raise Interrupted(_last or signal.SIGINT)
 
 
 def die_with_parent(parent: int) -> None:

@@ -272,9 +272,10 @@ class Scene:
     def _collides(self, obj) -> bool:
         flag = self._flag
         flag.hit = False
+        before = interrupts.received
         self._inflated[0].collide(obj, flag, self._callback)
-        if interrupts.pending:  # a Ctrl-C inside the callback was swallowed by Cython
-            interrupts.check()
+        if interrupts.received != before:  # a Ctrl-C inside the callback, swallowed by Cython
+            interrupts.check(before)
         return flag.hit
 
     def point_free(self, p: Vec3, radius: float) -> bool:
@@ -428,9 +429,10 @@ class Scene:
             return math.inf, None, None
         self._probe.setTranslation(np.asarray(p, float))
         data = fcl.DistanceData(fcl.DistanceRequest(enable_nearest_points=True))
+        before = interrupts.received
         mgr.distance(self._probe, data, fcl.defaultDistanceCallback)
-        if interrupts.pending:
-            interrupts.check()
+        if interrupts.received != before:
+            interrupts.check(before)
         res = data.result
         dist = max(float(res.min_distance) + _PROBE, 0.0)
         if dist == 0.0 or res.nearest_points[0] is None:

@@ -28,7 +28,6 @@ def our_handlers():
     saved = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
     interrupts.install()
     yield
-    interrupts.clear()
     for s, h in saved.items():
         signal.signal(s, h)
 

@@ -55,14 +55,10 @@ class LazyGroup(click.Group):
 
     def invoke(self, ctx: click.Context):  # noqa: ANN201 - click's signature
         """Run the command; an interrupt (Ctrl-C, SIGTERM, SIGHUP) becomes one line."""
-        from gcs_planner import interrupts
-
         try:
             return super().invoke(ctx)
         except KeyboardInterrupt as exc:
-            signum = getattr(exc, "signum", 2)
-            interrupts.clear()
-            raise RunInterrupted(signum) from None
+            raise RunInterrupted(getattr(exc, "signum", 2)) from None
 
     @staticmethod
     def _load(name: str) -> click.Command | None:
