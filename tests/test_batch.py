@@ -133,9 +133,14 @@ def test_slice_keeps_lines_and_moves_home(line_site):
     [
         ("jobs: []\n", r"batch.yaml: jobs: expected a non-empty list"),
         ("jobs:\n  - {site: a.yaml, towers: 'x-y'}\n", r"jobs\[0\]\.towers: expected a tower range"),
-        ("jobs:\n  - {site: a.yaml, autopilot: inav}\n", r"jobs\[0\]\.autopilot: expected one of"),
-        ("jobs:\n  - {site: a.yaml, fly_sim: 3}\n", r"jobs\[0\]\.fly_sim: expected bool"),
-        ("defaults: {speedup: -1}\njobs:\n  - {site: a.yaml}\n", r"defaults\.speedup: expected a positive"),
+        ("jobs:\n  - {site: a.yaml, autopilot: inav}\n", r"jobs\[0\]\.autopilot: got 'inav', expected one of: ardupilot, px4"),
+        ("jobs:\n  - {site: a.yaml, fly_sim: 3}\n", r"jobs\[0\]\.fly_sim: expected true or false, got 3"),
+        ("defaults: {speedup: -1}\njobs:\n  - {site: a.yaml}\n", r"defaults\.speedup: got -1, expected a value in \(0, 1000\]"),
+        # the same validator as site files (issue 19): NaN, inf, seed -1, unknown planners
+        ("jobs:\n  - {site: a.yaml, standoff: .nan}\n", r"jobs\[0\]\.standoff: expected a finite number"),
+        ("jobs:\n  - {site: a.yaml, speedup: .inf}\n", r"jobs\[0\]\.speedup: expected a finite number"),
+        ("jobs:\n  - {site: a.yaml, seed: -1}\n", r"jobs\[0\]\.seed: got -1, expected a value >= 0"),
+        ("jobs:\n  - {site: a.yaml, planner: warpdrive}\n", r"jobs\[0\]\.planner: unknown planner 'warpdrive'"),
         ("jobs:\n  - {site: a.yaml, colour: red}\n", r"jobs\[0\]\.colour: unknown key"),
         ("jobs:\n  - {site: a.yaml}\n  - {site: a.yaml}\n", r"job names must be unique"),
         ("jobs: [\n", r"malformed YAML: line 2"),
