@@ -209,8 +209,7 @@ def _listing(folder: Path) -> list[str]:
 
 
 def _write_marker(folder: Path, kind: str, files: list[str], complete: bool) -> None:
-    doc = {"tool": "gcs-planner", "kind": kind, "complete": complete, "files": files,
-           "pid": os.getpid()}
+    doc = {"tool": "gcs-planner", "kind": kind, "complete": complete, "files": files}
     write_atomic(folder / MARKER, json.dumps(doc, indent=1) + "\n", fsync=True)
 
 

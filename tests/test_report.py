@@ -191,6 +191,10 @@ def test_legs_towers_metrics_tables(data):
     metrics = dict(metrics_table(data).rows)
     assert metrics["flight: cross-track RMS (m)"] == f"{data.flight.report.cross_track_rms_m:.2f}"
     assert metrics["planner"] == "direct"
+    from dataclasses import replace
+
+    cut = replace(data, flight_info={**data.flight_info, "outages": [{"start_s": 42.0, "duration_s": 75.0}]})
+    assert dict(metrics_table(cut).rows)["flight: link lost at 42.0 s (vehicle on its own)"] == "75.0 s"
 
 
 # ------------------------------------------------------------------ page and CLI

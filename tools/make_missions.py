@@ -54,7 +54,7 @@ def targets(site_files: list[Path]) -> list[tuple[Path, str, str]]:
 def make(site_file: Path, autopilot: str, out_dir: Path) -> dict:
     """Plan one example and write it; return its summary."""
     output = golden(plan_site(load_site(site_file), autopilot=autopilot, planner=PLANNER))
-    write_plan_outputs(output, out_dir)
+    write_plan_outputs(output, out_dir, force=True)  # the committed folders predate the marker
     return output.summary
 
 

@@ -130,6 +130,8 @@ def metrics_table(data: ReportData) -> Table:
                  ("flight: photos taken / planned", f"{r.photos_taken} / {r.photos_planned}"),
                  ("flight: worst photo position error (m)", fmt(r.photo_position_error_max_m)),
                  ("flight: worst photo heading error (°)", fmt(r.photo_heading_error_max_deg, 1))]
+        rows += [(f"flight: link lost at {o.get('start_s')} s (vehicle on its own)", f"{o.get('duration_s')} s")
+                 for o in data.flight_info.get("outages") or []]
     return Table("metrics", "Planner and flight metrics", ("metric", "value"), tuple(rows))
 
 
