@@ -3,8 +3,9 @@
 :func:`plan_site` does everything in memory and raises
 :class:`~gcs_planner.errors.PlanningError` before anything is written;
 :func:`write_plan_outputs` then writes ``mission.plan``, ``mission.waypoints``,
-``mission.geojson`` and ``summary.json`` into a temporary folder next to the output
-folder and renames it into place, so a failed run leaves nothing behind.
+``mission.geojson``, ``summary.json`` (and the report) into a temporary folder next to
+the output folder and swaps it into place (:mod:`gcs_planner.outdir`), so a failed or
+interrupted run leaves the previous folder whole.
 """
 
 from __future__ import annotations
