@@ -189,3 +189,14 @@ def test_every_mutant_of_a_valid_site_is_valid_or_refused_in_one_line(text, tmp_
     else:
         _assert_refused(code, err, elapsed, text[:200])
     assert sorted(p.name for p in tmp_path.iterdir()) == before  # nothing written
+
+
+def test_out_of_memory_is_one_line_not_a_traceback(tmp_path, capsys, monkeypatch):
+    import gcs_planner.cli.site as site_cli
+
+    def explode(path):
+        raise MemoryError("Unable to allocate 227. TiB")
+
+    monkeypatch.setattr(site_cli, "load_config", explode)
+    code, _, err, _ = _run(["validate", str(HOSTILE / "valid-site.yaml")], capsys)
+    assert code == 1 and err.startswith("error: out of memory") and err.count("\n") == 1

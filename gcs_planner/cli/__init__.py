@@ -100,6 +100,10 @@ def main(argv: list[str] | None = None) -> None:
     except GcsPlannerError as exc:
         click.echo(f"error: {exc}", err=True)
         sys.exit(exc.exit_code)
+    except MemoryError:  # input the validators let through still must not end in a traceback
+        click.echo("error: out of memory: the input asks for more work than this machine holds "
+                   "(shrink the bounds, the standoff or the number of towers)", err=True)
+        sys.exit(1)
     except click.exceptions.Abort:
         click.echo("aborted", err=True)
         sys.exit(130)
