@@ -206,3 +206,23 @@ def test_a_second_plan_into_a_folder_being_written_is_refused_at_once(tmp_path, 
     err = capsys.readouterr().err
     assert exc.value.code == 2 and f"another gcs-planner (pid {os.getpid()})" in err
     assert err.count("\n") == 1 and not out.exists()
+
+
+@pytest.mark.slow
+def test_concurrent_plans_equal_a_single_run(tmp_path, repo_root):
+    site = str(repo_root / "configs" / "sites" / "single-tower.yaml")
+    gcs = str(Path(sys.executable).parent / "gcs-planner")
+
+    def plan(out):
+        return [gcs, "plan", site, "-o", str(out), "--no-progress", "--no-report"]
+
+    alone = subprocess.run(plan(tmp_path / "alone"), capture_output=True, text=True, timeout=900)
+    assert alone.returncode == 0, alone.stderr
+    procs = [subprocess.Popen(plan(tmp_path / f"c{i}"), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                              text=True) for i in range(4)]
+    for p in procs:
+        _, err = p.communicate(timeout=900)
+        assert p.returncode == 0, err
+    for name in ("mission.plan", "mission.waypoints", "mission.geojson"):
+        want = (tmp_path / "alone" / name).read_bytes()
+        assert all((tmp_path / f"c{i}" / name).read_bytes() == want for i in range(4)), name
