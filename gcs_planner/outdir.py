@@ -272,12 +272,16 @@ def output_folder(folder: str | os.PathLike[str], kind: str, *, force: bool = Fa
     state = check_writable(final, force=force)
     with folder_lock(final) if lock else contextlib.nullcontext():
         in_place = state.exists and (not state.ours or not _can_rename(final))
+        stage: Path | None = None
         try:
-            stage = (Path(tempfile.mkdtemp(prefix=".gcs-stage-", dir=final)) if in_place
-                     else make_temp_dir(final))
-        except OSError as exc:
-            raise OutputError(f"{final}: cannot write here: {exc.strerror or exc}") from None
-        try:
+            # a signal between creating the folder and the try would leak it: hold them
+            # until the finally below is armed (they are delivered right after)
+            with _signals_held():
+                try:
+                    stage = (Path(tempfile.mkdtemp(prefix=".gcs-stage-", dir=final)) if in_place
+                             else make_temp_dir(final))
+                except OSError as exc:
+                    raise OutputError(f"{final}: cannot write here: {exc.strerror or exc}") from None
             yield stage
             state = folder_state(final)  # re-read under the lock
             if in_place:
@@ -287,7 +291,9 @@ def output_folder(folder: str | os.PathLike[str], kind: str, *, force: bool = Fa
         except OSError as exc:
             raise OutputError(f"{final}: cannot write: {exc.strerror or exc}") from None
         finally:
-            shutil.rmtree(stage, ignore_errors=True)
+            if stage is not None:
+                with _signals_held():  # a second Ctrl-C must not stop the clean-up
+                    shutil.rmtree(stage, ignore_errors=True)
 
 
 @contextlib.contextmanager
