@@ -3,27 +3,27 @@
 :func:`plan_site` does everything in memory and raises
 :class:`~gcs_planner.errors.PlanningError` before anything is written;
 :func:`write_plan_outputs` then writes ``mission.plan``, ``mission.waypoints``,
-``mission.geojson``, ``summary.json`` and ``scene.json`` (what reports draw of the
-site: :mod:`gcs_planner.report.scene_file`) into a temporary folder next to the output
-folder and renames it into place, so a failed run leaves nothing behind.
+``mission.geojson``, ``summary.json``, ``scene.json`` (what reports draw of the site:
+:mod:`gcs_planner.report.scene_file`) and the report into a temporary folder next to the
+output folder and swaps it into place (:mod:`gcs_planner.outdir`), so a failed or
+interrupted run leaves the previous folder whole.
 """
 
 from __future__ import annotations
 
 import json
 import os
-import shutil
 import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any, Callable, Iterator
 
 import numpy as np
 
 from gcs_planner.config import Site
 from gcs_planner.errors import PlanningError
-from gcs_planner.fileio import make_temp_dir, swap_dir
+from gcs_planner.outdir import output_folder
 from gcs_planner.inspection import PlacementRules, TowerViewpoints, tower_viewpoints
 from gcs_planner.legs import LegSpace
 from gcs_planner.limited_checker import LimitedChecker
@@ -192,31 +192,33 @@ def _bar(desc: str, enabled: bool):
     return wrap
 
 
-def write_plan_outputs(output: PlanOutput, out_dir: str | os.PathLike, *,
-                       dji_kmz: Any = None) -> Path:
-    """Write the five files (mission.plan, .waypoints, .geojson, summary.json, scene.json) into ``out_dir`` atomically (temp folder, then rename).
+def write_plan_outputs(output: PlanOutput, out_dir: str | os.PathLike, *, dji_kmz: Any = None,
+                       force: bool = False, finish: Callable[[Path], None] | None = None,
+                       lock: bool = True) -> Path:
+    """Write the mission files, summary.json and scene.json into ``out_dir``, old-whole or new-whole.
 
     ``dji_kmz`` (a :class:`~gcs_planner.mission.wpml.WpmlOptions`) also writes the route
-    as ``mission.kmz`` for DJI Pilot 2.
+    as ``mission.kmz`` for DJI Pilot 2. ``finish(stage)`` adds more files (the report)
+    before the folder is published, so an interrupt at any point leaves the previous
+    complete folder (see :mod:`gcs_planner.outdir`). A non-empty folder that is not one of
+    our outputs is refused unless ``force``; ``lock=False`` when the caller already holds
+    the folder's lock.
     """
     from gcs_planner.mission import write_mission_files
     from gcs_planner.report.scene_file import write_scene_file
     from gcs_planner.report.scene_geometry import scene_geometry
 
     out = Path(out_dir)
-    tmp = make_temp_dir(out)
-    try:
-        write_mission_files(output.mission, tmp, route=output.route)
+    with output_folder(out, "plan", force=force, lock=lock) as stage:
+        write_mission_files(output.mission, stage, route=output.route)
         if dji_kmz is not None:
             from gcs_planner.mission.wpml import write_wpml_kmz
 
-            write_wpml_kmz(output.route, tmp / "mission.kmz", dji_kmz)
+            write_wpml_kmz(output.route, stage / "mission.kmz", dji_kmz)
         text = json.dumps(output.summary, indent=2, sort_keys=False) + "\n"
-        (tmp / SUMMARY_FILE).write_text(text, encoding="utf-8")
+        (stage / SUMMARY_FILE).write_text(text, encoding="utf-8")
         # the site as planned (a batch slice, a moved home): reports need no site file
-        write_scene_file(scene_geometry(output.site, output.route.frame), output.route.frame, tmp)
-        swap_dir(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+        write_scene_file(scene_geometry(output.site, output.route.frame), output.route.frame, stage)
+        if finish is not None:
+            finish(stage)
     return out

@@ -9,7 +9,6 @@ from pathlib import Path
 from types import SimpleNamespace
 
 import pytest
-from click.testing import CliRunner
 
 from gcs_planner.errors import FlightError, MissionError
 from gcs_planner.geo import GeoPoint

@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 
 import pytest
-from pymavlink import mavutil, mavwp
+from pymavlink import mavwp
 from pymavlink.dialects.v20 import ardupilotmega as C
 from sim_helpers import DEFAULT_HOME, MavClient, start_sim
 

@@ -38,6 +38,17 @@ COMMANDS: dict[str, str] = {
 }
 
 
+class RunInterrupted(GcsPlannerError):
+    """The run was stopped by a signal; exit 128 + its number (130 for Ctrl-C)."""
+
+    def __init__(self, signum: int) -> None:
+        import signal
+
+        super().__init__(f"interrupted by {signal.Signals(signum).name}; "
+                         "output folders are the previous ones or the new ones, whole")
+        self.exit_code = 128 + signum
+
+
 class LazyGroup(click.Group):
     """A group whose sub-commands are imported on first use."""
 
@@ -46,6 +57,13 @@ class LazyGroup(click.Group):
 
     def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
         return self._load(cmd_name)
+
+    def invoke(self, ctx: click.Context):  # noqa: ANN201 - click's signature
+        """Run the command; an interrupt (Ctrl-C, SIGTERM, SIGHUP) becomes one line."""
+        try:
+            return super().invoke(ctx)
+        except KeyboardInterrupt as exc:
+            raise RunInterrupted(getattr(exc, "signum", 2)) from None
 
     @staticmethod
     def _load(name: str) -> click.Command | None:
@@ -68,17 +86,32 @@ class LazyGroup(click.Group):
 
 @click.group(cls=LazyGroup, epilog="\b\nExit codes (every command):\n" + exit_code_table())
 @click.version_option(__version__, prog_name="gcs-planner")
-def cli() -> None:
+@click.option("--max-input-mb", type=click.FloatRange(min=0.001), default=None,
+              help="Refuse input files larger than this (default 20 MB, or $GCS_PLANNER_MAX_INPUT_MB).")
+def cli(max_input_mb: float | None) -> None:
     """Plan, upload and fly UAV inspection missions around transmission towers."""
+    from gcs_planner.input_file import set_max_input_mb
+
+    set_max_input_mb(max_input_mb)
 
 
 def main(argv: list[str] | None = None) -> None:
     """Console entry point: run the CLI, turning library errors into exit codes."""
+    from gcs_planner import interrupts
+
+    interrupts.install()
     try:
         cli.main(args=argv, prog_name="gcs-planner", standalone_mode=False)
+    except RunInterrupted as exc:
+        click.echo(str(exc), err=True)
+        sys.exit(exc.exit_code)
     except GcsPlannerError as exc:
         click.echo(f"error: {exc}", err=True)
         sys.exit(exc.exit_code)
+    except MemoryError:  # input the validators let through still must not end in a traceback
+        click.echo("error: out of memory: the input asks for more work than this machine holds "
+                   "(shrink the bounds, the standoff or the number of towers)", err=True)
+        sys.exit(1)
     except click.exceptions.Abort:
         click.echo("aborted", err=True)
         sys.exit(130)

@@ -32,10 +32,12 @@ from gcs_planner.cli.link_options import link_options, settings_from
 @click.option("--require-camera", is_flag=True,
               help="Refuse to take off when the vehicle has no camera (or no mount for a mission "
                    "that aims the gimbal) configured; without it a warning is printed.")
+@click.option("--battery-reserve", type=click.IntRange(0, 100), default=30, show_default=True,
+              help="Refuse to arm when the vehicle reports less battery than this (%).")
 def fly(target: Path, url: str | None, backend: str, signing_key: Path | None, autopilot: str | None,
         timeout: float, sim: bool, speedup: float, on_interrupt: str, ready_timeout: float,
         out_dir: Path, no_report: bool, max_home_offset: float, max_item_range: float, no_fence: bool,
-        require_camera: bool) -> None:
+        require_camera: bool, battery_reserve: int) -> None:
     """Fly SITE (planned first) or MISSION_DIR on --connect URL or on --sim."""
     from gcs_planner.link.connection import Autopilot
     from gcs_planner.link.flight import FlightOptions
@@ -48,7 +50,7 @@ def fly(target: Path, url: str | None, backend: str, signing_key: Path | None, a
         target=target, out_dir=out_dir, settings=settings, sim=sim, speedup=speedup,
         autopilot=Autopilot(autopilot or "ardupilot"),
         flight=FlightOptions(on_interrupt=on_interrupt, ready_timeout=ready_timeout,
-                             max_home_offset=max_home_offset),
+                             max_home_offset=max_home_offset, battery_reserve_pct=battery_reserve),
         report=not no_report, max_item_range=max_item_range, fence=not no_fence,
         require_camera=require_camera,
     )

@@ -2,10 +2,16 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+from typing import TYPE_CHECKING
+
 import click
 
 from gcs_planner.cli.choices import PlannerChoice
 from gcs_planner.errors import ConfigError
+
+if TYPE_CHECKING:
+    from gcs_planner.config import Site
 
 #: items an ArduCopter stores in its on-board storage without an SD card (PX4: ~2000)
 TYPICAL_CAPACITY = 700
@@ -14,7 +20,8 @@ TYPICAL_CAPACITY = 700
 @click.command("plan")
 @click.argument("site_file", metavar="SITE", type=click.Path(dir_okay=False))
 @click.option("-o", "--output", "out_dir", required=True, type=click.Path(file_okay=False),
-              help="Output folder (replaced atomically).")
+              help="Output folder: replaced whole (old or new, never half); a non-empty folder "
+                   "that is not a gcs-planner output is refused unless --force.")
 @click.option("--autopilot", type=click.Choice(["ardupilot", "px4"]), default="ardupilot",
               show_default=True, help="Mission flavour.")
 @click.option("--planner", "planner", type=PlannerChoice(), default=None,
@@ -29,9 +36,11 @@ TYPICAL_CAPACITY = 700
                    " writes DIR/sortie-NN/ and DIR/sorties.json.")
 @click.option("--max-items", type=click.IntRange(min=10), default=TYPICAL_CAPACITY,
               show_default=True, help="With --sorties: mission items one sortie may hold.")
+@click.option("--force", is_flag=True,
+              help="Write our files into a non-empty folder that is not ours (only our files).")
 def plan(site_file: str, out_dir: str, autopilot: str, planner: str | None,
          seed: int | None, no_progress: bool, no_report: bool, dji: str | None,
-         sorties: bool, max_items: int) -> None:
+         sorties: bool, max_items: int, force: bool) -> None:
     """Plan SITE's inspection route and write mission.plan, .waypoints, .geojson,
     summary.json, scene.json (what reports draw) and report.html (and mission.kmz with --dji).
 
@@ -39,10 +48,21 @@ def plan(site_file: str, out_dir: str, autopilot: str, planner: str | None,
     (nothing is written), 2 for a bad site file or option.
     """
     from gcs_planner.config import load_site
+    from gcs_planner.outdir import check_writable, folder_lock
+
+    site = load_site(site_file)
+    check_writable(Path(out_dir), force=force)  # refuse before minutes of planning
+    with folder_lock(Path(out_dir)):  # a second plan into the same folder: a clear error
+        _plan_into(site, out_dir, autopilot, planner, seed, no_progress, no_report, force,
+                   dji, sorties, max_items)
+
+
+def _plan_into(site: "Site", out_dir: str, autopilot: str, planner: str | None, seed: int | None,
+               no_progress: bool, no_report: bool, force: bool, dji: str | None, sorties: bool,
+               max_items: int) -> None:
     from gcs_planner.pipeline import plan_site, write_plan_outputs
     from gcs_planner.wording import count
 
-    site = load_site(site_file)
     if planner is not None:
         _check_planner(planner, site.planner)
     if sorties:
@@ -65,13 +85,16 @@ def plan(site_file: str, out_dir: str, autopilot: str, planner: str | None,
             click.echo(f"warning: mission.kmz: {len(skipped)} viewpoint(s) flown without a photo,"
                        f" out of the gimbal's range: {'; '.join(skipped[:3])}"
                        f"{' ...' if len(skipped) > 3 else ''}", err=True)
-    path = write_plan_outputs(output, out_dir, dji_kmz=_dji_options(dji))
-    if not no_report:
+
+    def report(stage: Path) -> None:
         from gcs_planner.report import write_report
 
         if not no_progress:  # figures and the 3-D view take seconds: say so
-            click.echo(f"writing {path / 'report.html'} ...", err=True)
-        write_report(path, path / "report.html", site=site)
+            click.echo(f"writing {Path(out_dir) / 'report.html'} ...", err=True)
+        write_report(stage, stage / "report.html", site=site)
+
+    path = write_plan_outputs(output, out_dir, dji_kmz=_dji_options(dji), force=force,
+                              finish=None if no_report else report, lock=False)
     s = output.summary
     click.echo(
         f"{path}: {count(s['viewpoints_planned'], 'viewpoint')} on {count(len(s['towers']), 'tower')}, "

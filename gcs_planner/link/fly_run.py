@@ -75,8 +75,18 @@ def fly(request: FlyRequest, echo: Echo = print) -> FlightResult:
     Raises FlightError unless the flight COMPLETED (the tlog, CSV and track are written
     in every case that got as far as flying).
     """
-    out = request.out_dir
-    out.mkdir(parents=True, exist_ok=True)
+    from gcs_planner.outdir import written_in_place
+
+    with written_in_place(request.out_dir, "flight") as out:
+        result = _fly_into(request, out, echo)
+    # the logs are complete (marker written) whatever the outcome
+    if result.outcome is not FlightOutcome.COMPLETED:
+        raise FlightError(f"flight ended {result.outcome.value} at item {result.last_item} of "
+                          f"{result.items_total - 1}; logs in {request.out_dir}")
+    return result
+
+
+def _fly_into(request: FlyRequest, out: Path, echo: Echo) -> FlightResult:
     mission = load_or_plan(request.target, request.autopilot, out, echo)
     check_item_range(mission, request.max_item_range)
     with _vehicle(request, mission, echo) as settings:
@@ -88,9 +98,6 @@ def fly(request: FlyRequest, echo: Echo = print) -> FlightResult:
     if request.report:
         echo(f"writing {out / 'report.html'} ...")
         _write_report(request, echo)
-    if result.outcome is not FlightOutcome.COMPLETED:
-        raise FlightError(f"flight ended {result.outcome.value} at item {result.last_item} of "
-                          f"{result.items_total - 1}; logs in {out}")
     return result
 
 
@@ -155,6 +162,11 @@ def _write_outputs(out: Path, mission: Mission, result: FlightResult, echo: Echo
     except (LinkError, ValueError, IndexError) as exc:
         echo(f"no tracking report: {exc}")
         return
+    if result.outages:  # the vehicle flew on while we could not hear it
+        report["link_outages"] = list(result.outages)
+        atomic_write_text(out / "track.json", json.dumps(report, indent=2, default=str) + "\n")
+        echo(f"link outages: {len(result.outages)}, "
+             f"{sum(o['duration_s'] for o in result.outages):.0f} s in all (in track.json)")
     echo(f"tracking: cross-track RMS {report['cross_track_rms_m']:.2f} m, max "
          f"{report['cross_track_max_m']:.2f} m; photos {report['photos_taken']} of "
          f"{report['photos_planned']}; {out / 'track.json'}")

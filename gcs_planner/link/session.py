@@ -65,7 +65,11 @@ def read_mission_dir(path: Path) -> Mission:
     """The mission.plan of a planned-mission folder (or a .plan / .waypoints file)."""
     from gcs_planner.mission.formats import read_plan, read_waypoints
 
+    from gcs_planner.outdir import check_complete
+
     path = Path(path)
+    if path.is_dir():
+        check_complete(path)
     plan = path / "mission.plan" if path.is_dir() else path
     if not plan.is_file():
         raise MissionError(f"{path}: expected a mission folder with mission.plan, or a .plan file")
@@ -83,7 +87,8 @@ def check_flavour(mission: Mission, autopilot: Autopilot) -> None:
                            f"{autopilot.value}: plan it again with --autopilot {autopilot.value}")
 
 
-def upload_mission(transport: MissionTransport, mission: Mission, echo: Echo, clear_on_failure: bool = False) -> list[TransferReport]:
+def upload_mission(transport: MissionTransport, mission: Mission, echo: Echo,
+                   clear_on_failure: bool | None = None) -> list[TransferReport]:
     """Upload and verify the mission, fence and rally lists (empty lists are skipped)."""
     autopilot = transport.autopilot  # type: ignore[attr-defined]
     check_flavour(mission, autopilot)

@@ -133,6 +133,8 @@ def metrics_table(data: ReportData) -> Table:
                  ("flight: worst photo heading error (°)", fmt(r.photo_heading_error_max_deg, 1)),
                  ("flight: worst photo pitch error (°)", fmt(r.photo_pitch_error_max_deg, 1)),
                  ("flight: photos confirmed by", r.photo_source or "–")]
+        rows += [(f"flight: link lost at {o.get('start_s')} s (vehicle on its own)", f"{o.get('duration_s')} s")
+                 for o in data.flight_info.get("outages") or []]
     return Table("metrics", "Planner and flight metrics", ("metric", "value"), tuple(rows))
 
 
