@@ -12,6 +12,8 @@ import shutil
 import tempfile
 from pathlib import Path
 
+from gcs_planner.errors import MissionError
+
 
 def _umask() -> int:
     mask = os.umask(0)
@@ -35,6 +37,20 @@ def write_atomic(path: str | os.PathLike[str], data: str | bytes, *, fsync: bool
         Path(tmp).unlink(missing_ok=True)
         raise
     return target
+
+
+def write_text_atomic(path: str | os.PathLike[str], text: str, *, make_parents: bool = False) -> Path:
+    """:func:`write_atomic` of a UTF-8 text, flushed to disk; MissionError naming the file on failure.
+
+    ``make_parents`` creates the missing folders first (a flight's output folder).
+    """
+    target = Path(path)
+    try:
+        if make_parents:
+            target.parent.mkdir(parents=True, exist_ok=True)
+        return write_atomic(target, text, fsync=True)
+    except OSError as exc:
+        raise MissionError(f"{target}: cannot write: {exc.strerror or exc}") from exc
 
 
 def make_temp_dir(final: Path) -> Path:

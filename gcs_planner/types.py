@@ -1,6 +1,6 @@
 """Shared type aliases and the collision-checker protocol.
 
-Only :mod:`gcs_planner.scene` imports FCL; planners and analysis code see the scene
+Only :mod:`gcs_planner.scene.world` imports FCL; planners and analysis code see the scene
 through :class:`CollisionChecker`, so unit tests can pass a trivial checker.
 """
 

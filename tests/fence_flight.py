@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from gcs_planner.geo import LocalFrame
-from gcs_planner.link.commands import Commander, is_armed, mode_name
+from gcs_planner.link.action import Commander, is_armed, mode_name
 from gcs_planner.link.connection import VehicleLink
 from gcs_planner.mission.model import Mission
 

@@ -6,8 +6,8 @@ import contextlib
 from collections.abc import Iterator
 
 from gcs_planner.link.connection import LinkOptions, connect
-from gcs_planner.link.mission_client import MissionClient, TransferTimeouts
-from gcs_planner.link.verify import MissionTransport
+from gcs_planner.link.transfer.client import MissionClient, TransferTimeouts
+from gcs_planner.link.transfer.verify import MissionTransport
 from gcs_planner.mission.items import MissionItem, MissionType
 
 #: short timeouts so failure tests finish in about a second; same protocol otherwise

@@ -2,7 +2,7 @@
 
 The mission is :func:`gcs_planner.mission.samples.sample_route` (two towers 60 m apart,
 four viewpoints) written by the mission layer itself, with a summary.json from
-:func:`gcs_planner.plan_summary.build_summary` that records the site file. The flight
+:func:`gcs_planner.mission.summary.build_summary` that records the site file. The flight
 follows the planned NAV items at a steady speed with a seeded offset, in the link's CSV
 layout, and takes every planned photo but the last.
 """
@@ -22,7 +22,7 @@ from gcs_planner.link.telemetry import COLUMNS
 from gcs_planner.mission import write_mission_files
 from gcs_planner.mission.model import Mission
 from gcs_planner.mission.samples import DEFAULT_HOME, sample_mission, sample_route
-from gcs_planner.plan_summary import build_summary
+from gcs_planner.mission.summary import build_summary
 
 TOWER_XY = ((0.0, 20.0), (0.0, 80.0))  #: where sample_route's viewpoints look
 

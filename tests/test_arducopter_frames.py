@@ -9,8 +9,8 @@ from __future__ import annotations
 import json
 
 from gcs_planner.link.connection import LinkOptions, connect
-from gcs_planner.link.mission_client import MissionClient
-from gcs_planner.link.verify import compare_missions
+from gcs_planner.link.transfer.client import MissionClient
+from gcs_planner.link.transfer.compare import compare_missions
 from gcs_planner.mission.file_frames import FILE_FRAME, same_meaning
 from gcs_planner.mission.formats import read_plan
 from gcs_planner.mission.model import uses_lat_lon

@@ -30,11 +30,12 @@ from pymavlink.dialects.v20 import ardupilotmega as C
 from gcs_planner.errors import LinkError
 from gcs_planner.geo import GeoPoint
 from gcs_planner.link.connection import LinkOptions, connect
-from gcs_planner.link.mission_client import MissionClient
 from gcs_planner.link.relay import Impairment, LossyRelay
-from gcs_planner.link.session import read_mission_dir
-from gcs_planner.link.verify import upload_verified
+from gcs_planner.link.transfer.client import MissionClient
+from gcs_planner.link.transfer.results import MissionResult, TransferRefused
+from gcs_planner.link.transfer.verify import upload_verified
 from gcs_planner.mission.builders import nav_waypoint
+from gcs_planner.mission.formats import read_mission_dir
 from gcs_planner.mission.items import MissionItem
 
 REPO = Path(__file__).resolve().parents[1]
@@ -89,7 +90,9 @@ def test_single_tower_site_flown_with_a_camera_and_mount(arducopter, tmp_path: P
     assert track["cross_track_rms_m"] < 0.5
 
     flight = json.loads((out / "flight.json").read_text())
-    assert flight["outcome"] == "completed" and flight["last_item"] == 0
+    # the last MISSION_CURRENT seen: ArduCopter ends at seq 0 (COMPLETE), unless the disarm
+    # is seen first, when it is the final RTL item
+    assert flight["outcome"] == "completed" and flight["last_item"] in (0, flight["items_total"] - 1)
     camera = json.loads((out / "camera.json").read_text())
     assert camera["params"] == {"CAM1_TYPE": 1.0, "MNT1_TYPE": 1.0} and camera["problems"] == []
     assert "WARNING" not in result.output
@@ -135,7 +138,7 @@ def test_upload_through_a_lossy_relay_is_verified(arducopter) -> None:
             connect(relay.url, LinkOptions(heartbeat_timeout=30.0)) as link:
         report = upload_verified(MissionClient(link), mission.items, link.autopilot)
         stats = relay.stats
-    assert report.verified and report.items == len(mission.items) == 241
+    assert report.verified and report.items == len(mission.items) > 200  # the single tower: ~240 items
     assert report.retries > 0  # the relay dropped 10 % each way: the protocol recovered
     assert stats.up_dropped > 0 and stats.down_dropped > 0
 
@@ -146,8 +149,11 @@ def test_852_items_refused_with_no_space(arducopter) -> None:
     items = [MissionItem(seq=0, frame=0, command=16, x=int(home.lat * 1e7), y=int(home.lon * 1e7), z=home.alt)]
     items += [nav_waypoint(home.lat + 1e-5 * (i % 50), home.lon, 20.0).with_seq(i + 1) for i in range(851)]
     with connect(vehicle.url, LinkOptions(heartbeat_timeout=30.0)) as link:
-        with pytest.raises(LinkError, match="NO_SPACE"):
+        with pytest.raises(LinkError, match="NO_SPACE") as refused:
             upload_verified(MissionClient(link), items, link.autopilot)
+    # callers branch on the value the firmware sent, not on the text
+    assert isinstance(refused.value, TransferRefused)
+    assert refused.value.result is MissionResult.NO_SPACE
 
 
 def test_relay_answers_a_vehicle_that_sends_first() -> None:

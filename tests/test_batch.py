@@ -13,9 +13,9 @@ import pytest
 import yaml
 from click.testing import CliRunner
 
+from gcs_planner.app.line_slice import slice_towers
 from gcs_planner.batch import load_batch, run_batch
 from gcs_planner.batch.executors import ExecutorChoice
-from gcs_planner.batch.worker import slice_towers
 from gcs_planner.cli import cli, main
 from gcs_planner.config import load_site
 from gcs_planner.errors import ConfigError

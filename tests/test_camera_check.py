@@ -15,15 +15,15 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 from pymavlink.dialects.v20 import ardupilotmega as C
+from sim_helpers import start_sim
 
+from gcs_planner.app.fly import FlyRequest, preflight_camera
 from gcs_planner.errors import FlightError
+from gcs_planner.link.action import Commander
 from gcs_planner.link.camera_check import check_camera, mission_needs, read_params
-from gcs_planner.link.commands import Commander
 from gcs_planner.link.connection import connect
-from gcs_planner.link.fly_run import FlyRequest, preflight_camera
 from gcs_planner.mission.formats import write_mission_files
 from gcs_planner.mission.samples import sample_mission
-from sim_helpers import start_sim
 
 
 def _set(link, name: str, value: float) -> None:  # noqa: ANN001

@@ -7,7 +7,12 @@ import math
 import numpy as np
 import pytest
 
-from gcs_planner.catenary import catenary_points, from_sag, lowest_point, sag_from_tension
+from gcs_planner.scene.catenary import (
+    catenary_points,
+    from_sag,
+    lowest_point,
+    sag_from_tension,
+)
 
 
 def test_level_span_sag_is_a_cosh_minus_one():

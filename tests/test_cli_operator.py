@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 from click.testing import CliRunner
-
 from fake_vehicle import VehicleConfig, fake_vehicle
+
 from gcs_planner.batch.spec import load_batch
 from gcs_planner.cli import cli, main
 from gcs_planner.cli.batch import output_folder

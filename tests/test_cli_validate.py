@@ -68,8 +68,8 @@ def test_missing_file_exits_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]
 def test_lowest_conductor_clearance_matches_the_sag_formula(tmp_path: Path) -> None:
     """Two equal ZM towers on flat ground: lowest point = lowest clamp height - sag."""
     from gcs_planner.config import load_site
-    from gcs_planner.scene_build import build_scene
-    from gcs_planner.site_summary import summarize_site
+    from gcs_planner.config.summary import summarize_site
+    from gcs_planner.scene.build import build_scene
     from gcs_planner.towers import build_tower
 
     path = tmp_path / "span.yaml"

@@ -13,11 +13,11 @@ from gcs_planner.config import (
     PlannerParams,
     SafetySpec,
     Site,
+    known_tower_types,
     load_config,
     load_scenario,
     load_site,
 )
-from gcs_planner.config_load import known_tower_types
 from gcs_planner.errors import ConfigError
 from gcs_planner.geo import LocalFrame, bearing_deg
 
@@ -106,7 +106,7 @@ def test_a_new_planner_field_is_configurable_without_code(tmp_path: Path) -> Non
     class Extended(PlannerParams):
         rewire_radius: float = 1.0
 
-    from gcs_planner.config_schema import Where, parse_dataclass
+    from gcs_planner.config.schema import Where, parse_dataclass
 
     got = parse_dataclass(Extended, {"rewire_radius": 2.5, "dh": 0.5}, Where("x.yaml", "planner"))
     assert got.rewire_radius == 2.5 and got.dh == 0.5
@@ -199,8 +199,8 @@ def test_missing_file_is_a_config_error(tmp_path: Path) -> None:
 
 
 def test_every_rule_names_a_real_field() -> None:
-    import gcs_planner.config as config
-    from gcs_planner import config_rules
+    import gcs_planner.config.model as config
+    from gcs_planner.config import rules as config_rules
     from gcs_planner.geo import GeoPoint
 
     classes = {c.__name__: c for c in vars(config).values() if dataclasses.is_dataclass(c)}
@@ -238,7 +238,7 @@ def test_height_outside_the_types_range() -> None:
 
 
 def test_footprints_come_from_the_tower_library() -> None:
-    from gcs_planner.config_load import footprint_radius
+    from gcs_planner.config import footprint_radius
     from gcs_planner.towers import build_tower
 
     site = load_site(SITES / "line-220kv.yaml")

@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
+from gcs_planner.app.plan import plan_site
 from gcs_planner.config import load_site
-from gcs_planner.dem import read_dem
 from gcs_planner.errors import ConfigError
-from gcs_planner.pipeline import plan_site
+from gcs_planner.scene.dem import read_dem
 
 rasterio = pytest.importorskip("rasterio", reason="GeoTIFF DEMs need rasterio (extra 'dem')")
 
@@ -101,7 +101,7 @@ def test_validate_says_where_the_terrain_comes_from(sites):
 
 
 def test_dem_ground_follows_the_ridge_formula(sites):
-    from gcs_planner.scene_build import build_scene
+    from gcs_planner.scene.build import build_scene
 
     scene = build_scene(load_site(sites / "dem.yaml"))
     y = np.linspace(20.0, 350.0, 331)  # ENU north of home, across the ridge to the tower
@@ -146,7 +146,7 @@ def test_bad_dem_is_one_line_config_error(sites, tmp_path, dem, pattern):
 
 
 def test_a_dem_that_misses_the_site_is_an_error(sites, tmp_path):
-    from gcs_planner.scene_build import build_scene
+    from gcs_planner.scene.build import build_scene
 
     far = _site_text("terrain: {dem: " + str(sites / "ridge.tif") + "}\n").replace(
         str(TOWER[1]), "112.9486").replace(str(HOME[1]), "112.9486")

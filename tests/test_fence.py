@@ -11,9 +11,9 @@ import pytest
 
 from gcs_planner.link.connection import Autopilot, LinkOptions, connect
 from gcs_planner.link.fence import configure_fence, fence_parameters
-from gcs_planner.link.mission_client import MissionClient
 from gcs_planner.link.params import ParamClient
-from gcs_planner.link.session import upload_mission
+from gcs_planner.link.transfer.client import MissionClient
+from gcs_planner.link.transport import upload_mission
 from gcs_planner.mission.samples import sample_mission
 from gcs_planner.sim.fence import SimFence, inside
 
@@ -75,9 +75,10 @@ def test_sim_refuses_a_destination_outside_then_breaches_and_returns(tmp_path: P
     import time
 
     from fence_flight import push_outside, reposition
-    from gcs_planner.geo import LocalFrame
-    from gcs_planner.link.commands import mode_name
     from sim_helpers import start_sim
+
+    from gcs_planner.geo import LocalFrame
+    from gcs_planner.link.action import mode_name
 
     mission = sample_mission("ardupilot")
     frame = LocalFrame(mission.home)

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from gcs_planner.geo import GeoPoint, LocalFrame
-from gcs_planner.link.session import read_mission_dir
 from gcs_planner.mission.flight_time import WpNavParams, estimate, estimate_items
+from gcs_planner.mission.formats import read_mission_dir
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.scurve import Profile, leg, ramp
 
@@ -129,7 +129,7 @@ def test_single_tower_estimate_is_within_ten_percent_of_the_real_firmware() -> N
 
 
 def _route(takeoff_alt: float, points, holds):
-    from gcs_planner.route import Route, RouteWaypoint, Viewpoint
+    from gcs_planner.routing.route import Route, RouteWaypoint, Viewpoint
 
     wps = []
     for k, (p, hold) in enumerate(zip(points, holds)):
@@ -141,7 +141,7 @@ def _route(takeoff_alt: float, points, holds):
 def test_route_estimate_starts_where_the_route_starts() -> None:
     """A sub-route without take-off (the report's per-leg times) starts airborne at its first vertex."""
     from gcs_planner.mission.flight_time import estimate_route
-    from gcs_planner.plan_summary import flight_time_s
+    from gcs_planner.mission.summary import flight_time_s
 
     p = WpNavParams()
     one_leg = _route(0.0, [(0.0, 0.0, 20.0), (10.0, 0.0, 20.0)], [None, 2.0])

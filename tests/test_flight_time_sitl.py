@@ -8,13 +8,14 @@ Skipped with the reason when the SITL binary is absent (tests/arducopter_sitl.py
 
 from __future__ import annotations
 
+from test_sim_flight_time import HOME, photo_mission
+
 from gcs_planner.link.connection import LinkOptions, connect
 from gcs_planner.link.flight import FlightOptions, FlightOutcome, MissionFlight
-from gcs_planner.link.mission_client import MissionClient
-from gcs_planner.link.session import upload_mission
+from gcs_planner.link.transfer.client import MissionClient
+from gcs_planner.link.transport import upload_mission
 from gcs_planner.mission.flight_time import estimate
 from gcs_planner.mission.model import Flavour, Mission
-from test_sim_flight_time import HOME, photo_mission
 
 
 def test_real_firmware_flies_as_long_as_the_estimate(arducopter) -> None:

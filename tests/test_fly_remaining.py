@@ -10,8 +10,8 @@ import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from gcs_planner.link.remaining import Progress, read_nav_params
-from gcs_planner.link.session import read_mission_dir
 from gcs_planner.mission.flight_time import WpNavParams, estimate
+from gcs_planner.mission.formats import read_mission_dir
 
 REPO = Path(__file__).resolve().parents[1]
 

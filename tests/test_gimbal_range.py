@@ -12,11 +12,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gcs_planner import pipeline
+from gcs_planner.app import plan as pipeline
 from gcs_planner.config import load_site
 from gcs_planner.errors import ConfigError
-from gcs_planner.inspection import camera_angles
-from gcs_planner.site_view import site_view
+from gcs_planner.routing.site_scene import site_view
+from gcs_planner.routing.viewpoints import camera_angles
 
 SITE = Path(__file__).resolve().parents[1] / "configs" / "sites" / "single-tower.yaml"
 

@@ -21,7 +21,9 @@ def test_single_tower_mission_matches_the_golden_files(repo_root, tmp_path):
     assert golden.is_dir(), "run `make missions` to create missions/single-tower"
     mm = _make_missions(repo_root)
     mm.make(repo_root / "configs" / "sites" / "single-tower.yaml", "ardupilot", tmp_path / "new")
-    from gcs_planner.outdir import MARKER  # bookkeeping (output folders), not mission content
+    from gcs_planner.outdir import (
+        MARKER,  # bookkeeping (output folders), not mission content
+    )
 
     names = sorted(p.name for p in golden.iterdir() if p.name != MARKER)
     assert names == sorted(p.name for p in (tmp_path / "new").iterdir() if p.name != MARKER)

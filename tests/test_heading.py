@@ -7,7 +7,12 @@ import math
 import numpy as np
 import pytest
 
-from gcs_planner.planning.heading import heading_ok, headings_ok, turn_angle, turn_angles
+from gcs_planner.planning.heading import (
+    heading_ok,
+    headings_ok,
+    turn_angle,
+    turn_angles,
+)
 
 LIMIT = math.radians(90.0) / 2.0  # the article's phi = 90 deg
 

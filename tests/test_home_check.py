@@ -14,9 +14,13 @@ from gcs_planner.errors import FlightError, MissionError
 from gcs_planner.geo import GeoPoint
 from gcs_planner.link.connection import connect
 from gcs_planner.link.flight import FlightOptions, MissionFlight
-from gcs_planner.link.home_check import (check_item_range, check_vehicle_home, distance_m,
-                                         farthest_item)
-from gcs_planner.link.session import read_mission_dir
+from gcs_planner.link.home_check import (
+    check_item_range,
+    check_vehicle_home,
+    distance_m,
+    farthest_item,
+)
+from gcs_planner.mission.formats import read_mission_dir
 from gcs_planner.mission.samples import sample_mission
 
 REPO = Path(__file__).resolve().parents[1]

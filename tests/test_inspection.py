@@ -8,14 +8,14 @@ import numpy as np
 import pytest
 
 from gcs_planner.config import InspectionParams
-from gcs_planner.inspection import (
+from gcs_planner.planning.boxworld import BoxWorld
+from gcs_planner.routing.viewpoints import (
     PlacementRules,
     camera_angles,
     select_targets,
     standoff_for,
     tower_viewpoints,
 )
-from gcs_planner.planning.boxworld import BoxWorld
 from gcs_planner.towers.model import Target, TowerModel
 from gcs_planner.types import FreeSpace
 
@@ -109,7 +109,7 @@ def test_unreachable_viewpoint_is_dropped_with_a_named_warning():
 
 
 def test_a_low_target_is_seen_from_a_raised_ray_when_level_is_too_low():
-    from gcs_planner.inspection import PlacementRules, place_camera
+    from gcs_planner.routing.viewpoints import PlacementRules, place_camera
     from gcs_planner.types import FreeSpace
 
     rules = PlacementRules(FreeSpace(), 0.3, lambda x, y: 0.0, 4.0)  # 4 m above ground at least

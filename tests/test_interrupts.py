@@ -16,8 +16,8 @@ from pathlib import Path
 import pytest
 
 from gcs_planner import interrupts
-from gcs_planner.config_load import load_scenario
-from gcs_planner.scene_build import scene_from_scenario
+from gcs_planner.config import load_scenario
+from gcs_planner.scene.build import scene_from_scenario
 
 REPO = Path(__file__).resolve().parent.parent
 GCS = str(Path(sys.executable).parent / "gcs-planner")

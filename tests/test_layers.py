@@ -5,7 +5,14 @@ from __future__ import annotations
 import pytest
 
 from gcs_planner.planning.layered import LayeredSettings
-from gcs_planner.planning.layers import LayerState, evaluate, g_term, h_term, k_term, next_layer
+from gcs_planner.planning.layers import (
+    LayerState,
+    evaluate,
+    g_term,
+    h_term,
+    k_term,
+    next_layer,
+)
 
 ALPHA, BETA, GAMMA = 40, 80, 240  # Table 3
 

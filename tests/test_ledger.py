@@ -11,8 +11,8 @@ import pytest
 import yaml
 
 from gcs_planner.config import load_config, load_site
+from gcs_planner.config.ledger.site import line_headings
 from gcs_planner.errors import ConfigError
-from gcs_planner.ledger_site import line_headings
 
 REPO = Path(__file__).resolve().parents[1]
 LINE100_YAML = REPO / "configs" / "sites" / "line-100.yaml"
@@ -74,7 +74,7 @@ def test_csv_units_in_header_and_column_mapping(tmp_path: Path) -> None:
             for t in towers]
     path = _write_csv(tmp_path / "l.csv", ["Structure", "Type", "Height [ft]", "Lat", "Lon",
                                            "Ground (km)"], rows)
-    from gcs_planner.ledger_site import load_ledger_site
+    from gcs_planner.config.load import load_ledger_site
 
     site = load_ledger_site(path, columns={"id": "Structure", "ground_alt": "Ground (km)"})
     for got, want in zip(site.towers, towers):
@@ -159,7 +159,7 @@ def test_dem_fills_missing_ground_altitudes(tmp_path: Path) -> None:
     towers = _towers(3)
     rows_csv = [[t["id"], t["type"], t["height"], t["lat"], t["lon"], "", 220] for t in towers]
     path = _write_csv(tmp_path / "l.csv", HEADER, rows_csv)
-    from gcs_planner.ledger_site import load_ledger_site
+    from gcs_planner.config.load import load_ledger_site
 
     site = load_ledger_site(path, dem=dem)
     for got, t in zip(site.towers, towers):

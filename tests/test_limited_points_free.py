@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from gcs_planner.limited_checker import LimitedChecker
 from gcs_planner.planning.boxworld import BoxWorld
+from gcs_planner.routing.altitude_band import LimitedChecker
 
 
 def test_points_free_matches_point_free_row_by_row() -> None:
@@ -19,10 +19,10 @@ def test_points_free_matches_point_free_row_by_row() -> None:
 
 
 def test_scene_points_free_matches_point_free() -> None:
-    from gcs_planner.config import load_site
-    from gcs_planner.site_view import site_view
-
     from pathlib import Path
+
+    from gcs_planner.config import load_site
+    from gcs_planner.routing.site_scene import site_view
 
     site = load_site(Path(__file__).resolve().parents[1] / "configs" / "sites" / "single-tower.yaml")
     scene = site_view(site).checker

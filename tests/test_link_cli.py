@@ -5,8 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-
 from fake_vehicle import VehicleConfig, fake_vehicle
+
 from gcs_planner.cli import main
 from gcs_planner.mission.formats import read_plan, read_waypoints, write_mission_files
 from gcs_planner.mission.samples import sample_mission

@@ -6,14 +6,20 @@ import os
 from pathlib import Path
 
 import pytest
+from fake_vehicle import VehicleConfig, fake_vehicle
+from link_helpers import sample_items, transport
 from pymavlink import mavutil
 
-from fake_vehicle import VehicleConfig, fake_vehicle
 from gcs_planner.errors import LinkError
-from gcs_planner.link.connection import Autopilot, LinkOptions, connect, device_string, load_signing_key
-from gcs_planner.link.results import MissionResult, describe_result
-from gcs_planner.link.verify import upload_verified
-from link_helpers import sample_items, transport
+from gcs_planner.link.connection import (
+    Autopilot,
+    LinkOptions,
+    connect,
+    device_string,
+    load_signing_key,
+)
+from gcs_planner.link.transfer.results import MissionResult, describe_result
+from gcs_planner.link.transfer.verify import upload_verified
 
 KEY = bytes(range(32))
 
@@ -134,7 +140,7 @@ def test_tlog_is_readable_by_pymavlink(tmp_path: Path) -> None:
     tlog = tmp_path / "x.tlog"
     with fake_vehicle() as vehicle:
         with connect(vehicle.url, LinkOptions(tlog=tlog)) as link:
-            from gcs_planner.link.mission_client import MissionClient
+            from gcs_planner.link.transfer.client import MissionClient
 
             MissionClient(link).upload(sample_items(5))
     log = mavutil.mavlink_connection(str(tlog))

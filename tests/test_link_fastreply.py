@@ -11,14 +11,14 @@ import threading
 import time
 
 import pytest
-
 from fake_vehicle import fake_vehicle
+from link_helpers import FAST, sample_items
+
 from gcs_planner.link import fastpath
 from gcs_planner.link.connection import connect, mavlink
-from gcs_planner.link.mission_client import MissionClient
-from gcs_planner.link.upload import Upload, item_template
+from gcs_planner.link.transfer.client import MissionClient
+from gcs_planner.link.transfer.upload import Upload, item_template
 from gcs_planner.mission.items import MissionType
-from link_helpers import FAST, sample_items
 
 VEHICLE, US = (1, 1), (255, 190)
 

@@ -9,18 +9,18 @@ from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
+from sim_helpers import start_sim
 
 from gcs_planner.analysis.tracking import track_report
-from gcs_planner.link.commands import Commander, mode_name
+from gcs_planner.link.action import Commander, mode_name
 from gcs_planner.link.connection import LinkOptions, connect
 from gcs_planner.link.flight import FlightOptions, FlightOutcome, MissionFlight
-from gcs_planner.link.mission_client import MissionClient
 from gcs_planner.link.relay import LossyRelay
-from gcs_planner.link.session import upload_mission
 from gcs_planner.link.telemetry import CsvRecorder, read_track
+from gcs_planner.link.transfer.client import MissionClient
+from gcs_planner.link.transport import upload_mission
 from gcs_planner.mission.formats import write_mission_files
 from gcs_planner.mission.samples import sample_mission
-from sim_helpers import start_sim
 
 KEY = bytes(range(1, 33))
 
@@ -154,6 +154,7 @@ def test_arming_is_retried_and_prearm_reasons_shown() -> None:
 
 def test_never_ready_reports_the_vehicles_reasons() -> None:
     from fake_vehicle import VehicleConfig, fake_vehicle
+
     from gcs_planner.errors import FlightError
 
     with fake_vehicle(VehicleConfig(arm_refusals=1000)) as vehicle, connect(vehicle.url) as link:

@@ -7,11 +7,11 @@ LinkError whose message says what went wrong and what the vehicle now holds.
 from __future__ import annotations
 
 import pytest
-
 from fake_vehicle import Fault, VehicleConfig, fake_vehicle
-from gcs_planner.errors import LinkError
-from gcs_planner.link.verify import upload_verified
 from link_helpers import sample_items, transport
+
+from gcs_planner.errors import LinkError
+from gcs_planner.link.transfer.verify import upload_verified
 
 #: each test twice: requests answered by the C replier, then by the Python path
 pytestmark = pytest.mark.usefixtures("reply_path")

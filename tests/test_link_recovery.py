@@ -11,16 +11,17 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import pytest
-
 from fake_vehicle import VehicleConfig, fake_vehicle
-from gcs_planner.link.connection import connect, mavlink
-from gcs_planner.link.mission_client import MissionClient
-from gcs_planner.link.read_window import WINDOWS
-from gcs_planner.link.relay import Impairment, LossyRelay
-from gcs_planner.link.verify import compare_missions, upload_verified
-from gcs_planner.mission.items import MissionType
 from link_helpers import sample_items
 from sim_helpers import start_sim
+
+from gcs_planner.link.connection import connect, mavlink
+from gcs_planner.link.relay import Impairment, LossyRelay
+from gcs_planner.link.transfer.client import MissionClient
+from gcs_planner.link.transfer.compare import compare_missions
+from gcs_planner.link.transfer.read_window import WINDOWS
+from gcs_planner.link.transfer.verify import upload_verified
+from gcs_planner.mission.items import MissionType
 
 #: each test twice: requests answered by the C replier, then by the Python path
 pytestmark = pytest.mark.usefixtures("reply_path")
@@ -133,7 +134,7 @@ def test_mavsdk_timeout_is_restartable_like_ours(result: str, restartable: bool)
 
     from gcs_planner.errors import LinkError
     from gcs_planner.link.mavsdk_backend import MavsdkMissionTransport
-    from gcs_planner.link.results import TransferTimeout
+    from gcs_planner.link.transfer.results import TransferTimeout
 
     def fail() -> None:
         raise MissionRawError(getattr(MissionRawResult, result), "upload_mission()")

@@ -5,14 +5,15 @@ from __future__ import annotations
 import time
 
 import pytest
-
 from fake_vehicle import VehicleConfig, fake_vehicle
-from gcs_planner.errors import LinkError
-from gcs_planner.link.mission_client import TransferTimeouts
-from gcs_planner.link.relay import Impairment, LossyRelay
-from gcs_planner.link.verify import compare_missions, upload_verified
-from gcs_planner.mission.items import MissionType
 from link_helpers import BACKENDS, fence_items, sample_items, transport
+
+from gcs_planner.errors import LinkError
+from gcs_planner.link.relay import Impairment, LossyRelay
+from gcs_planner.link.transfer.client import TransferTimeouts
+from gcs_planner.link.transfer.compare import compare_missions
+from gcs_planner.link.transfer.verify import upload_verified
+from gcs_planner.mission.items import MissionType
 
 
 @pytest.mark.parametrize("autopilot", ["ardupilot", "px4"])
@@ -92,7 +93,7 @@ def test_lossy_upload_verifies_or_fails_clearly(backend: str, up: Impairment, do
 
 
 def test_set_current_waits_for_mission_current() -> None:
-    from gcs_planner.link.mission_client import MissionClient
+    from gcs_planner.link.transfer.client import MissionClient
 
     with fake_vehicle(VehicleConfig()) as vehicle, transport("native", vehicle.url) as client:
         assert isinstance(client, MissionClient)

@@ -7,7 +7,7 @@ from dataclasses import replace
 import pytest
 
 from gcs_planner.link.connection import Autopilot
-from gcs_planner.link.verify import compare_item, compare_missions
+from gcs_planner.link.transfer.compare import compare_item, compare_missions
 from gcs_planner.mission.items import MissionItem, MissionType
 
 WP = MissionItem(seq=3, frame=6, command=16, param1=2.0, param2=1.5, param4=90.0, x=473977420, y=85455940, z=30.0)

@@ -15,8 +15,13 @@ from gcs_planner.errors import MissionError
 from gcs_planner.geo import GeoPoint
 from gcs_planner.mission import builders as b
 from gcs_planner.mission import formats
-from gcs_planner.mission.formats import (read_plan, read_waypoints, write_mission_files,
-                                         write_plan, write_waypoints)
+from gcs_planner.mission.formats import (
+    read_plan,
+    read_waypoints,
+    write_mission_files,
+    write_plan,
+    write_waypoints,
+)
 from gcs_planner.mission.model import Flavour, Mission, number_items
 from gcs_planner.mission.samples import sample_mission, sample_route
 from gcs_planner.mission.validate import item_differences

@@ -21,10 +21,10 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from gcs_planner.errors import MissionError
 from gcs_planner.mission.file_frames import to_file
+from gcs_planner.mission.flavours import build_mission
 from gcs_planner.mission.formats import read_plan, write_mission_files
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import uses_lat_lon
-from gcs_planner.mission.flavours import build_mission
 from gcs_planner.mission.samples import sample_route
 from gcs_planner.mission.validate import item_differences
 

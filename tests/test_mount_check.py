@@ -8,8 +8,13 @@ import pytest
 
 from gcs_planner.errors import FlightError
 from gcs_planner.link.connection import LinkOptions, connect
-from gcs_planner.link.mount_check import (MountLimits, check_mount_limits, limits_from_params,
-                                          pitch_violations, read_params)
+from gcs_planner.link.mount_check import (
+    MountLimits,
+    check_mount_limits,
+    limits_from_params,
+    pitch_violations,
+    read_params,
+)
 from gcs_planner.mission.flavours import build_mission
 from gcs_planner.mission.samples import DEFAULT_HOME, sample_route
 
@@ -66,7 +71,7 @@ def test_real_arducopter_without_a_mount_says_the_limits_were_not_checked(arduco
 
 
 def test_built_in_vehicle_reports_its_mount_limits():
-    from gcs_planner.link.session import run_sim
+    from gcs_planner.app.sim_process import run_sim
     from gcs_planner.sim.camera import GimbalParams
 
     lines: list[str] = []

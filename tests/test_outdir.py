@@ -13,8 +13,14 @@ import pytest
 from gcs_planner import outdir
 from gcs_planner.batch.spec import load_batch
 from gcs_planner.errors import ConfigError
-from gcs_planner.outdir import (MARKER, OutputError, check_complete, folder_lock, lock_path,
-                                output_folder)
+from gcs_planner.outdir import (
+    MARKER,
+    OutputError,
+    check_complete,
+    folder_lock,
+    lock_path,
+    output_folder,
+)
 
 
 def _publish(folder, files, **kw):

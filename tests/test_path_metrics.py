@@ -7,8 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from gcs_planner.analysis.path import check_path, densify, path_metrics
+from gcs_planner.analysis.path import path_metrics
 from gcs_planner.planning.boxworld import BoxWorld
+from gcs_planner.routing.check import check_path, densify
 from gcs_planner.types import FreeSpace
 
 BOX = BoxWorld([((1.0, 1.0, 0.0), (2.0, 2.0, 3.0))])

@@ -16,8 +16,14 @@ import numpy as np
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from gcs_planner.analysis.photos import (FEEDBACK, IMAGE_CAPTURED, PhotoRecord, choose_photos,
-                                         gimbal_angles, photo_record)
+from gcs_planner.analysis.photos import (
+    FEEDBACK,
+    IMAGE_CAPTURED,
+    PhotoRecord,
+    choose_photos,
+    gimbal_angles,
+    photo_record,
+)
 from gcs_planner.analysis.tracking import track_report
 from gcs_planner.geo import LocalFrame
 from gcs_planner.link.telemetry import CsvRecorder, read_track

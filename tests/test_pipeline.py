@@ -8,11 +8,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from gcs_planner.analysis.path import check_path
+from gcs_planner.app.plan import plan_site, write_plan_outputs
 from gcs_planner.config import load_site
 from gcs_planner.errors import PlanningError
 from gcs_planner.geo import GeoPoint
-from gcs_planner.pipeline import plan_site, write_plan_outputs
+from gcs_planner.routing.check import check_path
 from gcs_planner.scene import build_scene
 
 FILES = {"mission.plan", "mission.waypoints", "mission.geojson", "summary.json", "scene.json"}
@@ -72,14 +72,14 @@ def test_outputs_are_written_atomically(output, tmp_path):
 
 
 def test_a_failed_write_leaves_nothing(output, tmp_path, monkeypatch):
-    import gcs_planner.mission as mission
+    import gcs_planner.app.plan as plan
 
     def boom(*a, **k):
         raise OSError("disk full")
 
     from gcs_planner.outdir import OutputError
 
-    monkeypatch.setattr(mission, "write_mission_files", boom)
+    monkeypatch.setattr(plan, "write_mission_files", boom)
     with pytest.raises(OutputError, match="disk full"):  # one line for the CLI, no traceback
         write_plan_outputs(output, tmp_path / "m")
     assert list(tmp_path.iterdir()) == []

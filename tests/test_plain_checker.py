@@ -14,9 +14,9 @@ def test_plain_checker_agrees_with_the_scene_on_the_narrow_start() -> None:
     sys.path.insert(0, str(REPO / "tools"))
     from plain_checker import PlainChecker
 
-    from gcs_planner.config_load import load_scenario
+    from gcs_planner.app.scenario import scenario_checker
+    from gcs_planner.config import load_scenario
     from gcs_planner.planning.boxworld import BoxWorld
-    from gcs_planner.planning.scenario import scenario_checker
 
     sc = load_scenario(REPO / "configs" / "scenarios" / "paper-narrow-start.yaml")
     scene = scenario_checker(sc)

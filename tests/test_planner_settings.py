@@ -9,17 +9,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gcs_planner.config import PlannerParams
-from gcs_planner.config_load import load_scenario
+from gcs_planner.app.scenario import budget_from_scenario, problem_from_scenario
+from gcs_planner.config import PlannerParams, load_scenario
 from gcs_planner.errors import ConfigError, PlanningError
-from gcs_planner.legs import LegSpace, plan_leg
 from gcs_planner.planning import layers
-from gcs_planner.planning.base import Budget, PlanResult, PlanStats, PlanStatus, get_planner
+from gcs_planner.planning.base import Budget, PlanResult, PlanStats, PlanStatus
 from gcs_planner.planning.boxworld import BoxWorld
 from gcs_planner.planning.common import GENERAL
 from gcs_planner.planning.layered import LayeredSettings
 from gcs_planner.planning.presets import ALGORITHMS, unclaimed_fields
-from gcs_planner.planning.scenario import budget_from_scenario, problem_from_scenario
+from gcs_planner.planning.registry import get_planner
+from gcs_planner.routing.legs import LegSpace, plan_leg
 
 SCENARIO = """\
 scenario: settings

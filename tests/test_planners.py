@@ -7,10 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from gcs_planner.analysis.path import check_path
-from gcs_planner.planning.heading import flight_problems
-from gcs_planner.planning.base import REGISTRY, Budget, PlanningProblem, PlanStatus, get_planner
+from gcs_planner.planning.base import REGISTRY, Budget, PlanningProblem, PlanStatus
 from gcs_planner.planning.boxworld import BoxWorld
+from gcs_planner.planning.heading import flight_problems
+from gcs_planner.planning.registry import get_planner
+from gcs_planner.routing.check import check_path
 from gcs_planner.types import FreeSpace
 
 get_planner("rrt")  # fills REGISTRY with every planner module

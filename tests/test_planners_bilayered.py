@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gcs_planner.analysis.path import check_path
 from gcs_planner.config import PlannerParams
 from gcs_planner.planning.base import Budget, PlanningProblem
 from gcs_planner.planning.bilayered import BiLayered, BiLayeredSettings, add_runs
@@ -13,6 +12,7 @@ from gcs_planner.planning.boxworld import BoxWorld
 from gcs_planner.planning.heading import flight_problems, vertical_reversals
 from gcs_planner.planning.presets import PRESETS, make_planner
 from gcs_planner.planning.tree import Tree
+from gcs_planner.routing.check import check_path
 from gcs_planner.types import FreeSpace
 
 LIMIT = np.radians(45.0)

@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import pytest
-
 from fake_vehicle import VehicleConfig, fake_vehicle
+
 from gcs_planner.errors import FlightError
 from gcs_planner.link import preflight
 from gcs_planner.link.connection import connect
@@ -43,7 +43,7 @@ def test_the_gcs_failsafe_is_described(value, words):
 
 
 def test_fs_gcs_enable_and_battery_are_read_from_the_real_firmware(arducopter):
-    from gcs_planner.link.commands import Commander
+    from gcs_planner.link.action import Commander
     from gcs_planner.link.connection import LinkOptions
 
     vehicle = arducopter(speedup=5)

@@ -5,10 +5,11 @@ from __future__ import annotations
 
 import socket
 
-from gcs_planner.link.connection import LinkOptions, connect
-from gcs_planner.link.mission_client import MissionClient
-from gcs_planner.link.relay import LossyRelay
 from link_helpers import sample_items
+
+from gcs_planner.link.connection import LinkOptions, connect
+from gcs_planner.link.relay import LossyRelay
+from gcs_planner.link.transfer.client import MissionClient
 
 
 def _free_udp_port() -> int:
@@ -46,7 +47,7 @@ def test_a_broken_upload_over_an_old_mission_is_read_back_and_cleared(arducopter
     import pytest
 
     from gcs_planner.errors import LinkError
-    from gcs_planner.link.verify import upload_verified
+    from gcs_planner.link.transfer.verify import upload_verified
 
     vehicle = arducopter(speedup=5)
     gcs_port = _free_udp_port()

@@ -8,6 +8,12 @@ import re
 import numpy as np
 import pytest
 from matplotlib.collections import PathCollection
+from report_samples import (
+    write_sample_flight,
+    write_sample_mission_dir,
+    write_sample_site,
+    write_sample_tlog,
+)
 
 from gcs_planner.cli import main
 from gcs_planner.errors import LinkError, MissionError
@@ -16,10 +22,13 @@ from gcs_planner.report import figures as F
 from gcs_planner.report.data import load_report_data, mission_folder
 from gcs_planner.report.html import report_html, write_report
 from gcs_planner.report.plot3d import scene_3d
-from gcs_planner.report.tables import (legs_table, metrics_table, mission_items_tables, towers_table,
-                                       viewpoints_table)
-from report_samples import (write_sample_flight, write_sample_mission_dir, write_sample_site,
-                            write_sample_tlog)
+from gcs_planner.report.tables import (
+    legs_table,
+    metrics_table,
+    mission_items_tables,
+    towers_table,
+    viewpoints_table,
+)
 
 
 @pytest.fixture(scope="module")

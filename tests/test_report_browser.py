@@ -17,11 +17,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 from PIL import Image
+from report_cdp import INSTALL_HINT, CdpPage, HeadlessChromium, chromium_path
+from report_samples import (
+    write_sample_flight,
+    write_sample_mission_dir,
+    write_sample_site,
+)
 
 from gcs_planner.report.data import load_report_data
 from gcs_planner.report.html import write_page
-from report_cdp import INSTALL_HINT, CdpPage, HeadlessChromium, chromium_path
-from report_samples import write_sample_flight, write_sample_mission_dir, write_sample_site
 
 ARTIFACTS = Path(__file__).resolve().parents[1] / "test-artifacts"
 VIEWPORT = (1280, 1000)

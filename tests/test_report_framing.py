@@ -19,9 +19,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 from PIL import Image
+from report_cdp import INSTALL_HINT, CdpPage, HeadlessChromium, chromium_path
 
 from gcs_planner.report.html import PLOTLY_JS, write_report
-from report_cdp import INSTALL_HINT, CdpPage, HeadlessChromium, chromium_path
 
 REPO = Path(__file__).resolve().parents[1]
 VIEWPORT = (1280, 1000)

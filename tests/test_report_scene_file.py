@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from report_samples import write_sample_mission_dir, write_sample_site
 
 from gcs_planner.config import load_site
 from gcs_planner.errors import MissionError
@@ -15,7 +16,6 @@ from gcs_planner.mission.samples import DEFAULT_HOME
 from gcs_planner.report.data import load_report_data
 from gcs_planner.report.scene_file import SCENE_FILE, read_scene_file, write_scene_file
 from gcs_planner.report.scene_geometry import scene_geometry
-from report_samples import write_sample_mission_dir, write_sample_site
 
 REPO = Path(__file__).resolve().parents[1]
 

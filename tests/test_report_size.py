@@ -7,11 +7,11 @@ import io
 import re
 
 from PIL import Image
+from report_samples import write_sample_mission_dir
 
 from gcs_planner.report.data import load_report_data
 from gcs_planner.report.html import PLOTLY_JS, write_page
 from gcs_planner.report.pngs import png_bytes, report_figures
-from report_samples import write_sample_mission_dir
 
 
 def test_inline_figures_are_palette_pngs_and_smaller(tmp_path):

@@ -2,25 +2,36 @@
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import itertools
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from gcs_planner.config import PlannerParams
-from gcs_planner.corridor import fence_polygon, rally_points
 from gcs_planner.errors import PlanningError
 from gcs_planner.geo import GeoPoint, LocalFrame
-from gcs_planner.legs import LegSpace, local_box, plan_leg, scaled_step
-from gcs_planner.ordering import cost_matrix, nearest_neighbour, order_viewpoints, path_length, two_opt
 from gcs_planner.planning.base import PlanResult, PlanStats, PlanStatus
 from gcs_planner.planning.boxworld import BoxWorld
-from gcs_planner.route import Viewpoint
-from gcs_planner.route_check import LimitSpec, max_turn_deg, recheck, samples_along
-from gcs_planner.routing import RouteRequest, TowerStops, build_stops, plan_route, transit_altitudes
+from gcs_planner.routing.check import LimitSpec, max_turn_deg, recheck, samples_along
+from gcs_planner.routing.corridor import fence_polygon, rally_points
+from gcs_planner.routing.legs import LegSpace, local_box, plan_leg, scaled_step
+from gcs_planner.routing.ordering import (
+    cost_matrix,
+    nearest_neighbour,
+    order_viewpoints,
+    path_length,
+    two_opt,
+)
+from gcs_planner.routing.route import Viewpoint
+from gcs_planner.routing.stitch import (
+    RouteRequest,
+    TowerStops,
+    build_stops,
+    plan_route,
+    transit_altitudes,
+)
 from gcs_planner.types import FreeSpace
 
 # -- ordering ---------------------------------------------------------------------------
@@ -275,7 +286,7 @@ def test_transit_above_the_altitude_limit_names_the_tower():
 
 
 def test_limited_checker_keeps_planners_inside_the_altitude_band():
-    from gcs_planner.limited_checker import LimitedChecker
+    from gcs_planner.routing.altitude_band import LimitedChecker
 
     hill = LimitedChecker(FreeSpace(), lambda x, y: max(0.0, 15.0 - 0.75 * abs(x - 20.0)), 2.0, 120.0)
     assert hill.point_free(np.array([0.0, 0.0, 3.0]), 0.3)

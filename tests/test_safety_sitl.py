@@ -12,9 +12,10 @@ from gcs_planner.errors import FlightError
 from gcs_planner.link.connection import LinkOptions, connect
 from gcs_planner.link.fence import configure_fence
 from gcs_planner.link.home_check import wait_and_check_home
-from gcs_planner.link.mission_client import MissionClient
 from gcs_planner.link.params import ParamClient
-from gcs_planner.link.session import read_mission_dir, upload_mission
+from gcs_planner.link.transfer.client import MissionClient
+from gcs_planner.link.transport import upload_mission
+from gcs_planner.mission.formats import read_mission_dir
 from gcs_planner.mission.samples import DEFAULT_HOME, sample_mission
 
 REPO = Path(__file__).resolve().parents[1]

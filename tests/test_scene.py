@@ -8,10 +8,17 @@ import numpy as np
 import pytest
 import trimesh
 
-from gcs_planner.config import LineSpec, SafetySpec, Scenario, ScenarioTower, Site, TowerSpec
+from gcs_planner.config import (
+    LineSpec,
+    SafetySpec,
+    Scenario,
+    ScenarioTower,
+    Site,
+    TowerSpec,
+)
 from gcs_planner.geo import GeoPoint, LocalFrame, heading_vector
 from gcs_planner.scene import Scene, build_scene, scene_from_scenario
-from gcs_planner.scene_parts import Block, Rod
+from gcs_planner.scene.parts import Block, Rod
 from gcs_planner.types import CollisionChecker
 
 R_UAV = 0.3
@@ -258,7 +265,7 @@ def test_broad_phase_agrees_with_the_exhaustive_check(site_scene):
 
 
 def test_terrain_interpolates_inside_and_extends_flat_outside():
-    from gcs_planner.terrain import Terrain
+    from gcs_planner.scene.terrain import Terrain
 
     t = Terrain([(0, 0), (100, 0), (0, 100)], [0.0, 10.0, 20.0])
     assert t.ground_z(25.0, 25.0) == pytest.approx(0.25 * 10 + 0.25 * 20)  # plane z = x/10 + y/5

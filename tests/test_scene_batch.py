@@ -1,4 +1,4 @@
-"""Batch capsule sweep (gcs_planner.scene_batch): exactly Scene.segment_free's answers."""
+"""Batch capsule sweep (gcs_planner.scene.sweep.sweeper): exactly Scene.segment_free's answers."""
 
 from __future__ import annotations
 
@@ -11,16 +11,15 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from gcs_planner.config import Scenario, ScenarioTower
-from gcs_planner.config_load import load_scenario, load_site
+from gcs_planner.config import Scenario, ScenarioTower, load_scenario, load_site
 from gcs_planner.scene import Scene, batch_min_rows, build_scene, scene_from_scenario
-from gcs_planner.scene_batch_geom import (
+from gcs_planner.scene.parts import Block, Rod, Surface
+from gcs_planner.scene.sweep.geom import (
     Polytopes,
     clip_meets,
     convex_features,
     segment_distance,
 )
-from gcs_planner.scene_parts import Block, Rod, Surface
 
 REPO = Path(__file__).resolve().parents[1]
 SCENARIOS = sorted((REPO / "configs/scenarios").glob("*.yaml"))

@@ -10,7 +10,13 @@ import pytest
 from gcs_planner.geo import GeoPoint, LocalFrame
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.sim.autopilot import (
-    Armed, Autopilot, FlightMode, Landed, MissionItemReached, PhotoCaptured, SimConfig,
+    Armed,
+    Autopilot,
+    FlightMode,
+    Landed,
+    MissionItemReached,
+    PhotoCaptured,
+    SimConfig,
     StatusText,
 )
 from gcs_planner.sim.wind import WindParams

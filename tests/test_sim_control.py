@@ -6,9 +6,9 @@ import math
 
 import pytest
 
+from gcs_planner.sim.airframe import ControlParams, VehicleParams
 from gcs_planner.sim.control import CascadeController, Setpoint, mix
 from gcs_planner.sim.dynamics import QuadDynamics
-from gcs_planner.sim.params import ControlParams, VehicleParams
 from gcs_planner.sim.wpnav import NavLimits, WpNav, corner_speed
 
 DT = 1.0 / 400.0

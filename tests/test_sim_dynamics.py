@@ -8,8 +8,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from gcs_planner.sim.airframe import GRAVITY, VehicleParams
 from gcs_planner.sim.dynamics import QuadDynamics
-from gcs_planner.sim.params import GRAVITY, VehicleParams
 from gcs_planner.sim.wind import WindModel, WindParams
 
 DT = 1.0 / 400.0

@@ -15,14 +15,14 @@ from pathlib import Path
 import pytest
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as C
+from sim_helpers import DEFAULT_HOME, start_sim
 
 from gcs_planner.link.connection import LinkOptions, connect
 from gcs_planner.link.flight import FlightOptions, FlightOutcome, MissionFlight
-from gcs_planner.link.mission_client import MissionClient
-from gcs_planner.link.session import upload_mission
+from gcs_planner.link.transfer.client import MissionClient
+from gcs_planner.link.transport import upload_mission
 from gcs_planner.mission.samples import sample_mission
 from gcs_planner.sim.autopilot import Autopilot, SimConfig
-from sim_helpers import DEFAULT_HOME, start_sim
 
 
 def _fly(tmp_path: Path, personality: str):  # noqa: ANN202

@@ -11,7 +11,7 @@ from gcs_planner.errors import SimError
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.sim.clock import Pacer
 from gcs_planner.sim.mission_rules import check_item
-from gcs_planner.sim.parameters import decode_value, encode_value
+from gcs_planner.sim.param_protocol import decode_value, encode_value
 from gcs_planner.sim.personality import ARDUCOPTER_MODES, ARDUPILOT, PX4, PX4_MODES
 from gcs_planner.sim.runner import load_signing_key
 from gcs_planner.sim.streams import StreamSchedule

@@ -8,10 +8,14 @@ import numpy as np
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from gcs_planner.analysis.path import check_path
 from gcs_planner.planning.boxworld import BoxWorld
-from gcs_planner.planning.heading import flight_problems, path_length, vertical_reversals
+from gcs_planner.planning.heading import (
+    flight_problems,
+    path_length,
+    vertical_reversals,
+)
 from gcs_planner.planning.simplify import prune_collinear, simplify
+from gcs_planner.routing.check import check_path
 from gcs_planner.types import FreeSpace
 
 LIMIT = math.pi / 4

@@ -11,14 +11,14 @@ import numpy as np
 import pytest
 import yaml
 
+from gcs_planner.app.sorties import plan_sorties, sortie_site
 from gcs_planner.config import BatterySpec, UavSpec, load_site
 from gcs_planner.errors import ConfigError, PlanningError
 from gcs_planner.geo import GeoPoint, LocalFrame
 from gcs_planner.mission.samples import sample_route
-from gcs_planner.plan_summary import CLIMB_RATE, DESCENT_RATE, flight_time_s
-from gcs_planner.route import Route, RouteWaypoint
-from gcs_planner.sortie_energy import RTL_LOITER_S, leg_cost, route_cost
-from gcs_planner.sorties import plan_sorties, sortie_site
+from gcs_planner.mission.sortie_energy import RTL_LOITER_S, leg_cost, route_cost
+from gcs_planner.mission.summary import CLIMB_RATE, DESCENT_RATE, flight_time_s
+from gcs_planner.routing.route import Route, RouteWaypoint
 
 REPO = Path(__file__).resolve().parents[1]
 LINE100 = REPO / "configs" / "sites" / "line-100.yaml"
@@ -72,7 +72,7 @@ def _line_site(n: int, **uav) -> object:
 def _fake_planner(monkeypatch, per_tower_wh: dict[str, float], items_per_tower: int = 50,
                   calls: list | None = None) -> None:
     """plan_site stand-in: a hover-only 'route' on the ground whose cost is the towers' sum."""
-    import gcs_planner.pipeline as pipeline
+    import gcs_planner.app.sorties as sorties_mod
 
     def fake(site, **_kw):
         ids = site.inspection.towers
@@ -89,11 +89,11 @@ def _fake_planner(monkeypatch, per_tower_wh: dict[str, float], items_per_tower: 
         return SimpleNamespace(route=route, mission=SimpleNamespace(items=(0,) * (items_per_tower * len(ids))),
                                site=site, warnings=())
 
-    monkeypatch.setattr(pipeline, "plan_site", fake)
+    monkeypatch.setattr(sorties_mod, "plan_site", fake)
 
 
 def _with_hold(route: Route, hold_s: float) -> Route:
-    from gcs_planner.route import Viewpoint
+    from gcs_planner.routing.route import Viewpoint
 
     vp = Viewpoint("x", "t", "head", (0.0, 0.0, 0.0), (1.0, 0.0, 0.0), 0.0, 0.0, 5.0, hold_s)
     return replace(route, waypoints=(route.waypoints[0], replace(route.waypoints[1], viewpoint=vp)))
@@ -239,9 +239,9 @@ def test_batch_job_with_sorties_auto_writes_the_sorties(tmp_path: Path) -> None:
 def test_sorties_map_draws_each_sortie_where_it_flies() -> None:
     import re
 
-    from gcs_planner.sortie_energy import LegCost
-    from gcs_planner.sortie_map import sorties_html
-    from gcs_planner.sorties import Sortie
+    from gcs_planner.app.sortie_map import sorties_html
+    from gcs_planner.app.sorties import Sortie
+    from gcs_planner.mission.sortie_energy import LegCost
 
     site = load_site(LINE100)
     sorties = []

@@ -19,9 +19,9 @@ from pathlib import Path
 import pytest
 import yaml
 
+from gcs_planner.app.sorties import plan_sorties
 from gcs_planner.config import load_site
-from gcs_planner.sortie_energy import route_cost
-from gcs_planner.sorties import plan_sorties
+from gcs_planner.mission.sortie_energy import route_cost
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -73,9 +73,9 @@ def _tlog_energy(tlog: Path, cruise: float) -> dict:
 @pytest.mark.parametrize("tower", ["T1", "T2", "T6"])  # an end, a suspension, a bend tower
 def test_sortie_energy_matches_the_firmwares_battery_monitor(arducopter, tmp_path: Path,
                                                              tower: str) -> None:
-    from gcs_planner.link.fly_run import FlyRequest, fly
-    from gcs_planner.link.session import LinkSettings
-    from gcs_planner.sortie_output import write_sorties
+    from gcs_planner.app.fly import FlyRequest, fly
+    from gcs_planner.app.sortie_output import write_sorties
+    from gcs_planner.link.transport import LinkSettings
 
     data = yaml.safe_load((REPO / "configs" / "sites" / "line-100.yaml").read_text())
     data["inspection"] = {"targets": ["head"], "towers": [tower]}

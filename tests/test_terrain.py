@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gcs_planner.terrain import Terrain
+from gcs_planner.scene.terrain import Terrain
 
 
 def test_corridor_ground_interpolates_along_the_nearest_span():

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from gcs_planner.link.results import Backend, TransferReport
+from gcs_planner.link.transfer.results import Backend, TransferReport
 from gcs_planner.wording import count
 
 

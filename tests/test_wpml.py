@@ -19,7 +19,7 @@ from gcs_planner.mission.wpml import (
     unreachable_viewpoints,
 )
 from gcs_planner.mission.wpml_read import read_wpml_kmz
-from gcs_planner.route import Viewpoint
+from gcs_planner.routing.route import Viewpoint
 
 OPT = WpmlOptions(drone="m350", created_ms=1_700_000_000_000)
 

@@ -38,8 +38,8 @@ sys.path.insert(0, str(REPO))
 from gcs_planner.errors import LinkError  # noqa: E402
 from gcs_planner.link import fastpath  # noqa: E402
 from gcs_planner.link.connection import LinkOptions, connect  # noqa: E402
-from gcs_planner.link.mission_client import MissionClient  # noqa: E402
-from gcs_planner.link.verify import upload_verified  # noqa: E402
+from gcs_planner.link.transfer.client import MissionClient  # noqa: E402
+from gcs_planner.link.transfer.verify import upload_verified  # noqa: E402
 from gcs_planner.mission.items import MissionItem  # noqa: E402
 
 BACKENDS = ("native", "native-py", "mavsdk")

@@ -28,16 +28,16 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
+from gcs_planner.app.plan import plan_site  # noqa: E402
 from gcs_planner.config import load_site  # noqa: E402
 from gcs_planner.errors import PlanningError  # noqa: E402
-from gcs_planner.pipeline import plan_site  # noqa: E402
 
 PLANNERS = ("rrt", "layered-connect", "layered")
 
 
 def per_tower(site, planners: list[str], seeds: int) -> dict:
     """Each tower as its own sortie; medians per planner and tower type."""
-    from gcs_planner.batch.worker import slice_towers
+    from gcs_planner.app.line_slice import slice_towers
 
     out: dict = {}
     for name in planners:

@@ -30,13 +30,15 @@ sys.path.insert(0, str(REPO))
 
 from ompl_baseline import OMPL_PLANNERS, solve_ompl  # noqa: E402
 
-from gcs_planner.analysis.path import check_path, path_metrics  # noqa: E402
-from gcs_planner.config_load import load_scenario  # noqa: E402
-from gcs_planner.planning.base import Budget, get_planner  # noqa: E402
+from gcs_planner.analysis.path import path_metrics
+from gcs_planner.app.scenario import problem_from_scenario  # noqa: E402
+from gcs_planner.config import load_scenario  # noqa: E402
+from gcs_planner.planning.base import Budget
 from gcs_planner.planning.heading import flight_problems  # noqa: E402
 from gcs_planner.planning.presets import PRESETS  # noqa: E402
-from gcs_planner.planning.scenario import problem_from_scenario  # noqa: E402
+from gcs_planner.planning.registry import get_planner
 from gcs_planner.planning.simplify import simplify  # noqa: E402
+from gcs_planner.routing.check import check_path
 
 #: every preset but the aliases of another's settings (layered-wide: bilayered's defaults)
 OURS = ["bilayered", "layered-reach", "layered-bridge", "layered-batch", "layered-connect", "layered-goalbias",

@@ -28,10 +28,17 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from gcs_planner.config import LineSpec, SafetySpec, Scenario, ScenarioTower, Site, TowerSpec  # noqa: E402
+from gcs_planner.config import (  # noqa: E402
+    LineSpec,
+    SafetySpec,
+    Scenario,
+    ScenarioTower,
+    Site,
+    TowerSpec,
+)
 from gcs_planner.geo import GeoPoint, LocalFrame  # noqa: E402
 from gcs_planner.scene import build_scene  # noqa: E402
-from gcs_planner.scene_build import scene_from_scenario  # noqa: E402
+from gcs_planner.scene.build import scene_from_scenario  # noqa: E402
 
 RADIUS = 0.3
 

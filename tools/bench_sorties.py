@@ -22,8 +22,8 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
+from gcs_planner.app.sorties import plan_sorties, sortie_summary  # noqa: E402
 from gcs_planner.config import load_site  # noqa: E402
-from gcs_planner.sorties import plan_sorties, sortie_summary  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:

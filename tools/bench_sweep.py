@@ -34,14 +34,14 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from gcs_planner.config_load import load_scenario, load_site
+from gcs_planner.config import load_scenario, load_site
 from gcs_planner.scene import (
     BATCH_MIN_ROWS,
     batch_min_rows,
     build_scene,
     scene_from_scenario,
 )
-from gcs_planner.scene_parts import Block, Rod
+from gcs_planner.scene.parts import Block, Rod
 
 RADIUS = 0.3
 SIZES = (1, 4, 8, 16, 32, 64, 256, 1024)
@@ -130,12 +130,12 @@ def planner_rows(seeds: int) -> list[dict]:
     """Our planners end to end with Scene.segments_free batching or not (the per-row
     loop for every batch size): median wall time over seeds, and whether every seed
     gave the same path both ways (it must: the answers are the same)."""
-    import gcs_planner.scene as scene_mod
-    from gcs_planner.planning.base import get_planner
-    from gcs_planner.planning.scenario import (
+    import gcs_planner.scene.world as scene_mod
+    from gcs_planner.app.scenario import (
         budget_from_scenario,
         problem_from_scenario,
     )
+    from gcs_planner.planning.registry import get_planner
 
     batching = scene_mod.batch_min_rows
     rows = []

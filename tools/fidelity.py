@@ -37,8 +37,8 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "tests"))
 
-from gcs_planner.link.session import read_mission_dir  # noqa: E402
 from gcs_planner.mission.flight_time import estimate  # noqa: E402
+from gcs_planner.mission.formats import read_mission_dir
 
 BATCH = REPO / "configs" / "batch" / "line-220kv-sorties.yaml"
 SINGLE = REPO / "configs" / "sites" / "single-tower.yaml"

@@ -20,9 +20,8 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
+from gcs_planner.app.plan import PlanOutput, plan_site, write_plan_outputs  # noqa: E402
 from gcs_planner.config import load_site  # noqa: E402
-from gcs_planner.pipeline import PlanOutput, plan_site, write_plan_outputs  # noqa: E402
-
 
 PLANNER = None  #: None: each site's own planner (the default, bilayered)
 

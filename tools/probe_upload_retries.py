@@ -3,16 +3,20 @@
 Run: .venv/bin/python tools/probe_upload_retries.py [FLOOR_S]. Prints one line per upload and,
 for the last three, why each re-send happened (silence vs timeout vs round trips seen).
 """
-import sys, time, tempfile
+import sys
+import tempfile
+import time
 from pathlib import Path
+
 sys.path.insert(0, "tests")
-from gcs_planner.link.connection import LinkOptions, connect
-from gcs_planner.link.mission_client import MissionClient
-from gcs_planner.link.telemetry import CsvRecorder
-from gcs_planner.geo import GeoPoint
-from sim_helpers import start_sim
 from link_helpers import sample_items
-from gcs_planner.link import mission_client as mc
+from sim_helpers import start_sim
+
+from gcs_planner.geo import GeoPoint
+from gcs_planner.link.connection import LinkOptions, connect
+from gcs_planner.link.telemetry import CsvRecorder
+from gcs_planner.link.transfer import client as mc
+from gcs_planner.link.transfer.client import MissionClient
 
 floor = float(sys.argv[1]) if len(sys.argv) > 1 else None
 if floor is not None:
@@ -34,7 +38,8 @@ for mode in ("plain", "tlog+csv", "plain", "tlog+csv"):
     print(mode, r.summary(), flush=True)
 
 # diagnosis: why each re-send happened
-from gcs_planner.link import upload as up
+from gcs_planner.link.transfer import upload as up
+
 orig_resend = up.Upload._resend
 log = []
 def resend(self):

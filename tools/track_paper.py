@@ -38,7 +38,11 @@ sys.path.insert(0, str(REPO))
 from gcs_planner.geo import GeoPoint, LocalFrame  # noqa: E402
 from gcs_planner.mission.items import MissionItem  # noqa: E402
 from gcs_planner.sim.autopilot import (  # noqa: E402
-    Autopilot, FlightMode, MissionItemReached, SimConfig, StatusText,
+    Autopilot,
+    FlightMode,
+    MissionItemReached,
+    SimConfig,
+    StatusText,
 )
 from gcs_planner.sim.wind import WindParams  # noqa: E402
 
@@ -65,9 +69,12 @@ class Flight:
 
 def plan_paths(seeds: int, planner_name: str) -> tuple[list[np.ndarray], dict]:
     """Plan and simplify the narrow-start path for planner seeds 0..seeds-1."""
+    from gcs_planner.app.scenario import (
+        budget_from_scenario,
+        problem_from_scenario,
+    )
     from gcs_planner.config import load_scenario
-    from gcs_planner.planning.base import get_planner
-    from gcs_planner.planning.scenario import budget_from_scenario, problem_from_scenario
+    from gcs_planner.planning.registry import get_planner
     from gcs_planner.planning.simplify import simplify
 
     sc = load_scenario(SCENARIO)

@@ -5,7 +5,7 @@ in a worker and returns its mission files as bytes, so the client alone writes t
 output folder (atomically, job by job) and a remote cluster needs no shared disk.
 """
 
-from gcs_planner.batch.spec import BatchJob, BatchSpec, load_batch
-from gcs_planner.batch.run import JobResult, run_batch
+from gcs_planner.batch.run import run_batch
+from gcs_planner.batch.spec import BatchJob, BatchSpec, JobResult, load_batch
 
 __all__ = ["BatchJob", "BatchSpec", "JobResult", "load_batch", "run_batch"]

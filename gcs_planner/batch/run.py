@@ -11,15 +11,17 @@ import json
 import tempfile
 import time
 from concurrent.futures import FIRST_COMPLETED, Future, wait
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Callable
 
 from gcs_planner.batch.executors import ExecutorChoice, open_executor
-from gcs_planner.batch.spec import BatchJob, BatchSpec
+from gcs_planner.batch.spec import BatchJob, BatchSpec, JobResult
+from gcs_planner.batch.worker import plan_job
 from gcs_planner.errors import GcsPlannerError
-from gcs_planner.wording import display_path
 from gcs_planner.outdir import MARKER, folder_lock, output_folder, read_marker
+from gcs_planner.report.html import ensure_plotly_js
+from gcs_planner.wording import display_path
 
 JOB_MARKER = "job.json"
 STAGE_POLL_S = 1.0  #: s between looks at what the running jobs are doing
@@ -36,35 +38,6 @@ def _stages(folder: Path) -> dict[str, str]:
     return out
 
 
-@dataclass(frozen=True)
-class JobResult:
-    """The outcome of one job, as the summary reports it."""
-
-    name: str
-    status: str  #: "ok", "failed" or "skipped" (already complete)
-    site: str
-    towers: int = 0
-    viewpoints: int = 0
-    dropped: int = 0
-    legs: int = 0
-    length_m: float = 0.0
-    flight_time_s: float = 0.0
-    min_clearance_m: float | None = None
-    planning_time_s: float = 0.0
-    flight: str = ""  #: "", or the simulated flight's outcome with --fly-sim
-    cross_track_rms_m: float | None = None
-    photos_taken: int | None = None
-    sorties: str = ""  #: ``sorties: auto``: "N sorties, worst margin M%" (sorties.csv has each)
-    photos_planned: int | None = None  #: with --fly-sim: photos the flown mission planned
-    flown_s: float | None = None  #: with --fly-sim: the flight's duration (vehicle time)
-    error: str = ""
-    files: dict[str, bytes] = field(default_factory=dict, repr=False, compare=False)
-
-    def summary_row(self) -> dict:
-        """The summary fields (no file contents)."""
-        row = asdict(self)
-        row.pop("files")
-        return row
 
 
 def job_settings(job: BatchJob) -> dict:
@@ -88,7 +61,6 @@ def run_job(job: BatchJob, label: str | None = None, progress_dir: str | None = 
 
     ``label``: how the job's reports name its folder; ``progress_dir``: where it says
     what it is doing (see :func:`plan_job`)."""
-    from gcs_planner.batch.worker import plan_job  # heavy imports stay in the worker
 
     t0 = time.perf_counter()
     try:
@@ -149,7 +121,6 @@ def run_batch(
     out.mkdir(parents=True, exist_ok=True)
     with folder_lock(out):
         if any(job.report for job in spec.jobs):  # the one copy every job's report links
-            from gcs_planner.report.html import ensure_plotly_js
 
             ensure_plotly_js(out)
         return _run_locked(spec, out, choice, force, on_result, on_stages)

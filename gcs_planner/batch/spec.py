@@ -19,20 +19,23 @@ command runs in, like ``-o`` (so a batch file in the repository does not write i
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, fields, replace
+from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-from gcs_planner.config_schema import Where, parse_value
+from gcs_planner.config.schema import Where, parse_value
 from gcs_planner.errors import ConfigError
 from gcs_planner.input_file import read_input_text
-from gcs_planner.outdir import check_job_name
+from gcs_planner.outdir import (
+    check_job_name,
+)
+from gcs_planner.planning.registry import get_planner
 
 _OVERRIDES = {"planner": str, "seed": int, "autopilot": str, "standoff": float, "fly_sim": bool,
               "report": bool, "speedup": float, "sorties": str}
-#: the range-table rule of each override (gcs_planner.config_rules), when not BatchJob.<key>
+#: the range-table rule of each override (gcs_planner.config.rules), when not BatchJob.<key>
 _RULES = {"standoff": "InspectionParams.standoff"}
 _NAME_RE = re.compile(r"^[A-Za-z0-9._-]+$")
 
@@ -121,8 +124,6 @@ def _overrides(src: str, where: str, raw: Any) -> dict[str, Any]:
 
 
 def _check_planner(src: str, key: str, name: str) -> None:
-    from gcs_planner.planning.base import get_planner
-
     try:
         get_planner(name)
     except ValueError as exc:
@@ -172,3 +173,34 @@ def job_fields() -> tuple[str, ...]:
 def with_overrides(spec: BatchSpec, **values: Any) -> BatchSpec:
     """The spec with the given job fields set on every job (CLI flags over the file)."""
     return replace(spec, jobs=tuple(replace(j, **values) for j in spec.jobs)) if values else spec
+
+
+@dataclass(frozen=True)
+class JobResult:
+    """The outcome of one job, as the summary reports it."""
+
+    name: str
+    status: str  #: "ok", "failed" or "skipped" (already complete)
+    site: str
+    towers: int = 0
+    viewpoints: int = 0
+    dropped: int = 0
+    legs: int = 0
+    length_m: float = 0.0
+    flight_time_s: float = 0.0
+    min_clearance_m: float | None = None
+    planning_time_s: float = 0.0
+    flight: str = ""  #: "", or the simulated flight's outcome with --fly-sim
+    cross_track_rms_m: float | None = None
+    photos_taken: int | None = None
+    sorties: str = ""  #: ``sorties: auto``: "N sorties, worst margin M%" (sorties.csv has each)
+    photos_planned: int | None = None  #: with --fly-sim: photos the flown mission planned
+    flown_s: float | None = None  #: with --fly-sim: the flight's duration (vehicle time)
+    error: str = ""
+    files: dict[str, bytes] = field(default_factory=dict, repr=False, compare=False)
+
+    def summary_row(self) -> dict:
+        """The summary fields (no file contents)."""
+        row = asdict(self)
+        row.pop("files")
+        return row

@@ -15,7 +15,7 @@ import os
 from pathlib import Path
 from typing import Sequence
 
-from gcs_planner.batch.run import JobResult
+from gcs_planner.batch.spec import JobResult
 from gcs_planner.fileio import write_atomic
 
 COLUMNS = (

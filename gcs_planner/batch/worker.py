@@ -11,11 +11,18 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from gcs_planner.batch.run import JobResult
-from gcs_planner.batch.spec import BatchJob
-from gcs_planner.config import Site, TowerSpec, load_site
-from gcs_planner.errors import ConfigError
-from gcs_planner.geo import GeoPoint, LocalFrame, heading_vector
+from gcs_planner.app.fly import FlyRequest, fly
+from gcs_planner.app.line_slice import slice_towers
+from gcs_planner.app.plan import plan_site, write_plan_outputs
+from gcs_planner.app.sortie_output import write_sorties
+from gcs_planner.app.sorties import plan_sorties
+from gcs_planner.batch.spec import BatchJob, JobResult
+from gcs_planner.config import Site, load_site
+from gcs_planner.errors import GcsPlannerError
+from gcs_planner.fileio import write_atomic
+from gcs_planner.link.connection import Autopilot
+from gcs_planner.report import write_report
+from gcs_planner.report.thumbnail import write_thumbnail
 
 
 def job_site(job: BatchJob) -> Site:
@@ -28,43 +35,8 @@ def job_site(job: BatchJob) -> Site:
     return site
 
 
-def slice_towers(site: Site, first: int, last: int) -> Site:
-    """Inspect towers ``first``..``last`` (1-based, inclusive, in file order).
-
-    The towers just outside the slice stay in the site as obstacles, not inspected:
-    the conductors of the slice's end towers run to them, and a slice cut at its own
-    ends would plan next to live wires it cannot see.
-    """
-    n = len(site.towers)
-    if last > n:
-        raise ConfigError(site.source, "towers", f"slice {first}-{last} is past the last tower ({n})")
-    inspected = site.towers[first - 1:last]
-    towers = site.towers[max(first - 2, 0):min(last + 1, n)]
-    keep = {t.id for t in towers}
-    lines = []
-    for line in site.lines:
-        ids = tuple(t for t in line.towers if t in keep)
-        if len(ids) >= 2:
-            lines.append(replace(line, towers=ids))
-    home = site.home if first == 1 else _home_beside(inspected[0])
-    ids = tuple(t.id for t in inspected)
-    if site.inspection.towers:  # the site's own choice, within the slice
-        ids = tuple(t for t in ids if t in site.inspection.towers)
-    inspection = replace(site.inspection, towers=ids)
-    return replace(site, name=f"{site.name} towers {first}-{last}", home=home,
-                   towers=towers, lines=tuple(lines), inspection=inspection)
 
 
-def _home_beside(tower: TowerSpec, offset_m: float = 40.0) -> GeoPoint:
-    """A take-off point ``offset_m`` to the right of a tower, on its ground altitude.
-
-    A slice further down a line is flown from its own first tower: the crew drives
-    there, so the home point of the whole line would be kilometres away.
-    """
-    frame = LocalFrame(GeoPoint(tower.lat, tower.lon, tower.ground_alt))
-    right = heading_vector(tower.heading + 90.0) * offset_m
-    p = frame.to_geodetic(right)
-    return GeoPoint(p.lat, p.lon, tower.ground_alt)
 
 
 def _stager(progress_dir: str | None, name: str):
@@ -75,8 +47,6 @@ def _stager(progress_dir: str | None, name: str):
         if progress_dir is None:
             return
         try:
-            from gcs_planner.fileio import write_atomic
-
             write_atomic(Path(progress_dir) / f"{name}.stage", text)
         except OSError:
             pass
@@ -91,7 +61,6 @@ def plan_job(job: BatchJob, label: str | None = None, progress_dir: str | None =
     this worker's temporary one). The reports link ``../plotly.min.js`` (the batch
     folder's one copy, which the client writes) and the folder gets ``thumb.png``.
     """
-    from gcs_planner.pipeline import plan_site, write_plan_outputs
 
     stage = _stager(progress_dir, job.name)
     t0 = time.perf_counter()
@@ -105,9 +74,6 @@ def plan_job(job: BatchJob, label: str | None = None, progress_dir: str | None =
     with tempfile.TemporaryDirectory(prefix="gcs-batch-") as tmp:
         folder = write_plan_outputs(output, Path(tmp) / job.name)
         if job.report:
-            from gcs_planner.report import write_report
-            from gcs_planner.report.thumbnail import write_thumbnail
-
             stage("writing report.html")
             write_report(folder, folder / "report.html", site=site, assets=tmp, mission_label=label)
             write_thumbnail(folder)
@@ -129,8 +95,6 @@ def plan_job(job: BatchJob, label: str | None = None, progress_dir: str | None =
 
 def _plan_job_sorties(job: BatchJob, site: Site, t0: float) -> JobResult:
     """``sorties: auto``: the job's towers as battery-sized sorties, one folder each."""
-    from gcs_planner.sortie_output import write_sorties
-    from gcs_planner.sorties import plan_sorties
 
     sorties = plan_sorties(site, autopilot=job.autopilot, planner=job.planner, seed=job.seed)
     planning_time = time.perf_counter() - t0
@@ -161,10 +125,6 @@ def _fly(job: BatchJob, folder: Path, assets: Path, label: str | None, stage) ->
     mission itself was planned and is valid.
     """
     import json
-
-    from gcs_planner.errors import GcsPlannerError
-    from gcs_planner.link.connection import Autopilot
-    from gcs_planner.link.fly_run import FlyRequest, fly
 
     out = folder / "flight"
     request = FlyRequest(target=folder, out_dir=out, sim=True, speedup=job.speedup,

@@ -39,9 +39,10 @@ def fly(target: Path, url: str | None, backend: str, signing_key: Path | None, a
         out_dir: Path, no_report: bool, max_home_offset: float, max_item_range: float, no_fence: bool,
         require_camera: bool, battery_reserve: int) -> None:
     """Fly SITE (planned first) or MISSION_DIR on --connect URL or on --sim."""
+    from gcs_planner.app.fly import FlyRequest
+    from gcs_planner.app.fly import fly as run
     from gcs_planner.link.connection import Autopilot
     from gcs_planner.link.flight import FlightOptions
-    from gcs_planner.link.fly_run import FlyRequest, fly as run
 
     if bool(url) == sim:
         raise click.UsageError("give exactly one of --connect URL or --sim")
@@ -66,9 +67,9 @@ def fly(target: Path, url: str | None, backend: str, signing_key: Path | None, a
               help="Where track.json and track.png go (default: next to LOG).")
 def track(log: Path, plan_dir: Path, out_dir: Path | None) -> None:
     """Compare a flight's .tlog with its plan: cross-track error, photos, duration."""
-    from gcs_planner.link.session import read_mission_dir, write_track
-
+    from gcs_planner.app.track import write_track
     from gcs_planner.cli.outputs import make_folder
+    from gcs_planner.mission.formats import read_mission_dir
 
     report = write_track(log, read_mission_dir(plan_dir), make_folder(out_dir or log.parent, "-o"))
     click.echo(f"cross-track RMS {report['cross_track_rms_m']:.2f} m, max {report['cross_track_max_m']:.2f} m; "

@@ -25,9 +25,10 @@ def import_ledger(ledger: str, output: str, columns: tuple[str, ...], dem: str |
     --dem. The site is fully validated before anything is written (exit 2 on a bad
     row, naming its row and column). Every command also reads LEDGER directly.
     """
+    from gcs_planner.config.ledger.site import ledger_site_data, site_yaml_text
+    from gcs_planner.config.ledger.table import read_ledger
+    from gcs_planner.config.load import load_ledger_site
     from gcs_planner.fileio import write_atomic
-    from gcs_planner.ledger import read_ledger
-    from gcs_planner.ledger_site import ledger_site_data, load_ledger_site, site_yaml_text
 
     mapping = _columns(columns)
     site = load_ledger_site(ledger, mapping, dem)  # every check of a site file

@@ -33,9 +33,12 @@ KEYS = (
 def path(scenario: str, planner_name: str | None, seed: int | None, do_simplify: bool,
          as_json: bool, time_s: float | None, plot: str | None) -> None:
     """Plan SCENARIO (a local scenario YAML) and print the result as JSON."""
-    from gcs_planner.config_load import load_scenario
-    from gcs_planner.planning.base import get_planner
-    from gcs_planner.planning.scenario import budget_from_scenario, problem_from_scenario
+    from gcs_planner.app.scenario import (
+        budget_from_scenario,
+        problem_from_scenario,
+    )
+    from gcs_planner.config import load_scenario
+    from gcs_planner.planning.registry import get_planner
 
     sc = load_scenario(scenario)
     if plot:
@@ -54,7 +57,7 @@ def path(scenario: str, planner_name: str | None, seed: int | None, do_simplify:
     route = _final_path(result, problem, seed, do_simplify)
     record = result_record(name, seed, result, route, problem)
     if plot:
-        from gcs_planner.planning.plot import plot_result
+        from gcs_planner.report.path_plot import plot_result
 
         plot_result(plot, sc, result, route)
     if not as_json:

@@ -60,7 +60,7 @@ def plan(site_file: str, out_dir: str, autopilot: str, planner: str | None,
 def _plan_into(site: "Site", out_dir: str, autopilot: str, planner: str | None, seed: int | None,
                no_progress: bool, no_report: bool, force: bool, dji: str | None, sorties: bool,
                max_items: int) -> None:
-    from gcs_planner.pipeline import plan_site, write_plan_outputs
+    from gcs_planner.app.plan import plan_site, write_plan_outputs
     from gcs_planner.wording import count
 
     if planner is not None:
@@ -108,8 +108,8 @@ def _plan_into(site: "Site", out_dir: str, autopilot: str, planner: str | None, 
 def _plan_sorties(site, out_dir: str, autopilot: str, planner: str | None, seed: int | None,
                   no_progress: bool, no_report: bool, dji: str | None, max_items: int) -> None:
     """``plan --sorties``: battery-sized sorties, each a complete mission folder."""
-    from gcs_planner.sortie_output import write_sorties
-    from gcs_planner.sorties import plan_sorties, sortie_summary
+    from gcs_planner.app.sortie_output import write_sorties
+    from gcs_planner.app.sorties import plan_sorties, sortie_summary
 
     echo = (lambda _m: None) if no_progress else (lambda m: click.echo(m, err=True))
     planned = plan_sorties(site, autopilot=autopilot, planner=planner, seed=seed,
@@ -144,8 +144,8 @@ def _dji_options(drone: str | None):
 def _check_planner(name: str, params=None) -> None:  # noqa: ANN001 - PlannerParams
     """Unknown planner names, and a site's settings the named planner does not have, are
     a usage error (exit 2), listing the known names or the planner's settings."""
-    from gcs_planner.planning.base import get_planner
     from gcs_planner.planning.presets import check_params
+    from gcs_planner.planning.registry import get_planner
 
     try:
         get_planner(name)

@@ -43,7 +43,7 @@ def resolve_home(text: str | None) -> GeoPoint:
         from gcs_planner.config import load_site
 
         return load_site(path).home
-    from gcs_planner.link.session import read_mission_dir
+    from gcs_planner.mission.formats import read_mission_dir
 
     return read_mission_dir(path).home
 

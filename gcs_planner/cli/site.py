@@ -5,7 +5,11 @@ from __future__ import annotations
 import click
 
 from gcs_planner.config import Site, load_config
-from gcs_planner.site_summary import format_scenario_summary, format_site_summary, summarize_site
+from gcs_planner.config.summary import (
+    format_scenario_summary,
+    format_site_summary,
+    summarize_site,
+)
 
 
 @click.command()
@@ -17,7 +21,10 @@ def validate(path: str, no_scene: bool) -> None:
     A file with a top-level `scenario:` or `bounds:` key is a local ENU scenario;
     anything else is a site. Exit code 0 if valid, 2 on any error in the file.
     """
-    from gcs_planner.scene_build import build_scene, scene_from_scenario  # fcl: import on use
+    from gcs_planner.scene.build import (  # fcl: import on use
+        build_scene,
+        scene_from_scenario,
+    )
 
     config = load_config(path)
     if isinstance(config, Site):

@@ -20,7 +20,8 @@ from gcs_planner.cli.outputs import parent_folder
 def upload(mission_dir: Path, url: str, backend: str, signing_key: Path | None,
            autopilot: str | None, timeout: float, clear_on_failure: bool | None) -> None:
     """Upload MISSION_DIR's mission.plan (mission, fence, rally) and verify it by read-back."""
-    from gcs_planner.link.session import open_transport, read_mission_dir, upload_mission
+    from gcs_planner.link.transport import open_transport, upload_mission
+    from gcs_planner.mission.formats import read_mission_dir
 
     mission = read_mission_dir(mission_dir)
     with open_transport(settings_from(url, backend, signing_key, autopilot, timeout)) as transport:
@@ -35,7 +36,7 @@ def upload(mission_dir: Path, url: str, backend: str, signing_key: Path | None,
 def download(url: str, backend: str, signing_key: Path | None, autopilot: str | None,
              timeout: float, out: Path) -> None:
     """Download the vehicle's mission, fence and rally lists into a .plan or .waypoints file."""
-    from gcs_planner.link.download import download_to_file
+    from gcs_planner.link.transfer.download import download_to_file
 
     if out.suffix not in (".plan", ".waypoints"):
         raise click.BadParameter("expected a .plan or .waypoints file name", param_hint="-o")
@@ -50,7 +51,7 @@ def download(url: str, backend: str, signing_key: Path | None, autopilot: str | 
 def clear(url: str, backend: str, signing_key: Path | None, autopilot: str | None,
           timeout: float, all_lists: bool) -> None:
     """Delete the vehicle's mission (with --all: fence and rally too)."""
-    from gcs_planner.link.session import open_transport
+    from gcs_planner.link.transport import open_transport
     from gcs_planner.mission.items import MissionType
 
     kinds = list(MissionType) if all_lists else [MissionType.MISSION]

@@ -1,16 +1,22 @@
-"""MAVLink ground-station side: connections, mission protocol client, flight, telemetry.
+"""MAVLink ground-station side, split by capability as MAVSDK is: connection, mission
+transfer, action, telemetry, plus the pre-flight checks ``fly`` runs.
 
-Only this package imports pymavlink's connection layer or mavsdk on the client side.
+Only this package imports pymavlink's connection layer or mavsdk on the client side; it
+moves MAVLink and nothing else (planning, reports and tracks are :mod:`gcs_planner.app`).
 
-- :mod:`.connection`   ``connect(url, LinkOptions) -> VehicleLink`` (heartbeat, flavour,
-  MAVLink 2 signing, .tlog, receive thread with subscriptions)
-- :mod:`.mission_client`  ``MissionClient(link).upload / download / clear / set_current``
-- :mod:`.verify`       ``upload_verified(transport, items, autopilot, mission_type)``
-- :mod:`.mavsdk_backend`  ``MavsdkMissionTransport(url)``: the same through MAVSDK MissionRaw
-- :mod:`.results`      MAV_MISSION_RESULT messages, ``TransferReport``, ``TransferTimeout``
-- :mod:`.commands`     COMMAND_LONG with retries, modes per firmware, arming
-- :mod:`.flight`       ``MissionFlight(link, mission).fly() -> FlightResult``
+- :mod:`.connection`   ``connect(url, LinkOptions) -> VehicleLink`` (pymavlink's URL
+  meanings, heartbeat, flavour, MAVLink 2 signing, .tlog, receive thread with
+  subscriptions); :mod:`.dialect` (MAVLink 2 framing), :mod:`.fastpath` and the C replier
+- :mod:`.transfer`     the mission protocol: ``MissionClient(link).upload / download /
+  clear``, ``upload_verified``, the read-back after a failure, ``TransferReport`` and
+  ``TransferRefused(result=MissionResult...)``
+- :mod:`.transport`    ``open_transport(LinkSettings)``: our client or MAVSDK MissionRaw
+  (:mod:`.mavsdk_backend`), and ``upload_mission`` (mission, fence, rally)
+- :mod:`.action`       COMMAND_LONG with retries, modes per firmware, arming
+- :mod:`.params`       parameter read / set with read-back
+- :mod:`.flight`       ``MissionFlight(link, mission).fly() -> FlightResult``; :mod:`.remaining`
 - :mod:`.telemetry`    ``CsvRecorder`` and ``read_track(tlog, home)``
-- :mod:`.session`, :mod:`.fly_run`, :mod:`.download`  what the CLI commands do
+- pre-flight: :mod:`.home_check`, :mod:`.fence`, :mod:`.camera_check`,
+  :mod:`.mount_check`, :mod:`.preflight` (battery, GCS failsafe)
 - :mod:`.relay`        ``LossyRelay``: seeded lossy UDP relay for tests and benchmarks
 """

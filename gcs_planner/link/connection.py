@@ -34,17 +34,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-os.environ.setdefault("MAVLINK20", "1")  # MAVLink 2 framing (needed for signing, mission_type)
-
-from pymavlink import mavutil  # noqa: E402
-
-from gcs_planner.errors import LinkError  # noqa: E402
-
-if mavutil.mavlink.WIRE_PROTOCOL_VERSION != "2.0":
-    # someone imported mavutil before MAVLINK20 was set: reload its dialect as MAVLink 2
-    os.environ["MAVLINK20"] = "1"
-    mavutil.set_dialect(mavutil.current_dialect)
-mavlink = mavutil.mavlink
+from gcs_planner.errors import LinkError
+from gcs_planner.link.dialect import mavlink, mavutil
+from gcs_planner.link.fastpath import decode_request, parse_request
+from gcs_planner.signing_key import read_signing_key
 
 GCS_SYSTEM_ID = 255
 GCS_COMPONENT_ID = mavlink.MAV_COMP_ID_MISSIONPLANNER
@@ -136,7 +129,6 @@ def no_heartbeat_hint(url: str) -> str:
 
 def load_signing_key(path: str | os.PathLike[str]) -> bytes:
     """Read a MAVLink 2 signing key (see :func:`gcs_planner.signing_key.read_signing_key`)."""
-    from gcs_planner.signing_key import read_signing_key
 
     try:
         return read_signing_key(path)
@@ -286,8 +278,6 @@ class VehicleLink:
 
     # ----------------------------------------------------------------- threads
     def _receive_loop(self) -> None:
-        from gcs_planner.link.fastpath import decode_request, parse_request  # imports this module
-
         udp = isinstance(self._conn, mavutil.mavudp)
         # a mission request is decoded by hand, unless signing needs pymavlink's checks
         self._fast_decode = decode_request if self.options.signing_key is None else None

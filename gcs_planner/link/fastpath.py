@@ -22,7 +22,7 @@ import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from gcs_planner.link.connection import mavlink
+from gcs_planner.link.dialect import mavlink
 
 _HEADER = 10  # MAVLink 2 header length
 _PAYLOAD = struct.Struct("<HBBB")  # seq, target_system, target_component, mission_type

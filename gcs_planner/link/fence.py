@@ -23,11 +23,12 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
 from gcs_planner.errors import FlightError
 from gcs_planner.link.connection import Autopilot, VehicleLink
 from gcs_planner.link.params import ParamClient
 from gcs_planner.mission.model import Mission
-from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 #: ArduPilot FENCE_TYPE bits (AC_Fence)
 FENCE_TYPE_ALT_MAX = 1

@@ -18,7 +18,7 @@ from typing import Any
 
 from gcs_planner.errors import FlightError, LinkError
 from gcs_planner.link import preflight
-from gcs_planner.link.commands import Commander, is_armed, mode_name
+from gcs_planner.link.action import Commander, is_armed, mode_name
 from gcs_planner.link.connection import VehicleLink
 from gcs_planner.link.home_check import check_vehicle_home
 from gcs_planner.link.remaining import Progress, read_nav_params

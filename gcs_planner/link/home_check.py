@@ -22,7 +22,6 @@ from dataclasses import dataclass
 from typing import Any
 
 from pymap3d.vincenty import vdist
-
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from gcs_planner.errors import FlightError, MissionError

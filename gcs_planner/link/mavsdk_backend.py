@@ -14,14 +14,13 @@ import time
 from collections.abc import Sequence
 
 from gcs_planner.errors import LinkError
-from gcs_planner.link.connection import Autopilot
-from gcs_planner.link.results import Backend, TransferReport, TransferTimeout
+from gcs_planner.link.connection import Autopilot, device_string
+from gcs_planner.link.transfer.results import Backend, TransferReport, TransferTimeout
 from gcs_planner.mission.items import MissionItem, MissionType
 
 
 def mavsdk_url(url: str) -> str:
     """Our connection URL (pymavlink's meaning: udp: = udpin: listens) in MAVSDK's syntax."""
-    from gcs_planner.link.connection import device_string
 
     device, baud = device_string(url)  # checks the URL; serial becomes DEVICE and baud
     scheme, _, rest = device.partition(":")

@@ -17,7 +17,12 @@ import numpy as np
 from gcs_planner.analysis.tracking import planned_route
 from gcs_planner.errors import LinkError
 from gcs_planner.geo import LocalFrame
-from gcs_planner.mission.flight_time import VEHICLE_PARAMS, FlightEstimate, WpNavParams, estimate
+from gcs_planner.mission.flight_time import (
+    VEHICLE_PARAMS,
+    FlightEstimate,
+    WpNavParams,
+    estimate,
+)
 from gcs_planner.mission.model import Mission
 
 #: below this much estimated flight the ratio is too noisy to correct by

@@ -19,8 +19,14 @@ from typing import Any
 
 import numpy as np
 
-from gcs_planner.analysis.photos import (PHOTO_TYPES, PhotoRecord, choose_photos, gimbal_angles, photo_record,
-                                         track_fields)
+from gcs_planner.analysis.photos import (
+    PHOTO_TYPES,
+    PhotoRecord,
+    choose_photos,
+    gimbal_angles,
+    photo_record,
+    track_fields,
+)
 from gcs_planner.analysis.tracking import FlownTrack
 from gcs_planner.errors import LinkError
 from gcs_planner.geo import GeoPoint, LocalFrame

@@ -12,9 +12,15 @@ Pure: nothing here opens a socket (that is :mod:`gcs_planner.link`).
 """
 
 from gcs_planner.mission.flavours import build_mission
-from gcs_planner.mission.formats import (MissionFiles, read_plan, read_waypoints,
-                                         write_geojson, write_mission_files, write_plan,
-                                         write_waypoints)
+from gcs_planner.mission.formats import (
+                                         MissionFiles,
+                                         read_plan,
+                                         read_waypoints,
+                                         write_geojson,
+                                         write_mission_files,
+                                         write_plan,
+                                         write_waypoints,
+)
 from gcs_planner.mission.items import MissionItem, MissionType
 from gcs_planner.mission.model import Flavour, Mission, PhotoPoint
 from gcs_planner.mission.validate import item_differences, validate_mission

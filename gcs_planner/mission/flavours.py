@@ -38,7 +38,7 @@ from gcs_planner.mission import builders as b
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import Flavour, Mission, PhotoPoint, number_items
 from gcs_planner.mission.validate import validate_mission
-from gcs_planner.route import Route, Viewpoint
+from gcs_planner.routing.route import Route, Viewpoint
 
 
 class AltitudeMode(str, enum.Enum):

@@ -24,8 +24,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from typing import TYPE_CHECKING
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
@@ -35,7 +35,7 @@ from gcs_planner.mission.model import GLOBAL_FRAMES, NAV_COMMANDS, Mission
 from gcs_planner.mission.scurve import axis_limit, leg
 
 if TYPE_CHECKING:
-    from gcs_planner.route import Route
+    from gcs_planner.routing.route import Route
 
 _CMD = mavlink
 _AMSL_FRAMES = frozenset({mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_FRAME_GLOBAL_INT})

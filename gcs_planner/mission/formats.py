@@ -12,13 +12,24 @@ from pathlib import Path
 from typing import Iterable
 
 from gcs_planner.errors import MissionError
-from gcs_planner.mission.geojson_file import (Feature, line_feature, mission_geojson,
-                                              point_feature, write_geojson)
+from gcs_planner.mission.geojson_file import (
+    Feature,
+    line_feature,
+    mission_geojson,
+    point_feature,
+    write_geojson,
+)
 from gcs_planner.mission.model import Mission
-from gcs_planner.mission.plan_file import plan_dict, plan_from_dict, read_plan, write_plan
+from gcs_planner.mission.plan_file import (
+    plan_dict,
+    plan_from_dict,
+    read_plan,
+    write_plan,
+)
 from gcs_planner.mission.validate import validate_mission
 from gcs_planner.mission.wpl_file import read_waypoints, waypoints_text, write_waypoints
-from gcs_planner.route import Route
+from gcs_planner.outdir import check_complete
+from gcs_planner.routing.route import Route
 
 __all__ = [
     "Feature", "MissionFiles", "line_feature", "mission_geojson", "plan_dict", "plan_from_dict",
@@ -55,3 +66,17 @@ def write_mission_files(mission: Mission, out_dir: str | os.PathLike[str],
         waypoints=write_waypoints(mission, out / "mission.waypoints"),
         geojson=write_geojson(mission, out / "mission.geojson", route, extra_features),
     )
+
+
+def read_mission_dir(path: Path) -> Mission:
+    """The mission.plan of a planned-mission folder (or a .plan / .waypoints file)."""
+
+    path = Path(path)
+    if path.is_dir():
+        check_complete(path)
+    plan = path / "mission.plan" if path.is_dir() else path
+    if not plan.is_file():
+        raise MissionError(f"{path}: expected a mission folder with mission.plan, or a .plan file")
+    if plan.suffix == ".waypoints":
+        return read_waypoints(plan, "ardupilot")
+    return read_plan(plan)

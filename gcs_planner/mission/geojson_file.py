@@ -20,11 +20,11 @@ from typing import Any, Iterable, Sequence
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from gcs_planner.fileio import write_text_atomic
 from gcs_planner.mission import builders as b
-from gcs_planner.mission.atomic import write_text_atomic
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import GLOBAL_FRAMES, NAV_COMMANDS, Mission, fence_shapes
-from gcs_planner.route import Route
+from gcs_planner.routing.route import Route
 
 Feature = dict[str, Any]
 _RELATIVE = {mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT, b.RELATIVE_FRAME}

@@ -25,14 +25,27 @@ from typing import Any
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from gcs_planner.errors import MissionError
+from gcs_planner.fileio import write_text_atomic
 from gcs_planner.geo import GeoPoint
+from gcs_planner.input_file import read_input_text
 from gcs_planner.mission import builders as b
-from gcs_planner.mission.atomic import write_text_atomic
-from gcs_planner.mission.file_frames import (QGC_ALTITUDE_MODE, AltitudeReference,
-                                             altitude_reference, to_file, to_wire)
+from gcs_planner.mission.file_frames import (
+    QGC_ALTITUDE_MODE,
+    AltitudeReference,
+    altitude_reference,
+    to_file,
+    to_wire,
+)
 from gcs_planner.mission.items import MissionItem
-from gcs_planner.mission.model import (Flavour, Mission, PhotoPoint, fence_shapes,
-                                       number_items, position_frame, uses_lat_lon)
+from gcs_planner.mission.model import (
+    Flavour,
+    Mission,
+    PhotoPoint,
+    fence_shapes,
+    number_items,
+    position_frame,
+    uses_lat_lon,
+)
 
 GROUND_STATION = "QGroundControl"  #: QGC only checks that the key exists
 META_KEY = "gcsPlanner"  #: our extra top-level block; QGC and MAVSDK ignore it
@@ -269,7 +282,6 @@ def plan_from_dict(root: Any, path: str | os.PathLike[str] = "<plan>") -> Missio
 def read_plan(path: str | os.PathLike[str]) -> Mission:
     """Read a QGroundControl ``.plan`` file; MissionError("file: key: reason") if broken."""
     p = Path(path)
-    from gcs_planner.input_file import read_input_text
 
     text = read_input_text(p, lambda reason: MissionError(f"{p}: cannot read: {reason}"))
     try:

@@ -10,7 +10,7 @@ from __future__ import annotations
 from gcs_planner.geo import GeoPoint, LocalFrame
 from gcs_planner.mission.flavours import build_mission
 from gcs_planner.mission.model import Mission
-from gcs_planner.route import Leg, Route, RouteWaypoint, Viewpoint
+from gcs_planner.routing.route import Leg, Route, RouteWaypoint, Viewpoint
 
 DEFAULT_HOME = GeoPoint(47.3977419, 8.5455938, 488.0)
 

@@ -19,9 +19,10 @@ from pathlib import Path
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from gcs_planner.errors import MissionError
+from gcs_planner.fileio import write_text_atomic
 from gcs_planner.geo import GeoPoint
+from gcs_planner.input_file import read_input_text
 from gcs_planner.mission import builders as b
-from gcs_planner.mission.atomic import write_text_atomic
 from gcs_planner.mission.file_frames import to_file, to_wire
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import Flavour, Mission, position_frame, uses_lat_lon
@@ -86,8 +87,6 @@ def _parse_line(path: Path, lineno: int, text: str) -> MissionItem:
 
 
 def _read_lines(path: Path) -> list[MissionItem]:
-    from gcs_planner.input_file import read_input_text
-
     lines = read_input_text(path, lambda reason: MissionError(f"{path}: cannot read: {reason}")).splitlines()
     if not lines or lines[0].strip() != HEADER:
         found = lines[0].strip()[:40] if lines else "an empty file"

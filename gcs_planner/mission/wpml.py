@@ -51,7 +51,7 @@ import numpy as np
 
 from gcs_planner.errors import MissionError
 from gcs_planner.fileio import write_atomic
-from gcs_planner.route import Route
+from gcs_planner.routing.route import Route
 
 KML_NS = "http://www.opengis.net/kml/2.2"
 WPML_NS = "http://www.dji.com/wpmz/1.0.2"

@@ -2,7 +2,7 @@
 
 CONTRACT (fields may be added, not renamed). Modelled on OMPL's split: outcomes are
 values (:class:`PlanStatus`), misuse raises. A planner is any object with
-``solve(problem, budget, rng) -> PlanResult``; :func:`get_planner` builds one by preset
+``solve(problem, budget, rng) -> PlanResult``; :func:`gcs_planner.planning.registry.get_planner` builds one by preset
 name (:mod:`gcs_planner.planning.presets`).
 """
 
@@ -14,7 +14,7 @@ from typing import Any, Callable, Protocol
 
 import numpy as np
 
-from gcs_planner.config import PlannerParams
+from gcs_planner.planning.params import PlannerParams
 from gcs_planner.types import CollisionChecker, Points, Vec3
 
 
@@ -104,12 +104,3 @@ class Planner(Protocol):
 REGISTRY: dict[str, Callable[[], Planner]] = {}
 
 
-def get_planner(name: str) -> Planner:
-    """Build the planner of preset ``name`` (ValueError lists the known ones)."""
-    import gcs_planner.planning.registry  # noqa: F401  (fills REGISTRY)
-    from gcs_planner.planning.presets import preset
-
-    factory = REGISTRY.get(name)
-    if factory is None:
-        preset(name)  # raises the one-line error naming the presets
-    return factory()

@@ -9,9 +9,14 @@ from typing import Any
 
 import numpy as np
 
-from gcs_planner.config import PlannerParams
-
-from gcs_planner.planning.base import Budget, PlanningProblem, PlanResult, PlanStats, PlanStatus
+from gcs_planner.planning.base import (
+    Budget,
+    PlanningProblem,
+    PlanResult,
+    PlanStats,
+    PlanStatus,
+)
+from gcs_planner.planning.params import PlannerParams
 from gcs_planner.planning.tree import Tree
 from gcs_planner.types import Points, Vec3
 

@@ -16,7 +16,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 
-
 def g_term(added: int, alpha: float) -> float:
     """0.5 once more than ``alpha`` nodes were added in this layer."""
     return 0.5 if added > alpha else 0.0

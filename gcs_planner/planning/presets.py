@@ -21,10 +21,15 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any, Callable
 
-from gcs_planner.config import PlannerParams
 from gcs_planner.planning.bilayered import BiLayered, BiLayeredSettings
-from gcs_planner.planning.common import GENERAL, SETTING_FIELDS, explicit_settings, with_settings
+from gcs_planner.planning.common import (
+    GENERAL,
+    SETTING_FIELDS,
+    explicit_settings,
+    with_settings,
+)
 from gcs_planner.planning.layered import LayeredRRT, LayeredSettings
+from gcs_planner.planning.params import PlannerParams
 from gcs_planner.planning.rrt import ClassicRRT, RRTSettings
 
 
@@ -165,7 +170,6 @@ def _field_docs(cls: type) -> dict[str, str]:
 
 def settings_table() -> str:
     """Markdown tables of every algorithm's settings and every preset (docs/planning.md)."""
-    from gcs_planner.config import PlannerParams
 
     out = ["| setting | algorithms | default | meaning |", "| --- | --- | --- | --- |"]
     general = _field_docs(PlannerParams)

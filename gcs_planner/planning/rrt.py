@@ -13,7 +13,6 @@ from typing import Any
 
 import numpy as np
 
-from gcs_planner.config import PlannerParams
 from gcs_planner.planning.base import Budget, PlanningProblem, PlanResult, PlanStatus
 from gcs_planner.planning.common import (
     CountedChecker,
@@ -25,6 +24,7 @@ from gcs_planner.planning.common import (
     with_settings,
 )
 from gcs_planner.planning.heading import heading_ok
+from gcs_planner.planning.params import PlannerParams
 from gcs_planner.planning.tree import Tree
 from gcs_planner.types import Points, Vec3
 

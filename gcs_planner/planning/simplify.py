@@ -16,7 +16,12 @@ from typing import Any
 
 import numpy as np
 
-from gcs_planner.planning.heading import flight_problems, path_heading_ok, turn_angles, vertical_reversals
+from gcs_planner.planning.heading import (
+    flight_problems,
+    path_heading_ok,
+    turn_angles,
+    vertical_reversals,
+)
 from gcs_planner.types import CollisionChecker, Points
 
 _COLLINEAR_RAD = 1e-6  #: vertices turning less than this are dropped

@@ -1,7 +1,7 @@
 """Everything one report shows, loaded from a mission folder (and a site and a flight log).
 
 :func:`load_report_data` reads ``mission.plan`` (required), ``summary.json`` and
-``mission.geojson`` (optional), rebuilds the :class:`~gcs_planner.route.Route`
+``mission.geojson`` (optional), rebuilds the :class:`~gcs_planner.routing.route.Route`
 (:mod:`gcs_planner.report.route_files`), places the site's towers and wires when the
 site is known (argument, else the folder's ``scene.json`` that ``plan`` writes, else
 ``summary.json``'s ``"site_path"``), and reads the flight log when given. What could not be shown is listed in :attr:`ReportData.notes`.
@@ -14,15 +14,17 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from gcs_planner.config import Site
+from gcs_planner.config import Site, load_site
 from gcs_planner.errors import MissionError
 from gcs_planner.geo import LocalFrame
+from gcs_planner.mission.formats import read_plan
 from gcs_planner.mission.model import Mission
+from gcs_planner.outdir import check_complete
 from gcs_planner.report.flight import FlightData, flight_data
 from gcs_planner.report.route_files import read_json, route_from_files
 from gcs_planner.report.scene_file import SCENE_FILE, read_scene_file
 from gcs_planner.report.scene_geometry import SceneGeometry, scene_geometry
-from gcs_planner.route import Route
+from gcs_planner.routing.route import Route
 
 SiteArg = Site | str | os.PathLike | None
 
@@ -57,7 +59,6 @@ def _resolve_scene(site: SiteArg, summary: dict[str, Any], folder: Path,
     """The site (when known), the geometry to draw and, when there is none, why."""
     if isinstance(site, Site):
         return site, scene_geometry(site, frame), None
-    from gcs_planner.config import load_site
 
     if site is not None:
         loaded = load_site(site)
@@ -89,9 +90,6 @@ def load_report_data(mission_dir: str | os.PathLike, telemetry: str | os.PathLik
     Raises MissionError for a missing or broken mission, ConfigError for a bad site,
     LinkError for an unreadable log.
     """
-    from gcs_planner.mission.formats import read_plan
-
-    from gcs_planner.outdir import check_complete
 
     folder = mission_folder(mission_dir)
     check_complete(folder)

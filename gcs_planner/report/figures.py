@@ -17,7 +17,7 @@ from matplotlib.figure import Figure
 
 from gcs_planner.report.flight import FlightData
 from gcs_planner.report.scene_geometry import SceneGeometry
-from gcs_planner.route import Route, Viewpoint
+from gcs_planner.routing.route import Route, Viewpoint
 
 FRUSTUM_DEPTH = 3.0  #: m, how far the drawn camera frustum reaches
 FRUSTUM_HALF_FOV = math.radians(25.0)  #: half the drawn field of view

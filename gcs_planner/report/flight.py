@@ -14,10 +14,22 @@ from pathlib import Path
 
 import numpy as np
 
-from gcs_planner.analysis.photos import IMAGE_CAPTURED, PhotoRecord, choose_photos, track_fields
-from gcs_planner.analysis.tracking import (RTL, FlownTrack, TrackReport, distance_to_polyline,
-                                           planned_route, track_report)
+from gcs_planner.analysis.photos import (
+    IMAGE_CAPTURED,
+    PhotoRecord,
+    choose_photos,
+    track_fields,
+)
+from gcs_planner.analysis.tracking import (
+    RTL,
+    FlownTrack,
+    TrackReport,
+    distance_to_polyline,
+    planned_route,
+    track_report,
+)
 from gcs_planner.errors import LinkError
+from gcs_planner.link.telemetry import read_track
 from gcs_planner.mission.model import Mission
 
 CHUNK = 2000  #: samples per distance batch (the batch is samples x segments x 3 floats)
@@ -89,7 +101,6 @@ def read_flight_log(path: Path, mission: Mission) -> FlownTrack:
         raise LinkError(f"{path}: no such telemetry log")
     if path.suffix.lower() == ".csv":
         return read_csv_track(path)
-    from gcs_planner.link.telemetry import read_track
 
     return read_track(path, mission.home)
 

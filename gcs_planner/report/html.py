@@ -17,11 +17,18 @@ from pathlib import Path
 
 import plotly.io as pio
 
+from gcs_planner.fileio import write_atomic, write_text_atomic
 from gcs_planner.report.data import ReportData, SiteArg, load_report_data
 from gcs_planner.report.plot3d import scene_3d
 from gcs_planner.report.pngs import png_data_url, report_figures
-from gcs_planner.report.tables import (Table, legs_table, metrics_table, mission_items_tables,
-                                       towers_table, viewpoints_table)
+from gcs_planner.report.tables import (
+    Table,
+    legs_table,
+    metrics_table,
+    mission_items_tables,
+    towers_table,
+    viewpoints_table,
+)
 from gcs_planner.wording import display_path
 
 READY_SCRIPT = "window.reportReady = true; document.body.setAttribute('data-plot-ready', '1');"
@@ -51,8 +58,6 @@ PLOTLY_JS = "plotly.min.js"
 def ensure_plotly_js(folder: str | os.PathLike) -> Path:
     """``folder/plotly.min.js`` (the installed plotly's bundle), written when missing or stale."""
     from plotly.offline import get_plotlyjs
-
-    from gcs_planner.fileio import write_atomic
 
     path = Path(folder) / PLOTLY_JS
     text = get_plotlyjs().encode("utf-8")
@@ -105,7 +110,7 @@ def write_report(mission_dir: str | os.PathLike, out_path: str | os.PathLike,
                  assets: str | os.PathLike | None = None, mission_label: str | None = None) -> Path:
     """Write the HTML report of a mission folder (and flight log) to ``out_path`` atomically.
 
-    ``site`` is a :class:`~gcs_planner.config.Site` or a site YAML path; default: the
+    ``site`` is a :class:`~gcs_planner.config.model.Site` or a site YAML path; default: the
     folder's ``scene.json``, else the ``site_path`` that summary.json records, else no
     towers are drawn (noted on the page). ``assets`` and ``mission_label``: see
     :func:`write_page`. Returns the path written. Raises the loaders' GcsPlannerError
@@ -123,7 +128,6 @@ def write_page(data: ReportData, out_path: str | os.PathLike, *, assets: str | o
     folder), written there when missing and linked relatively. ``mission_label``: how
     the page names the mission folder (default: its path from the current folder).
     """
-    from gcs_planner.mission.atomic import write_text_atomic
 
     out = Path(out_path)
     out.parent.mkdir(parents=True, exist_ok=True)

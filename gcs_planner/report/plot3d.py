@@ -14,7 +14,7 @@ import plotly.graph_objects as go
 from gcs_planner.report.figures import WIRE_COLOURS, frustum_segments
 from gcs_planner.report.flight import FlightData
 from gcs_planner.report.scene_geometry import SceneGeometry
-from gcs_planner.route import Route
+from gcs_planner.routing.route import Route
 
 PALETTE = ("#1f77b4", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22", "#7f7f7f")
 CAMERA_DEPTH = 2.5  #: m, reach of a drawn camera frustum (short: 48 of them sit around one tower)

@@ -1,4 +1,4 @@
-"""Rebuild the planned :class:`~gcs_planner.route.Route` from a mission folder's files.
+"""Rebuild the planned :class:`~gcs_planner.routing.route.Route` from a mission folder's files.
 
 A mission folder holds ``mission.plan`` (items, fence, rally, photo points),
 ``mission.geojson`` (viewpoints with target point, standoff and kind) and
@@ -22,7 +22,7 @@ from gcs_planner.analysis.tracking import RELATIVE_FRAMES, item_enu
 from gcs_planner.errors import MissionError
 from gcs_planner.geo import LocalFrame
 from gcs_planner.mission.model import Mission
-from gcs_planner.route import Leg, Route, RouteWaypoint, Viewpoint
+from gcs_planner.routing.route import Leg, Route, RouteWaypoint, Viewpoint
 
 _WAYPOINT = mavlink.MAV_CMD_NAV_WAYPOINT
 _TAKEOFF = mavlink.MAV_CMD_NAV_TAKEOFF

@@ -19,8 +19,14 @@ from typing import Any
 import numpy as np
 
 from gcs_planner.errors import MissionError
+from gcs_planner.fileio import write_atomic
 from gcs_planner.geo import GeoPoint, LocalFrame
-from gcs_planner.report.scene_geometry import SceneGeometry, TowerGeometry, WireGeometry, frame_mover
+from gcs_planner.report.scene_geometry import (
+    SceneGeometry,
+    TowerGeometry,
+    WireGeometry,
+    frame_mover,
+)
 
 SCENE_FILE = "scene.json"
 FORMAT = "gcs-planner-scene/1"
@@ -47,7 +53,6 @@ def scene_document(scene: SceneGeometry, frame: LocalFrame) -> dict[str, Any]:
 
 def write_scene_file(scene: SceneGeometry, frame: LocalFrame, folder: str | os.PathLike) -> Path:
     """Write ``folder/scene.json`` (compact JSON; the folder must exist)."""
-    from gcs_planner.fileio import write_atomic
 
     text = json.dumps(scene_document(scene, frame), separators=(",", ":")) + "\n"
     return write_atomic(Path(folder) / SCENE_FILE, text)

@@ -1,7 +1,7 @@
 """What the report draws of a site: tower members, wires and ground, in the mission's frame.
 
 The towers are placed and the wires sampled with the scene builder's own functions
-(:func:`gcs_planner.scene_build.place_site_towers`, :func:`line_conductors`) but no FCL
+(:func:`gcs_planner.scene.build.place_site_towers`, :func:`line_conductors`) but no FCL
 scene is built: drawing needs the geometry, not the collision queries. ``plan`` may move
 a default home to a free take-off spot, so the site's frame and the mission's differ;
 every point is carried over through geodetic coordinates into the mission's frame.
@@ -16,7 +16,8 @@ import pymap3d
 
 from gcs_planner.config import Site
 from gcs_planner.geo import LocalFrame
-from gcs_planner.terrain import Terrain
+from gcs_planner.scene.build import line_conductors, place_site_towers
+from gcs_planner.scene.terrain import Terrain
 
 GROUND_CELLS = 24  #: ground grid cells per side (a coarse surface is enough to read heights)
 
@@ -74,7 +75,6 @@ def frame_mover(src: LocalFrame, dst: LocalFrame):
 
 def scene_geometry(site: Site, frame: LocalFrame) -> SceneGeometry:
     """The towers, wires and ground of ``site`` in ``frame`` (the mission's)."""
-    from gcs_planner.scene_build import line_conductors, place_site_towers
 
     site_frame, placed = place_site_towers(site)
     move = frame_mover(site_frame, frame)

@@ -15,9 +15,9 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import command_name, uses_lat_lon
-from gcs_planner.plan_summary import flight_time_s
+from gcs_planner.mission.summary import flight_time_s
 from gcs_planner.report.data import ReportData
-from gcs_planner.route import Route
+from gcs_planner.routing.route import Route
 
 
 @dataclass(frozen=True)
@@ -85,7 +85,7 @@ def viewpoints_table(data: ReportData) -> Table:
 
 
 def leg_flight_time(route: Route, index: int) -> float:
-    """Estimated seconds to fly leg ``index`` (plan_summary's model, hold at its end)."""
+    """Estimated seconds to fly leg ``index`` (the mission summary's WPNav model, hold at its end)."""
     wps = [w for w in route.waypoints if w.leg == index]
     start = [route.waypoints[0]] if index == 0 else [w for w in route.waypoints if w.leg == index - 1][-1:]
     inner = [replace(w, viewpoint=None) for w in start] + wps

@@ -9,6 +9,7 @@ import numpy as np
 from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 
+from gcs_planner.fileio import write_atomic
 from gcs_planner.report.data import ReportData, load_report_data
 from gcs_planner.report.figures import WIRE_COLOURS, _leg_colour
 from gcs_planner.report.pngs import palette_png, png_bytes
@@ -44,7 +45,6 @@ def thumbnail_figure(data: ReportData) -> Figure:
 
 def write_thumbnail(mission_dir: str | os.PathLike, out: str | os.PathLike | None = None) -> Path:
     """Write the thumbnail of a mission folder (default ``mission_dir/thumb.png``)."""
-    from gcs_planner.fileio import write_atomic
 
     data = load_report_data(mission_dir)
     path = Path(out) if out is not None else Path(mission_dir) / THUMB_FILE

@@ -17,17 +17,26 @@ import numpy as np
 
 from gcs_planner.geo import GeoPoint, LocalFrame, heading_to_yaw
 from gcs_planner.mission.items import MissionItem
-from gcs_planner.sim import do_commands
+from gcs_planner.sim import do_items
+from gcs_planner.sim.airframe import ParamTable
 from gcs_planner.sim.camera import Camera, Gimbal, PhotoCaptured
 from gcs_planner.sim.control import CascadeController, Setpoint
 from gcs_planner.sim.dynamics import QuadDynamics
 from gcs_planner.sim.events import (
-    SEVERITY_CRITICAL, SEVERITY_INFO, SEVERITY_WARNING, Armed, Event, FlightMode, Landed,
-    MissionCurrent, MissionItemReached, ModeChanged, StatusText,
+    SEVERITY_CRITICAL,
+    SEVERITY_INFO,
+    SEVERITY_WARNING,
+    Armed,
+    Event,
+    FlightMode,
+    Landed,
+    MissionCurrent,
+    MissionItemReached,
+    ModeChanged,
+    StatusText,
 )
 from gcs_planner.sim.guidance import Guidance, Task
 from gcs_planner.sim.mission_exec import MissionExecutor
-from gcs_planner.sim.params import ParamTable
 from gcs_planner.sim.simconfig import SimConfig
 from gcs_planner.sim.state import BatteryModel, VehicleState, make_state
 from gcs_planner.sim.wind import WindModel
@@ -401,7 +410,7 @@ class Autopilot:
         False if the command is unknown or its location is invalid.
         """
         try:
-            return do_commands.execute(self, item, executor or self.mission)
+            return do_items.execute(self, item, executor or self.mission)
         except ValueError:
             return False
 

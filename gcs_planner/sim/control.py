@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from gcs_planner.sim.params import GRAVITY, ControlParams, VehicleParams
+from gcs_planner.sim.airframe import GRAVITY, ControlParams, VehicleParams
 
 
 def wrap_pi(a: float) -> float:

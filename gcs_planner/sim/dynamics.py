@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 from typing import Sequence
 
-from gcs_planner.sim.params import GRAVITY, VehicleParams
+from gcs_planner.sim.airframe import GRAVITY, VehicleParams
 
 State = list[float]  #: px py pz vx vy vz qw qx qy qz p q r
 

@@ -12,8 +12,8 @@ from __future__ import annotations
 import enum
 import math
 
+from gcs_planner.sim.airframe import ParamTable
 from gcs_planner.sim.control import Setpoint, wrap_pi
-from gcs_planner.sim.params import ParamTable
 from gcs_planner.sim.wpnav import NavLimits, NavState, Vec, WpNav
 
 

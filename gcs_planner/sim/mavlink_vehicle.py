@@ -17,13 +17,24 @@ from dataclasses import dataclass
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from gcs_planner.mission.items import MissionItem, MissionType
-from gcs_planner.sim.commands import ACCEPTED, FAILED, CommandHandler, from_int, from_long
+from gcs_planner.sim.command_server import (
+    ACCEPTED,
+    FAILED,
+    CommandHandler,
+    from_int,
+    from_long,
+)
 from gcs_planner.sim.fence import SimFence
 from gcs_planner.sim.mission_server import MissionHooks, MissionServer
-from gcs_planner.sim.parameters import ParameterTable
+from gcs_planner.sim.param_protocol import ParameterTable
 from gcs_planner.sim.personality import Personality
 from gcs_planner.sim.streams import StreamSchedule, message_id
-from gcs_planner.sim.telemetry import ENCODERS, TelemetryContext, camera_feedback, camera_image_captured
+from gcs_planner.sim.telemetry import (
+    ENCODERS,
+    TelemetryContext,
+    camera_feedback,
+    camera_image_captured,
+)
 from gcs_planner.sim.transport import Endpoint
 
 _log = logging.getLogger(__name__)

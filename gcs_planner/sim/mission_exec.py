@@ -23,7 +23,11 @@ from gcs_planner.geo import heading_to_yaw, yaw_to_heading
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.scurve import axis_limit, leg
 from gcs_planner.sim.events import (
-    SEVERITY_INFO, SEVERITY_WARNING, MissionCurrent, MissionItemReached, StatusText,
+    SEVERITY_INFO,
+    SEVERITY_WARNING,
+    MissionCurrent,
+    MissionItemReached,
+    StatusText,
 )
 from gcs_planner.sim.guidance import Task, YawMode
 from gcs_planner.sim.wpnav import Vec

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 import threading
 import time
 from collections.abc import Callable
@@ -22,11 +21,15 @@ from pathlib import Path
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from gcs_planner.errors import ConfigError, SimError
+from gcs_planner.fileio import write_atomic
 from gcs_planner.geo import GeoPoint
+from gcs_planner.signing_key import read_signing_key
+from gcs_planner.sim.autopilot import Autopilot, SimConfig
 from gcs_planner.sim.clock import Pacer
 from gcs_planner.sim.mavlink_vehicle import MavlinkVehicle
 from gcs_planner.sim.personality import get_personality
 from gcs_planner.sim.transport import Endpoint, ListenAddress, parse_listen
+from gcs_planner.sim.wind import WindParams
 
 SLICE_STEPS = 8  # physics steps per slice
 MAX_POLL_WAIT_S = 0.05  # never sleep longer than this between polls
@@ -100,7 +103,6 @@ def load_signing_key(path: str | os.PathLike) -> bytes:
     SimError
         When the file is missing or holds anything else.
     """
-    from gcs_planner.signing_key import read_signing_key
 
     try:
         return read_signing_key(path)
@@ -110,8 +112,6 @@ def load_signing_key(path: str | os.PathLike) -> bytes:
 
 def default_autopilot(config: RunnerConfig):
     """The real vehicle core, with the run's seed and ``WindParams.gusts(wind_speed)``."""
-    from gcs_planner.sim.autopilot import Autopilot, SimConfig
-    from gcs_planner.sim.wind import WindParams
 
     sim_config = SimConfig()
     if config.wind_speed > 0:
@@ -241,15 +241,7 @@ def photo_record(photo) -> dict:
 def write_json_atomic(path: Path, data) -> None:
     """Write JSON through a temporary file and rename, so no half file is left."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(data, fh, indent=2)
-            fh.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_atomic(path, json.dumps(data, indent=2) + "\n")
 
 
 def write_log(log_dir: Path, stats: RunStats, photos: list) -> None:

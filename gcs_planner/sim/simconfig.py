@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from gcs_planner.sim.airframe import ControlParams, VehicleParams
 from gcs_planner.sim.camera import GimbalParams
-from gcs_planner.sim.params import ControlParams, VehicleParams
 from gcs_planner.sim.state import BatteryParams
 from gcs_planner.sim.wind import WindParams
 

@@ -78,7 +78,7 @@ def load_mesh_tower(
         Total height (m) the mesh is scaled to.
     attachments
         Objects with ``name``, ``position``, ``kind`` and ``side`` (e.g.
-        :class:`gcs_planner.config.AttachmentSpec`), in the scaled tower frame.
+        :class:`gcs_planner.config.model.AttachmentSpec`), in the scaled tower frame.
 
     Raises
     ------

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gcs_planner.towers.lattice import string
 from gcs_planner.towers.model import Attachment, Member, Target, TowerModel
 
 Point = tuple[float, float, float]
@@ -103,7 +104,6 @@ def assemble(
 
     Insulator strings become members too (role "insulator"): they are obstacles.
     """
-    from gcs_planner.towers.lattice import string
 
     all_members = list(members) + [string(s.top, s.end) for s in strings]
     attachments = [Attachment(s.phase, s.end, "conductor", s.side) for s in strings]

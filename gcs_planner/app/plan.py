@@ -1,0 +1,225 @@
+"""Site -> scene -> viewpoints -> route -> mission: the one entry point for ``plan``.
+
+:func:`plan_site` does everything in memory and raises
+:class:`~gcs_planner.errors.PlanningError` before anything is written;
+:func:`write_plan_outputs` then writes ``mission.plan``, ``mission.waypoints``,
+``mission.geojson``, ``summary.json``, ``scene.json`` (what reports draw of the site:
+:mod:`gcs_planner.report.scene_file`) and the report into a temporary folder next to the
+output folder and swaps it into place (:mod:`gcs_planner.outdir`), so a failed or
+interrupted run leaves the previous folder whole.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Iterator
+
+import numpy as np
+
+from gcs_planner.config import Site
+from gcs_planner.errors import PlanningError
+from gcs_planner.mission import build_mission, write_mission_files
+from gcs_planner.mission.summary import build_summary
+from gcs_planner.mission.wpml import write_wpml_kmz
+from gcs_planner.outdir import output_folder
+from gcs_planner.planning.presets import check_params
+from gcs_planner.planning.registry import get_planner
+from gcs_planner.report.scene_file import write_scene_file
+from gcs_planner.report.scene_geometry import scene_geometry
+from gcs_planner.routing.altitude_band import LimitedChecker
+from gcs_planner.routing.check import LimitSpec
+from gcs_planner.routing.legs import LegSpace
+from gcs_planner.routing.route import Route
+from gcs_planner.routing.site_scene import SiteView, site_view
+from gcs_planner.routing.stitch import RoutePlan, RouteRequest, TowerStops, plan_route
+from gcs_planner.routing.takeoff import with_takeoff_spot
+from gcs_planner.routing.viewpoints import (
+    PlacementRules,
+    TowerViewpoints,
+    tower_viewpoints,
+)
+
+SUMMARY_FILE = "summary.json"
+
+
+@dataclass(frozen=True)
+class PlanOutput:
+    """Everything a plan run produced, in memory."""
+
+    site: Site
+    autopilot: str
+    route: Route
+    mission: Any  #: gcs_planner.mission.Mission
+    summary: dict[str, Any]
+    warnings: tuple[str, ...] = ()
+    plan: RoutePlan | None = field(default=None, repr=False)
+
+
+def plan_site(
+    site: Site,
+    *,
+    autopilot: str = "ardupilot",
+    planner: str | None = None,
+    seed: int | None = None,
+    progress: bool = False,
+) -> PlanOutput:
+    """Plan the inspection mission of ``site`` (PlanningError if any part fails).
+
+    ``planner`` and ``seed`` default to the site's ``planner.planner`` and
+    ``planner.seed``. ``progress`` shows tqdm bars (towers, legs) on stderr.
+    """
+
+    t0 = time.perf_counter()
+    name = planner or site.planner.planner
+    seed = site.planner.seed if seed is None else seed
+    view = site_view(site)
+    site, moved = with_takeoff_spot(site, view)
+    if moved:
+        view = site_view(site)  # the frame's origin moved with home
+    t_scene = time.perf_counter()
+    per_tower = _all_viewpoints(site, view, progress)
+    t_vp = time.perf_counter()
+    plan = plan_route(_request(site, view, per_tower), _space(site, view, name), seed,
+                      _bar("legs", progress))
+    t_route = time.perf_counter()
+    mission = build_mission(plan.route, autopilot=autopilot)
+    timing = _timing(plan, t0, t_scene, t_vp, t_route, time.perf_counter())
+    summary = build_summary(site.name, autopilot, name, seed, plan.route,
+                            [t.tower_id for t in per_tower], _leg_stats(plan), timing, mission)
+    summary["home"] = {"lat": site.home.lat, "lon": site.home.lon, "alt": site.home.alt}
+    summary["terrain"] = ("interpolated" if site.terrain.dem is None
+                          else {"dem": Path(site.terrain.dem).name})
+    summary["gimbal"] = {"pitch_range_deg": [site.uav.gimbal_pitch_min, site.uav.gimbal_pitch_max],
+                         "viewpoints_moved_into_range": sum(
+                             "gimbal range" in m for t in per_tower for m in t.moved)}
+    summary["site_file"] = Path(site.source).name  # a name, not a path: golden files stay portable
+    warnings = ((moved,) if moved else ()) + tuple(d for t in per_tower for d in t.dropped)
+    return PlanOutput(site, autopilot, plan.route, mission, summary, warnings, plan)
+
+
+def _all_viewpoints(site: Site, view: SiteView, progress: bool) -> list[TowerViewpoints]:
+    """Viewpoints of every tower in flight order; PlanningError if a tower has none left."""
+    rules = PlacementRules(view.checker, site.uav.radius, view.ground_z,
+                           site.safety.ground_clearance,
+                           (site.uav.gimbal_pitch_min, site.uav.gimbal_pitch_max))
+    out = []
+    chosen = set(site.inspection.towers)
+    for tower in _bar("towers", progress)(iter(view.towers), len(view.towers)):
+        if chosen and tower.id not in chosen:  # context only: an obstacle, crossed
+            out.append(TowerViewpoints(tower.id, (), (), ()))
+            continue
+        tv = tower_viewpoints(tower.id, tower.model, tower.to_world, tower.heading,
+                              site.inspection, rules)
+        if not tv.viewpoints and tv.dropped:
+            raise PlanningError(
+                f"{tower.id}: every viewpoint is unreachable ({'; '.join(tv.dropped)})"
+            )
+        out.append(tv)
+    return out
+
+
+def _request(site: Site, view: SiteView, per_tower: list[TowerViewpoints]) -> RouteRequest:
+    alts = [t.ground_alt for t in site.towers]
+    return RouteRequest(
+        frame=view.frame,
+        towers=tuple(
+            TowerStops(t.id, t.xy, t.top_z, tv.viewpoints) for t, tv in zip(view.towers, per_tower)
+        ),
+        conductor_tops=view.conductor_tops,
+        transit_clearance=site.inspection.transit_clearance,
+        tower_margin=site.safety.tower_margin,
+        uav_radius=site.uav.radius,
+        cruise_speed=site.uav.cruise_speed,
+        fence_margin=site.safety.geofence_margin,
+        ground_alt_spread=float(max(alts) - min(alts)) if alts else 0.0,
+        limits=_limits(site, view),
+        dropped=tuple(d for tv in per_tower for d in tv.dropped),
+    )
+
+
+def _limits(site: Site, view: SiteView) -> LimitSpec:
+    return LimitSpec(view.ground_z, site.safety.ground_clearance, site.safety.max_altitude_agl,
+                     np.radians(site.planner.max_heading_angle) / 2.0)
+
+
+def _space(site: Site, view: SiteView, planner_name: str) -> LegSpace:
+    try:
+        planner = get_planner(planner_name)
+        check_params(site.planner, planner_name)
+    except ValueError as exc:
+        raise PlanningError(f"planner {planner_name}: {exc}") from None
+    limited = LimitedChecker(view.checker, view.ground_z, site.safety.ground_clearance,
+                             site.safety.max_altitude_agl)
+    return LegSpace(
+        checker=limited,
+        uav_radius=site.uav.radius,
+        bounds_min=np.asarray(view.bounds_min, float),
+        bounds_max=np.asarray(view.bounds_max, float),
+        floor_z=view.floor_z + site.safety.ground_clearance,
+        planner=planner,
+        params=site.planner,
+        simplify=view.simplify,
+    )
+
+
+def _leg_stats(plan: RoutePlan) -> list[dict[str, Any]]:
+    return [
+        {"step_m": p.step, "attempts": p.attempts, "nodes": p.stats.nodes,
+         "iterations": p.stats.iterations, "recheck_samples": c.samples}
+        for p, c in zip(plan.planned, plan.checks)
+    ]
+
+
+def _timing(plan: RoutePlan, t0: float, t1: float, t2: float, t3: float, t4: float) -> dict:
+    planning = sum(p.time_s for p in plan.planned)
+    checking = sum(c.time_s for c in plan.checks)
+    return {
+        "total_s": t4 - t0, "scene_s": t1 - t0, "viewpoints_s": t2 - t1,
+        "planning_s": planning, "checking_s": checking,
+        "routing_other_s": (t3 - t2) - planning - checking, "mission_s": t4 - t3,
+    }
+
+
+def _bar(desc: str, enabled: bool):
+    """A wrapper (iterator, total) -> iterator drawing a tqdm bar on stderr when enabled."""
+
+    def wrap(it: Iterator, total: int) -> Iterator:
+        if not enabled:
+            return it
+        from tqdm import tqdm
+
+        return iter(tqdm(it, total=total, desc=desc, file=sys.stderr, leave=False))
+
+    return wrap
+
+
+def write_plan_outputs(output: PlanOutput, out_dir: str | os.PathLike, *, dji_kmz: Any = None,
+                       force: bool = False, finish: Callable[[Path], None] | None = None,
+                       lock: bool = True) -> Path:
+    """Write the mission files, summary.json and scene.json into ``out_dir``, old-whole or new-whole.
+
+    ``dji_kmz`` (a :class:`~gcs_planner.mission.wpml.WpmlOptions`) also writes the route
+    as ``mission.kmz`` for DJI Pilot 2. ``finish(stage)`` adds more files (the report)
+    before the folder is published, so an interrupt at any point leaves the previous
+    complete folder (see :mod:`gcs_planner.outdir`). A non-empty folder that is not one of
+    our outputs is refused unless ``force``; ``lock=False`` when the caller already holds
+    the folder's lock.
+    """
+
+    out = Path(out_dir)
+    with output_folder(out, "plan", force=force, lock=lock) as stage:
+        write_mission_files(output.mission, stage, route=output.route)
+        if dji_kmz is not None:
+            write_wpml_kmz(output.route, stage / "mission.kmz", dji_kmz)
+        text = json.dumps(output.summary, indent=2, sort_keys=False) + "\n"
+        (stage / SUMMARY_FILE).write_text(text, encoding="utf-8")
+        # the site as planned (a batch slice, a moved home): reports need no site file
+        write_scene_file(scene_geometry(output.site, output.route.frame), output.route.frame, stage)
+        if finish is not None:
+            finish(stage)
+    return out

@@ -1,0 +1,81 @@
+"""Write planned sorties: one complete mission folder each, plus sorties.json and .csv.
+
+``DIR/sortie-01/`` ... are what ``plan`` writes for one site (mission.plan,
+mission.waypoints, mission.geojson with fence and rally, summary.json, report.html,
+and mission.kmz when DJI output is asked for); ``DIR/sorties.json`` lists each sortie's
+towers, take-off point, time, energy and margin; ``DIR/sorties.html`` shows them all on
+one map. The whole folder is built beside
+``DIR`` and swapped in at once, so a failure leaves the old one (or none).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import shutil
+from pathlib import Path
+from typing import Any
+
+from gcs_planner.app.plan import write_plan_outputs
+from gcs_planner.app.sortie_map import sorties_html
+from gcs_planner.app.sorties import Sortie, sortie_summary
+from gcs_planner.fileio import make_temp_dir, swap_dir
+from gcs_planner.report import write_report
+
+SORTIES_JSON = "sorties.json"
+SORTIES_CSV = "sorties.csv"
+SORTIES_HTML = "sorties.html"  #: all sorties on one map (gcs_planner.app.sortie_map)
+
+
+def write_sorties(sorties: tuple[Sortie, ...], out_dir: str | Path, *, dji_kmz: Any = None,
+                  report: bool = True) -> Path:
+    """Write every sortie's folder and the index files into ``out_dir`` atomically."""
+
+    out = Path(out_dir)
+    tmp = make_temp_dir(out)
+    try:
+        rows = []
+        for s in sorties:
+            row = sortie_summary(s)
+            folder = write_plan_outputs(s.output, tmp / row["folder"], dji_kmz=dji_kmz)
+            if report:
+                write_report(folder, folder / "report.html", site=s.output.site)
+            rows.append(row)
+        index = {"sorties": rows, "totals": _totals(sorties)}
+        (tmp / SORTIES_JSON).write_text(json.dumps(index, indent=2) + "\n", encoding="utf-8")
+        (tmp / SORTIES_CSV).write_text(_csv(rows), encoding="utf-8")
+        if sorties:
+            title = f"{sorties[0].output.site.name.split(' towers ')[0]}: sorties"
+            (tmp / SORTIES_HTML).write_text(sorties_html(sorties, title), encoding="utf-8")
+        swap_dir(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return out
+
+
+def _totals(sorties: tuple[Sortie, ...]) -> dict[str, Any]:
+    n = len(sorties)
+    return {
+        "sorties": n, "towers": sum(len(s.tower_ids) for s in sorties),
+        "time_s": round(sum(s.cost.time_s for s in sorties), 1),
+        "energy_wh": round(sum(s.cost.energy_wh for s in sorties), 1),
+        "mean_battery_use": round(sum(1 - s.margin for s in sorties) / n, 3) if n else None,
+        "worst_margin": round(min(s.margin for s in sorties), 3) if n else None,
+    }
+
+
+def _csv(rows: list[dict]) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    w.writerow(["sortie", "towers", "takeoff_lat", "takeoff_lon", "takeoff_from", "time_s",
+                "energy_wh", "usable_wh", "margin", "items"])
+    for r in rows:
+        t = r["takeoff"]
+        w.writerow([r["sortie"], " ".join(r["towers"]), t["lat"], t["lon"], t["from"], r["time_s"],
+                    r["energy_wh"], r["usable_wh"], r["margin"], r["items"]])
+    return buf.getvalue()
+
+
+__all__ = ["SORTIES_CSV", "SORTIES_HTML", "SORTIES_JSON", "write_sorties"]

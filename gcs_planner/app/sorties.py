@@ -1,0 +1,161 @@
+"""Split a line's inspection into sorties that each fit one battery with its reserve.
+
+A sortie is a run of consecutive towers (a tower's photo set is never split), flown
+from a take-off point: the nearest of the site's ``launch_points`` to its first tower,
+or a free spot beside that tower. Each candidate sortie is planned like any site (its
+transit from and back to the take-off point is planned and re-checked like every other
+leg; the towers just outside it stay in its scene as obstacles), and its cost is the
+planned route's time and energy (:func:`gcs_planner.mission.sortie_energy.route_cost`). A
+sortie that does not fit is shrunk by the ratio it overshoots and planned again; one
+that fits with room is grown once. So every sortie written has been planned and costed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import Callable
+
+from gcs_planner.app.line_slice import slice_towers
+from gcs_planner.app.plan import plan_site
+from gcs_planner.config import Site
+from gcs_planner.errors import PlanningError
+from gcs_planner.geo import GeoPoint, LocalFrame
+from gcs_planner.mission.sortie_energy import LegCost, route_cost
+
+#: Items an ArduCopter without an SD card stores (plan warns above it; PX4 holds ~2000).
+DEFAULT_MAX_ITEMS = 700
+#: A first guess of one tower's share of a sortie (s), only to size the first try.
+GUESS_TOWER_S = 300.0
+#: Tries per sortie before taking the best that fitted.
+MAX_TRIES = 4
+
+
+@dataclass(frozen=True)
+class Sortie:
+    """One planned sortie: which towers, from where, and what it costs."""
+
+    index: int  #: 1-based
+    first: int  #: 1-based index of the first inspected tower in the site's order
+    last: int  #: inclusive
+    tower_ids: tuple[str, ...]
+    home: GeoPoint  #: take-off and landing point
+    launch: str  #: "launch_points[i]" or "beside <tower>"
+    cost: LegCost
+    usable_wh: float
+    items: int
+    output: object  #: the pipeline's PlanOutput
+
+    @property
+    def margin(self) -> float:
+        """Fraction of the usable energy left at landing (on top of the reserve)."""
+        return 1.0 - self.cost.energy_wh / self.usable_wh
+
+
+def sortie_site(site: Site, first: int, last: int) -> tuple[Site, str]:
+    """The site of towers ``first..last`` (1-based, inclusive) and where it takes off."""
+
+    sub = slice_towers(site, first, last)
+    if not site.launch_points:
+        label = "home" if first == 1 else f"beside {site.towers[first - 1].id}"
+        return sub, label
+    tower = site.towers[first - 1]
+    frame = LocalFrame(GeoPoint(tower.lat, tower.lon, tower.ground_alt))
+    dist = [math.hypot(*frame.to_enu(p.lat, p.lon, p.alt)[:2]) for p in site.launch_points]
+    k = min(range(len(dist)), key=dist.__getitem__)
+    return replace(sub, home=site.launch_points[k]), f"launch_points[{k}] ({dist[k]:.0f} m from {tower.id})"
+
+
+def plan_sorties(site: Site, *, autopilot: str = "ardupilot", planner: str | None = None,
+                 seed: int | None = None, max_items: int = DEFAULT_MAX_ITEMS,
+                 echo: Callable[[str], None] = lambda _m: None) -> tuple[Sortie, ...]:
+    """Plan the site's inspected towers as battery-sized sorties, in line order.
+
+    Raises
+    ------
+    PlanningError
+        A single tower does not fit one battery (or the item capacity), or a sortie
+        cannot be planned.
+    """
+
+    order = _inspected(site)
+    budget = site.uav.battery.usable_wh
+    sorties: list[Sortie] = []
+    pos, size = 0, max(1, int(budget / _guess_wh(site)))
+    while pos < len(order):
+        best = _one_sortie(site, order, pos, size, len(sorties) + 1, autopilot, planner, seed,
+                           max_items, echo, plan_site)
+        sorties.append(best)
+        pos += len(best.tower_ids)
+        size = len(best.tower_ids)  # the next sortie starts from what fitted
+    return tuple(sorties)
+
+
+def _one_sortie(site: Site, order: list[int], pos: int, size: int, index: int, autopilot: str,
+                planner: str | None, seed: int | None, max_items: int,
+                echo: Callable[[str], None], plan_site: Callable) -> Sortie:
+    """The longest run of towers from ``order[pos]`` found to fit, in at most MAX_TRIES plans.
+
+    Sizes are scaled by how far the last try was under or over the budget, bounded by
+    the largest size known to fit and the smallest known not to.
+    """
+    budget = site.uav.battery.usable_wh
+    remaining = len(order) - pos
+    best: Sortie | None = None
+    fail: int | None = None  # smallest size found too big
+    for _ in range(MAX_TRIES):
+        size = max(1, min(size, remaining, (fail or remaining + 1) - 1))
+        if best is not None and size <= len(best.tower_ids):
+            break
+        first, last = order[pos], order[pos + size - 1]
+        sub, launch = sortie_site(site, first, last)
+        out = plan_site(sub, autopilot=autopilot, planner=planner, seed=seed)
+        cost = route_cost(out.route, site.uav)
+        items = len(out.mission.items)
+        fits = cost.energy_wh <= budget and items <= max_items
+        echo(f"sortie {index}: towers {site.towers[first - 1].id}-{site.towers[last - 1].id}:"
+             f" {cost.energy_wh:.0f} of {budget:.0f} Wh, {items} items:"
+             f" {'fits' if fits else 'too much'}")
+        ratio = min(budget / max(cost.energy_wh, 1e-9), max_items / max(items, 1))
+        if fits:
+            best = Sortie(index, first, last, tuple(site.towers[i - 1].id for i in order[pos:pos + size]),
+                          out.site.home, launch, cost, budget, items, out)
+            grown = int(size * ratio)  # as many towers as the overshoot ratio predicts
+            if size == remaining or fail == size + 1 or grown <= size:
+                break
+            size = grown
+        else:
+            if size == 1:
+                raise PlanningError(
+                    f"tower {site.towers[first - 1].id} alone needs {cost.energy_wh:.0f} Wh and"
+                    f" {items} items; one battery gives {budget:.0f} Wh usable and the vehicle"
+                    f" holds {max_items} items: split its photo set (inspection.targets)")
+            fail = size
+            size = min(size - 1, int(size * ratio))
+    if best is None:
+        raise PlanningError(f"no sortie from tower {site.towers[order[pos] - 1].id} fitted one"
+                            f" battery in {MAX_TRIES} tries")
+    return best
+
+
+def _inspected(site: Site) -> list[int]:
+    """1-based indexes of the towers to photograph, in file (line) order."""
+    chosen = set(site.inspection.towers)
+    return [i + 1 for i, t in enumerate(site.towers) if not chosen or t.id in chosen]
+
+
+def _guess_wh(site: Site) -> float:
+    return GUESS_TOWER_S * site.uav.battery.hover_power_w / 3600.0
+
+
+def sortie_summary(s: Sortie) -> dict:
+    """One sortie as JSON: towers, take-off point, time, energy and margin."""
+    return {
+        "sortie": s.index, "folder": f"sortie-{s.index:02d}", "towers": list(s.tower_ids),
+        "takeoff": {"lat": s.home.lat, "lon": s.home.lon, "alt": s.home.alt, "from": s.launch},
+        "time_s": round(s.cost.time_s, 1), "energy_wh": round(s.cost.energy_wh, 1),
+        "usable_wh": round(s.usable_wh, 1), "margin": round(s.margin, 3), "items": s.items,
+    }
+
+
+__all__ = ["DEFAULT_MAX_ITEMS", "Sortie", "plan_sorties", "sortie_site", "sortie_summary"]

@@ -1,0 +1,337 @@
+"""A small typed YAML -> frozen dataclass parser.
+
+It maps a YAML mapping onto a dataclass by the dataclass's fields and type hints, so
+a field added to e.g. :class:`~gcs_planner.config.model.PlannerParams` is configurable at
+once. It checks required keys, unknown keys, types (``bool``, ``int``, ``float``,
+``str``, fixed and variable tuples, ``X | None``, nested dataclasses), units and
+ranges (the tables of :mod:`gcs_planner.config.rules`). Every problem is a
+:class:`~gcs_planner.errors.ConfigError` naming the file, the key path
+(``towers[3].type``) and what was expected, with the YAML line where known.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+import re
+import types
+import typing
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from gcs_planner.config.rules import (
+    ALIASES,
+    CHOICES,
+    HEADINGS,
+    RANGES,
+    UNIT_FACTORS,
+    UNITS,
+)
+from gcs_planner.errors import ConfigError
+from gcs_planner.input_file import read_input_text
+
+_NUMBER_WITH_UNIT = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(\S.*?)?\s*$")
+
+
+class _Map(dict):
+    """A YAML mapping that remembers the line of each key (1-based)."""
+
+    lines: dict[Any, int]
+
+
+class _Seq(list):
+    """A YAML sequence that remembers the line of each item (1-based)."""
+
+    lines: list[int]
+
+
+class _DuplicateKey(Exception):
+    """Raised inside the YAML loader; turned into a ConfigError by :func:`read_yaml`."""
+
+    def __init__(self, key: object, line: int) -> None:
+        super().__init__(key)
+        self.key, self.line = key, line
+
+
+class _MarkedLoader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # libyaml: ~10x faster
+    """Safe loader whose mappings and sequences keep line numbers."""
+
+
+def _construct_map(loader: _MarkedLoader, node: yaml.MappingNode) -> _Map:
+    loader.flatten_mapping(node)
+    out = _Map()
+    out.lines = {}
+    for key_node, value_node in node.value:
+        key = loader.construct_object(key_node, deep=True)
+        line = key_node.start_mark.line + 1
+        if isinstance(key, (list, dict)):
+            raise _DuplicateKey(f"unhashable key {key!r}", line)
+        if key in out:
+            raise _DuplicateKey(key, line)
+        out[key] = loader.construct_object(value_node, deep=True)
+        out.lines[key] = line
+    return out
+
+
+def _construct_seq(loader: _MarkedLoader, node: yaml.SequenceNode) -> _Seq:
+    out = _Seq(loader.construct_object(child, deep=True) for child in node.value)
+    out.lines = [child.start_mark.line + 1 for child in node.value]
+    return out
+
+
+_MarkedLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_map)
+_MarkedLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_SEQUENCE_TAG, _construct_seq)
+
+
+def read_yaml(path: str | Path) -> Any:
+    """Read a YAML file safely; malformed YAML is a ConfigError with line and column."""
+    name = str(path)
+
+    def fail(reason: str) -> ConfigError:
+        hint = ", expected a YAML file" if reason == "file not found" else ""
+        return ConfigError(name, None, reason + hint)
+
+    text = read_input_text(path, fail)
+    try:
+        return yaml.load(text, Loader=_MarkedLoader)  # noqa: S506 - a SafeLoader subclass
+    except _DuplicateKey as exc:
+        raise ConfigError(name, str(exc.key), f"duplicate key (line {exc.line})") from None
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "unknown place"
+        what = exc.problem or exc.context or "syntax error"
+        raise ConfigError(name, None, f"malformed YAML at {where}: {what}") from None
+    except yaml.YAMLError as exc:
+        raise ConfigError(name, None, f"malformed YAML: {exc}") from None
+
+
+@dataclass(frozen=True)
+class Where:
+    """A place in a YAML document: file, key path and (if known) line."""
+
+    file: str
+    path: str = ""
+    line: int | None = None
+
+    def key(self, name: str, container: Any = None) -> Where:
+        """The place of key ``name`` inside this mapping."""
+        line = getattr(container, "lines", {}).get(name, self.line)
+        return Where(self.file, f"{self.path}.{name}" if self.path else name, line)
+
+    def index(self, i: int, container: Any = None) -> Where:
+        """The place of item ``i`` inside this sequence."""
+        lines = getattr(container, "lines", None)
+        line = lines[i] if lines is not None and i < len(lines) else self.line
+        return Where(self.file, f"{self.path}[{i}]", line)
+
+    def error(self, message: str) -> ConfigError:
+        """A ConfigError at this place (the caller raises it)."""
+        suffix = f" (line {self.line})" if self.line is not None else ""
+        return ConfigError(self.file, self.path or None, message + suffix)
+
+
+def show(value: Any) -> str:
+    """A short description of a YAML value for messages: ``'abc' (str)``."""
+    text = repr(value)
+    text = text if len(text) <= 40 else text[:37] + "..."
+    return f"{text} ({type(value).__name__})"
+
+
+def field_names(cls: type) -> list[str]:
+    """The init fields of a dataclass, in order."""
+    return [f.name for f in dataclasses.fields(cls) if f.init]
+
+
+def is_required(f: dataclasses.Field) -> bool:
+    """True if a dataclass field has no default."""
+    missing = dataclasses.MISSING
+    return f.default is missing and f.default_factory is missing  # type: ignore[misc]
+
+
+def parse_dataclass(cls: type, value: Any, where: Where, skip: tuple[str, ...] = ()) -> Any:
+    """Build ``cls`` from a YAML mapping (fields in ``skip`` are left to defaults)."""
+    return cls(**parse_fields(cls, value, where, skip=skip))
+
+
+def parse_fields(
+    cls: type,
+    value: Any,
+    where: Where,
+    skip: tuple[str, ...] = (),
+    optional: tuple[str, ...] = (),
+) -> dict[str, Any]:
+    """Parse a mapping into keyword arguments for ``cls``.
+
+    ``skip`` names fields the caller fills in itself (not accepted as keys);
+    ``optional`` names required fields the caller gives a default when absent.
+    """
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init and f.name not in skip}
+    data = _resolve_aliases(cls, expect_mapping(value, where, list(fields)), where)
+    allowed = list(fields)
+    for key in data:
+        if key not in allowed:
+            hint = difflib.get_close_matches(str(key), allowed, n=1)
+            close = f" (did you mean {hint[0]!r}?)" if hint else ""
+            raise where.key(str(key), data).error(
+                f"unknown key{close}, expected one of: {', '.join(allowed)}"
+            )
+    hints = typing.get_type_hints(cls)
+    out: dict[str, Any] = {}
+    for name, f in fields.items():
+        if name not in data:
+            if is_required(f) and name not in optional:
+                raise where.key(name).error(f"missing required key {name!r} ({_expect(hints[name])})")
+            continue
+        out[name] = parse_value(hints[name], data[name], where.key(name, data), f"{cls.__name__}.{name}")
+    return out
+
+
+def expect_mapping(value: Any, where: Where, keys: list[str] | None = None) -> dict:
+    """``value`` itself if it is a mapping, else a ConfigError listing ``keys``."""
+    if isinstance(value, dict):
+        return value
+    if value is None and not where.path:
+        return _fail(where, "the file is empty, expected a YAML mapping")
+    listed = f" with keys {', '.join(keys)}" if keys else ""
+    return _fail(where, f"expected a mapping{listed}, got {show(value)}")
+
+
+def _resolve_aliases(cls: type, data: dict, where: Where) -> dict:
+    aliases = ALIASES.get(cls.__name__, {})
+    if not any(k in aliases for k in data):
+        return data
+    out = _Map()
+    out.lines = dict(getattr(data, "lines", {}))
+    for key, value in data.items():
+        name = aliases.get(key, key)
+        if name in out:
+            raise where.key(str(key), data).error(f"{key!r} and {name!r} both given, expected one")
+        out[name] = value
+        out.lines[name] = out.lines.get(key, where.line)
+    return out
+
+
+def parse_value(tp: Any, value: Any, where: Where, rule: str) -> Any:
+    """Parse one YAML value as type ``tp``; ``rule`` keys the unit/range tables."""
+    origin = typing.get_origin(tp)
+    if origin in (typing.Union, types.UnionType):
+        args = [a for a in typing.get_args(tp) if a is not type(None)]
+        if value is None and len(args) < len(typing.get_args(tp)):
+            return None
+        return parse_value(args[0], value, where, rule)
+    if origin is tuple:
+        return _parse_tuple(typing.get_args(tp), value, where, rule)
+    if dataclasses.is_dataclass(tp):
+        return parse_dataclass(tp, value, where)
+    parser = _SCALARS.get(tp)
+    if parser is None:
+        raise TypeError(f"config parser: unsupported type {tp!r} for {rule}")
+    return parser(value, where, rule)
+
+
+def _parse_tuple(args: tuple, value: Any, where: Where, rule: str) -> tuple:
+    variable = len(args) == 2 and args[1] is Ellipsis
+    if isinstance(value, dict) and variable and typing.get_origin(args[0]) is tuple:
+        # A mapping where a list of pairs is expected: {220: 5} means ((220, 5),).
+        pairs = _Seq([k, v] for k, v in value.items())
+        pairs.lines = [getattr(value, "lines", {}).get(k, where.line or 0) for k in value]
+        value = pairs
+    if not isinstance(value, list):
+        return _fail(where, f"expected a list ({_expect_tuple(args)}), got {show(value)}")
+    if not variable and len(value) != len(args):
+        return _fail(where, f"expected {_expect_tuple(args)}, got {len(value)} items")
+    item_types = [args[0]] * len(value) if variable else list(args)
+    return tuple(
+        parse_value(t, v, where.index(i, value), rule)
+        for i, (t, v) in enumerate(zip(item_types, value))
+    )
+
+
+def _parse_bool(value: Any, where: Where, rule: str) -> bool:
+    if isinstance(value, bool):
+        return value
+    return _fail(where, f"expected true or false, got {show(value)}")
+
+
+def _parse_int(value: Any, where: Where, rule: str) -> int:
+    if isinstance(value, float) and value.is_integer():
+        value = int(value)
+    if isinstance(value, bool) or not isinstance(value, int):
+        return _fail(where, f"expected an integer, got {show(value)}")
+    return int(_check_range(value, where, rule))
+
+
+def _parse_float(value: Any, where: Where, rule: str) -> float:
+    number = _number(value, where, rule)
+    if not math.isfinite(number):
+        return _fail(where, f"expected a finite number, got {show(value)}")
+    if rule in HEADINGS:
+        return number % 360.0
+    return float(_check_range(number, where, rule))
+
+
+def _parse_str(value: Any, where: Where, rule: str) -> str:
+    if isinstance(value, int) and not isinstance(value, bool):
+        value = str(value)  # unquoted numeric ids such as `id: 12`
+    if not isinstance(value, str) or not value.strip():
+        return _fail(where, f"expected a non-empty string, got {show(value)}")
+    choices = CHOICES.get(rule)
+    if choices is not None and value not in choices:
+        return _fail(where, f"got {value!r}, expected one of: {', '.join(choices)}")
+    return value
+
+
+_SCALARS = {bool: _parse_bool, int: _parse_int, float: _parse_float, str: _parse_str}
+
+
+def _number(value: Any, where: Where, rule: str) -> float:
+    """A plain number, or ``"<number> <unit>"`` converted to the field's unit."""
+    dim = UNITS.get(rule)
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return float(value)
+    expected = f"expected a number{f' in {dim}' if dim else ''}"
+    match = _NUMBER_WITH_UNIT.match(value) if isinstance(value, str) else None
+    if match is None:
+        return _fail(where, f"{expected}, got {show(value)}")
+    number, unit = float(match.group(1)), match.group(2)
+    if unit is None:
+        return number
+    factors = UNIT_FACTORS.get(dim or "", {})
+    if unit not in factors:
+        accepted = f" or a string with a unit: {', '.join(factors)}" if factors else ""
+        return _fail(where, f"unit {unit!r} not accepted, {expected}{accepted}")
+    return number * factors[unit]
+
+
+def _check_range(x: float, where: Where, rule: str) -> float:
+    allowed = RANGES.get(rule)
+    if allowed is not None and not allowed.contains(x):
+        return _fail(where, f"got {x:g}, expected a value {allowed.describe()}")
+    return x
+
+
+def _expect(tp: Any) -> str:
+    """What a type expects, in words."""
+    origin = typing.get_origin(tp)
+    if origin in (typing.Union, types.UnionType):
+        return " or ".join(_expect(a) for a in typing.get_args(tp))
+    if origin is tuple:
+        return f"a list ({_expect_tuple(typing.get_args(tp))})"
+    if dataclasses.is_dataclass(tp):
+        return f"a mapping with keys {', '.join(field_names(tp))}"
+    words = {bool: "true or false", int: "an integer", float: "a number", str: "a string"}
+    return words.get(tp, "null" if tp is type(None) else getattr(tp, "__name__", str(tp)))
+
+
+def _expect_tuple(args: tuple) -> str:
+    if len(args) == 2 and args[1] is Ellipsis:
+        return f"items: {_expect(args[0])}"
+    return f"{len(args)} items: " + ", ".join(_expect(a) for a in args)
+
+
+def _fail(where: Where, message: str) -> Any:
+    raise where.error(message)

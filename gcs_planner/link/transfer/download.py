@@ -1,0 +1,49 @@
+"""Download a vehicle's three lists into a Mission and a .plan / .waypoints file."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from gcs_planner.errors import LinkError
+from gcs_planner.geo import GeoPoint
+from gcs_planner.link.connection import Autopilot
+from gcs_planner.link.transport import LinkSettings, open_transport
+from gcs_planner.mission.formats import write_plan, write_waypoints
+from gcs_planner.mission.items import MissionItem, MissionType
+from gcs_planner.mission.model import Flavour, Mission
+from gcs_planner.wording import count
+
+
+def _home(items: list[MissionItem], flavour: Flavour) -> GeoPoint:
+    """ArduPilot's seq 0 is home; otherwise the first positional item stands in for it."""
+    first = next((i for i in items if i.x or i.y), None)
+    if flavour.has_home_item and items:
+        first = items[0]
+    return GeoPoint(first.lat, first.lon, first.z) if first is not None else GeoPoint(0.0, 0.0, 0.0)
+
+
+def download_mission(settings: LinkSettings) -> Mission:
+    """Read mission, fence and rally (a list the vehicle does not support is left empty)."""
+    with open_transport(settings) as transport:
+        autopilot = transport.autopilot  # type: ignore[attr-defined]
+        flavour = Flavour.ARDUPILOT if autopilot is Autopilot.ARDUPILOT else Flavour.PX4
+        items, _ = transport.download(MissionType.MISSION)
+        extra = {}
+        for kind in (MissionType.FENCE, MissionType.RALLY):
+            try:
+                extra[kind], _ = transport.download(kind)
+            except LinkError:
+                extra[kind] = []
+    return Mission(flavour=flavour, home=_home(items, flavour), items=tuple(items),
+                   fence=tuple(extra[MissionType.FENCE]), rally=tuple(extra[MissionType.RALLY]))
+
+
+def download_to_file(settings: LinkSettings, out: Path) -> str:
+    """Download and write ``out`` (.plan or .waypoints); returns a one-line summary."""
+
+    mission = download_mission(settings)
+    writer = write_waypoints if out.suffix == ".waypoints" else write_plan
+    writer(mission, out)
+
+    return (f"{out}: {count(len(mission.items), 'mission item')}, {count(len(mission.fence), 'fence item')}, "
+            f"{count(len(mission.rally), 'rally point')} ({mission.flavour.value})")

@@ -1,0 +1,311 @@
+"""Upload of one list: the state machine behind :meth:`MissionClient.upload`.
+
+Requests are answered on the link's receive thread as they come; the calling thread
+waits for the final MISSION_ACK and re-sends (and pushes ahead) after a silence. See
+:mod:`gcs_planner.link.transfer.client` for the protocol and its timeouts.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections import Counter
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
+
+from gcs_planner.errors import LinkError
+from gcs_planner.link.connection import Autopilot, VehicleLink
+from gcs_planner.link.fastpath import FrameTemplate, item_int_template, make_replier
+from gcs_planner.link.transfer.results import (
+    MissionResult,
+    TransferRefused,
+    TransferReport,
+    TransferTimeout,
+    describe_result,
+)
+from gcs_planner.mission.items import MissionItem, MissionType
+
+if TYPE_CHECKING:
+    from gcs_planner.link.transfer.client import MissionClient
+
+_WAKE = object()  # queued by the receive thread to wake the waiting one
+
+
+def type_name(mission_type: int) -> str:
+    return MissionType(mission_type).name.lower()
+
+
+def _item_fields(link: VehicleLink, item: MissionItem, seq: int) -> tuple:
+    return (
+        link.target_system, link.target_component, seq, item.frame, item.command,
+        item.current, item.autocontinue, item.param1, item.param2, item.param3,
+        item.param4, int(item.x), int(item.y), float(item.z), item.mission_type,
+    )
+
+
+def item_to_msg(link: VehicleLink, item: MissionItem, seq: int) -> Any:
+    """Encode ``item`` as MISSION_ITEM_INT addressed to the link's vehicle."""
+    return link.mav.mission_item_int_encode(*_item_fields(link, item, seq))
+
+
+def item_template(link: VehicleLink, item: MissionItem, seq: int) -> FrameTemplate:
+    """``item`` as a MISSION_ITEM_INT frame template (same bytes as :func:`item_to_msg`)."""
+    return item_int_template(_item_fields(link, item, seq), lambda: item_to_msg(link, item, seq))
+
+
+def signing_hint(link: VehicleLink) -> str:
+    """Why a vehicle that sends heartbeats may still ignore us: signing."""
+    if link.signed_seen and link.options.signing_key is None:
+        return "; the vehicle signs its traffic and does not answer unsigned requests: give --signing-key"
+    return ""
+
+
+def vehicle_holds(autopilot: Autopilot, stored: int, count: int) -> str:
+    """What the vehicle holds after an upload broke off having stored ``stored`` items."""
+    if autopilot is Autopilot.ARDUPILOT:
+        return (
+            f"the vehicle now holds a PARTIAL mission ({stored} of {count} items: ArduPilot "
+            "truncates at MISSION_COUNT and stores items as they arrive); upload again or clear it"
+        )
+    if autopilot is Autopilot.PX4:
+        return "PX4 keeps its previous mission until an upload completes; the new one was not stored"
+    return f"the vehicle may hold a partial mission (it had asked for {stored} of {count} items)"
+
+
+class Upload:
+    """State of one upload; :meth:`run` drives it to ACCEPTED or raises.
+
+    Requests are answered on the link's receive thread (:meth:`_on_message`), so an
+    item goes out as soon as it is asked for; this thread only waits for the final
+    ACK and re-sends after silence.
+    """
+
+    def __init__(self, client: MissionClient, items: Sequence[MissionItem], mission_type: int) -> None:
+        self.client, self.link, self.t = client, client.link, client.timeouts
+        self.items, self.mission_type = list(items), mission_type
+        self.sent: Counter[int] = Counter()
+        self.retries = 0
+        self.highest = -1  # highest seq the vehicle asked for
+        self.highest_sent = -1  # highest seq sent (asked for, or pushed after a silence)
+        # ArduPilot and PX4 store any item whose seq is the one they expect next and
+        # drop (PX4) or INVALID_SEQUENCE-ack (ArduPilot) any other without ending the
+        # transfer (MissionItemProtocol::handle_mission_item, MavlinkMissionManager::
+        # handle_mission_item_both): so after a silence we may send the next item too
+        self.push = self.link.autopilot in (Autopilot.ARDUPILOT, Autopilot.PX4)
+        self.notes: list[str] = []
+        self._lock = threading.Lock()
+        self._last: Any = None  # to re-send after silence: COUNT, or an item's FrameTemplate
+        self._activity = time.monotonic()
+        self._in_row = 0
+        self._sent_at = 0.0  # when the last item went out, None after a re-send
+        self._pushed = -1  # highest item pushed since the last request
+        self.timer = client.timer
+        # every item packed once, up front: a tight loop costs less than one per request
+        self._encoded = [item_template(self.link, item, seq) for seq, item in enumerate(self.items)]
+
+    def _on_message(self, msg: Any) -> bool:
+        """Receive thread (pymavlink-decoded messages): answer a request; queue ACKs."""
+        if not self.client._for_us(msg, self.mission_type):
+            return True  # another list or another GCS: drop
+        if msg.get_type() == "MISSION_ACK":
+            return False
+        return not self._on_request(msg.seq)  # queued: the waiting thread wakes
+
+    def _on_raw_request(self, parsed: tuple) -> bool:
+        """Receive thread, unsigned UDP: a request straight from its bytes
+        (:func:`~gcs_planner.link.fastpath.parse_request`), no message object made."""
+        _, seq, target_system, _, mission_type = parsed
+        if mission_type != self.mission_type or target_system not in (0, self.link.options.source_system):
+            return False  # not ours: the usual path drops it
+        if self._on_request(seq):
+            self._sub.queue.put(_WAKE)
+        return True
+
+    def _on_request(self, seq: int) -> bool:
+        """Answer item ``seq`` at once; True when the waiting thread must wake.
+
+        The answer goes out before any bookkeeping; every item was packed before
+        MISSION_COUNT, so the round trip holds only a decode and a send.
+        """
+        received = time.monotonic()
+        with self._lock:
+            try:
+                template = self._answer(seq)
+            except LinkError as exc:
+                self._error = exc
+                return True
+            return self._book(template, received, time.monotonic())
+
+    def _on_answered(self, seq: int, received: float) -> None:
+        """Receive thread: the C replier answered item ``seq`` (asked at ``received``)."""
+        with self._lock:
+            self.highest = max(self.highest, seq)
+            wake = self._book(self._counted(seq), received, received)
+        if wake:
+            self._sub.queue.put(_WAKE)
+
+    def _book(self, template: FrameTemplate, received: float, sent: float) -> bool:
+        """After item ``template`` answered a request (under ``_lock``): the round-trip
+        sample, the silence clock; True when the waiting thread must wake."""
+        first = not isinstance(self._last, FrameTemplate)  # MISSION_COUNT was the last sent
+        if self._sent_at is not None and not first:
+            self.timer.sample(received - self._sent_at)
+        self._last = template
+        self._activity, self._in_row, self._pushed = received, 0, -1
+        self._sent_at = sent
+        # wake the waiting thread when its timeout shrinks: at the first request (no
+        # more 1.5 s) and once round trips are known (no more 250 ms)
+        return first or len(self.timer.samples) == 3
+
+    def run(self) -> TransferReport:
+        start = time.monotonic()
+        self._error: LinkError | None = None
+        self._final_missing = False
+        types = ("MISSION_REQUEST", "MISSION_REQUEST_INT", "MISSION_ACK")
+        replier = make_replier(self._encoded, self.mission_type, self.link.target_system,
+                               self.link.options.source_system)
+        hooks = self.link.hook_requests(self._on_raw_request, replier, self._on_answered)
+        with self.link.subscribe(types, self._on_message) as sub, hooks:
+            self._sub = sub
+            with self._lock:
+                self._last = self._count_msg()
+                self.link.send(self._last)
+                self._activity = time.monotonic()
+            while True:
+                if self._error is not None:
+                    raise self._error
+                with self._lock:
+                    timeout = self._timeout()
+                    wait = self._activity + timeout - time.monotonic()
+                msg = sub.get(wait) if wait > 0 else None
+                if msg is _WAKE:
+                    continue
+                if msg is not None:
+                    if msg.get_type() == "MISSION_ACK" and self._on_ack(msg):
+                        return self._report(start, final_ack_missing=self._final_missing)
+                    continue
+                if wait > 0 and time.monotonic() - self._activity < timeout:
+                    continue  # the receive thread answered something meanwhile
+                with self._lock:
+                    if self._in_row >= self.t.retries:
+                        return self._no_answer(start)
+                    self._resend()
+
+    def _timeout(self) -> float:
+        """1.5 s for the first request; adaptive per item; after the last retry, a
+        final 1.5 s for the vehicle's own re-request (ArduPilot's comes after ~1 s)."""
+        if self.highest < 0:
+            return self.timer.first_timeout(self.t.first, self._in_row)
+        if self._in_row >= self.t.retries:
+            return self.t.first
+        return self.timer.timeout(self._in_row)
+
+    def _resend(self) -> None:
+        """Re-send the message whose answer is late; after an item, push the next one.
+
+        A late request means our item or the vehicle's request for the next one was
+        lost; the vehicle would only re-ask after its own timer (ArduPilot ~1 s, PX4
+        0.25 s). Sending both the item and its successor recovers from either loss at
+        once; the one the vehicle does not expect is dropped or INVALID_SEQUENCE-acked.
+        """
+        self._sent_at = None
+        if isinstance(self._last, FrameTemplate):
+            # each silent round pushes one item further: the vehicle may have stored
+            # what we pushed and its request for the next one may be what was lost
+            top = self._last.seq
+            if self.push:
+                top = min(max(self._pushed, top) + 1, len(self._encoded) - 1)
+                self._pushed = top
+            for seq in range(self._last.seq, top + 1):
+                self._send_item(seq)
+        else:
+            self.link.send(self._last)
+        self.retries, self._in_row = self.retries + 1, self._in_row + 1
+        self._activity = time.monotonic()
+
+    def _count_msg(self) -> Any:
+        return self.link.mav.mission_count_encode(
+            self.link.target_system, self.link.target_component, len(self.items), self.mission_type
+        )
+
+    def _answer(self, seq: int) -> FrameTemplate:
+        if not 0 <= seq < len(self.items):
+            self.link.send(self.client._ack(MissionResult.INVALID_SEQUENCE, self.mission_type))
+            raise LinkError(
+                f"{type_name(self.mission_type)} upload: the vehicle asked for item {seq} of a "
+                f"{len(self.items)}-item list (protocol error); "
+                + vehicle_holds(self.link.autopilot, max(self.highest, 0), len(self.items))
+            )
+        self.highest = max(self.highest, seq)
+        return self._send_item(seq)
+
+    def _send_item(self, seq: int) -> FrameTemplate:
+        self.link.send_template(self._encoded[seq])
+        return self._counted(seq)
+
+    def _counted(self, seq: int) -> FrameTemplate:
+        """Item ``seq`` has gone out (sent here or by the C replier): count it."""
+        self.sent[seq] += 1
+        self.highest_sent = max(self.highest_sent, seq)
+        return self._encoded[seq]
+
+    def _on_ack(self, msg: Any) -> bool:
+        """True when the upload is complete; raise on a refusal."""
+        if msg.type == MissionResult.INVALID_SEQUENCE:
+            # ArduPilot answers a duplicated or late item this way without ending the
+            # transfer; if it did end, the silence that follows makes us fail.
+            note = "vehicle answered a duplicate item with INVALID_SEQUENCE"
+            if note not in self.notes:
+                self.notes.append(note)
+            return False
+        last = len(self.items) - 1
+        if msg.type == MissionResult.ERROR and self.sent[last] > 1:
+            # ArduPilot answers an item that arrives after the transfer completed with
+            # ERROR (GCS_MAVLINK::handle_mission_item, "not receiving"): our re-sent last
+            # item met a finished upload whose ACCEPTED was lost. Only a read-back can tell.
+            self.notes.append("final MISSION_ACK lost (ERROR to the re-sent last item); "
+                              "accepted only after the read-back matched")
+            self._final_missing = True
+            return True
+        if msg.type != MissionResult.ACCEPTED:
+            stored = max(self.highest, 0)
+            at = "before any item" if self.highest < 0 else f"after item {self.highest}"
+            raise TransferRefused(
+                f"{type_name(self.mission_type)} upload refused {at}: "
+                f"{describe_result(msg.type)}; "
+                + vehicle_holds(self.link.autopilot, stored, len(self.items)),
+                msg.type,
+            )
+        if self.highest_sent < last:
+            raise LinkError(
+                f"{type_name(self.mission_type)} upload: the vehicle ACCEPTED after asking for only "
+                f"{self.highest + 1} of {len(self.items)} items (protocol error); "
+                + vehicle_holds(self.link.autopilot, self.highest + 1, len(self.items))
+            )
+        return True
+
+    def _no_answer(self, start: float) -> TransferReport:
+        count = len(self.items)
+        name = type_name(self.mission_type)
+        if self.highest < 0:
+            raise LinkError(
+                f"{name} upload: no answer to MISSION_COUNT after {self.t.retries} retries "
+                f"({self.t.first:g} s each); the vehicle's {name} list is unchanged or empty"
+                + signing_hint(self.link)
+            )
+        if self.highest < count - 1:
+            raise TransferTimeout(
+                f"{name} upload: the vehicle stopped asking after item {self.highest} "
+                f"({self.t.retries} retries); " + vehicle_holds(self.link.autopilot, self.highest, count)
+            )
+        # every item went out but no final ACK came: accept only if the read-back matches
+        self.notes.append("no final MISSION_ACK; accepted only after the read-back matched")
+        return self._report(start, final_ack_missing=True)
+
+    def _report(self, start: float, final_ack_missing: bool) -> TransferReport:
+        return TransferReport(
+            operation="upload", mission_type=self.mission_type, items=len(self.items),
+            seconds=time.monotonic() - start, retries=self.retries,
+            resent_items=tuple(sorted(s for s, n in self.sent.items() if n > 1)),
+            final_ack_missing=final_ack_missing, notes=tuple(self.notes),
+        )

@@ -1,0 +1,142 @@
+"""The package layers of docs/architecture.md, enforced over every module's imports.
+
+A module may import its own package and the packages of lower layers, never a higher
+one; no two modules import each other (directly or around a loop); and a module imports
+our own code at the top, not inside functions, so the dependency graph reads off the
+file heads (TYPE_CHECKING blocks, the CLI's deferred command imports and lines marked
+"imported on use", for a heavy optional dependency, excepted).
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+PKG = Path(__file__).resolve().parents[1] / "gcs_planner"
+
+#: lowest first; a package may import those of its own and of every earlier layer
+LAYERS: tuple[tuple[str, ...], ...] = (
+    ("errors", "types", "geo", "fileio", "signing_key", "input_file", "outdir", "interrupts", "wording"),
+    ("towers",),
+    ("scene",),
+    ("planning",),
+    ("config",),
+    ("routing",),
+    ("mission",),
+    ("analysis",),
+    ("link", "sim"),
+    ("report",),
+    ("app",),
+    ("batch",),
+    ("cli",),
+)
+#: peers in one layer that must not import each other
+PEERS_APART = {("link", "sim"), ("sim", "link")}
+RANK = {pkg: i for i, layer in enumerate(LAYERS) for pkg in layer}
+
+
+def _modules() -> dict[str, Path]:
+    mods = {}
+    for f in PKG.rglob("*.py"):
+        parts = f.relative_to(PKG.parent).with_suffix("").parts
+        name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+        mods[name] = f
+    return mods
+
+
+MODULES = _modules()
+
+
+def _top(module: str) -> str:
+    return module.split(".")[1] if "." in module else ""
+
+
+def _resolve(name: str) -> str:
+    while name not in MODULES and "." in name:
+        name = name.rsplit(".", 1)[0]
+    return name
+
+
+def _imports(path: Path) -> list[tuple[str, int, bool]]:
+    """(imported gcs_planner module, line, inside a function) for each import."""
+    text = path.read_text(encoding="utf-8")
+    lines = text.splitlines()
+    tree = ast.parse(text)
+    found: list[tuple[str, int, bool]] = []
+
+    def visit(node: ast.AST, in_func: bool, in_typecheck: bool) -> None:
+        for child in ast.iter_child_nodes(node):
+            func = in_func or isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef))
+            tc = in_typecheck or (isinstance(child, ast.If) and "TYPE_CHECKING" in ast.unparse(child.test))
+            on_use = isinstance(child, (ast.Import, ast.ImportFrom)) and "imported on use" in lines[child.lineno - 1]
+            if on_use:
+                pass  # an optional heavy dependency, imported where it is needed
+            elif isinstance(child, ast.ImportFrom) and child.module and child.module.startswith("gcs_planner"):
+                for alias in child.names:
+                    full = f"{child.module}.{alias.name}"
+                    found.append((full if full in MODULES else _resolve(child.module), child.lineno, func and not tc))
+            elif isinstance(child, ast.Import):
+                for alias in child.names:
+                    if alias.name.startswith("gcs_planner"):
+                        found.append((_resolve(alias.name), child.lineno, func and not tc))
+            if not tc:
+                visit(child, func, tc)
+
+    visit(tree, False, False)
+    return found
+
+
+def test_every_package_has_a_layer() -> None:
+    tops = {_top(m) for m in MODULES if _top(m)}
+    assert tops <= set(RANK), f"packages without a layer in LAYERS: {sorted(tops - set(RANK))}"
+
+
+@pytest.mark.parametrize("module", sorted(m for m in MODULES if _top(m)))
+def test_no_import_from_a_higher_layer(module: str) -> None:
+    mine = _top(module)
+    bad = []
+    for target, line, _ in _imports(MODULES[module]):
+        theirs = _top(target)
+        if not theirs or theirs == mine:
+            continue
+        if RANK[theirs] > RANK[mine] or (mine, theirs) in PEERS_APART:
+            bad.append(f"{MODULES[module].name}:{line} imports {target} ({theirs} is above {mine})")
+    assert not bad, "\n".join(bad)
+
+
+def test_no_import_loops() -> None:
+    graph = {m: {t for t, _, _ in _imports(p) if t != m} for m, p in MODULES.items()}
+    # a package's __init__ re-exporting its submodules is not a loop with them
+    for m in graph:
+        graph[m] = {t for t in graph[m] if not t.startswith(m + ".")}
+    loops = []
+    state: dict[str, int] = {}
+    stack: list[str] = []
+
+    def dfs(m: str) -> None:
+        state[m] = 1
+        stack.append(m)
+        for t in sorted(graph.get(m, ())):
+            if state.get(t) == 1:
+                loops.append(" -> ".join(stack[stack.index(t):] + [t]))
+            elif t not in state:
+                dfs(t)
+        stack.pop()
+        state[m] = 2
+
+    for m in sorted(graph):
+        if m not in state:
+            dfs(m)
+    assert not loops, "import loops:\n" + "\n".join(loops)
+
+
+def test_own_code_is_imported_at_the_top() -> None:
+    late = []
+    for module, path in MODULES.items():
+        if _top(module) == "cli":
+            continue  # commands import their library on use, so `--help` stays fast
+        late += [f"{path.relative_to(PKG.parent)}:{line} imports {t} inside a function"
+                 for t, line, in_func in _imports(path) if in_func]
+    assert not late, "\n".join(late)
