@@ -117,6 +117,9 @@ def test_fly_sim_job_records_flight_report_and_track(tmp_path, line_site):
                  "flight/report.html", "thumb.png", "scene.json"):
         assert (out / "flown" / name).is_file(), name
     assert job["photos_planned"] == job["viewpoints"] and job["flown_s"] > 0
+    # flown is arm to disarm, what the plan's WPNav estimate predicts (the calibrated
+    # built-in vehicle flies within a few % of it; the track's duration was 1.14-1.22x)
+    assert job["flown_s"] == pytest.approx(job["flight_time_s"], rel=0.1)
     index = (out / "index.html").read_text()
     assert "simulated flight" in index and 'src="flown/thumb.png"' in index
     assert f"photos taken {job['photos_taken']} of {job['photos_planned']}" in index

@@ -6,6 +6,7 @@ folder and returns the files' bytes, so the client owns the output folder.
 
 from __future__ import annotations
 
+import math
 import tempfile
 import time
 from dataclasses import replace
@@ -137,8 +138,13 @@ def _fly(job: BatchJob, folder: Path, assets: Path, label: str | None, stage) ->
         stage(f"flying, {line.split(',')[0]}" if line.startswith("item ") else "flying")
 
     stage("flying")
+    flown_s = None
     try:
-        outcome = fly(request, echo=echo).outcome.value
+        result = fly(request, echo=echo)
+        outcome = result.outcome.value
+        # arm to disarm in vehicle time, what the plan's estimate predicts (the track's
+        # duration also counts the wait for the EKF, the fence set-up and the arming)
+        flown_s = round(result.vehicle_seconds, 1) if math.isfinite(result.vehicle_seconds) else None
     except GcsPlannerError as exc:
         outcome = f"failed: {exc}"
     (out / "fly.log").write_text("\n".join(log).replace(str(folder), label or job.name) + "\n")
@@ -148,4 +154,4 @@ def _fly(job: BatchJob, folder: Path, assets: Path, label: str | None, stage) ->
         return {"flight": outcome}
     return {"flight": outcome, "cross_track_rms_m": track.get("cross_track_rms_m"),
             "photos_taken": track.get("photos_taken"), "photos_planned": track.get("photos_planned"),
-            "flown_s": track.get("duration_s")}
+            "flown_s": flown_s}
