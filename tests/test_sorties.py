@@ -257,3 +257,21 @@ def test_sorties_map_draws_each_sortie_where_it_flies() -> None:
     assert len(rects) == 2 and rects[1] > rects[0] + 300  # east is right, at the map's scale
     assert "1: 10 min, 70 %" in page and "2: 20 min, 40 %" in page  # 1 - 50/166.5, 1 - 100/166.5
     assert page.count("<circle") == 2 and ">T1<" in page and ">T2<" in page
+
+
+def test_write_sorties_never_deletes_a_users_files(tmp_path) -> None:
+    """The sorties folder has the plan folder's guarantees (gcs_planner.outdir): a user's
+    non-empty folder is refused, and with --force only our files are added (the old
+    temp-folder swap replaced it whole, the user's notes with it)."""
+    from gcs_planner.app.sortie_output import SORTIES_JSON, write_sorties
+    from gcs_planner.outdir import OutputError
+
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "notes.txt").write_text("field notes")
+    with pytest.raises(OutputError):
+        write_sorties((), out, report=False)
+    assert sorted(p.name for p in out.iterdir()) == ["notes.txt"]
+    write_sorties((), out, report=False, force=True)
+    assert (out / "notes.txt").read_text() == "field notes"
+    assert (out / SORTIES_JSON).is_file()

@@ -13,14 +13,13 @@ from __future__ import annotations
 import csv
 import io
 import json
-import shutil
 from pathlib import Path
 from typing import Any
 
 from gcs_planner.app.plan import write_plan_outputs
 from gcs_planner.app.sortie_map import sorties_html
 from gcs_planner.app.sorties import Sortie, sortie_summary
-from gcs_planner.fileio import make_temp_dir, swap_dir
+from gcs_planner.outdir import output_folder
 from gcs_planner.report import write_report
 
 SORTIES_JSON = "sorties.json"
@@ -29,12 +28,12 @@ SORTIES_HTML = "sorties.html"  #: all sorties on one map (gcs_planner.app.sortie
 
 
 def write_sorties(sorties: tuple[Sortie, ...], out_dir: str | Path, *, dji_kmz: Any = None,
-                  report: bool = True) -> Path:
-    """Write every sortie's folder and the index files into ``out_dir`` atomically."""
-
-    out = Path(out_dir)
-    tmp = make_temp_dir(out)
-    try:
+                  report: bool = True, force: bool = False, lock: bool = True) -> Path:
+    """Write every sortie's folder and the index files into ``out_dir``, old-whole or
+    new-whole with the same guarantees as a plan folder (:func:`gcs_planner.outdir.output_folder`:
+    a user's non-empty folder refused unless ``force``, completeness marker, lock;
+    ``lock=False`` when the caller holds it)."""
+    with output_folder(out_dir, "sorties", force=force, lock=lock) as tmp:
         rows = []
         for s in sorties:
             row = sortie_summary(s)
@@ -48,11 +47,7 @@ def write_sorties(sorties: tuple[Sortie, ...], out_dir: str | Path, *, dji_kmz: 
         if sorties:
             title = f"{sorties[0].output.site.name.split(' towers ')[0]}: sorties"
             (tmp / SORTIES_HTML).write_text(sorties_html(sorties, title), encoding="utf-8")
-        swap_dir(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    return out
+    return Path(out_dir)
 
 
 def _totals(sorties: tuple[Sortie, ...]) -> dict[str, Any]:

@@ -66,7 +66,8 @@ def _plan_into(site: "Site", out_dir: str, autopilot: str, planner: str | None, 
     if planner is not None:
         _check_planner(planner, site.planner)
     if sorties:
-        _plan_sorties(site, out_dir, autopilot, planner, seed, no_progress, no_report, dji, max_items)
+        _plan_sorties(site, out_dir, autopilot, planner, seed, no_progress, no_report, dji, max_items,
+                      force)
         return
     output = plan_site(site, autopilot=autopilot, planner=planner, seed=seed,
                        progress=not no_progress)
@@ -106,7 +107,8 @@ def _plan_into(site: "Site", out_dir: str, autopilot: str, planner: str | None, 
 
 
 def _plan_sorties(site, out_dir: str, autopilot: str, planner: str | None, seed: int | None,
-                  no_progress: bool, no_report: bool, dji: str | None, max_items: int) -> None:
+                  no_progress: bool, no_report: bool, dji: str | None, max_items: int,
+                  force: bool) -> None:
     """``plan --sorties``: battery-sized sorties, each a complete mission folder."""
     from gcs_planner.app.sortie_output import write_sorties
     from gcs_planner.app.sorties import plan_sorties, sortie_summary
@@ -125,7 +127,8 @@ def _plan_sorties(site, out_dir: str, autopilot: str, planner: str | None, seed:
                                 f" out of the gimbal's range: {skipped[0]}{' ...' if len(skipped) > 1 else ''}")
         for warning in warnings:
             click.echo(f"warning: sortie {s.index}: {warning}", err=True)
-    path = write_sorties(planned, out_dir, dji_kmz=_dji_options(dji), report=not no_report)
+    path = write_sorties(planned, out_dir, dji_kmz=_dji_options(dji), report=not no_report,
+                         force=force, lock=False)  # plan holds the folder's lock
     for s in planned:
         r = sortie_summary(s)
         click.echo(f"{path / r['folder']}: towers {r['towers'][0]}-{r['towers'][-1]}, "
