@@ -16,9 +16,11 @@ from __future__ import annotations
 
 import os
 import random
+import shutil
 import signal
 import socket
 import subprocess
+import tempfile
 import time
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
@@ -28,6 +30,12 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED_SITL = REPO.parent / "shared" / "sitl"
+#: one record per running vehicle: ``<sitl pid>`` holding "<owner pid> <workdir>". SITL
+#: runs detached (setsid), so a test run killed before its teardown would leave it flying
+#: and its working folder (50-70 MB of logs) behind; the next run reaps both.
+REGISTRY = Path(tempfile.gettempdir()) / "gcs-planner-sitl"
+#: set to keep the working folders (dataflash logs, arducopter.log) after the test
+KEEP_ENV = "GCS_KEEP_SITL"
 
 
 def sitl_dir() -> Path | None:
@@ -129,23 +137,82 @@ class SitlVehicle:
             return False
         return True
 
-    def stop(self, timeout: float = 5.0) -> None:
-        """Stop the vehicle (SIGTERM, then SIGKILL) and wait for it to go."""
-        for sig in (signal.SIGTERM, signal.SIGKILL):
-            try:
-                os.kill(self.pid, sig)
-            except ProcessLookupError:
-                return
-            end = time.monotonic() + timeout
-            while time.monotonic() < end:
-                if not self.alive():
-                    return
-                time.sleep(0.05)
+    def stop(self, timeout: float = 5.0, keep_workdir: bool = True) -> None:
+        """Stop the vehicle (SIGTERM, then SIGKILL) and wait for it to go.
+
+        ``keep_workdir=False`` also removes its working folder (unless ``$GCS_KEEP_SITL``
+        is set) and its registry record.
+        """
+        _kill(self.pid, timeout)
+        if not keep_workdir:
+            _forget(self.pid, self.workdir)
 
     def dataflash_logs(self) -> list[Path]:
         """The dataflash logs written so far, oldest first."""
         return sorted((self.workdir / "logs").glob("*.BIN"))
 
+
+def _kill(pid: int, timeout: float = 5.0) -> None:
+    for sig in (signal.SIGTERM, signal.SIGKILL):
+        try:
+            os.kill(pid, sig)
+        except ProcessLookupError:
+            return
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            try:
+                os.kill(pid, 0)
+            except OSError:
+                return
+            time.sleep(0.05)
+
+
+def _forget(pid: int, workdir: Path | None) -> None:
+    if workdir is not None and not os.environ.get(KEEP_ENV) and workdir.name.startswith("arducopter-I"):
+        shutil.rmtree(workdir, ignore_errors=True)
+    (REGISTRY / str(pid)).unlink(missing_ok=True)
+
+
+def _is_arducopter(pid: int) -> bool:
+    try:
+        return b"arducopter" in Path(f"/proc/{pid}/cmdline").read_bytes()
+    except OSError:
+        return False
+
+
+def _owner_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def reap_orphans() -> list[int]:
+    """Stop the vehicles whose test run died without stopping them; their pids.
+
+    A record whose owner process is gone is an orphan: its SITL (if that pid is still an
+    arducopter, not a recycled pid) is killed and its working folder removed.
+    """
+    reaped: list[int] = []
+    if not REGISTRY.is_dir():
+        return reaped
+    for record in REGISTRY.iterdir():
+        try:
+            owner_text, _, workdir = record.read_text().partition(" ")
+            pid, owner = int(record.name), int(owner_text)
+        except (OSError, ValueError):
+            record.unlink(missing_ok=True)
+            continue
+        if _owner_alive(owner):
+            continue
+        if _is_arducopter(pid):
+            _kill(pid)
+            reaped.append(pid)
+        _forget(pid, Path(workdir.strip()) if workdir.strip() else None)
+    return reaped
 
 def start_sitl(home: tuple[float, float, float], speedup: float = 10.0,
                params: Sequence[str | Path] = ()) -> SitlVehicle:
@@ -178,8 +245,11 @@ def start_sitl(home: tuple[float, float, float], speedup: float = 10.0,
                     if line.startswith("arducopter working folder:")), "")
     if out.returncode != 0 or not out.stdout.strip().isdigit():
         raise RuntimeError(f"start-arducopter failed ({out.returncode}): {out.stderr.strip()}")
-    return SitlVehicle(pid=int(out.stdout.strip()), port=port, instance=inst,
-                       workdir=Path(workdir), home=home, speedup=speedup)
+    pid = int(out.stdout.strip())
+    REGISTRY.mkdir(exist_ok=True)
+    (REGISTRY / str(pid)).write_text(f"{os.getpid()} {workdir}")
+    return SitlVehicle(pid=pid, port=port, instance=inst, workdir=Path(workdir), home=home,
+                       speedup=speedup)
 
 
 @pytest.fixture
@@ -191,6 +261,7 @@ def arducopter() -> Iterator[Callable[..., SitlVehicle]]:
     reason = missing_reason()
     if reason:
         pytest.skip(reason)
+    reap_orphans()
     started: list[SitlVehicle] = []
 
     def make(home: tuple[float, float, float] = (28.2, 112.9, 86.0), speedup: float = 10.0,
@@ -203,4 +274,4 @@ def arducopter() -> Iterator[Callable[..., SitlVehicle]]:
         yield make
     finally:
         for vehicle in started:
-            vehicle.stop()
+            vehicle.stop(keep_workdir=False)

@@ -17,3 +17,38 @@ def test_real_arducopter_boots_and_stops(arducopter) -> None:
     vehicle.stop()
     time.sleep(0.1)
     assert not vehicle.alive()
+
+
+def test_a_vehicle_left_by_a_killed_test_run_is_reaped(tmp_path) -> None:
+    """A run killed before its teardown leaves SITL running (it is detached); the next
+    fixture use stops it and removes its working folder."""
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    import pytest
+
+    from arducopter_sitl import REGISTRY, missing_reason, reap_orphans
+
+    if missing_reason():
+        pytest.skip(missing_reason())
+    tests_dir = os.path.dirname(os.path.abspath(__file__))
+    child = subprocess.Popen(
+        [sys.executable, "-c",
+         "import sys, time; sys.path.insert(0, sys.argv[1]); import arducopter_sitl as a; "
+         "v = a.start_sitl((28.2, 112.9, 86.0), 1.0); print(v.pid, v.workdir, flush=True); "
+         "time.sleep(600)", tests_dir],
+        stdout=subprocess.PIPE, text=True)
+    try:
+        pid_text, workdir = child.stdout.readline().split(" ", 1)
+    finally:
+        child.send_signal(signal.SIGKILL)  # the "test run" dies without its teardown
+        child.wait(10)
+    pid, workdir = int(pid_text), workdir.strip()
+    assert (REGISTRY / str(pid)).is_file() and os.path.isdir(workdir)
+    os.kill(pid, 0)  # still flying: nobody stopped it
+    assert pid in reap_orphans()
+    with pytest.raises(ProcessLookupError):
+        os.kill(pid, 0)
+    assert not os.path.exists(workdir) and not (REGISTRY / str(pid)).exists()
