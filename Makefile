@@ -6,6 +6,9 @@ GCS    := $(VENV)/bin/gcs-planner
 STAMP  := $(VENV)/.installed
 DEMO_SITE ?= configs/sites/line-220kv.yaml
 DEMO_OUT  ?= out/demo
+# pytest-xdist workers; one test file per worker at a time (--dist loadfile) so a file's
+# module fixtures are built once. TEST_WORKERS=0 runs in one process.
+TEST_WORKERS ?= 2
 
 .PHONY: venv browser test fuzz demo missions bench clean
 
@@ -24,7 +27,7 @@ browser:
 	  else echo "chromium missing: run 'sudo apt-get install -y chromium'" >&2; fi; }
 
 test: $(STAMP) browser
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile
 
 # The hostile-input mutation fuzzer at length (make test runs it with 60 examples).
 FUZZ_EXAMPLES ?= 3000
