@@ -1,11 +1,13 @@
 """Telemetry: a CSV of the flight while it happens, and reading a .tlog back as a track.
 
 The ``.tlog`` itself is written by the link's receive thread (every message, as
-received). :class:`CsvRecorder` adds a flat CSV with one row per GLOBAL_POSITION_INT
-and one per photo message (CAMERA_FEEDBACK or CAMERA_IMAGE_CAPTURED: event
-``photo N SOURCE``), carrying the latest attitude, speed, mission item and gimbal
-angles (on a photo row: the camera's pitch and yaw relative to the nose). Photos are
-counted from one stream, once each (:mod:`gcs_planner.analysis.photos`).
+received: the raw record, never thinned). :class:`CsvRecorder` adds a flat CSV with one
+row per GLOBAL_POSITION_INT at most every :data:`CSV_INTERVAL_S` of vehicle time (5 Hz of
+the 10 Hz stream; every sample where the mission item changes is kept) and one per
+photo message (CAMERA_FEEDBACK or CAMERA_IMAGE_CAPTURED: event ``photo N SOURCE``),
+carrying the latest attitude, speed, mission item and gimbal angles (on a photo row:
+the camera's pitch and yaw relative to the nose). Photos are counted from one stream,
+once each (:mod:`gcs_planner.analysis.photos`).
 """
 
 from __future__ import annotations
@@ -36,6 +38,8 @@ COLUMNS = (
     "pitch_deg", "yaw_deg", "ground_speed", "mission_seq", "gimbal_pitch_deg",
     "gimbal_yaw_deg", "event",
 )
+CSV_INTERVAL_S = 0.2  #: s of vehicle time between position rows (1 m at 5 m/s); the .tlog has all
+_JITTER_S = 0.02  #: a 10 Hz stream's stamps wander by a few ms: 0.1 + 0.1 s must count as 0.2
 TYPES = ("GLOBAL_POSITION_INT", "ATTITUDE", "VFR_HUD", "MISSION_CURRENT", "MOUNT_STATUS",
          "GIMBAL_DEVICE_ATTITUDE_STATUS", *PHOTO_TYPES)
 
@@ -74,8 +78,10 @@ class CsvRecorder:
     a finished CSV is always whole; the .tlog keeps everything even if we crash.
     """
 
-    def __init__(self, link: Any, path: Path, home: GeoPoint) -> None:
+    def __init__(self, link: Any, path: Path, home: GeoPoint, interval_s: float = CSV_INTERVAL_S) -> None:
         self.path = Path(path)
+        self.interval_s = interval_s
+        self._last: tuple[float, int] | None = None  #: (time_s, mission seq) of the last position row
         self.frame = LocalFrame(home)
         self.state = _State()
         self.rows = 0
@@ -92,8 +98,10 @@ class CsvRecorder:
         s = self.state
         if kind == "GLOBAL_POSITION_INT":
             s.time_s = msg.time_boot_ms / 1e3
-            self._row(s.time_s, msg.lat / 1e7, msg.lon / 1e7, msg.alt / 1e3, msg.relative_alt / 1e3, "",
-                      (s.gimbal_pitch, s.gimbal_yaw))
+            if self._due(s.time_s, s.seq):
+                self._last = (s.time_s, s.seq)
+                self._row(s.time_s, msg.lat / 1e7, msg.lon / 1e7, msg.alt / 1e3, msg.relative_alt / 1e3, "",
+                          (s.gimbal_pitch, s.gimbal_yaw))
         elif kind in PHOTO_TYPES:
             photo = photo_record(msg, s.time_s, s.yaw % 360.0, s.gimbal)
             if photo is not None:
@@ -103,6 +111,14 @@ class CsvRecorder:
         else:
             s.update(msg)
         return True
+
+    def _due(self, t: float, seq: int) -> bool:
+        """Whether a position sample at ``t`` gets a row: the first, one ``interval_s``
+        after the last row (a vehicle reboot restarts the clock), or a new mission item."""
+        if self._last is None:
+            return True
+        last_t, last_seq = self._last
+        return seq != last_seq or not 0.0 <= t - last_t < self.interval_s - _JITTER_S
 
     def _row(self, t: float, lat: float, lon: float, alt: float, rel: float, event: str,
              gimbal: tuple[float, float]) -> None:

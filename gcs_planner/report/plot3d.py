@@ -14,6 +14,7 @@ import plotly.graph_objects as go
 from gcs_planner.report.figures import WIRE_COLOURS, frustum_segments
 from gcs_planner.report.flight import FlightData
 from gcs_planner.report.scene_geometry import SceneGeometry
+from gcs_planner.report.thin_track import TRACE_TOLERANCE_M, douglas_peucker, nearest_samples
 from gcs_planner.routing.route import Route
 
 PALETTE = ("#1f77b4", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22", "#7f7f7f")
@@ -25,7 +26,7 @@ def _broken(segments: np.ndarray) -> tuple[list, list, list]:
     seg = np.asarray(segments, float).reshape(-1, 2, 3)
     gap = np.full((len(seg), 1, 3), np.nan)
     pts = np.concatenate([seg, gap], axis=1).reshape(-1, 3)
-    cols = [[None if np.isnan(v) else round(float(v), 3) for v in pts[:, k]] for k in range(3)]
+    cols = [[None if np.isnan(v) else round(float(v), 2) for v in pts[:, k]] for k in range(3)]  # 1 cm
     return cols[0], cols[1], cols[2]
 
 
@@ -87,13 +88,29 @@ def _fence_traces(route: Route) -> list:
     return [_line(ring[:, 0], ring[:, 1], z, "fence (ceiling)", "fence", "#d62728", 2.0, opacity=0.5)]
 
 
+def flown_trace_points(flight: FlightData, tolerance: float = TRACE_TOLERANCE_M) -> np.ndarray:
+    """(K, 3) the flown track as the 3-D view draws it: Douglas-Peucker at ``tolerance``
+    keeping the samples at the photos, rounded to 1 cm. Every 10 Hz sample was 194 of the
+    ~300 KB of figure data in make demo's N1 flight report (6065 samples; 62 drawn now);
+    the PNG figures and the metrics still use every sample."""
+    track = flight.track
+    keep = nearest_samples(track.t, track.photos_t)
+    return np.round(track.enu[douglas_peucker(track.enu, tolerance, keep)], 2)
+
+
+def _cm(values: np.ndarray) -> list[float]:
+    """Coordinates as short JSON numbers (plotly writes float arrays as 8-byte base64)."""
+    return [round(float(v), 2) for v in values]
+
+
 def flight_traces(flight: FlightData) -> list:
-    """The flown track and where photos were taken."""
-    e, ph = flight.track.enu, flight.track.photos_enu
-    out: list = [_line(e[:, 0], e[:, 1], e[:, 2], "flown track", "flown", "#000000", 3.0)]
+    """The flown track (thinned, :func:`flown_trace_points`) and where photos were taken."""
+    e, ph = flown_trace_points(flight), flight.track.photos_enu
+    out: list = [_line(_cm(e[:, 0]), _cm(e[:, 1]), _cm(e[:, 2]), "flown track", "flown", "#000000", 3.0)]
     if len(ph):
-        out.append(go.Scatter3d(x=ph[:, 0], y=ph[:, 1], z=ph[:, 2], mode="markers", name="photos taken",
-                                meta="flown_photos", marker={"size": 4, "color": "#ff7f0e", "symbol": "diamond"}))
+        out.append(go.Scatter3d(x=_cm(ph[:, 0]), y=_cm(ph[:, 1]), z=_cm(ph[:, 2]), mode="markers",
+                                name="photos taken", meta="flown_photos",
+                                marker={"size": 4, "color": "#ff7f0e", "symbol": "diamond"}))
     return out
 
 

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 from gcs_planner.analysis.tracking import FlownTrack, planned_route
+from gcs_planner.fileio import write_atomic
 from gcs_planner.mission.model import Mission
+from gcs_planner.report.pngs import palette_png
 
 
 def plot_track(mission: Mission, track: FlownTrack, path: Path) -> Path:
@@ -31,9 +34,9 @@ def plot_track(mission: Mission, track: FlownTrack, path: Path) -> Path:
     side.set_ylabel("height above home (m)")
     side.legend(loc="best")
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=100)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=100)
     plt.close(fig)
-    tmp.replace(path)
-    return path
+    # a palette PNG like the report's inline figures: 86 -> ~25 KB for make demo's N1
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return Path(write_atomic(path, palette_png(buf.getvalue())))
