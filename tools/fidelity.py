@@ -185,7 +185,7 @@ def flight_row(out: Path, est: Any, real: bool) -> dict[str, Any]:
     if track.is_file():
         t = json.loads(track.read_text())
         row.update(photos_taken=t["photos_taken"], photos_planned=t["photos_planned"],
-                   cross_track_rms_m=round(t["cross_track_rms_m"], 3))
+                   photo_source=t.get("photo_source", ""), cross_track_rms_m=round(t["cross_track_rms_m"], 3))
     start, disarm, last = tlog_starts(out / "flight.tlog")
     row["last_mission_current"] = {"seq": last[0], "mission_state": last[1]} if last else None
     if real and (out / "dataflash.BIN").is_file():
@@ -205,8 +205,8 @@ def write_markdown(rows: list[dict[str, Any]], meta: dict[str, Any], path: Path)
     def fmt(x: Any, digits: int = 0) -> str:
         return "–" if x is None else (f"{x:.{digits}f}" if isinstance(x, float) else str(x))
 
-    def within(r: float | None) -> str:
-        return "–" if r is None else ("yes" if abs(r - 1.0) <= 0.10 else f"**no ({(r - 1) * 100:+.0f} %)**")
+    def within(r: float | None, limit: float) -> str:
+        return "–" if r is None else ("yes" if abs(r - 1.0) <= limit else f"**no ({(r - 1) * 100:+.1f} %)**")
 
     lines = [
         "# Fidelity: the estimate and the built-in vehicle against the real ArduCopter",
@@ -222,7 +222,7 @@ def write_markdown(rows: list[dict[str, Any]], meta: dict[str, Any], path: Path)
         "`estimated_flight_time_s` of the mission's summary.json: the WPNav model of",
         "`gcs_planner/mission/flight_time.py` with the firmware's default parameters.",
         "",
-        "| mission | estimate (s) | built-in (s) | real (s) | estimate / real | built-in / real | within 10 % (est., built-in) | photos built-in / real / planned | cross-track RMS built-in / real (m) | end: built-in / real |",
+        f"| mission | estimate (s) | built-in (s) | real (s) | estimate / real | built-in / real | within {EST_LIMIT * 100:g} % (est.), {SIM_LIMIT * 100:g} % (built-in) | photos built-in / real / planned | cross-track RMS built-in / real (m) | end: built-in / real |",
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for r in rows:
@@ -230,17 +230,11 @@ def write_markdown(rows: list[dict[str, Any]], meta: dict[str, Any], path: Path)
         lines.append(
             f"| {r['name']} | {fmt(r['estimate_s'])} | {fmt(s.get('duration_s'))} | {fmt(q.get('duration_s'))} "
             f"| {fmt(r.get('estimate_over_real'), 3)} | {fmt(r.get('builtin_over_real'), 3)} "
-            f"| {within(r.get('estimate_over_real'))}, {within(r.get('builtin_over_real'))} "
+            f"| {within(r.get('estimate_over_real'), EST_LIMIT)}, {within(r.get('builtin_over_real'), SIM_LIMIT)} "
             f"| {fmt(s.get('photos_taken'))} / {fmt(q.get('photos_taken'))} / {fmt(r.get('photos_planned'))} "
             f"| {fmt(s.get('cross_track_rms_m'), 2)} / {fmt(q.get('cross_track_rms_m'), 2)} "
             f"| {_end(s)} / {_end(q)} |")
-    lines += [
-        "",
-        "Photos on the real firmware: `track.json` counts CAMERA_IMAGE_CAPTURED only, which",
-        "ArduPilot's servo camera never sends (it sends CAMERA_FEEDBACK, issue 14 part B), so the",
-        "real column shows what the track gives today.",
-        "",
-        "## Where the time goes (seconds per phase: estimate / built-in / real)",
+    lines += ["", *checks(rows), "", "## Where the time goes (seconds per phase: estimate / built-in / real)",
         "",
         "Phases follow the estimate's items: take-off (NAV_TAKEOFF), transit (waypoints passed",
         "without stopping), stop (waypoints stopped at: every photo point, with its 2 s hold),",
@@ -277,8 +271,9 @@ def write_markdown(rows: list[dict[str, Any]], meta: dict[str, Any], path: Path)
         "waypoint without a hold its next leg starts half the shorter of the two ramps early (WPNav's",
         "blend); it waits 0.5 s before counting a stop reached, spools up 2.5 s before climbing, and",
         "detects the landing after 2 s on the ground (`gcs_planner/sim/wpnav.py`, `mission_exec.py`,",
-        "`params.py`, `simconfig.py`). It stays 0-3 % short, mostly in transit (it has no 0.25 s per",
-        "passed waypoint) and in RTL.",
+        "`params.py`, `simconfig.py`). In this run it flew "
+        f"{spread([r.get('builtin_over_real') for r in rows])} of the real vehicle's time; where it is",
+        "short, it is mostly in transit (it has no 0.25 s per passed waypoint) and in RTL.",
         "",
         "End state: the real firmware's last MISSION_CURRENT is `seq 0, mission_state 5` (COMPLETE)",
         "when the tlog still runs after the disarm (N6's ended first); the built-in vehicle sends",
@@ -287,6 +282,41 @@ def write_markdown(rows: list[dict[str, Any]], meta: dict[str, Any], path: Path)
         f"Raw figures: `docs/bench/fidelity.json`. {meta['note']}",
     ]
     path.write_text("\n".join(lines) + "\n")
+
+
+EST_LIMIT, SIM_LIMIT = 0.01, 0.03  #: what the docs claim: estimate within 1 %, built-in within 3 % of real
+
+
+def spread(ratios: list[float | None]) -> str:
+    """"0.974-1.004x" of the ratios measured ("no" ratio when none was)."""
+    got = [r for r in ratios if r is not None]
+    return f"{min(got):.3f}-{max(got):.3f}x" if got else "(no ratio measured)"
+
+
+def checks(rows: list[dict[str, Any]]) -> list[str]:
+    """The claims of the docs against this run, each said plainly (met or not)."""
+    n = len(rows)
+
+    def verdict(ok: int, total: int) -> str:
+        return "met" if ok == total and total else f"**NOT met on {total - ok} of {total}**"
+
+    est = [r.get("estimate_over_real") for r in rows]
+    sim = [r.get("builtin_over_real") for r in rows]
+    est_ok = sum(1 for r in est if r is not None and abs(r - 1) <= EST_LIMIT)
+    sim_ok = sum(1 for r in sim if r is not None and abs(r - 1) <= SIM_LIMIT)
+    out = ["## What the docs claim, against this run", "",
+           f"- The estimate within {EST_LIMIT * 100:g} % of the real flight time: {verdict(est_ok, n)} "
+           f"(estimate / real {spread(est)}).",
+           f"- The built-in vehicle within {SIM_LIMIT * 100:g} % of it: {verdict(sim_ok, n)} "
+           f"(built-in / real {spread(sim)})."]
+    for kind, label in (("builtin", "built-in vehicle"), ("real", "real ArduCopter")):
+        taken = [(r[kind].get("photos_taken"), r["photos_planned"]) for r in rows]
+        ok = sum(1 for t, p in taken if t == p)
+        sources = sorted({r[kind].get("photo_source") or "none" for r in rows})
+        out.append(f"- Photos taken = planned on the {label}: {verdict(ok, n)} "
+                   f"({sum(t or 0 for t, _ in taken)} of {sum(p for _, p in taken)}; counted from "
+                   f"{', '.join(sources)} in track.json).")
+    return out
 
 
 def _end(row: dict[str, Any]) -> str:
@@ -348,8 +378,12 @@ def main() -> int:
               f"real {real_s}  ratios {row['estimate_over_real']} {row['builtin_over_real']}", flush=True)
     reused = sum(1 for r in runs.values() if r.get("reused"))
     wall = time.monotonic() - t0
+    done = [p.stat().st_mtime for p in work.glob("*/*/flight.json")]
+    flown = (f" The flights ended between {time.strftime('%H:%M', time.gmtime(min(done)))} and "
+             f"{time.strftime('%H:%M', time.gmtime(max(done)))} UTC." if done else "")
     note = (f"Wall time of this run: {wall:.0f} s." if not reused else
-            f"{reused} of {len(runs)} flights were reused from an earlier run in the same --work folder.")
+            f"{reused} of {len(runs)} flights were reused from an earlier run in the same --work folder "
+            "(this run re-read them).") + flown
     meta = {"speedup": args.speedup, "date": time.strftime("%Y-%m-%d", time.gmtime()),
             "wall_s": wall, "reused_flights": reused, "note": note, "machine": "2 shared cores, loaded"}
     args.json.parent.mkdir(parents=True, exist_ok=True)
