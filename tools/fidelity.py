@@ -10,7 +10,7 @@ flights at a time, and read back duration (arm to disarm, vehicle seconds), phot
 cross-track RMS and the end state. The real vehicle's phase times come from its dataflash
 log ("Mission: N" records), the built-in one's from MISSION_CURRENT in its tlog.
 
-    .venv/bin/python tools/fidelity.py                 # everything, ~20 min on 2 loaded cores
+    .venv/bin/python tools/fidelity.py                 # everything, ~15 min on 2 loaded cores
     .venv/bin/python tools/fidelity.py --only N6       # one mission
 
 Rerun whenever the sim, the estimate or the mission changes. Writes docs/fidelity.md and
@@ -198,7 +198,7 @@ def flight_row(out: Path, est: Any, real: bool) -> dict[str, Any]:
 
 # -- the report ---------------------------------------------------------------------
 def ratio(a: float | None, b: float | None) -> float | None:
-    return None if not a or not b else round(a / b, 3)
+    return None if not a or not b else round(a / b, 4)
 
 
 def write_markdown(rows: list[dict[str, Any]], meta: dict[str, Any], path: Path) -> None:
@@ -206,7 +206,7 @@ def write_markdown(rows: list[dict[str, Any]], meta: dict[str, Any], path: Path)
         return "–" if x is None else (f"{x:.{digits}f}" if isinstance(x, float) else str(x))
 
     def within(r: float | None, limit: float) -> str:
-        return "–" if r is None else ("yes" if abs(r - 1.0) <= limit else f"**no ({(r - 1) * 100:+.1f} %)**")
+        return "–" if r is None else ("yes" if abs(r - 1.0) <= limit else f"**no ({(r - 1) * 100:+.2f} %)**")
 
     lines = [
         "# Fidelity: the estimate and the built-in vehicle against the real ArduCopter",
@@ -234,7 +234,11 @@ def write_markdown(rows: list[dict[str, Any]], meta: dict[str, Any], path: Path)
             f"| {fmt(s.get('photos_taken'))} / {fmt(q.get('photos_taken'))} / {fmt(r.get('photos_planned'))} "
             f"| {fmt(s.get('cross_track_rms_m'), 2)} / {fmt(q.get('cross_track_rms_m'), 2)} "
             f"| {_end(s)} / {_end(q)} |")
-    lines += ["", *checks(rows), "", "## Where the time goes (seconds per phase: estimate / built-in / real)",
+    lines += ["", *checks(rows), "",
+              "The real firmware's own time varies between flights of the same mission: N2 482.3 and",
+              "485.2 s, N4 536.7 and 536.1 s (2026-12-17, this run and `--only N2 N4` after it), so",
+              "differences under about 0.6 % are within its repeatability.",
+              "", "## Where the time goes (seconds per phase: estimate / built-in / real)",
         "",
         "Phases follow the estimate's items: take-off (NAV_TAKEOFF), transit (waypoints passed",
         "without stopping), stop (waypoints stopped at: every photo point, with its 2 s hold),",
@@ -275,9 +279,7 @@ def write_markdown(rows: list[dict[str, Any]], meta: dict[str, Any], path: Path)
         f"{spread([r.get('builtin_over_real') for r in rows])} of the real vehicle's time; where it is",
         "short, it is mostly in transit (it has no 0.25 s per passed waypoint) and in RTL.",
         "",
-        "End state: the real firmware's last MISSION_CURRENT is `seq 0, mission_state 5` (COMPLETE)",
-        "when the tlog still runs after the disarm (N6's ended first); the built-in vehicle sends",
-        "`seq 0, state 2` (issue 14 part B).",
+        end_states(rows),
         "",
         f"Raw figures: `docs/bench/fidelity.json`. {meta['note']}",
     ]
@@ -317,6 +319,20 @@ def checks(rows: list[dict[str, Any]]) -> list[str]:
                    f"({sum(t or 0 for t, _ in taken)} of {sum(p for _, p in taken)}; counted from "
                    f"{', '.join(sources)} in track.json).")
     return out
+
+
+def end_states(rows: list[dict[str, Any]]) -> str:
+    """The last MISSION_CURRENT (seq, mission_state) of each kind's tlogs, counted."""
+    parts = []
+    for kind, label in (("builtin", "built-in vehicle"), ("real", "real firmware")):
+        seen: dict[str, int] = {}
+        for r in rows:
+            last = r[kind].get("last_mission_current")
+            key = f"`seq {last['seq']}, mission_state {last['mission_state']}`" if last else "none"
+            seen[key] = seen.get(key, 0) + 1
+        parts.append(f"{label} " + ", ".join(f"{k} on {v} of {len(rows)}" for k, v in seen.items()))
+    return ("End state, the last MISSION_CURRENT of each tlog (mission_state 5 is COMPLETE, 2 ACTIVE): "
+            + "; ".join(parts) + ".")
 
 
 def _end(row: dict[str, Any]) -> str:
