@@ -121,11 +121,13 @@ def test_remaining_time_counts_down() -> None:
     assert set(est.phases()) == {"takeoff", "transit", "stop", "rtl"}
 
 
-def test_single_tower_estimate_is_within_ten_percent_of_the_real_firmware() -> None:
-    """The real ArduCopter 4.7 SITL flew missions/single-tower in 577 s (shared/sitl/README.md,
-    docs/fidelity.md); the old estimate said 289 s."""
+def test_single_tower_estimate_is_within_two_percent_of_the_real_firmware() -> None:
+    """The real ArduCopter 4.7 SITL flew missions/single-tower in 593.6 s arm to disarm
+    (tools/fidelity.py, docs/bench/fidelity.json, 2026-12-17; 577 s in shared/sitl/README.md
+    for an earlier version of the mission); the old estimate said 289 s. A mission change
+    that moves the estimate past 2 % means: rerun tools/fidelity.py."""
     est = estimate(read_mission_dir(REPO / "missions" / "single-tower"))
-    assert abs(est.total_s / 577.0 - 1.0) < 0.10
+    assert abs(est.total_s / 593.6 - 1.0) < 0.02
 
 
 def _route(takeoff_alt: float, points, holds):
