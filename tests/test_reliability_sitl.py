@@ -80,3 +80,62 @@ def test_a_broken_upload_over_an_old_mission_is_read_back_and_cleared(arducopter
     assert "not ours (the old list's tail)" in message  # the splice the issue saw, now said
     assert "has been cleared" in message or "list is empty" in message
     assert len(held) <= 1  # cleared (ArduPilot keeps home at 0)
+
+
+def test_tcp_through_a_bridge_that_drops_is_reconnected_and_uploads_fail_clearly(arducopter):
+    """The real ArduCopter behind a TCP telemetry bridge (tests/stream_peers.py): the
+    bridge drops for 2 s and comes back: the link re-opens and the next upload is
+    verified; a bridge that drops mid-upload and stays away ends in a LinkError that says
+    what is known, never a silently partial mission."""
+    import threading
+    import time
+    from dataclasses import replace
+
+    import pytest
+    from stream_peers import TcpUdpBridge
+
+    from gcs_planner.errors import LinkError
+    from gcs_planner.link.reconnect import Backoff
+    from gcs_planner.link.transfer.verify import upload_verified
+
+    vehicle = arducopter(speedup=5)
+    bridge = TcpUdpBridge(vehicle_port=vehicle.port)
+    items = sample_items(241)
+    try:
+        options = LinkOptions(heartbeat_timeout=30.0, reopen=Backoff(first_s=0.1, max_s=0.5))
+        with connect(bridge.url, options) as link:
+            link.wait_heartbeat(30.0)
+            bridge.cut()
+            deadline = time.monotonic() + 10
+            while not link.is_down and time.monotonic() < deadline:
+                time.sleep(0.05)
+            assert link.is_down
+            time.sleep(2.0)
+            bridge.restore()
+            deadline = time.monotonic() + 15
+            while (link.is_down or link.heartbeat_age() > 1.0) and time.monotonic() < deadline:
+                time.sleep(0.05)
+            assert link.reconnects == 1 and link.heartbeat_age() < 1.0, link.take_notes()
+            client = MissionClient(link)
+            report = upload_verified(client, items, link.autopilot)
+            assert report.items == 241 and report.verified
+
+            # a bridge back within the protocol's retries: the upload goes on and is verified
+            items_seen = len(bridge.received)
+            bridge.cut_when = lambda got: sum(m.get_type() == "MISSION_ITEM_INT" for m in got[items_seen:]) >= 60
+            threading.Timer(1.0, bridge.restore).start()
+            report = upload_verified(client, [replace(i, z=i.z + 3.0) for i in items], link.autopilot)
+            print("real ArduCopter, TCP bridge gone 1 s mid-upload:", report.summary())
+            assert report.verified and link.reconnects == 2
+            items_seen = len(bridge.received)
+            bridge.cut_when = lambda got: sum(m.get_type() == "MISSION_ITEM_INT" for m in got[items_seen:]) >= 60
+            start = time.monotonic()
+            with pytest.raises(LinkError) as info:
+                upload_verified(client, [replace(i, z=i.z + 7.0) for i in items], link.autopilot)
+            took = time.monotonic() - start
+    finally:
+        bridge.close()
+    message = str(info.value)
+    print(f"real ArduCopter, TCP bridge gone mid-upload ({took:.1f} s):", message)
+    assert "PARTIAL" not in message and "could not read back" in message
+    assert message.endswith("clear it before flying")  # said, not guessed: the link is gone

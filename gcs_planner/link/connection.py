@@ -36,6 +36,7 @@ from typing import Any
 
 from gcs_planner.errors import LinkError
 from gcs_planner.link.dialect import mavlink, mavutil
+from gcs_planner.link import reconnect
 from gcs_planner.link.fastpath import decode_request, parse_request
 from gcs_planner.signing_key import read_signing_key
 
@@ -148,6 +149,8 @@ class LinkOptions:
     source_system: int = GCS_SYSTEM_ID
     source_component: int = GCS_COMPONENT_ID
     heartbeat_hz: float = 1.0
+    #: re-open a TCP or serial link that closed, with these delays between tries
+    reopen: reconnect.Backoff = reconnect.Backoff()
 
 
 class Subscription:
@@ -244,10 +247,13 @@ class VehicleLink:
                 baud=baud,
                 source_system=options.source_system,
                 source_component=options.source_component,
-                autoreconnect=True,
+                autoreconnect=False,  # we re-open it ourselves (reconnect.py), without blocking
             )
         except (OSError, ValueError) as exc:
             raise LinkError(f"cannot open {url}: {exc}") from exc
+        self._reopens = reconnect.reconnectable(self._conn)
+        if self._reopens:
+            reconnect.watch_for_closure(self._conn)
         self.mav = self._conn.mav
         self._conn.WIRE_PROTOCOL_VERSION = "2.0"
         self.mav.WIRE_PROTOCOL_VERSION = "2.0"
@@ -265,6 +271,11 @@ class VehicleLink:
         self.signed_seen = False
         self.last_heartbeat = 0.0
         self.received = 0
+        self.reconnects = 0  #: times a closed TCP / serial link was re-opened
+        self._down_since: float | None = None
+        self._reopen_tries = 0
+        self._next_reopen = 0.0
+        self._notes: queue.SimpleQueue[str] = queue.SimpleQueue()
         self._request_hook: Callable[[tuple], bool] | None = None
         # (fastpath.make_replier's replier, its answered callback) while an upload runs;
         # one tuple, so the receive thread never sees one without the other
@@ -350,13 +361,51 @@ class VehicleLink:
             conn.last_address = address
 
     def _receive_stream(self) -> None:
-        """TCP / serial: pymavlink's own framing, select between bursts."""
-        with self._send_lock:
-            msg = self._conn.recv_msg()
+        """TCP / serial: pymavlink's own framing, select between bursts; a closed or
+        vanished port is re-opened (:meth:`_try_reopen`)."""
+        if self._down_since is not None:
+            self._try_reopen()
+            return
+        try:
+            with self._send_lock:
+                msg = self._conn.recv_msg()
+        except OSError as exc:  # EOF, a reset, a serial device gone (SerialException)
+            if not self._reopens:
+                raise
+            self._lost(exc)
+            return
         if msg is None:
             self._conn.select(RX_POLL_S)
         else:
             self._dispatch(msg)
+
+    def _lost(self, exc: OSError) -> None:
+        with self._send_lock:
+            reconnect.drop(self._conn)
+        self._down_since = time.monotonic()
+        self._reopen_tries = 0
+        self._next_reopen = self._down_since + self.options.reopen.delay(1)
+        self._notes.put(f"{self.url}: {exc or type(exc).__name__}; re-opening it until it answers")
+
+    def _try_reopen(self) -> None:
+        """One re-open attempt when its back-off delay is over (sends are lost meanwhile)."""
+        wait = self._next_reopen - time.monotonic()
+        if wait > 0:
+            self._stop.wait(min(wait, 0.1))
+            return
+        self._reopen_tries += 1
+        try:
+            port = reconnect.new_port(self._conn)
+        except OSError:
+            self._next_reopen = time.monotonic() + self.options.reopen.delay(self._reopen_tries + 1)
+            return
+        with self._send_lock:
+            reconnect.install(self._conn, port)
+        assert self._down_since is not None
+        gap = time.monotonic() - self._down_since
+        self._down_since = None
+        self.reconnects += 1
+        self._notes.put(f"{self.url}: re-opened after {gap:.1f} s ({self._reopen_tries} tries)")
 
     def _dispatch(self, msg: Any) -> None:
         mtype = msg.get_type()
@@ -477,6 +526,20 @@ class VehicleLink:
         """The last message of a type received from the vehicle, or None."""
         return self._latest.get(mtype)
 
+    @property
+    def is_down(self) -> bool:
+        """True while a closed TCP / serial link is being re-opened."""
+        return self._down_since is not None
+
+    def take_notes(self) -> list[str]:
+        """What happened to the connection since the last call (closed, re-opened), in words."""
+        notes = []
+        while True:
+            try:
+                notes.append(self._notes.get_nowait())
+            except queue.Empty:
+                return notes
+
     def heartbeat_age(self) -> float:
         """Seconds since the vehicle's last HEARTBEAT (inf before the first)."""
         return time.monotonic() - self.last_heartbeat if self.last_heartbeat else float("inf")
@@ -505,7 +568,7 @@ class VehicleLink:
         for thread in (self._rx, self._hb):
             if thread.is_alive():
                 thread.join(timeout=2.0)
-        self._conn.close()
+        reconnect.close(self._conn)
         if self.tlog is not None:
             self.tlog.close()
 

@@ -103,6 +103,7 @@ class MissionFlight:
         self.texts: list[str] = []
         self._our_mode: str | None = None
         self.nav_params: WpNavParams | None = None  #: the vehicle's, read by fly()
+        self._reconnects_seen = link.reconnects
         self._texts = link.subscribe(("STATUSTEXT",), self._on_text)
 
     def _on_text(self, msg: Any) -> bool:
@@ -187,6 +188,7 @@ class MissionFlight:
 
     def _step(self, w: "_Watch") -> FlightOutcome | None:
         """One look at the latest telemetry; an outcome when the flight is over."""
+        self._follow_reconnects()
         self._update_clock(w)
         if not self._link_alive(w):
             assert w.lost_since is not None
@@ -222,14 +224,24 @@ class MissionFlight:
             w.t0 = pos.time_boot_ms / 1e3 if w.t0 is None else w.t0
             w.elapsed = pos.time_boot_ms / 1e3 - w.t0
 
+    def _follow_reconnects(self) -> None:
+        """Log what happened to a TCP / serial connection; after a re-open, ask for the
+        streams again (a restarted vehicle or bridge forgot them)."""
+        for note in self.link.take_notes():
+            self._event(f"link: {note}")
+        if self.link.reconnects != self._reconnects_seen:
+            self._reconnects_seen = self.link.reconnects
+            self.cmd.request_streams()
+
     def _link_alive(self, w: "_Watch") -> bool:
-        """Report a silent link once, and its return; False while it is silent."""
+        """Report a silent (or closed) link once, and its return; False while it is lost."""
         age = self.link.heartbeat_age()
-        if age > self.options.link_timeout:
+        if age > self.options.link_timeout or self.link.is_down:
             if w.lost_since is None:
                 w.lost_since = time.monotonic() - age
                 w.lost_at_s = w.elapsed
-                self._event(f"link lost at {w.elapsed:.0f} s: no heartbeat for {age:.1f} s; "
+                why = "the connection closed" if self.link.is_down else f"no heartbeat for {age:.1f} s"
+                self._event(f"link lost at {w.elapsed:.0f} s: {why}; "
                             "listening until it comes back and the vehicle lands")
             return False
         if w.lost_since is not None:
