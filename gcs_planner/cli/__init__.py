@@ -88,11 +88,16 @@ class LazyGroup(click.Group):
 @click.version_option(__version__, prog_name="gcs-planner")
 @click.option("--max-input-mb", type=click.FloatRange(min=0.001), default=None,
               help="Refuse input files larger than this (default 20 MB, or $GCS_PLANNER_MAX_INPUT_MB).")
-def cli(max_input_mb: float | None) -> None:
+@click.option("--max-towers", type=click.IntRange(min=1), default=None,
+              help="Refuse sites with more towers than this (default 500, about 3 s of planning "
+                   "each; or $GCS_PLANNER_MAX_TOWERS).")
+def cli(max_input_mb: float | None, max_towers: int | None) -> None:
     """Plan, upload and fly UAV inspection missions around transmission towers."""
+    from gcs_planner.config.tower_limit import set_max_towers
     from gcs_planner.input_file import set_max_input_mb
 
     set_max_input_mb(max_input_mb)
+    set_max_towers(max_towers)
 
 
 def main(argv: list[str] | None = None) -> None:

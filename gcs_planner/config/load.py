@@ -31,6 +31,7 @@ from gcs_planner.config.model import (
     TowerSpec,
     UavSpec,
 )
+from gcs_planner.config import tower_limit
 from gcs_planner.config.rules import MAX_SCENARIO_CELLS, MAX_SCENARIO_EXTENT_M
 from gcs_planner.config.schema import (
     Where,
@@ -41,7 +42,7 @@ from gcs_planner.config.schema import (
 )
 from gcs_planner.errors import ConfigError
 from gcs_planner.geo import GeoPoint, LocalFrame
-from gcs_planner.input_file import check_input_file
+from gcs_planner.input_file import check_input_file, read_input_bytes
 from gcs_planner.planning.common import SettingError
 from gcs_planner.planning.presets import check_params
 from gcs_planner.scene.dem import read_dem
@@ -76,7 +77,17 @@ def load_site(path: str | Path) -> Site:
     if is_ledger(path):  # a CSV/KML/KMZ tower ledger (gcs_planner.config.ledger.site)
 
         return load_ledger_site(path)
+    _check_tower_count(path)
     return site_from_mapping(read_yaml(path), path)
+
+
+def _check_tower_count(path: str | Path) -> None:
+    """Too many towers to plan: refused from the raw bytes, before the slow parse."""
+    try:
+        raw = read_input_bytes(path, lambda reason: ConfigError(str(path), None, reason))
+    except ConfigError:
+        return  # not readable: the file's own reader says why, in its words
+    tower_limit.check_file(path, raw)
 
 
 def site_from_mapping(document: Any, path: str | Path) -> Site:
@@ -84,6 +95,8 @@ def site_from_mapping(document: Any, path: str | Path) -> Site:
 
     ``path`` names the source in errors and resolves relative mesh paths.
     """
+    if isinstance(document, dict) and isinstance(document.get("towers"), list):
+        tower_limit.check_count(len(document["towers"]), str(path))  # before any tower is built
     root, data, kwargs = _read_fields(Site, path, optional=("name", "home"), document=document)
     kwargs["safety"] = _merge_clearance_defaults(kwargs.get("safety"), data, root)
     kwargs["towers"] = _resolve_meshes(kwargs["towers"], data, root, Path(path).parent)
@@ -500,6 +513,7 @@ def load_ledger_site(path: str | Path, columns: dict[str, str] | None = None,
         Naming the file, the row and the column, and what was expected.
     """
 
+    _check_tower_count(path)
     ledger = read_ledger(path, columns)
     data = ledger_site_data(ledger, dem)
     try:

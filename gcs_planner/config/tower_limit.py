@@ -1,0 +1,110 @@
+"""The tower-count limit of a site: refuse at once what would plan for hours.
+
+Planning costs about 3 s of wall time per tower on a 2-core machine (measured: 10
+towers 22 s, 30 towers 93 s, docs/reliability.md), and reading a big file is slow too
+(a 2.2 MB site YAML of 20 000 towers takes 5.4 s to parse; a 13 MB CSV ledger of 300 000
+rows 28 s). So the towers are counted twice: :func:`quick_count` scans the raw bytes
+before anything is parsed (a regular-expression pass, milliseconds for 20 MB), and
+:func:`check_count` checks the exact number of the parsed document before any tower
+is built (it also catches YAML aliases that multiply a short list).
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import re
+import zipfile
+
+from gcs_planner.errors import ConfigError
+
+#: towers one ``plan`` takes by default (about 25 min of planning on this machine)
+DEFAULT_MAX_TOWERS = 500
+_ENV = "GCS_PLANNER_MAX_TOWERS"
+_limit: int | None = None
+
+#: ``towers:`` at the top level, followed by a block sequence (not a flow ``[...]``)
+_TOWERS_KEY = re.compile(rb"^towers[ \t]*:[ \t]*(?:#[^\n]*)?\r?\n", re.M)
+_FIRST_ITEM = re.compile(rb"^([ \t]*)-(?=[ \t\r\n])", re.M)
+#: the first line after the block at column 0 that is not a comment or an item
+#: (a literal "\n" prefix: the engine skips to newlines, ~40 ms for 20 MB; "^" with
+#: re.M tried every byte, 0.5 s)
+_TOP_LEVEL = re.compile(rb"\n(?:[^\s#-]|-[^ \t\r\n])")
+_INDENTED_END = re.compile(rb"\n[^\s#]")  # the same when the items are indented
+_PLACEMARK = re.compile(rb"<(?:kml:)?Placemark[\s>]")
+
+
+def set_max_towers(n: int | None) -> None:
+    """Set the limit for this process (None: back to $GCS_PLANNER_MAX_TOWERS / the default)."""
+    global _limit
+    _limit = n
+
+
+def max_towers() -> int:
+    """The limit in force now."""
+    if _limit is not None:
+        return _limit
+    try:
+        return max(1, int(os.environ.get(_ENV, DEFAULT_MAX_TOWERS)))
+    except ValueError:
+        return DEFAULT_MAX_TOWERS
+
+
+def quick_count(raw: bytes, suffix: str) -> int | None:
+    """Towers in a site file's bytes, counted without parsing; None when unknown.
+
+    Site YAML: the items of the top-level block sequence ``towers:`` (a flow sequence or
+    an alias is left to :func:`check_count`). CSV ledger: non-blank lines after the
+    header (launch rows included: a bound, not the exact count). KML / KMZ: placemarks.
+    """
+    suffix = suffix.lower()
+    if suffix == ".csv":
+        lines = raw.count(b"\n") + (0 if raw.endswith(b"\n") else 1)
+        return max(lines - raw.count(b"\n\n") - raw.count(b"\r\n\r\n") - 1, 0)
+    if suffix == ".kmz":
+        try:
+            with zipfile.ZipFile(io.BytesIO(raw)) as zf:
+                kml = [n for n in zf.namelist() if n.lower().endswith(".kml")]
+                entry = "doc.kml" if "doc.kml" in kml else (kml[0] if kml else None)
+                if entry is None or zf.getinfo(entry).file_size > 64 * 1024 * 1024:
+                    return None  # the ledger reader says why
+                raw = zf.read(entry)
+        except zipfile.BadZipFile:
+            return None
+        suffix = ".kml"
+    if suffix == ".kml":
+        return len(_PLACEMARK.findall(raw))
+    return _yaml_count(raw)
+
+
+def _yaml_count(raw: bytes) -> int | None:
+    key = _TOWERS_KEY.search(raw)
+    if key is None:
+        return None
+    first = _FIRST_ITEM.search(raw, key.end())
+    if first is None:
+        return None
+    indent = first.group(1)
+    end_match = (_INDENTED_END if indent else _TOP_LEVEL).search(raw, key.end() - 1)
+    end = end_match.start() if end_match is not None else len(raw)
+    if first.start() >= end:
+        return None
+    start = first.start() - 1  # the newline before the first item
+    return sum(raw.count(b"\n" + indent + b"-" + after, start, end) for after in (b" ", b"\t", b"\n", b"\r"))
+
+
+def check_count(count: int | None, file: str, rows: bool = False) -> None:
+    """Refuse ``count`` towers over the limit, in one line naming the file and the limit."""
+    limit = max_towers()
+    if count is None or count <= limit:
+        return
+    what = f"{count} rows (towers and launch points)" if rows else f"{count} towers"
+    raise ConfigError(file, "towers", f"{what}, over the limit of {limit} towers per plan "
+                      f"(about 3 s of planning each; raise it with gcs-planner --max-towers N, "
+                      "or split the site)")
+
+
+def check_file(path: str | os.PathLike[str], raw: bytes) -> None:
+    """:func:`quick_count` then :func:`check_count` for a site or ledger file's bytes."""
+    suffix = os.path.splitext(os.fspath(path))[1]
+    check_count(quick_count(raw, suffix), os.fspath(path), rows=suffix.lower() == ".csv")
