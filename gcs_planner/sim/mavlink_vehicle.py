@@ -25,6 +25,7 @@ from gcs_planner.sim.command_server import (
     from_long,
 )
 from gcs_planner.sim.fence import SimFence
+from gcs_planner.sim.gcs_failsafe import GcsFailsafe
 from gcs_planner.sim.mission_server import MissionHooks, MissionServer
 from gcs_planner.sim.param_protocol import ParameterTable
 from gcs_planner.sim.personality import Personality
@@ -87,6 +88,7 @@ class MavlinkVehicle:
         self.photos: list = []
         # ArduPilot personality only: PX4's table has no FENCE_* parameters
         self.fence = SimFence() if self.params.index_of("FENCE_ENABLE") is not None else None
+        self.gcs_failsafe = GcsFailsafe() if self.params.index_of("FS_GCS_ENABLE") is not None else None
         self._after_ack: list | None = None  # output held back while a command runs
         self._handlers = {
             "COMMAND_LONG": lambda m: self._command(m, from_long),
@@ -97,6 +99,7 @@ class MavlinkVehicle:
             "PARAM_REQUEST_READ": self._param_read,
             "PARAM_SET": self._param_set,
             "TIMESYNC": self._timesync,
+            "HEARTBEAT": self._heartbeat,
         }
 
     # ------------------------------------------------------------------ input
@@ -169,6 +172,12 @@ class MavlinkVehicle:
         self.schedule.request_group(msg.req_stream_id, msg.req_message_rate,
                                     bool(msg.start_stop) and msg.req_message_rate > 0,
                                     self.ap.time_s)
+
+    def _heartbeat(self, msg) -> None:
+        """The ground station's heartbeat feeds the GCS failsafe (from SYSID_MYGCS only)."""
+        if self.gcs_failsafe is not None and msg.type == mavlink.MAV_TYPE_GCS \
+                and msg.get_srcSystem() == int(self.params.value("SYSID_MYGCS")):
+            self.gcs_failsafe.heard(self.ap.time_s)
 
     def _timesync(self, msg) -> None:
         """Answer a TIMESYNC request with the vehicle's clock (sim time, ns)."""
@@ -282,6 +291,9 @@ class MavlinkVehicle:
         if self.fence is not None:
             self.fence.check(self.ap.time_s, lambda: self.ap.state, self.params.value, self.statustext,
                              self.commands.change_mode)
+        if self.gcs_failsafe is not None:
+            self.gcs_failsafe.check(self.ap.time_s, lambda: self.ap.state, self.params.value, self.statustext,
+                                    self.commands.change_mode, self.ap.disarm)
         for event in self.ap.drain_events():
             kind = type(event).__name__
             if kind == "StatusText":

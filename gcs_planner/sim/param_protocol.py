@@ -58,6 +58,12 @@ ARDUPILOT_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec("LAND_SPEED", INT16), ParamSpec("DISARM_DELAY", INT8),
     ParamSpec("WP_YAW_BEHAVIOR", INT8), ParamSpec("ANGLE_MAX", INT16),
     ParamSpec("PILOT_TKOFF_ALT"),
+    # the rest of what `fly` reads by name (mission/flight_time.VEHICLE_PARAMS), from the Autopilot
+    ParamSpec("WPNAV_ACCEL_Z"), ParamSpec("WPNAV_JERK"), ParamSpec("ATC_INPUT_TC"),
+    ParamSpec("RTL_SPEED"), ParamSpec("LAND_SPEED_HIGH"), ParamSpec("LAND_ALT_LOW"),
+    # the GCS failsafe (sim/gcs_failsafe.py acts on them); ArduCopter V4.7's defaults
+    ParamSpec("FS_GCS_ENABLE", INT8, 0), ParamSpec("FS_GCS_TIMEOUT", REAL32, 5.0),
+    ParamSpec("FS_OPTIONS", INT32, 16),
 )
 
 PX4_PARAMS: tuple[ParamSpec, ...] = (
