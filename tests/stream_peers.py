@@ -112,27 +112,51 @@ class PtyVehicle(_Recorder):
         self.unplug()
 
 
-class TcpVehicle(_Recorder):
-    """A TCP server on 127.0.0.1 that sends 20 Hz heartbeats to its one client."""
+class _TcpServer(_Recorder):
+    """A TCP server on 127.0.0.1 for one client at a time, cut and restored on demand."""
 
     def __init__(self) -> None:
         super().__init__()
-        self._mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
         self._listener: socket.socket | None = None
         self._client: socket.socket | None = None
         self._lock = threading.Lock()
         self._stop = threading.Event()
         self.port = 0
-        self.accepted = 0
         self.restore()
+
+    def _start(self) -> None:
         self._thread = threading.Thread(target=self._run, daemon=True)
         self._thread.start()
+
+    def _run(self) -> None:
+        raise NotImplementedError
+
+    def _accept(self, listener: socket.socket) -> None:
+        conn, _ = listener.accept()
+        with self._lock:
+            self._client = conn
+            self.new_connection()
+
+    def _read(self, client: socket.socket) -> bytes:
+        """The client's bytes; b"" (and the client forgotten) when it closed."""
+        data = client.recv(65536)
+        if not data:
+            with self._lock:
+                self._client = None
+            client.close()
+        return data
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join(2.0)
+        self.cut()
 
     @property
     def url(self) -> str:
         return f"tcp:127.0.0.1:{self.port}"
 
     def restore(self) -> None:
+        """Listen again on the same port."""
         sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
         sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         sock.bind(("127.0.0.1", self.port))
@@ -153,6 +177,16 @@ class TcpVehicle(_Recorder):
         if listener is not None:
             listener.close()
 
+
+class TcpVehicle(_TcpServer):
+    """A TCP server on 127.0.0.1 that sends 20 Hz heartbeats to its one client."""
+
+    def __init__(self) -> None:
+        self._mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+        self.accepted = 0
+        super().__init__()
+        self._start()
+
     def _run(self) -> None:
         next_hb = 0.0
         while not self._stop.is_set():
@@ -165,18 +199,12 @@ class TcpVehicle(_Recorder):
             try:
                 ready = select.select(watch, [], [], 0.02)[0]
                 if listener is not None and listener in ready and client is None:
-                    conn, _ = listener.accept()
-                    with self._lock:
-                        self._client = conn
-                        self.accepted += 1
-                        self.new_connection()
+                    self._accept(listener)
+                    self.accepted += 1
                     continue
                 if client is not None and client in ready:
-                    data = client.recv(4096)
+                    data = self._read(client)
                     if not data:
-                        with self._lock:
-                            self._client = None
-                        client.close()
                         continue
                     self.feed(data)
                 if client is not None and time.monotonic() >= next_hb:
@@ -185,53 +213,20 @@ class TcpVehicle(_Recorder):
             except OSError:
                 time.sleep(0.02)
 
-    def close(self) -> None:
-        self._stop.set()
-        self._thread.join(2.0)
-        self.cut()
 
-
-class TcpUdpBridge(_Recorder):
+class TcpUdpBridge(_TcpServer):
     """TCP server on 127.0.0.1 in front of a vehicle that sends UDP to ``vehicle_port``."""
 
     def __init__(self, vehicle_port: int = 0, vehicle: tuple[str, int] | None = None) -> None:
         """``vehicle_port``: the port a vehicle sends to (SITL's udpclient); or ``vehicle``:
         the address of a vehicle that listens (the built-in sim), told of us by our traffic."""
-        super().__init__()
         self._udp = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self._udp.bind(("127.0.0.1", vehicle_port))
         self._vehicle: tuple[str, int] | None = vehicle
-        self._listener: socket.socket | None = None
-        self._client: socket.socket | None = None
-        self._lock = threading.Lock()
-        self._stop = threading.Event()
-        self.port = 0
         #: called with the messages received so far; True cuts the bridge at once
         self.cut_when: Callable[[list[Any]], bool] | None = None
-        self.restore()
-        self._thread = threading.Thread(target=self._run, daemon=True)
-        self._thread.start()
-
-    @property
-    def url(self) -> str:
-        return f"tcp:127.0.0.1:{self.port}"
-
-    def restore(self) -> None:
-        sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        sock.bind(("127.0.0.1", self.port))
-        sock.listen(1)
-        self.port = sock.getsockname()[1]
-        with self._lock:
-            self._listener = sock
-
-    def cut(self) -> None:
-        with self._lock:
-            client, listener = self._client, self._listener
-            self._client = self._listener = None
-        for sock in (client, listener):
-            if sock is not None:
-                sock.close()
+        super().__init__()
+        self._start()
 
     def _run(self) -> None:
         while not self._stop.is_set():
@@ -245,17 +240,10 @@ class TcpUdpBridge(_Recorder):
                     if client is not None:
                         client.sendall(data)  # the vehicle's telemetry, lost while cut
                 if listener is not None and listener in ready and client is None:
-                    conn, _ = listener.accept()
-                    with self._lock:
-                        self._client = conn
-                        self.new_connection()
+                    self._accept(listener)
                 if client is not None and client in ready:
-                    data = client.recv(65536)
-                    if not data:
-                        with self._lock:
-                            self._client = None
-                        client.close()
-                    elif self._vehicle is not None:
+                    data = self._read(client)
+                    if data and self._vehicle is not None:
                         self.feed(data)
                         when = self.cut_when
                         if when is not None and when(self.received):
@@ -267,7 +255,5 @@ class TcpUdpBridge(_Recorder):
                 time.sleep(0.02)
 
     def close(self) -> None:
-        self._stop.set()
-        self._thread.join(2.0)
-        self.cut()
+        super().close()
         self._udp.close()
