@@ -91,3 +91,22 @@ def test_ctrl_c_during_an_upload_reads_back_and_clears():
     with pytest.raises(UploadInterrupted, match="upload interrupted; read back: .*first 6 of the new 20.*cleared") as info:
         upload_verified(t, NEW, Autopilot.ARDUPILOT)
     assert info.value.exit_code == 130 and t.cleared == 1
+
+
+def test_a_retry_that_gets_no_answer_keeps_what_the_first_attempt_did():
+    """A link that went away mid-upload (a TCP bridge dropped, issue 19): attempt 1 stored
+    items and broke off, attempt 2 got no answer to MISSION_COUNT. Its "unchanged or
+    empty" alone would hide the first attempt's items."""
+    from gcs_planner.link.transfer.results import TransferTimeout
+
+    errors = iter([TransferTimeout("mission upload: the vehicle stopped asking after item 5 (5 retries)"),
+                   LinkError("mission upload: no answer to MISSION_COUNT after 5 retries (1.5 s each); "
+                             "the vehicle's mission list is unchanged or empty")])
+    t = ScriptedTransport(_spliced(6))
+    t.upload = lambda items, mission_type=0: (_ for _ in ()).throw(next(errors))  # type: ignore[method-assign]
+    with pytest.raises(LinkError) as info:
+        upload_verified(t, NEW, Autopilot.ARDUPILOT)
+    msg = str(info.value)
+    assert msg.startswith("mission upload: the vehicle stopped asking after item 5 (5 retries); then, tried "
+                          "again from MISSION_COUNT: mission upload: no answer to MISSION_COUNT"), msg
+    assert "first 6 of the new 20" in msg and t.cleared == 1

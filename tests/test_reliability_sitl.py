@@ -138,4 +138,5 @@ def test_tcp_through_a_bridge_that_drops_is_reconnected_and_uploads_fail_clearly
     message = str(info.value)
     print(f"real ArduCopter, TCP bridge gone mid-upload ({took:.1f} s):", message)
     assert "PARTIAL" not in message and "could not read back" in message
+    assert "stopped asking after item" in message  # the first attempt's items are not hidden
     assert message.endswith("clear it before flying")  # said, not guessed: the link is gone

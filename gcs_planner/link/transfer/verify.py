@@ -86,7 +86,13 @@ def upload_verified(
         ``clear_on_failure`` the list was then cleared and the message says so), the
         read-back failed, or the read-back differs from what was sent.
     """
+    earlier: list[str] = []  # what broke the attempts before the last one
+
     def failed(message: str) -> str:
+        # "no answer to MISSION_COUNT; unchanged or empty" on a retry is only true of the
+        # retry: the attempt before may have stored items (a link that went away mid-upload)
+        if earlier:
+            message = f"{'; '.join(earlier)}; then, tried again from MISSION_COUNT: {message}"
         return after_failure(transport, items, autopilot, mission_type, message, clear_on_failure)
 
     for attempt in range(1, attempts + 1):
@@ -94,7 +100,9 @@ def upload_verified(
             report = _upload_and_compare(transport, items, autopilot, mission_type)
         except TransferTimeout as exc:
             if attempt < attempts:
+                earlier.append(str(exc))
                 continue
+            earlier.clear()  # the last attempt broke off the same way: its words say it all
             raise LinkError(failed(str(exc))) from exc
         except TransferRefused as exc:  # the vehicle's MAV_MISSION_RESULT stays a value
             raise TransferRefused(failed(str(exc)), exc.result) from exc
