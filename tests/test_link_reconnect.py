@@ -159,3 +159,49 @@ def test_a_flight_through_a_tcp_bridge_that_drops_is_followed_to_the_end(tmp_pat
     assert any("re-opened after" in e for e in result.events), result.events
     assert len(result.outages) == 1 and 1.0 < result.outages[0]["duration_s"] < 10, result.outages
     assert requests_before[0] == 2  # at the start, and again after the re-open
+
+
+def test_fly_over_tcp_logs_a_dropped_bridge_as_an_outage_in_every_output(tmp_path: Path) -> None:
+    """`gcs-planner fly --connect tcp:...` through a TCP bridge to the built-in vehicle; the
+    bridge drops for 2 s mid-flight: flight.json, track.json and the report show the gap."""
+    import json
+
+    from click.testing import CliRunner
+
+    from gcs_planner.cli import cli
+    from gcs_planner.mission.formats import write_mission_files
+
+    write_mission_files(sample_mission("ardupilot"), tmp_path / "m")
+    out = tmp_path / "out"
+    with start_sim("ardupilot", speedup=10) as sim:
+        bridge = TcpUdpBridge(vehicle=("127.0.0.1", sim.port))
+        done = threading.Event()
+
+        def cut_after_the_start() -> None:
+            while not done.is_set():
+                if any(m.get_type() == "COMMAND_LONG" and m.command == mavlink.MAV_CMD_MISSION_START
+                       for m in list(bridge.received)):
+                    time.sleep(0.5)
+                    bridge.cut()
+                    time.sleep(2.0)
+                    bridge.restore()
+                    return
+                time.sleep(0.05)
+
+        watcher = threading.Thread(target=cut_after_the_start, daemon=True)
+        watcher.start()
+        try:
+            result = CliRunner().invoke(cli, ["fly", str(tmp_path / "m"), "--connect", bridge.url, "-o", str(out)])
+        finally:
+            done.set()
+            watcher.join(5)
+            bridge.close()
+    assert result.exit_code == 0, result.output
+    assert "re-opened after" in result.output and "link outages: 1" in result.output, result.output
+    flight = json.loads((out / "flight.json").read_text())
+    track = json.loads((out / "track.json").read_text())
+    assert flight["outcome"] == "completed" and len(flight["outages"]) == 1, flight
+    assert 1.5 < flight["outages"][0]["duration_s"] < 15
+    assert track["link_outages"] == flight["outages"]
+    assert any("re-opened after" in e for e in flight["events"])
+    assert "flight: link lost at" in (out / "report.html").read_text()  # the metrics table
