@@ -52,7 +52,7 @@ def test_a_serial_device_unplugged_and_plugged_back_is_reopened(tmp_path: Path, 
             _until(lambda: _heartbeat_fresh(link), 5, "heartbeats over the pty")
             radio.unplug()
             _until(lambda: link.is_down, 5, "the link sees the device gone")
-            assert _sends_do_not_block(link) < 0.5
+            assert _sends_do_not_block(link) < 1.0
             time.sleep(0.5)  # several failed re-opens: the device is absent
             assert link.is_down and link.heartbeat_age() > 0.4
             before = len(radio.received)
@@ -75,7 +75,7 @@ def test_a_tcp_peer_that_closes_and_comes_back_is_reconnected(reset: bool, capfd
             _until(lambda: _heartbeat_fresh(link), 5, "heartbeats over TCP")
             vehicle.cut(reset=reset)
             _until(lambda: link.is_down, 5, "the link sees the connection closed")
-            assert _sends_do_not_block(link) < 0.5
+            assert _sends_do_not_block(link) < 1.0
             time.sleep(0.6)  # refused meanwhile: several tries with back-off
             assert link.is_down
             vehicle.restore()

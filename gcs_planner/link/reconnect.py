@@ -2,13 +2,15 @@
 
 A UDP link needs nothing: datagrams resume when the vehicle (or the relay) does. A TCP
 connection closed or reset by the peer (SITL restarted, a telemetry bridge dropped) and
-a serial device that vanished (a USB radio unplugged) stay dead in pymavlink unless it
-is told to reconnect, and its own reconnection blocks the caller for seconds per try
-and prints to stdout. Here the receive thread of :class:`~gcs_planner.link.connection.VehicleLink`
-notices the closure (:func:`watch_for_closure`), drops the dead port (:func:`drop`) and
-tries :func:`reopen` on the same connection string with :class:`Backoff` until it
-succeeds; the pymavlink object (its parser, sequence numbers and signing state) is kept,
-only its port is replaced.
+a serial device that vanished (a USB radio unplugged) need a new port. pymavlink's own
+``autoreconnect`` makes one, but inside ``recv`` / ``write``: it held our send lock for
+5 s per closure (measured against a refused TCP port) and printed "EOF on TCP socket",
+"Connection refused sleeping", "Device ... is dead" to stdout. Here the receive thread
+of :class:`~gcs_planner.link.connection.VehicleLink` notices the closure
+(:func:`watch_for_closure`), drops the dead port (:func:`drop`: sends are lost at once
+meanwhile) and tries :func:`new_port` on the same address or device with
+:class:`Backoff` until one opens, then :func:`install` puts it in place; the pymavlink
+object (its parser, sequence numbers and signing state) is kept.
 """
 
 from __future__ import annotations
@@ -92,7 +94,7 @@ def _at_eof(sock: socket.socket) -> bool:
 
 
 def drop(conn: Any) -> None:
-    """Close the dead port so that sends are silently lost until :func:`reopen`."""
+    """Close the dead port so that sends are silently lost until :func:`install`."""
     if isinstance(conn, mavutil.mavserial):
         conn.portdead = True  # pymavlink prints "Device ... is dead" once per death otherwise
     if conn.port is not None:
