@@ -115,13 +115,13 @@ class PtyVehicle(_Recorder):
 class _TcpServer(_Recorder):
     """A TCP server on 127.0.0.1 for one client at a time, cut and restored on demand."""
 
-    def __init__(self) -> None:
+    def __init__(self, port: int = 0) -> None:
         super().__init__()
         self._listener: socket.socket | None = None
         self._client: socket.socket | None = None
         self._lock = threading.Lock()
         self._stop = threading.Event()
-        self.port = 0
+        self.port = port
         self.restore()
 
     def _start(self) -> None:
@@ -181,10 +181,10 @@ class _TcpServer(_Recorder):
 class TcpVehicle(_TcpServer):
     """A TCP server on 127.0.0.1 that sends 20 Hz heartbeats to its one client."""
 
-    def __init__(self) -> None:
+    def __init__(self, port: int = 0) -> None:
         self._mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
         self.accepted = 0
-        super().__init__()
+        super().__init__(port)
         self._start()
 
     def _run(self) -> None:

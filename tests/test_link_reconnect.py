@@ -205,3 +205,30 @@ def test_fly_over_tcp_logs_a_dropped_bridge_as_an_outage_in_every_output(tmp_pat
     assert track["link_outages"] == flight["outages"]
     assert any("re-opened after" in e for e in flight["events"])
     assert "flight: link lost at" in (out / "report.html").read_text()  # the metrics table
+
+
+def test_a_tcp_vehicle_that_is_not_listening_yet_is_waited_for_quietly(capfd) -> None:
+    import socket
+
+    from gcs_planner.errors import LinkError
+
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    # nobody listens: refused at every try, one line at the end, nothing on stdout
+    start = time.monotonic()
+    with pytest.raises(LinkError, match=rf"cannot open tcp:127.0.0.1:{port}: .*refused \(tried \d+ times"):
+        connect(f"tcp:127.0.0.1:{port}", LinkOptions(heartbeat_timeout=1.5, reopen=Backoff(0.1, 2.0, 0.3)))
+    assert time.monotonic() - start < 5
+    # a vehicle that starts listening a moment after us (SITL still booting) is reached
+    started: list[TcpVehicle] = []
+    late = threading.Timer(0.6, lambda: started.append(TcpVehicle(port)))
+    late.start()
+    try:
+        with connect(f"tcp:127.0.0.1:{port}", LinkOptions(heartbeat_timeout=10.0, reopen=Backoff(0.1, 2.0, 0.3))) as link:
+            assert link.target_system == 1
+    finally:
+        late.join(5)
+        for vehicle in started:
+            vehicle.close()
+    assert capfd.readouterr().out == ""  # pymavlink printed "[Errno 111] Connection refused sleeping"

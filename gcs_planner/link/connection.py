@@ -234,23 +234,40 @@ _USEC = struct.Struct(">Q")
 RX_POLL_S = 0.02
 
 
+def _open_connection(url: str, options: LinkOptions) -> Any:
+    """pymavlink's connection for ``url``. A TCP peer that refuses (SITL still starting)
+    is tried again with ``options.reopen`` until ``options.heartbeat_timeout``
+    (pymavlink's own retries print "... sleeping" to stdout and wait 1 s each); a missing
+    serial device is said at once (a wrong name is likelier than a radio on its way)."""
+    device, baud = device_string(url)
+    start = time.monotonic()
+    deadline = start + options.heartbeat_timeout
+    tries = 0
+    while True:
+        try:
+            return mavutil.mavlink_connection(
+                device, baud=baud, source_system=options.source_system,
+                source_component=options.source_component,
+                autoreconnect=False,  # we re-open it ourselves (reconnect.py), without blocking
+                retries=0,  # one connect attempt
+            )
+        except (OSError, ValueError) as exc:
+            tries += 1
+            wait = options.reopen.delay(tries)
+            retry = device.startswith("tcp:") and isinstance(exc, (ConnectionRefusedError, TimeoutError))
+            if not retry or time.monotonic() + wait > deadline:
+                suffix = f" (tried {tries} times in {time.monotonic() - start:.0f} s)" if tries > 1 else ""
+                raise LinkError(f"cannot open {url}: {exc}{suffix}") from exc
+            time.sleep(wait)
+
+
 class VehicleLink:
     """One MAVLink link to one vehicle. Open with :func:`connect`."""
 
     def __init__(self, url: str, options: LinkOptions) -> None:
         self.url = url
         self.options = options
-        device, baud = device_string(url)
-        try:
-            self._conn = mavutil.mavlink_connection(
-                device,
-                baud=baud,
-                source_system=options.source_system,
-                source_component=options.source_component,
-                autoreconnect=False,  # we re-open it ourselves (reconnect.py), without blocking
-            )
-        except (OSError, ValueError) as exc:
-            raise LinkError(f"cannot open {url}: {exc}") from exc
+        self._conn = _open_connection(url, options)
         self._reopens = reconnect.reconnectable(self._conn)
         if self._reopens:
             reconnect.watch_for_closure(self._conn)
