@@ -16,8 +16,7 @@ from gcs_planner.config import BatterySpec, UavSpec, load_site
 from gcs_planner.errors import ConfigError, PlanningError
 from gcs_planner.geo import GeoPoint, LocalFrame
 from gcs_planner.mission.samples import sample_route
-from gcs_planner.mission.sortie_energy import RTL_LOITER_S, leg_cost, route_cost
-from gcs_planner.mission.summary import CLIMB_RATE, DESCENT_RATE, flight_time_s
+from gcs_planner.mission.sortie_energy import LegCost, mission_cost
 from gcs_planner.routing.route import Route, RouteWaypoint
 
 REPO = Path(__file__).resolve().parents[1]
@@ -27,38 +26,78 @@ LINE100 = REPO / "configs" / "sites" / "line-100.yaml"
 # --- the energy interface ------------------------------------------------------------
 
 
-def test_leg_cost_by_hand_and_climbs_cost_more_than_descents() -> None:
-    uav = UavSpec(cruise_speed=5.0, battery=BatterySpec(hover_power_w=600.0, cruise_power_w=500.0,
-                                                        climb_wh_per_m=0.03))
-    # 100 m level reaches 5 m/s (needs 5^2 / 2.5 = 10 m): 100 / 5 + 5 / 2.5 = 22 s at cruise power
-    c = leg_cost(100.0, 0.0, 0.0, 4.0, uav)
-    assert c.time_s == pytest.approx(22.0 + 4.0)
-    assert c.energy_wh == pytest.approx((22 * 500 + 4 * 600) / 3600)
-    # 4 m up never reaches 2.5 m/s at 1 m/s2 (needs 6.25 m): triangle, 2 * sqrt(4 / 1) = 4 s
-    up = leg_cost(0.0, 4.0, 0.0, 0.0, uav)
-    assert up.time_s == pytest.approx(4.0)
-    assert up.energy_wh == pytest.approx(4 * 600 / 3600 + 4 * 0.03)
-    # a short horizontal hop under a long climb: the climb sets the time and the power
-    both = leg_cost(3.0, 20.0, 0.0, 0.0, uav)
-    assert both.time_s == pytest.approx(20 / CLIMB_RATE + CLIMB_RATE / 1.0)
-    down = leg_cost(0.0, 0.0, 20.0, 0.0, uav)
-    assert down.time_s == pytest.approx(20 / DESCENT_RATE + DESCENT_RATE / 1.0)
-    assert leg_cost(0.0, 20.0, 0.0, 0.0, uav).energy_wh - down.energy_wh == pytest.approx(
-        (both.time_s - down.time_s) * 600 / 3600 + 20 * 0.03)
+def _route(*points: tuple[float, float, float], hold_s: float = 0.0) -> Route:
+    """A route through ``points`` (ENU m); the last one is a viewpoint held ``hold_s``."""
+    from gcs_planner.routing.route import Viewpoint
 
-
-def test_route_cost_by_hand_and_never_below_todays_estimate() -> None:
     frame = LocalFrame(GeoPoint(28.2, 112.9, 80.0))
-    route = Route(frame=frame, waypoints=(RouteWaypoint((0.0, 0.0, 20.0), 0),
-                                          RouteWaypoint((100.0, 0.0, 20.0), 1)),
-                  legs=(), takeoff_alt=20.0, cruise_speed=5.0, fence=(), fence_max_alt=100.0,
-                  rally=(), ground_alt_spread=0.0)
-    # take-off 20 / 2.5 + 2.5 / 1 = 10.5; level 22; RTL loiter 5; 10 m down at 1.5 m/s:
-    # 10 / 1.5 + 1.5 / 1; the last 10 m at LAND_SPEED 0.5 m/s: 20
-    want = 10.5 + 22.0 + 5.0 + (10 / 1.5 + 1.5) + 20.0
-    assert route_cost(route, UavSpec()).time_s == pytest.approx(want)
-    sample = sample_route()
-    assert route_cost(sample, UavSpec()).time_s > flight_time_s(sample)  # ramps, RTL, landing
+    wps = [RouteWaypoint(p, 0) for p in points]
+    vp = Viewpoint("x", "t", "head", points[-1], (1.0, 0.0, 0.0), 0.0, 0.0, 5.0, hold_s)
+    wps[-1] = replace(wps[-1], viewpoint=vp)
+    return Route(frame=frame, waypoints=tuple(wps), legs=(), takeoff_alt=points[0][2],
+                 cruise_speed=5.0, fence=(), fence_max_alt=200.0, rally=(), ground_alt_spread=0.0)
+
+
+def test_mission_cost_is_the_flight_time_model_split_by_phase() -> None:
+    from gcs_planner.mission import build_mission
+    from gcs_planner.mission.flight_time import WpNavParams, estimate
+
+    uav = UavSpec(battery=BatterySpec(hover_power_w=600.0, cruise_power_w=500.0, climb_wh_per_m=0.03))
+    mission = build_mission(_route((0.0, 0.0, 20.0), (200.0, 0.0, 20.0), hold_s=4.0))
+    est = estimate(mission)
+    cost = mission_cost(mission, uav)
+    assert cost.time_s == pytest.approx(est.total_s)  # the seconds plan prints, not a second model
+    assert sum(v for _, v in cost.phases_s) == pytest.approx(est.total_s)
+    p = WpNavParams()
+    # holds: the viewpoint's 4 s, RTL's loiter and its stage changes, the first waypoint
+    # (at the take-off point: no leg, only its settling)
+    in_place = sum(i.seconds for i in est.items if i.phase == "transit" and i.horizontal_m < 1e-3)
+    assert 0.0 < in_place < 1.0
+    assert cost.phase("hover") == pytest.approx(4.0 + p.rtl_loiter_s + p.rtl_extra_s + in_place)
+    takeoff = next(i for i in est.items if i.phase == "takeoff")
+    assert cost.phase("climb") == pytest.approx(takeoff.seconds)  # level legs after it
+    # 200 m out at 5 m/s and 200 m back at WPNAV_SPEED (RTL_SPEED 0) are cruising
+    assert cost.phase("cruise") > 200 / 5.0 + 200 / p.speed
+    # landing from 20 m: 10 m at WPNAV_SPEED_DN (1.5 m/s, ramps), 10 m at LAND_SPEED (0.5 m/s)
+    assert cost.phase("descent") == 0.0
+    assert 10 / 1.5 + 10 / 0.5 + p.land_extra_s < cost.phase("landing") < 10 / 1.5 + 10 / 0.5 + p.land_extra_s + 4
+    want = (cost.phase("cruise") * 500 + (est.total_s - cost.phase("cruise")) * 600) / 3600 + est.climb_m * 0.03
+    assert cost.energy_wh == pytest.approx(want)
+    assert est.climb_m == pytest.approx(20.0, abs=0.01)
+
+
+def test_climbs_cost_more_than_descents_and_vertical_legs_are_not_cruise() -> None:
+    from gcs_planner.mission import build_mission
+    from gcs_planner.mission.flight_time import estimate
+
+    battery = BatterySpec(hover_power_w=600.0, cruise_power_w=500.0, climb_wh_per_m=0.03)
+    uav = UavSpec(battery=battery)
+    up = build_mission(_route((0.0, 0.0, 10.0), (3.0, 0.0, 40.0)))
+    down = build_mission(_route((0.0, 0.0, 40.0), (3.0, 0.0, 10.0)))
+    up_leg, down_leg = (max(estimate(m).items, key=lambda i: i.seconds if i.phase == "stop" else 0)
+                        for m in (up, down))
+    # 3 m across, 30 m up or down: the vertical axis sets the pace, so it is no cruise
+    assert mission_cost(up, uav).phase("climb") >= up_leg.seconds > 30 / 2.5
+    assert mission_cost(down, uav).phase("descent") >= down_leg.seconds > 30 / 1.5
+    # every metre climbed costs climb_wh_per_m on top of the time's power
+    flat = UavSpec(battery=replace(battery, climb_wh_per_m=0.0))
+    for m in (up, down):
+        assert mission_cost(m, uav).energy_wh - mission_cost(m, flat).energy_wh == pytest.approx(
+            0.03 * estimate(m).climb_m)
+    assert estimate(up).climb_m == pytest.approx(40.0, abs=0.01)  # take-off 10, leg 30
+    assert estimate(down).climb_m == pytest.approx(45.0, abs=0.01)  # take-off 40, RTL up to RTL_ALT 15
+
+
+def test_sorties_are_sized_by_the_seconds_plan_prints(tmp_path: Path) -> None:
+    from gcs_planner.mission.summary import flight_estimate
+
+    data = yaml.safe_load(LINE100.read_text())
+    data["inspection"] = {"targets": ["head"], "towers": ["T2"]}
+    path = tmp_path / "site.yaml"
+    path.write_text(yaml.safe_dump(data))
+    (sortie,) = plan_sorties(load_site(path))
+    assert sortie.cost.time_s == pytest.approx(flight_estimate(sortie.output.mission)["total_s"], abs=0.05)
+    assert sortie.cost.energy_wh > sortie.cost.time_s * 520 / 3600  # never below all-cruise power
 
 
 # --- the splitter, against a stand-in planner of known cost --------------------------
@@ -77,26 +116,15 @@ def _fake_planner(monkeypatch, per_tower_wh: dict[str, float], items_per_tower: 
     def fake(site, **_kw):
         ids = site.inspection.towers
         wh = sum(per_tower_wh[t] for t in ids)
-        hover = UavSpec().battery.hover_power_w
-        # hover time giving exactly `wh` at the hover power (no climb: z stays 0)
-        route = Route(frame=LocalFrame(site.home), waypoints=(RouteWaypoint((0.0, 0.0, 0.0), 0),
-                                                              RouteWaypoint((0.0, 0.0, 0.0), 0)),
-                      legs=(), takeoff_alt=0.0, cruise_speed=5.0, fence=(), fence_max_alt=100.0,
-                      rally=(), ground_alt_spread=0.0)
-        route = _with_hold(route, wh * 3600 / hover - RTL_LOITER_S)  # RTL's loiter over home
         if calls is not None:
             calls.append(ids)
-        return SimpleNamespace(route=route, mission=SimpleNamespace(items=(0,) * (items_per_tower * len(ids))),
-                               site=site, warnings=())
+        mission = SimpleNamespace(items=(0,) * (items_per_tower * len(ids)), wh=wh)
+        return SimpleNamespace(route=sample_route(), mission=mission, site=site, warnings=())
 
+    hover = UavSpec().battery.hover_power_w
     monkeypatch.setattr(sorties_mod, "plan_site", fake)
-
-
-def _with_hold(route: Route, hold_s: float) -> Route:
-    from gcs_planner.routing.route import Viewpoint
-
-    vp = Viewpoint("x", "t", "head", (0.0, 0.0, 0.0), (1.0, 0.0, 0.0), 0.0, 0.0, 5.0, hold_s)
-    return replace(route, waypoints=(route.waypoints[0], replace(route.waypoints[1], viewpoint=vp)))
+    # the stand-in mission costs the towers' sum (hovering), whatever its items
+    monkeypatch.setattr(sorties_mod, "mission_cost", lambda m, _uav: LegCost(m.wh * 3600 / hover, m.wh))
 
 
 def test_sorties_fill_the_battery_without_splitting_a_tower(monkeypatch) -> None:
@@ -241,7 +269,6 @@ def test_sorties_map_draws_each_sortie_where_it_flies() -> None:
 
     from gcs_planner.app.sortie_map import sorties_html
     from gcs_planner.app.sorties import Sortie
-    from gcs_planner.mission.sortie_energy import LegCost
 
     site = load_site(LINE100)
     sorties = []

@@ -21,51 +21,85 @@ import yaml
 
 from gcs_planner.app.sorties import plan_sorties
 from gcs_planner.config import load_site
-from gcs_planner.mission.sortie_energy import route_cost
+from gcs_planner.mission.sortie_energy import mission_cost
 
 REPO = Path(__file__).resolve().parents[1]
 
 
 def _tlog_energy(tlog: Path, cruise: float) -> dict:
-    """Energy used in the air (Wh) and hover / cruise power (W) from a flight's tlog.
+    """Energy used (Wh) and hover / cruise power (W) from a flight's tlog.
 
     Power is SYS_STATUS volts x amps; it is integrated over the vehicle's own clock
-    (time_boot_ms: SITL runs faster than the wall clock) from lift-off to touch-down
-    (relative altitude above 0.3 m), the span the sortie model covers.
+    (time_boot_ms: SITL runs faster than the wall clock) over two spans: armed to
+    disarmed (what the battery gives for the mission: the flight-time model's span,
+    MISSION_START to disarm, plus the second between arming and starting it) and
+    airborne (relative altitude above 0.3 m).
     """
     from pymavlink import mavutil
 
     log = mavutil.mavlink_connection(str(tlog))
     speed = climb = alt = 0.0
     boot_ms = None
-    samples: list[tuple[float, float, bool]] = []  # (vehicle s, W, airborne)
+    armed = False
+    samples: list[tuple[float, float, bool, bool]] = []  # (vehicle s, W, airborne, armed)
     hover, level = [], []
     while True:
-        m = log.recv_match(type=["SYS_STATUS", "VFR_HUD", "GLOBAL_POSITION_INT"])
+        m = log.recv_match(type=["SYS_STATUS", "VFR_HUD", "GLOBAL_POSITION_INT", "HEARTBEAT"])
         if m is None:
             break
         t = m.get_type()
-        if t == "VFR_HUD":
+        if t == "HEARTBEAT" and m.get_srcComponent() == 1 and m.type != mavutil.mavlink.MAV_TYPE_GCS:
+            armed = bool(m.base_mode & mavutil.mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+        elif t == "VFR_HUD":
             speed, climb = m.groundspeed, m.climb
         elif t == "GLOBAL_POSITION_INT":
             alt, boot_ms = m.relative_alt / 1000.0, m.time_boot_ms
         elif t == "SYS_STATUS" and boot_ms is not None and m.current_battery >= 0:
             watts = m.voltage_battery / 1000.0 * m.current_battery / 100.0
-            samples.append((boot_ms / 1000.0, watts, alt > 0.3))
+            samples.append((boot_ms / 1000.0, watts, alt > 0.3, armed))
             if alt > 3.0 and speed < 0.3 and abs(climb) < 0.2:
                 hover.append(watts)
             elif alt > 3.0 and abs(speed - cruise) < 0.5 and abs(climb) < 0.2:
                 level.append(watts)
-    air = [i for i, s in enumerate(samples) if s[2]]
-    energy = None
-    if air:
-        span = samples[air[0]:air[-1] + 1]
-        energy = sum(0.5 * (a[1] + b[1]) * (b[0] - a[0]) for a, b in zip(span, span[1:])) / 3600.0
-        airborne_s = span[-1][0] - span[0][0]
-    return {"energy_wh": energy, "airborne_s": airborne_s if air else None,
+
+    def span(flag: int) -> tuple[float | None, float | None]:
+        idx = [i for i, s in enumerate(samples) if s[flag]]
+        if not idx:
+            return None, None
+        part = samples[idx[0]:idx[-1] + 1]
+        wh = sum(0.5 * (a[1] + b[1]) * (b[0] - a[0]) for a, b in zip(part, part[1:])) / 3600.0
+        return wh, part[-1][0] - part[0][0]
+
+    energy, airborne_s = span(2)
+    armed_wh, armed_s = span(3)
+    return {"energy_wh": armed_wh, "armed_s": armed_s, "airborne_wh": energy, "airborne_s": airborne_s,
             "hover_w": statistics.median(hover) if hover else None,
             "cruise_w": statistics.median(level) if level else None,
             "hover_samples": len(hover), "cruise_samples": len(level), "samples": len(samples)}
+
+
+BATTERY_PARAMS = ("BATT_MONITOR", "BATT_CAPACITY", "SIM_BATT_CAP_AH", "SIM_BATT_VOLTAGE")
+
+
+def _battery_params(url: str) -> dict:
+    """SITL's battery model as the vehicle reports it (PARAM_REQUEST_READ each name)."""
+    from pymavlink import mavutil
+
+    link = mavutil.mavlink_connection(url, source_system=250)
+    try:
+        assert link.wait_heartbeat(timeout=30), "no heartbeat after the flight"
+        out = {}
+        for name in BATTERY_PARAMS:
+            for _ in range(5):
+                link.mav.param_request_read_send(link.target_system, link.target_component,
+                                                 name.encode(), -1)
+                m = link.recv_match(type="PARAM_VALUE", blocking=True, timeout=2)
+                if m is not None and m.param_id == name:
+                    out[name] = m.param_value
+                    break
+        return out
+    finally:
+        link.close()
 
 
 @pytest.mark.slow
@@ -89,14 +123,17 @@ def test_sortie_energy_matches_the_firmwares_battery_monitor(arducopter, tmp_pat
     flown = tmp_path / "flight"
     fly(FlyRequest(target=out / "sortie-01", out_dir=flown, settings=LinkSettings(url=vehicle.url),
                    report=False), echo=lambda _m: None)
+    vehicle_battery = _battery_params(vehicle.url)  # SITL's battery model, for the record
     measured = _tlog_energy(flown / "flight.tlog", sortie.output.route.cruise_speed)
     assert measured["energy_wh"] and measured["hover_w"] and measured["cruise_w"], measured
     battery = replace(site.uav.battery, hover_power_w=measured["hover_w"],
                       cruise_power_w=measured["cruise_w"], climb_wh_per_m=0.0)
-    predicted = route_cost(sortie.output.route, replace(site.uav, battery=battery))
+    predicted = mission_cost(sortie.output.mission, replace(site.uav, battery=battery))
     ratio = predicted.energy_wh / measured["energy_wh"]
     record = {**measured, "predicted_wh": predicted.energy_wh, "predicted_s": predicted.time_s,
-              "ratio": ratio, "time_ratio": predicted.time_s / measured["airborne_s"]}
+              "phases_s": dict(predicted.phases_s), "battery_params": vehicle_battery,
+              "ratio": ratio, "time_ratio": predicted.time_s / measured["armed_s"],
+              "airborne_ratio": predicted.energy_wh / measured["airborne_wh"]}
     (tmp_path / "energy.json").write_text(json.dumps(record, indent=2))
     print(f"sortie {tower} energy vs SITL:", json.dumps(record))
     # the powers are integrated like the firmware does: the energy error is the time error

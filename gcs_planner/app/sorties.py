@@ -5,7 +5,9 @@ from a take-off point: the nearest of the site's ``launch_points`` to its first 
 or a free spot beside that tower. Each candidate sortie is planned like any site (its
 transit from and back to the take-off point is planned and re-checked like every other
 leg; the towers just outside it stay in its scene as obstacles), and its cost is the
-planned route's time and energy (:func:`gcs_planner.mission.sortie_energy.route_cost`). A
+planned mission's time and energy (:func:`gcs_planner.mission.sortie_energy.mission_cost`:
+the flight-time model's seconds, the ones ``plan`` prints, split by phase times the
+battery's powers). A
 sortie that does not fit is shrunk by the ratio it overshoots and planned again; one
 that fits with room is grown once. So every sortie written has been planned and costed.
 """
@@ -21,7 +23,7 @@ from gcs_planner.app.plan import plan_site
 from gcs_planner.config import Site
 from gcs_planner.errors import PlanningError
 from gcs_planner.geo import GeoPoint, LocalFrame
-from gcs_planner.mission.sortie_energy import LegCost, route_cost
+from gcs_planner.mission.sortie_energy import LegCost, mission_cost
 
 #: Items an ArduCopter without an SD card stores (plan warns above it; PX4 holds ~2000).
 DEFAULT_MAX_ITEMS = 700
@@ -110,7 +112,7 @@ def _one_sortie(site: Site, order: list[int], pos: int, size: int, index: int, a
         first, last = order[pos], order[pos + size - 1]
         sub, launch = sortie_site(site, first, last)
         out = plan_site(sub, autopilot=autopilot, planner=planner, seed=seed)
-        cost = route_cost(out.route, site.uav)
+        cost = mission_cost(out.mission, site.uav)
         items = len(out.mission.items)
         fits = cost.energy_wh <= budget and items <= max_items
         echo(f"sortie {index}: towers {site.towers[first - 1].id}-{site.towers[last - 1].id}:"

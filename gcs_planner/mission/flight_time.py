@@ -319,13 +319,10 @@ class _Walk:
 
     def _descent(self) -> tuple[float, float]:
         """(seconds, metres) of a landing from here: fast to LAND_ALT_LOW, LAND_SPEED below."""
-        p, z = self.p, max(self.pos[2], 0.0)
-        high_rate = p.land_speed_high if p.land_speed_high > 0 else p.speed_dn
-        high = max(0.0, z - p.land_alt_low)
-        t = leg(high, high_rate, p.accel_z, p.jerk, p.input_tc).duration if high > 0 else 0.0
-        t += min(z, p.land_alt_low) / max(p.land_speed, 0.1)
+        z = max(self.pos[2], 0.0)
         self.pos = (self.pos[0], self.pos[1], 0.0)
-        return t + p.land_extra_s, z
+        return landing_s(self.p, z), z
+
 
     def _land(self, item: MissionItem) -> ItemTime:
         self.pending_overlap = None
@@ -350,3 +347,12 @@ class _Walk:
         return ItemTime(item.seq, item.command, t + r_t + p.rtl_loiter_s + p.rtl_extra_s + d_t,
                         h, up, dn + d_m, "rtl")
 
+
+def landing_s(p: WpNavParams, z: float) -> float:
+    """Seconds of a landing from ``z`` m: LAND_SPEED_HIGH to LAND_ALT_LOW, LAND_SPEED below, disarm."""
+    z = max(z, 0.0)
+    high_rate = p.land_speed_high if p.land_speed_high > 0 else p.speed_dn
+    high = max(0.0, z - p.land_alt_low)
+    t = leg(high, high_rate, p.accel_z, p.jerk, p.input_tc).duration if high > 0 else 0.0
+    t += min(z, p.land_alt_low) / max(p.land_speed, 0.1)
+    return t + p.land_extra_s
