@@ -5,8 +5,8 @@ SITL's battery (BATT_MONITOR 4 in copter.parm; SIM_BATT_CAP_AH) reports volts an
 in SYS_STATUS; their product integrated over the vehicle's clock is the energy used. The
 model's two powers are measured on the same flight
 (median volts x amps while hovering and while cruising), so the test checks the model's
-structure: that integrating those powers over the planned legs' times (take-off, level
-legs, climbs, descents, holds, landing) gives the energy the firmware used.
+structure: that integrating those powers over the flight-time model's seconds split by
+phase (cruise, climb, descent, hover, landing) gives the energy the firmware used.
 """
 
 from __future__ import annotations
@@ -136,7 +136,9 @@ def test_sortie_energy_matches_the_firmwares_battery_monitor(arducopter, tmp_pat
               "airborne_ratio": predicted.energy_wh / measured["airborne_wh"]}
     (tmp_path / "energy.json").write_text(json.dumps(record, indent=2))
     print(f"sortie {tower} energy vs SITL:", json.dumps(record))
-    # the powers are integrated like the firmware does: the energy error is the time error
-    assert abs(ratio - record["time_ratio"]) < 0.03, record
-    # measured 0.90 (the rest: yaw turns at the viewpoints, take-off and WPNav corners)
-    assert 0.85 < ratio < 1.15, record
+    # the time is the calibrated model's: measured 1.001 / 0.993 / 1.000 of arm-to-disarm
+    # (T1 / T2 / T6; SYS_STATUS comes at ~1 Hz, so the span is known to about a second)
+    assert 0.97 < record["time_ratio"] < 1.03, record
+    # energy: measured 1.025 / 1.027 / 1.026 (the seconds on the ground, spool-up and the
+    # landing detector, are counted at hover power: a little conservative, never short)
+    assert 1.0 <= ratio < 1.06, record
