@@ -180,6 +180,36 @@ def test_launch_point_nearest_the_first_tower() -> None:
     assert {"T40", "T44"} <= {x.id for x in sub.towers}  # neighbours stay as obstacles
 
 
+def test_a_launch_point_the_planner_refuses_falls_back_to_the_next(monkeypatch) -> None:
+    """line-100.csv: T14's nearest launch point (P16) is 45 m above it on a hill; the
+    first waypoint is below it, which a take-off cannot reach: the run stopped there."""
+    import gcs_planner.app.sorties as sorties_mod
+
+    site = load_site(REPO / "configs" / "ledgers" / "line-100.csv")
+    k14 = [t.id for t in site.towers].index("T14") + 1
+    site = replace(site, inspection=replace(site.inspection, towers=("T14",)))
+    homes: list = []
+    real = sorties_mod.plan_site
+
+    def fake(sub, **kw):
+        homes.append(sub.home)
+        if len(homes) == 1:
+            raise PlanningError("takeoff: start at home (0.0, 0.0) is inside an obstacle or its"
+                                " vertical climb to -4.5 m is blocked")
+        return real(sub, **kw)
+
+    monkeypatch.setattr(sorties_mod, "plan_site", fake)
+    said: list[str] = []
+    (sortie,) = plan_sorties(site, echo=said.append)
+    first, second = sorties_mod.sortie_sites(site, k14, k14)[:2]
+    assert homes == [first[0].home, second[0].home] and sortie.launch == second[1]
+    assert any("trying" in line and second[1] in line for line in said)
+    # the last candidate is beside the tower, and its failure is the error
+    monkeypatch.setattr(sorties_mod, "plan_site", lambda sub, **kw: (_ for _ in ()).throw(PlanningError("no")))
+    with pytest.raises(PlanningError, match="no"):
+        plan_sorties(site)
+
+
 def test_battery_and_launch_points_in_the_site_file(tmp_path: Path) -> None:
     data = yaml.safe_load(LINE100.read_text())
     data["uav"] = {"battery": {"energy_wh": 548, "reserve": 0.3, "hover_power_w": 730}}

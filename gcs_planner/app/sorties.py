@@ -31,6 +31,8 @@ DEFAULT_MAX_ITEMS = 700
 GUESS_TOWER_S = 300.0
 #: Tries per sortie before taking the best that fitted.
 MAX_TRIES = 4
+#: Launch points tried per sortie (nearest first) before the spot beside its first tower.
+LAUNCH_CANDIDATES = 2
 
 
 @dataclass(frozen=True)
@@ -57,15 +59,28 @@ class Sortie:
 def sortie_site(site: Site, first: int, last: int) -> tuple[Site, str]:
     """The site of towers ``first..last`` (1-based, inclusive) and where it takes off."""
 
+    return sortie_sites(site, first, last)[0]
+
+
+def sortie_sites(site: Site, first: int, last: int) -> list[tuple[Site, str]]:
+    """The sortie's site from each take-off point worth trying, best first.
+
+    The site's ``launch_points`` nearest the first tower first (at most
+    ``LAUNCH_CANDIDATES``), then the spot beside the first tower: a launch point on a
+    hill above the line can leave the first waypoint below the take-off point, which
+    the planner refuses (a take-off only climbs), so the next one is tried.
+    """
+
     sub = slice_towers(site, first, last)
+    beside = (sub, "home" if first == 1 else f"beside {site.towers[first - 1].id}")
     if not site.launch_points:
-        label = "home" if first == 1 else f"beside {site.towers[first - 1].id}"
-        return sub, label
+        return [beside]
     tower = site.towers[first - 1]
     frame = LocalFrame(GeoPoint(tower.lat, tower.lon, tower.ground_alt))
     dist = [math.hypot(*frame.to_enu(p.lat, p.lon, p.alt)[:2]) for p in site.launch_points]
-    k = min(range(len(dist)), key=dist.__getitem__)
-    return replace(sub, home=site.launch_points[k]), f"launch_points[{k}] ({dist[k]:.0f} m from {tower.id})"
+    order = sorted(range(len(dist)), key=dist.__getitem__)[:LAUNCH_CANDIDATES]
+    return [(replace(sub, home=site.launch_points[k]),
+             f"launch_points[{k}] ({dist[k]:.0f} m from {tower.id})") for k in order] + [beside]
 
 
 def plan_sorties(site: Site, *, autopilot: str = "ardupilot", planner: str | None = None,
@@ -110,8 +125,8 @@ def _one_sortie(site: Site, order: list[int], pos: int, size: int, index: int, a
         if best is not None and size <= len(best.tower_ids):
             break
         first, last = order[pos], order[pos + size - 1]
-        sub, launch = sortie_site(site, first, last)
-        out = plan_site(sub, autopilot=autopilot, planner=planner, seed=seed)
+        out, launch = _plan_from_best_launch(site, first, last, index, echo, plan_site,
+                                             autopilot=autopilot, planner=planner, seed=seed)
         cost = mission_cost(out.mission, site.uav)
         items = len(out.mission.items)
         fits = cost.energy_wh <= budget and items <= max_items
@@ -140,6 +155,20 @@ def _one_sortie(site: Site, order: list[int], pos: int, size: int, index: int, a
     return best
 
 
+def _plan_from_best_launch(site: Site, first: int, last: int, index: int,
+                           echo: Callable[[str], None], plan_site: Callable, **kw) -> tuple[object, str]:
+    """Plan towers ``first..last`` from the first take-off point that plans (:func:`sortie_sites`)."""
+    candidates = sortie_sites(site, first, last)
+    for k, (sub, launch) in enumerate(candidates):
+        try:
+            return plan_site(sub, **kw), launch
+        except PlanningError as exc:
+            if k + 1 == len(candidates):
+                raise
+            echo(f"sortie {index}: from {launch}: {exc}; trying {candidates[k + 1][1]}")
+    raise AssertionError("unreachable: sortie_sites is never empty")
+
+
 def _inspected(site: Site) -> list[int]:
     """1-based indexes of the towers to photograph, in file (line) order."""
     chosen = set(site.inspection.towers)
@@ -160,4 +189,4 @@ def sortie_summary(s: Sortie) -> dict:
     }
 
 
-__all__ = ["DEFAULT_MAX_ITEMS", "Sortie", "plan_sorties", "sortie_site", "sortie_summary"]
+__all__ = ["DEFAULT_MAX_ITEMS", "Sortie", "plan_sorties", "sortie_site", "sortie_sites", "sortie_summary"]
