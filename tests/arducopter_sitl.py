@@ -28,6 +28,8 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED_SITL = REPO.parent / "shared" / "sitl"
+#: BATT_CAPACITY of uav.battery's default pack, loaded before a test's own parameter files
+UAV_BATTERY_PARM = REPO / "tests" / "data" / "sitl" / "uav-battery.parm"
 
 
 def sitl_dir() -> Path | None:
@@ -159,7 +161,8 @@ def start_sitl(home: tuple[float, float, float], speedup: float = 10.0,
         SITL ``--speedup``.
     params : sequence of str or Path
         Extra parameter files: a bare name is looked up beside the binary
-        (``camera.parm``), anything else is a path.
+        (``camera.parm``), anything else is a path. ``UAV_BATTERY_PARM`` comes first
+        (BATT_CAPACITY 17620 mAh: the default ``uav.battery`` pack); later files override it.
     """
     reason = missing_reason()
     if reason:
@@ -167,6 +170,7 @@ def start_sitl(home: tuple[float, float, float], speedup: float = 10.0,
     folder = sitl_dir()
     assert folder is not None
     files = [str(p if Path(p).is_absolute() or os.sep in str(p) else folder / p) for p in params]
+    files.insert(0, str(UAV_BATTERY_PARM))  # fly's energy check needs a pack the missions fit
     inst, port = _pick_instance_and_port()
     env = dict(os.environ, SITL_INSTANCE=str(inst))
     out = subprocess.run(

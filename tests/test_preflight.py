@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import re
+from pathlib import Path
+
 import pytest
 from fake_vehicle import VehicleConfig, fake_vehicle
 
@@ -10,6 +13,8 @@ from gcs_planner.link import preflight
 from gcs_planner.link.connection import connect
 from gcs_planner.link.flight import FlightOptions, MissionFlight
 from gcs_planner.mission.samples import sample_mission
+
+REPO = Path(__file__).resolve().parents[1]
 
 
 def test_a_vehicle_at_0_percent_is_never_armed():
@@ -25,7 +30,10 @@ def test_a_charged_vehicle_arms_and_the_battery_is_shown():
     lines: list[str] = []
     with fake_vehicle(VehicleConfig(battery_pct=87)) as vehicle, connect(vehicle.url) as link:
         MissionFlight(link, sample_mission("ardupilot"), FlightOptions(ready_timeout=10), lines.append).wait_ready()
-    assert "battery 87 % (reserve 30 %)" in lines and lines[-1] == "armed"
+    # the fake gives no BATT_CAPACITY: the pack is uav.battery's 222 Wh
+    line = next(x for x in lines if x.startswith("battery:"))
+    assert "the vehicle has 193.1 Wh (87 % of uav.battery.energy_wh 222.0 Wh (the vehicle gives no capacity))" in line
+    assert "66.6 Wh reserve (30 %)" in line and "fits" in line and lines[-1] == "armed"
     assert any(line.startswith("FS_GCS_ENABLE") for line in lines)
 
 
@@ -34,6 +42,70 @@ def test_the_reserve_is_an_option():
     with pytest.raises(FlightError, match="below the 30 % reserve"):
         preflight.check_battery(29, 30)
     assert "no remaining charge" in preflight.check_battery(None, 30)  # -1: unknown, said so
+
+
+def test_the_mission_energy_and_the_reserve_against_the_pack_by_hand():
+    from gcs_planner.config import BatterySpec
+    from gcs_planner.mission.sortie_energy import LegCost
+
+    spec = BatterySpec()
+    need = LegCost(150.0, 15.0)
+    # SITL's stock pack: 3300 mAh x 12.6 V = 41.58 Wh; reserve 30 % = 12.47 Wh
+    full = preflight.BatteryReading(100, 12.6, 3300.0)
+    line = preflight.check_battery_energy(full, need, spec, 30)
+    assert "15.0 Wh (150 s at 550 W hover / 520 W cruise) + 12.5 Wh reserve (30 %) = 27.5 Wh" in line
+    assert "the vehicle has 41.6 Wh (100 % of 3300 mAh x 12.60 V = 41.6 Wh)" in line
+    assert line.endswith("fits, 14.1 Wh to spare")
+    # at 60 %: 24.9 Wh left < 27.5 Wh: refused with both numbers, although 60 % > 30 %
+    with pytest.raises(FlightError, match=r"battery too low: the mission needs 15.0 Wh .* = 27.5 Wh;"
+                                          r" the vehicle has 24.9 Wh \(60 % of 3300 mAh.*not arming"):
+        preflight.check_battery_energy(preflight.BatteryReading(60, 12.6, 3300.0), need, spec, 30)
+    # no capacity or no voltage from the vehicle: uav.battery's energy_wh stands in
+    assert "80 % of uav.battery.energy_wh 222.0 Wh (the vehicle gives no voltage)" in \
+        preflight.check_battery_energy(preflight.BatteryReading(80, None, 3300.0), need, spec, 30)
+    assert "no remaining charge" in preflight.check_battery_energy(
+        preflight.BatteryReading(None, 12.6, None), need, spec, 30)
+
+
+def test_the_mission_energy_is_the_flight_time_model_s():
+    from gcs_planner.config import BatterySpec
+    from gcs_planner.mission.flight_time import estimate
+
+    mission = sample_mission("ardupilot")
+    need = preflight.mission_energy(mission, BatterySpec())
+    assert need.time_s == pytest.approx(estimate(mission).total_s)
+    assert 520 * need.time_s / 3600 < need.energy_wh < 550 * need.time_s / 3600 + 0.027 * estimate(mission).climb_m + 1e-9
+
+
+def _sim_flight(capacity_mah: float | None):
+    """wait_ready on the built-in vehicle (optionally after PARAM_SET BATT_CAPACITY)."""
+    from sim_helpers import start_sim
+
+    from gcs_planner.link.params import ParamClient
+
+    lines: list[str] = []
+    mission = sample_mission("ardupilot")
+    with start_sim(personality="ardupilot", speedup=20, home=mission.home) as sim, connect(sim.url) as link:
+        if capacity_mah is not None:
+            assert ParamClient(link).set("BATT_CAPACITY", capacity_mah).value == capacity_mah
+        flight = MissionFlight(link, mission, FlightOptions(ready_timeout=60), lines.append)
+        try:
+            flight.wait_ready()
+        except FlightError as exc:
+            return lines, exc
+    return lines, None
+
+
+def test_the_built_in_vehicle_reports_its_pack_and_a_small_one_is_refused():
+    lines, err = _sim_flight(None)
+    assert err is None and lines[-1] == "armed"
+    line = next(x for x in lines if x.startswith("battery:"))
+    # 6S 10 Ah at 25.2 V full (less the 0.5 A avionics through 0.02 ohm) = 252 Wh
+    assert re.search(r"\b(100|99) % of 10000 mAh x 25\.[12]\d V = 25[12]\.\d Wh", line), line
+    assert "fits" in line
+    lines, err = _sim_flight(1000.0)  # 25.2 Wh: less than the mission and its reserve
+    assert err is not None and "armed" not in lines
+    assert "battery too low" in str(err) and re.search(r"% of 1000 mAh x 25\.[12]\d V = 25\.[12] Wh", str(err)), err
 
 
 @pytest.mark.parametrize("value, words", [(0, "keep listening until it lands"), (1, "RTL"),
@@ -55,3 +127,55 @@ def test_fs_gcs_enable_and_battery_are_read_from_the_real_firmware(arducopter):
     assert value == 0  # ArduCopter's default: it flies on without a GCS
     print(f"real ArduCopter SITL: FS_GCS_ENABLE={value}, battery_remaining={pct}")
     assert pct is None or 0 <= pct <= 100
+
+
+def test_the_real_firmware_refuses_a_mission_its_battery_cannot_fly(arducopter, tmp_path):
+    """SITL with a 500 mAh pack (small-battery.parm): 6.3 Wh, not arming; the fixture's
+    default pack (uav-battery.parm, 17620 mAh) flies the same mission's check."""
+    from pathlib import Path
+
+    from gcs_planner.link.connection import LinkOptions
+    from gcs_planner.link.transfer.client import MissionClient
+    from gcs_planner.link.transport import upload_mission
+
+    small = Path(__file__).parent / "data" / "sitl" / "small-battery.parm"
+    mission = sample_mission("ardupilot")
+    home = (mission.home.lat, mission.home.lon, mission.home.alt)
+    for params, fits in ((["camera.parm", small], False), (["camera.parm"], True)):
+        vehicle = arducopter(home=home, speedup=5, params=params)
+        lines: list[str] = []
+        with connect(vehicle.url, LinkOptions(heartbeat_timeout=30.0)) as link:
+            upload_mission(MissionClient(link), mission, lambda _l: None)
+            flight = MissionFlight(link, mission, FlightOptions(ready_timeout=180), lines.append)
+            if fits:
+                flight.wait_ready()
+                line = next(x for x in lines if x.startswith("battery:"))
+                print("real ArduCopter SITL:", line)
+                assert "of 17620 mAh x 12.6" in line and "fits" in line and lines[-1] == "armed"
+                assert flight.cmd.arm(False).accepted  # disarm: the check is all we wanted
+            else:
+                with pytest.raises(FlightError) as info:
+                    flight.wait_ready()
+                print("real ArduCopter SITL:", info.value)
+                assert "battery too low" in str(info.value) and "of 500 mAh x " in str(info.value)
+                assert "armed" not in lines
+
+
+def test_fly_a_site_checks_with_its_own_uav_battery(tmp_path):
+    """The site's uav.battery powers size the check: a 20 kW hover cannot fly on the
+    built-in vehicle's 252 Wh, and fly says so before arming."""
+    import yaml
+    from click.testing import CliRunner
+
+    from gcs_planner.cli import cli
+
+    data = yaml.safe_load((REPO / "configs" / "sites" / "single-tower.yaml").read_text())
+    data.setdefault("uav", {})["battery"] = {"hover_power_w": 20000.0, "cruise_power_w": 20000.0}
+    site = tmp_path / "site.yaml"
+    site.write_text(yaml.safe_dump(data))
+    result = CliRunner().invoke(cli, ["fly", str(site), "--sim", "--speedup", "30", "-o", str(tmp_path / "f"),
+                                      "--no-report"])
+    assert isinstance(result.exception, FlightError), result.output  # main() prints it as one line
+    said = str(result.exception)
+    assert "battery too low" in said and "20000 W hover" in said and re.search(r"of 10000 mAh x 25\.[12]\d V", said)
+    assert "\narmed" not in result.output

@@ -109,6 +109,8 @@ def fly(request: FlyRequest, echo: Echo = print) -> FlightResult:
 
 def _fly_into(request: FlyRequest, out: Path, echo: Echo) -> FlightResult:
     mission = load_or_plan(request.target, request.autopilot, out, echo)
+    if not is_mission(request.target):  # the site's uav.battery sizes the pre-arm energy check
+        request = replace(request, flight=replace(request.flight, battery=load_site(request.target).uav.battery))
     check_item_range(mission, request.max_item_range)
     with _vehicle(request, mission, echo) as settings:
         if settings.backend == "mavsdk":  # MAVSDK transfers on its own connection first

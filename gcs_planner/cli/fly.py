@@ -33,7 +33,9 @@ from gcs_planner.cli.link_options import link_options, settings_from
               help="Refuse to take off when the vehicle has no camera (or no mount for a mission "
                    "that aims the gimbal) configured; without it a warning is printed.")
 @click.option("--battery-reserve", type=click.IntRange(0, 100), default=30, show_default=True,
-              help="Refuse to arm when the vehicle reports less battery than this (%).")
+              help="Battery kept unused at landing (% of the pack): refuse to arm unless the "
+                   "mission's estimated energy plus this fits in what the vehicle has left "
+                   "(battery_remaining x BATT_CAPACITY x volts; a site's uav.battery powers).")
 def fly(target: Path, url: str | None, backend: str, signing_key: Path | None, autopilot: str | None,
         timeout: float, sim: bool, speedup: float, on_interrupt: str, ready_timeout: float,
         out_dir: Path, no_report: bool, max_home_offset: float, max_item_range: float, no_fence: bool,

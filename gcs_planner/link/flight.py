@@ -16,6 +16,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from gcs_planner.config import BatterySpec
 from gcs_planner.errors import FlightError, LinkError
 from gcs_planner.link import preflight
 from gcs_planner.link.action import Commander, is_armed, mode_name
@@ -50,7 +51,10 @@ class FlightOptions:
     reconnect_timeout: float | None = None
     max_duration: float = 3600.0
     battery_low_pct: int = 20
-    battery_reserve_pct: int = 30  #: refuse to arm below this battery_remaining
+    battery_reserve_pct: int = 30  #: % of the pack kept unused at landing (refuse to arm below)
+    #: powers the mission's energy is estimated with (the site's ``uav.battery``), and the
+    #: pack when the vehicle does not give BATT_CAPACITY and its voltage
+    battery: BatterySpec = field(default_factory=BatterySpec)
     progress_period: float = 1.0
     max_home_offset: float = 50.0  #: m, vehicle home/position vs the planned home (inf: off)
 
@@ -130,8 +134,7 @@ class MissionFlight:
             time.sleep(0.2)
         check_vehicle_home(self.mission.home, self.link.latest("HOME_POSITION"),
                            self.link.latest("GLOBAL_POSITION_INT"), self.options.max_home_offset)
-        self._event(preflight.check_battery(preflight.battery_percent(self.link),
-                                            self.options.battery_reserve_pct))
+        self._check_energy()
         self._event(preflight.gcs_failsafe_line(preflight.read_param(self.link, "FS_GCS_ENABLE", 1.0)))
         self._set_mode("GUIDED")
         while not (result := self.cmd.arm()).accepted:
@@ -141,6 +144,14 @@ class MissionFlight:
                                   f"{'; '.join(reasons) or 'no reason given'}")
             time.sleep(0.5)
         self._event("armed")
+
+    def _check_energy(self) -> None:
+        """Refuse to arm unless the mission's estimated energy and the reserve fit the battery."""
+        reading = preflight.read_battery(self.link)
+        reserve = self.options.battery_reserve_pct
+        preflight.check_battery(reading.remaining_pct, reserve)  # below the reserve alone: refuse
+        need = preflight.mission_energy(self.mission, self.options.battery, self.nav_params)
+        self._event(preflight.check_battery_energy(reading, need, self.options.battery, reserve))
 
     def _has_fix_and_home(self) -> bool:
         gps = self.link.latest("GPS_RAW_INT")

@@ -118,6 +118,7 @@ PARAM_ALIASES: Mapping[str, tuple[str, float]] = MappingProxyType(
         "MPC_LAND_SPEED": ("LAND_SPEED", 0.01),  # m/s
         "RTL_RETURN_ALT": ("RTL_ALT", 0.01),  # m
         "COM_DISARM_LAND": ("DISARM_DELAY", 1.0),  # s
+        "BAT1_CAPACITY": ("BATT_CAPACITY", 1.0),  # mAh
     }
 )
 

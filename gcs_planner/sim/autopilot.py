@@ -76,6 +76,7 @@ class Autopilot:
             self.param_table.values["MNT1_PITCH_MIN"] = config.gimbal.pitch_min_deg
             self.param_table.values["MNT1_PITCH_MAX"] = config.gimbal.pitch_max_deg
         self.param_table.values["CAM1_TYPE"] = 1.0  # a servo-triggered camera, as camera.parm
+        self.param_table.values["BATT_CAPACITY"] = config.battery.capacity_mah  # mAh
         self.dyn = QuadDynamics(config.vehicle, self.dt)
         self.dyn.reset((0.0, 0.0, 0.0), heading_to_yaw(config.initial_heading_deg))
         self.ctrl = CascadeController(config.vehicle, config.control, self.dt_control, self.dt)
@@ -197,6 +198,7 @@ class Autopilot:
         if not self.position_ok and not self.armed and now >= self._next_prearm:
             self._next_prearm = now + self.config.prearm_interval_s
             self.emit(StatusText(SEVERITY_CRITICAL, "PreArm: Need Position Estimate"))
+        self.battery.capacity_mah = self.param_table.values["BATT_CAPACITY"]  # as ArduPilot counts it
         self.battery.update(self.dt_control, self.dyn.thrust / self.config.vehicle.weight
                             if self.armed else 0.0)
 

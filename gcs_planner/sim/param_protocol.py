@@ -58,6 +58,7 @@ ARDUPILOT_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec("LAND_SPEED", INT16), ParamSpec("DISARM_DELAY", INT8),
     ParamSpec("WP_YAW_BEHAVIOR", INT8), ParamSpec("ANGLE_MAX", INT16),
     ParamSpec("PILOT_TKOFF_ALT"),
+    ParamSpec("BATT_CAPACITY", INT32),  # mAh: the remaining % counts against it (fly's energy check)
 )
 
 PX4_PARAMS: tuple[ParamSpec, ...] = (
@@ -71,6 +72,7 @@ PX4_PARAMS: tuple[ParamSpec, ...] = (
     # geofence (PX4 defaults: Hold on a breach, no ceiling); shown and settable, not acted on
     ParamSpec("GF_ACTION", INT32, 2), ParamSpec("GF_MAX_VER_DIST", REAL32, 0.0),
     ParamSpec("TRIG_MODE", INT32, 1), ParamSpec("MNT_MODE_IN", INT32, 4),  # camera and gimbal v2 on
+    ParamSpec("BAT1_CAPACITY"),  # mAh (REAL32 on PX4)
 )
 
 

@@ -16,12 +16,13 @@ if TYPE_CHECKING:  # pragma: no cover
 
 @dataclass(frozen=True)
 class BatteryParams:
-    """A 4S LiPo."""
+    """A 6S 10 Ah LiPo drawing 550 W at hover: the pack and power of ``uav.battery``'s
+    defaults (the 5 kg hexa), so ``fly``'s pre-arm energy check and this vehicle agree."""
 
-    full_v: float = 16.8  # V at 100 %
-    empty_v: float = 14.0  # V at 0 %
-    capacity_mah: float = 5000.0  # mAh
-    hover_current_a: float = 12.0  # A at hover thrust
+    full_v: float = 25.2  # V at 100 % (4.2 V a cell)
+    empty_v: float = 21.0  # V at 0 % (3.5 V a cell)
+    capacity_mah: float = 10000.0  # mAh, reported as BATT_CAPACITY
+    hover_current_a: float = 24.8  # A at hover thrust: 550 W at the 22.2 V nominal
     idle_current_a: float = 0.5  # A, avionics
     resistance_ohm: float = 0.02  # ohm, internal (voltage sag under load)
 
@@ -33,6 +34,8 @@ class BatteryModel:
         self.params = params
         self.used_mah = 0.0
         self.current_a = params.idle_current_a
+        #: mAh the remaining charge is counted against (the vehicle's BATT_CAPACITY)
+        self.capacity_mah = params.capacity_mah
 
     def update(self, dt: float, thrust_over_weight: float) -> None:
         """Draw current for ``dt`` s at the given thrust (1 = hover)."""
@@ -43,7 +46,7 @@ class BatteryModel:
     @property
     def remaining(self) -> float:
         """Fraction of charge left, 0..1."""
-        return max(0.0, 1.0 - self.used_mah / self.params.capacity_mah)
+        return max(0.0, 1.0 - self.used_mah / max(self.capacity_mah, 1.0))
 
     @property
     def voltage(self) -> float:
