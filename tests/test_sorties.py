@@ -210,6 +210,29 @@ def test_a_launch_point_the_planner_refuses_falls_back_to_the_next(monkeypatch) 
         plan_sorties(site)
 
 
+def test_one_tower_too_far_from_its_launch_point_takes_off_nearer(monkeypatch) -> None:
+    """line-100.csv T38: 185 Wh from a launch point 1.4 km away, more than the 166 Wh a
+    battery gives; beside the tower it fits, and that is chosen instead of an error."""
+    import gcs_planner.app.sorties as sorties_mod
+
+    site = load_site(REPO / "configs" / "ledgers" / "line-100.csv")
+    assert site.launch_points
+    site = replace(site, inspection=replace(site.inspection, towers=("T38",)))
+    launches = set(site.launch_points)
+
+    def fake(sub, **_kw):
+        wh = 185.0 if sub.home in launches else 120.0  # the long transit costs the difference
+        return SimpleNamespace(route=sample_route(), mission=SimpleNamespace(items=(0,) * 200, wh=wh),
+                               site=sub, warnings=())
+
+    monkeypatch.setattr(sorties_mod, "plan_site", fake)
+    monkeypatch.setattr(sorties_mod, "mission_cost", lambda m, _uav: LegCost(m.wh * 6.0, m.wh))
+    said: list[str] = []
+    (sortie,) = plan_sorties(site, echo=said.append)
+    assert sortie.launch == "beside T38" and sortie.cost.energy_wh == 120.0
+    assert sum("too much" in line for line in said) == sorties_mod.LAUNCH_CANDIDATES
+
+
 def test_battery_and_launch_points_in_the_site_file(tmp_path: Path) -> None:
     data = yaml.safe_load(LINE100.read_text())
     data["uav"] = {"battery": {"energy_wh": 548, "reserve": 0.3, "hover_power_w": 730}}

@@ -125,14 +125,18 @@ def _one_sortie(site: Site, order: list[int], pos: int, size: int, index: int, a
         if best is not None and size <= len(best.tower_ids):
             break
         first, last = order[pos], order[pos + size - 1]
-        out, launch = _plan_from_best_launch(site, first, last, index, echo, plan_site,
-                                             autopilot=autopilot, planner=planner, seed=seed)
-        cost = mission_cost(out.mission, site.uav)
-        items = len(out.mission.items)
-        fits = cost.energy_wh <= budget and items <= max_items
-        echo(f"sortie {index}: towers {site.towers[first - 1].id}-{site.towers[last - 1].id}:"
-             f" {cost.energy_wh:.0f} of {budget:.0f} Wh, {items} items:"
-             f" {'fits' if fits else 'too much'}")
+        tried = _costed(site, _plan_from_best_launch(site, first, last, index, echo, plan_site,
+                                                     autopilot=autopilot, planner=planner, seed=seed))
+        fits = _fits(tried, site, first, last, index, budget, max_items, echo)
+        if not fits and size == 1:
+            # one tower from a far launch point: a nearer take-off (the next ones, then
+            # beside the tower) may fit where the long transit did not
+            while not fits and tried.k + 1 < len(sortie_sites(site, first, last)):
+                tried = _costed(site, _plan_from_best_launch(site, first, last, index, echo, plan_site,
+                                                             skip=tried.k + 1, autopilot=autopilot,
+                                                             planner=planner, seed=seed))
+                fits = _fits(tried, site, first, last, index, budget, max_items, echo)
+        out, launch, cost, items = tried.out, tried.launch, tried.cost, tried.items
         ratio = min(budget / max(cost.energy_wh, 1e-9), max_items / max(items, 1))
         if fits:
             best = Sortie(index, first, last, tuple(site.towers[i - 1].id for i in order[pos:pos + size]),
@@ -145,8 +149,9 @@ def _one_sortie(site: Site, order: list[int], pos: int, size: int, index: int, a
             if size == 1:
                 raise PlanningError(
                     f"tower {site.towers[first - 1].id} alone needs {cost.energy_wh:.0f} Wh and"
-                    f" {items} items; one battery gives {budget:.0f} Wh usable and the vehicle"
-                    f" holds {max_items} items: split its photo set (inspection.targets)")
+                    f" {items} items from its nearest take-off point; one battery gives"
+                    f" {budget:.0f} Wh usable and the vehicle holds {max_items} items: split its"
+                    " photo set (inspection.targets)")
             fail = size
             size = min(size - 1, int(size * ratio))
     if best is None:
@@ -155,18 +160,48 @@ def _one_sortie(site: Site, order: list[int], pos: int, size: int, index: int, a
     return best
 
 
+@dataclass(frozen=True)
+class _Tried:
+    """One planned candidate sortie: the plan, its take-off point and which candidate it was."""
+
+    out: object
+    launch: str
+    k: int  #: index in :func:`sortie_sites`
+    cost: LegCost
+    items: int
+
+
+def _costed(site: Site, planned: tuple[object, str, int]) -> _Tried:
+    out, launch, k = planned
+    return _Tried(out, launch, k, mission_cost(out.mission, site.uav), len(out.mission.items))
+
+
+def _fits(tried: _Tried, site: Site, first: int, last: int, index: int, budget: float,
+          max_items: int, echo: Callable[[str], None]) -> bool:
+    """Whether a planned sortie fits the battery and the item capacity (and say so)."""
+    cost, items = tried.cost, tried.items
+    fits = cost.energy_wh <= budget and items <= max_items
+    echo(f"sortie {index}: towers {site.towers[first - 1].id}-{site.towers[last - 1].id}"
+         f" from {tried.launch}: {cost.energy_wh:.0f} of {budget:.0f} Wh, {items} items:"
+         f" {'fits' if fits else 'too much'}")
+    return fits
+
+
 def _plan_from_best_launch(site: Site, first: int, last: int, index: int,
-                           echo: Callable[[str], None], plan_site: Callable, **kw) -> tuple[object, str]:
-    """Plan towers ``first..last`` from the first take-off point that plans (:func:`sortie_sites`)."""
+                           echo: Callable[[str], None], plan_site: Callable, skip: int = 0,
+                           **kw) -> tuple[object, str, int]:
+    """Plan towers ``first..last`` from the first take-off point that plans (:func:`sortie_sites`,
+    from its ``skip``-th)."""
     candidates = sortie_sites(site, first, last)
-    for k, (sub, launch) in enumerate(candidates):
+    for k in range(skip, len(candidates)):
+        sub, launch = candidates[k]
         try:
-            return plan_site(sub, **kw), launch
+            return plan_site(sub, **kw), launch, k
         except PlanningError as exc:
             if k + 1 == len(candidates):
                 raise
             echo(f"sortie {index}: from {launch}: {exc}; trying {candidates[k + 1][1]}")
-    raise AssertionError("unreachable: sortie_sites is never empty")
+    raise PlanningError(f"no take-off point left to try for towers {first}-{last}")
 
 
 def _inspected(site: Site) -> list[int]:
