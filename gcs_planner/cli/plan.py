@@ -13,8 +13,9 @@ from gcs_planner.errors import ConfigError
 if TYPE_CHECKING:
     from gcs_planner.config import Site
 
-#: items an ArduCopter stores in its on-board storage without an SD card (PX4: ~2000)
-TYPICAL_CAPACITY = 700
+#: items an ArduCopter stores without an SD card: the real ArduCopter 4.7 SITL takes
+#: MISSION_COUNT 650 and refuses 651 ("Only 650 items are supported"); PX4: ~2000
+TYPICAL_CAPACITY = 650
 
 
 @click.command("plan")

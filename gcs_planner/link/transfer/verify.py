@@ -31,8 +31,10 @@ from typing import Protocol
 from gcs_planner.errors import LinkError
 from gcs_planner.link.connection import Autopilot
 from gcs_planner.link.transfer.after_failure import after_failure
+from gcs_planner.link.transfer.capacity import ask_capacity, no_space_line
 from gcs_planner.link.transfer.compare import compare_missions
-from gcs_planner.link.transfer.results import TransferRefused, TransferReport, TransferTimeout
+from gcs_planner.link.transfer.results import MissionResult, TransferRefused, TransferReport, TransferTimeout
+from gcs_planner.link.transfer.upload import type_name
 from gcs_planner.mission.items import MissionItem, MissionType
 
 
@@ -97,7 +99,11 @@ def upload_verified(
                 continue
             raise LinkError(failed(str(exc))) from exc
         except TransferRefused as exc:  # the vehicle's MAV_MISSION_RESULT stays a value
-            raise TransferRefused(failed(str(exc)), exc.result) from exc
+            message = str(exc)
+            if exc.result == MissionResult.NO_SPACE and hasattr(transport, "link"):
+                message = no_space_line(type_name(mission_type), len(items),
+                                        ask_capacity(transport.link, int(mission_type)))
+            raise TransferRefused(failed(message), exc.result) from exc
         except LinkError as exc:
             raise LinkError(failed(str(exc))) from exc
         except KeyboardInterrupt as exc:  # the list may be spliced: say so, clear it
