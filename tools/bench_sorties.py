@@ -45,7 +45,9 @@ def main(argv: list[str] | None = None) -> int:
     result = {
         "ledger": args.ledger.name, "towers": len(ids), "battery": vars(site.uav.battery) | {
             "usable_wh": site.uav.battery.usable_wh},
-        "sorties": len(rows), "plans": len(log), "wall_s": round(wall, 1),
+        # a plan is a costed try ("fits" / "too much") or a take-off point refused ("trying")
+        "sorties": len(rows), "plans": sum(("Wh," in line) or ("trying" in line) for line in log),
+        "wall_s": round(wall, 1),
         "mean_battery_use": round(statistics.mean(use), 3),
         "worst_margin": round(min(r["margin"] for r in rows), 3),
         "towers_per_sortie": [len(r["towers"]) for r in rows],
@@ -59,7 +61,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{r['sortie']:>6} {r['towers'][0] + '-' + r['towers'][-1]:>12} {r['time_s'] / 60:>6.1f}"
               f" {r['energy_wh']:>6.0f} {100 * r['margin']:>6.0f}% {r['items']:>6}")
     print(f"{len(rows)} sorties for {len(ids)} towers, mean battery use {100 * result['mean_battery_use']:.0f} %,"
-          f" worst margin {100 * result['worst_margin']:.0f} %, {len(log)} plans, {wall:.0f} s")
+          f" worst margin {100 * result['worst_margin']:.0f} %, {result['plans']} plans, {wall:.0f} s")
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=2) + "\n")
     return 0
