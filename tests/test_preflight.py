@@ -179,3 +179,14 @@ def test_fly_a_site_checks_with_its_own_uav_battery(tmp_path):
     said = str(result.exception)
     assert "battery too low" in said and "20000 W hover" in said and re.search(r"of 10000 mAh x 25\.[12]\d V", said)
     assert "\narmed" not in result.output
+
+
+def test_the_built_in_px4_vehicle_gives_bat1_capacity():
+    from sim_helpers import start_sim
+
+    mission = sample_mission("px4")
+    with start_sim(personality="px4", speedup=20, home=mission.home) as sim, connect(sim.url) as link:
+        link.wait_heartbeat(10.0)
+        reading = preflight.read_battery(link, wait_s=10.0, param_timeout=3.0)
+    assert reading.capacity_mah == 10000.0 and reading.remaining_pct == 100
+    assert reading.voltage_v is not None and 25.0 < reading.voltage_v <= 25.2
