@@ -137,8 +137,9 @@ def test_sortie_energy_matches_the_firmwares_battery_monitor(arducopter, tmp_pat
     (tmp_path / "energy.json").write_text(json.dumps(record, indent=2))
     print(f"sortie {tower} energy vs SITL:", json.dumps(record))
     # the time is the calibrated model's: measured 1.001 / 0.993 / 1.000 of arm-to-disarm
+    # (a second run 0.994 / 0.993 / 0.993)
     # (T1 / T2 / T6; SYS_STATUS comes at ~1 Hz, so the span is known to about a second)
     assert 0.97 < record["time_ratio"] < 1.03, record
-    # energy: measured 1.025 / 1.027 / 1.026 (the seconds on the ground, spool-up and the
+    # energy: measured 1.025 / 1.027 / 1.026, then 1.024 / 1.027 / 1.027 (the seconds on the ground, spool-up and the
     # landing detector, are counted at hover power: a little conservative, never short)
     assert 1.0 <= ratio < 1.06, record
