@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import yaml
 
-from gcs_planner.app.sorties import plan_sorties, sortie_site
+from gcs_planner.app.sorties import plan_sorties, sortie_site, sortie_summary
 from gcs_planner.config import BatterySpec, UavSpec, load_site
 from gcs_planner.errors import ConfigError, PlanningError
 from gcs_planner.geo import GeoPoint, LocalFrame
@@ -98,6 +98,9 @@ def test_sorties_are_sized_by_the_seconds_plan_prints(tmp_path: Path) -> None:
     (sortie,) = plan_sorties(load_site(path))
     assert sortie.cost.time_s == pytest.approx(flight_estimate(sortie.output.mission)["total_s"], abs=0.05)
     assert sortie.cost.energy_wh > sortie.cost.time_s * 520 / 3600  # never below all-cruise power
+    phases = sortie_summary(sortie)["phases_s"]  # sorties.json says what the energy is made of
+    assert set(phases) <= {"cruise", "climb", "descent", "hover", "landing"}
+    assert sum(phases.values()) == pytest.approx(sortie.cost.time_s, abs=0.3)
 
 
 # --- the splitter, against a stand-in planner of known cost --------------------------

@@ -222,6 +222,7 @@ def sortie_summary(s: Sortie) -> dict:
         "takeoff": {"lat": s.home.lat, "lon": s.home.lon, "alt": s.home.alt, "from": s.launch},
         "time_s": round(s.cost.time_s, 1), "energy_wh": round(s.cost.energy_wh, 1),
         "usable_wh": round(s.usable_wh, 1), "margin": round(s.margin, 3), "items": s.items,
+        "phases_s": {k: round(v, 1) for k, v in s.cost.phases_s},  # what the energy is made of
     }
 
 
