@@ -5,7 +5,9 @@ from a take-off point: the nearest of the site's ``launch_points`` to its first 
 or a free spot beside that tower. Each candidate sortie is planned like any site (its
 transit from and back to the take-off point is planned and re-checked like every other
 leg; the towers just outside it stay in its scene as obstacles), and its cost is the
-planned route's time and energy (:func:`gcs_planner.mission.sortie_energy.route_cost`). A
+planned mission's time and energy (:func:`gcs_planner.mission.sortie_energy.mission_cost`:
+the flight-time model's seconds, the ones ``plan`` prints, split by phase times the
+battery's powers). A
 sortie that does not fit is shrunk by the ratio it overshoots and planned again; one
 that fits with room is grown once. So every sortie written has been planned and costed.
 """
@@ -21,14 +23,17 @@ from gcs_planner.app.plan import plan_site
 from gcs_planner.config import Site
 from gcs_planner.errors import PlanningError
 from gcs_planner.geo import GeoPoint, LocalFrame
-from gcs_planner.mission.sortie_energy import LegCost, route_cost
+from gcs_planner.mission.sortie_energy import LegCost, mission_cost
 
-#: Items an ArduCopter without an SD card stores (plan warns above it; PX4 holds ~2000).
-DEFAULT_MAX_ITEMS = 700
+#: Items an ArduCopter without an SD card stores: the real ArduCopter 4.7 SITL says
+#: "Only 650 items are supported" (tests/test_capacity_sitl.py); PX4 holds ~2000.
+DEFAULT_MAX_ITEMS = 650
 #: A first guess of one tower's share of a sortie (s), only to size the first try.
 GUESS_TOWER_S = 300.0
 #: Tries per sortie before taking the best that fitted.
 MAX_TRIES = 4
+#: Launch points tried per sortie (nearest first) before the spot beside its first tower.
+LAUNCH_CANDIDATES = 2
 
 
 @dataclass(frozen=True)
@@ -55,15 +60,28 @@ class Sortie:
 def sortie_site(site: Site, first: int, last: int) -> tuple[Site, str]:
     """The site of towers ``first..last`` (1-based, inclusive) and where it takes off."""
 
+    return sortie_sites(site, first, last)[0]
+
+
+def sortie_sites(site: Site, first: int, last: int) -> list[tuple[Site, str]]:
+    """The sortie's site from each take-off point worth trying, best first.
+
+    The site's ``launch_points`` nearest the first tower first (at most
+    ``LAUNCH_CANDIDATES``), then the spot beside the first tower: a launch point on a
+    hill above the line can leave the first waypoint below the take-off point, which
+    the planner refuses (a take-off only climbs), so the next one is tried.
+    """
+
     sub = slice_towers(site, first, last)
+    beside = (sub, "home" if first == 1 else f"beside {site.towers[first - 1].id}")
     if not site.launch_points:
-        label = "home" if first == 1 else f"beside {site.towers[first - 1].id}"
-        return sub, label
+        return [beside]
     tower = site.towers[first - 1]
     frame = LocalFrame(GeoPoint(tower.lat, tower.lon, tower.ground_alt))
     dist = [math.hypot(*frame.to_enu(p.lat, p.lon, p.alt)[:2]) for p in site.launch_points]
-    k = min(range(len(dist)), key=dist.__getitem__)
-    return replace(sub, home=site.launch_points[k]), f"launch_points[{k}] ({dist[k]:.0f} m from {tower.id})"
+    order = sorted(range(len(dist)), key=dist.__getitem__)[:LAUNCH_CANDIDATES]
+    return [(replace(sub, home=site.launch_points[k]),
+             f"launch_points[{k}] ({dist[k]:.0f} m from {tower.id})") for k in order] + [beside]
 
 
 def plan_sorties(site: Site, *, autopilot: str = "ardupilot", planner: str | None = None,
@@ -108,14 +126,18 @@ def _one_sortie(site: Site, order: list[int], pos: int, size: int, index: int, a
         if best is not None and size <= len(best.tower_ids):
             break
         first, last = order[pos], order[pos + size - 1]
-        sub, launch = sortie_site(site, first, last)
-        out = plan_site(sub, autopilot=autopilot, planner=planner, seed=seed)
-        cost = route_cost(out.route, site.uav)
-        items = len(out.mission.items)
-        fits = cost.energy_wh <= budget and items <= max_items
-        echo(f"sortie {index}: towers {site.towers[first - 1].id}-{site.towers[last - 1].id}:"
-             f" {cost.energy_wh:.0f} of {budget:.0f} Wh, {items} items:"
-             f" {'fits' if fits else 'too much'}")
+        tried = _costed(site, _plan_from_best_launch(site, first, last, index, echo, plan_site,
+                                                     autopilot=autopilot, planner=planner, seed=seed))
+        fits = _fits(tried, site, first, last, index, budget, max_items, echo)
+        if not fits and size == 1:
+            # one tower from a far launch point: a nearer take-off (the next ones, then
+            # beside the tower) may fit where the long transit did not
+            while not fits and tried.k + 1 < len(sortie_sites(site, first, last)):
+                tried = _costed(site, _plan_from_best_launch(site, first, last, index, echo, plan_site,
+                                                             skip=tried.k + 1, autopilot=autopilot,
+                                                             planner=planner, seed=seed))
+                fits = _fits(tried, site, first, last, index, budget, max_items, echo)
+        out, launch, cost, items = tried.out, tried.launch, tried.cost, tried.items
         ratio = min(budget / max(cost.energy_wh, 1e-9), max_items / max(items, 1))
         if fits:
             best = Sortie(index, first, last, tuple(site.towers[i - 1].id for i in order[pos:pos + size]),
@@ -128,14 +150,59 @@ def _one_sortie(site: Site, order: list[int], pos: int, size: int, index: int, a
             if size == 1:
                 raise PlanningError(
                     f"tower {site.towers[first - 1].id} alone needs {cost.energy_wh:.0f} Wh and"
-                    f" {items} items; one battery gives {budget:.0f} Wh usable and the vehicle"
-                    f" holds {max_items} items: split its photo set (inspection.targets)")
+                    f" {items} items from its nearest take-off point; one battery gives"
+                    f" {budget:.0f} Wh usable and the vehicle holds {max_items} items: split its"
+                    " photo set (inspection.targets)")
             fail = size
             size = min(size - 1, int(size * ratio))
     if best is None:
         raise PlanningError(f"no sortie from tower {site.towers[order[pos] - 1].id} fitted one"
                             f" battery in {MAX_TRIES} tries")
     return best
+
+
+@dataclass(frozen=True)
+class _Tried:
+    """One planned candidate sortie: the plan, its take-off point and which candidate it was."""
+
+    out: object
+    launch: str
+    k: int  #: index in :func:`sortie_sites`
+    cost: LegCost
+    items: int
+
+
+def _costed(site: Site, planned: tuple[object, str, int]) -> _Tried:
+    out, launch, k = planned
+    return _Tried(out, launch, k, mission_cost(out.mission, site.uav), len(out.mission.items))
+
+
+def _fits(tried: _Tried, site: Site, first: int, last: int, index: int, budget: float,
+          max_items: int, echo: Callable[[str], None]) -> bool:
+    """Whether a planned sortie fits the battery and the item capacity (and say so)."""
+    cost, items = tried.cost, tried.items
+    fits = cost.energy_wh <= budget and items <= max_items
+    echo(f"sortie {index}: towers {site.towers[first - 1].id}-{site.towers[last - 1].id}"
+         f" from {tried.launch}: {cost.energy_wh:.0f} of {budget:.0f} Wh, {items} items:"
+         f" {'fits' if fits else 'too much'}")
+    return fits
+
+
+def _plan_from_best_launch(site: Site, first: int, last: int, index: int,
+                           echo: Callable[[str], None], plan_site: Callable, skip: int = 0,
+                           **kw) -> tuple[object, str, int]:
+    """Plan towers ``first..last`` from the first take-off point that plans (:func:`sortie_sites`,
+    from its ``skip``-th)."""
+    candidates = sortie_sites(site, first, last)
+    for k in range(skip, len(candidates)):
+        sub, launch = candidates[k]
+        try:
+            return plan_site(sub, **kw), launch, k
+        except PlanningError as exc:
+            if k + 1 == len(candidates):
+                raise
+            echo(f"sortie {index}: from {launch}: {exc}; trying {candidates[k + 1][1]}")
+    raise PlanningError(f"no take-off point left to try for towers {first}-{last}")
 
 
 def _inspected(site: Site) -> list[int]:
@@ -155,7 +222,8 @@ def sortie_summary(s: Sortie) -> dict:
         "takeoff": {"lat": s.home.lat, "lon": s.home.lon, "alt": s.home.alt, "from": s.launch},
         "time_s": round(s.cost.time_s, 1), "energy_wh": round(s.cost.energy_wh, 1),
         "usable_wh": round(s.usable_wh, 1), "margin": round(s.margin, 3), "items": s.items,
+        "phases_s": {k: round(v, 1) for k, v in s.cost.phases_s},  # what the energy is made of
     }
 
 
-__all__ = ["DEFAULT_MAX_ITEMS", "Sortie", "plan_sorties", "sortie_site", "sortie_summary"]
+__all__ = ["DEFAULT_MAX_ITEMS", "Sortie", "plan_sorties", "sortie_site", "sortie_sites", "sortie_summary"]

@@ -64,6 +64,7 @@ ARDUPILOT_PARAMS: tuple[ParamSpec, ...] = (
     # the GCS failsafe (sim/gcs_failsafe.py acts on them); ArduCopter V4.7's defaults
     ParamSpec("FS_GCS_ENABLE", INT8, 0), ParamSpec("FS_GCS_TIMEOUT", REAL32, 5.0),
     ParamSpec("FS_OPTIONS", INT32, 16),
+    ParamSpec("BATT_CAPACITY", INT32),  # mAh: the remaining % counts against it (fly's energy check)
 )
 
 PX4_PARAMS: tuple[ParamSpec, ...] = (
@@ -77,6 +78,7 @@ PX4_PARAMS: tuple[ParamSpec, ...] = (
     # geofence (PX4 defaults: Hold on a breach, no ceiling); shown and settable, not acted on
     ParamSpec("GF_ACTION", INT32, 2), ParamSpec("GF_MAX_VER_DIST", REAL32, 0.0),
     ParamSpec("TRIG_MODE", INT32, 1), ParamSpec("MNT_MODE_IN", INT32, 4),  # camera and gimbal v2 on
+    ParamSpec("BAT1_CAPACITY"),  # mAh (REAL32 on PX4)
 )
 
 
