@@ -313,11 +313,19 @@ def test_batch_job_with_sorties_auto_writes_the_sorties(tmp_path: Path) -> None:
     data["uav"] = {"battery": {"energy_wh": 40.0}}  # 30 Wh usable: one tower each
     path = tmp_path / "s.yaml"
     path.write_text(yaml.safe_dump(data))
-    result = plan_job(BatchJob(name="j", site=str(path), towers=(1, 2), sorties="auto", report=False))
+    result = plan_job(BatchJob(name="j", site=str(path), towers=(1, 2), sorties="auto"),
+                      label="out/j")
     index = json.loads(result.files["sorties.json"])
     assert [t for r in index["sorties"] for t in r["towers"]] == ["T1", "T2"]
     assert result.towers == 2 and result.sorties.startswith(f"{len(index['sorties'])} sorties")
     assert all(f"{r['folder']}/mission.plan" in result.files for r in index["sorties"])
+    # one plotly.min.js for the job, linked from every sortie's report (it was one copy per
+    # sortie: 93 x 4.6 MB on the 100-tower line); the report names the user's folder
+    assert [n for n in result.files if n.endswith("plotly.min.js")] == ["plotly.min.js"]
+    for r in index["sorties"]:
+        page = result.files[f"{r['folder']}/report.html"].decode()
+        assert 'src="../plotly.min.js"' in page
+        assert f"out/j/{r['folder']}" in page and "gcs-batch-" not in page
 
 
 def test_sorties_map_draws_each_sortie_where_it_flies() -> None:

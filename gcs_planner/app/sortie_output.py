@@ -21,6 +21,7 @@ from gcs_planner.app.sortie_map import sorties_html
 from gcs_planner.app.sorties import Sortie, sortie_summary
 from gcs_planner.outdir import output_folder
 from gcs_planner.report import write_report
+from gcs_planner.wording import display_path
 
 SORTIES_JSON = "sorties.json"
 SORTIES_CSV = "sorties.csv"
@@ -28,18 +29,26 @@ SORTIES_HTML = "sorties.html"  #: all sorties on one map (gcs_planner.app.sortie
 
 
 def write_sorties(sorties: tuple[Sortie, ...], out_dir: str | Path, *, dji_kmz: Any = None,
-                  report: bool = True, force: bool = False, lock: bool = True) -> Path:
+                  report: bool = True, force: bool = False, lock: bool = True,
+                  label: str | None = None) -> Path:
     """Write every sortie's folder and the index files into ``out_dir``, old-whole or
     new-whole with the same guarantees as a plan folder (:func:`gcs_planner.outdir.output_folder`:
     a user's non-empty folder refused unless ``force``, completeness marker, lock;
-    ``lock=False`` when the caller holds it)."""
+    ``lock=False`` when the caller holds it).
+
+    The sorties' reports share one ``plotly.min.js`` at the top of ``out_dir`` (a 4.6 MB
+    copy per sortie made the 93-sortie line 474 MB) and name their folder as
+    ``label/Snn`` (default: ``out_dir`` from the current folder), not the staging folder.
+    """
+    shown = label if label is not None else display_path(out_dir)
     with output_folder(out_dir, "sorties", force=force, lock=lock) as tmp:
         rows = []
         for s in sorties:
             row = sortie_summary(s)
             folder = write_plan_outputs(s.output, tmp / row["folder"], dji_kmz=dji_kmz)
             if report:
-                write_report(folder, folder / "report.html", site=s.output.site)
+                write_report(folder, folder / "report.html", site=s.output.site, assets=tmp,
+                             mission_label=f"{shown}/{row['folder']}")
             rows.append(row)
         index = {"sorties": rows, "totals": _totals(sorties)}
         (tmp / SORTIES_JSON).write_text(json.dumps(index, indent=2) + "\n", encoding="utf-8")

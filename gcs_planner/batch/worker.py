@@ -68,7 +68,7 @@ def plan_job(job: BatchJob, label: str | None = None, progress_dir: str | None =
     stage("planning")
     site = job_site(job)
     if job.sorties == "auto":
-        return _plan_job_sorties(job, site, t0)
+        return _plan_job_sorties(job, site, t0, label)
     output = plan_site(site, autopilot=job.autopilot, planner=job.planner, seed=job.seed)
     planning_time = time.perf_counter() - t0
     flown: dict = {}
@@ -94,13 +94,13 @@ def plan_job(job: BatchJob, label: str | None = None, progress_dir: str | None =
     )
 
 
-def _plan_job_sorties(job: BatchJob, site: Site, t0: float) -> JobResult:
+def _plan_job_sorties(job: BatchJob, site: Site, t0: float, label: str | None) -> JobResult:
     """``sorties: auto``: the job's towers as battery-sized sorties, one folder each."""
 
     sorties = plan_sorties(site, autopilot=job.autopilot, planner=job.planner, seed=job.seed)
     planning_time = time.perf_counter() - t0
     with tempfile.TemporaryDirectory(prefix="gcs-batch-") as tmp:
-        folder = write_sorties(sorties, Path(tmp) / job.name, report=job.report)
+        folder = write_sorties(sorties, Path(tmp) / job.name, report=job.report, label=label)
         files = {p.relative_to(folder).as_posix(): p.read_bytes()
                  for p in sorted(folder.rglob("*")) if p.is_file()}
     summaries = [s.output.summary for s in sorties]
