@@ -190,3 +190,45 @@ def test_the_built_in_px4_vehicle_gives_bat1_capacity():
         reading = preflight.read_battery(link, wait_s=10.0, param_timeout=3.0)
     assert reading.capacity_mah == 10000.0 and reading.remaining_pct == 100
     assert reading.voltage_v is not None and 25.0 < reading.voltage_v <= 25.2
+
+
+def test_fly_a_mission_folder_checks_with_the_uav_battery_it_was_planned_with(tmp_path):
+    """plan records the site's uav.battery in summary.json; `fly FOLDER` sizes the check
+    with it (it used the default powers whatever the site said)."""
+    import json
+    import shutil
+
+    from click.testing import CliRunner
+
+    from gcs_planner.cli import cli
+
+    folder = tmp_path / "mission"
+    shutil.copytree(REPO / "missions" / "single-tower", folder)
+    summary = json.loads((folder / "summary.json").read_text())
+    assert summary["uav_battery"]["hover_power_w"] == 550.0  # plan wrote the site's (default) pack
+    summary["uav_battery"].update(hover_power_w=20000.0, cruise_power_w=20000.0)
+    (folder / "summary.json").write_text(json.dumps(summary))
+    result = CliRunner().invoke(cli, ["fly", str(folder), "--sim", "--speedup", "30", "-o",
+                                      str(tmp_path / "f"), "--no-report"])
+    assert isinstance(result.exception, FlightError), result.output
+    said = str(result.exception)
+    assert "battery too low" in said and "20000 W hover" in said
+    assert "\narmed" not in result.output
+
+
+def test_a_mission_folders_recorded_battery_is_checked(tmp_path):
+    import json
+
+    from gcs_planner.app.fly import mission_battery
+    from gcs_planner.config import BatterySpec
+    from gcs_planner.errors import MissionError
+
+    (tmp_path / "summary.json").write_text(json.dumps({"site": "x"}))
+    assert mission_battery(tmp_path) is None  # planned before it was recorded: defaults
+    assert mission_battery(tmp_path / "mission.plan") is None
+    (tmp_path / "summary.json").write_text(json.dumps({"uav_battery": {"energy_wh": 500, "reserve": 0.3}}))
+    assert mission_battery(tmp_path) == BatterySpec(energy_wh=500.0, reserve=0.3)
+    for bad in ({"energy_wh": "lots"}, {"energy_wh": -1}, {"volts": 22.2}, [1, 2]):
+        (tmp_path / "summary.json").write_text(json.dumps({"uav_battery": bad}))
+        with pytest.raises(MissionError, match=r"summary.json: uav_battery: expected numbers >= 0"):
+            mission_battery(tmp_path)

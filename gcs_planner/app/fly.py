@@ -11,8 +11,8 @@ from pathlib import Path
 from gcs_planner.app.plan import plan_site, write_plan_outputs
 from gcs_planner.app.sim_process import run_sim
 from gcs_planner.app.track import write_track
-from gcs_planner.config import load_site
-from gcs_planner.errors import FlightError, GcsPlannerError, LinkError
+from gcs_planner.config import BatterySpec, load_site
+from gcs_planner.errors import FlightError, GcsPlannerError, LinkError, MissionError
 from gcs_planner.fileio import write_text_atomic
 from gcs_planner.link.camera_check import check_camera
 from gcs_planner.link.connection import Autopilot, VehicleLink, connect
@@ -78,6 +78,27 @@ def load_or_plan(target: Path, autopilot: Autopilot, out_dir: Path, echo: Echo) 
     return output.mission
 
 
+def mission_battery(target: Path) -> BatterySpec | None:
+    """The ``uav_battery`` a mission folder's summary.json records (written by ``plan``), or
+    None for a bare file or a folder planned before it was recorded (the defaults apply)."""
+    summary = target / "summary.json" if target.is_dir() else None
+    if summary is None or not summary.is_file():
+        return None
+    try:
+        data = json.loads(summary.read_text(encoding="utf-8")).get("uav_battery")
+    except (OSError, ValueError, AttributeError) as exc:
+        raise MissionError(f"{summary}: unreadable ({exc})") from None
+    if data is None:
+        return None
+    fields = set(BatterySpec.__dataclass_fields__)
+    if (not isinstance(data, dict) or set(data) - fields
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and v >= 0
+                       for v in data.values())):
+        raise MissionError(f"{summary}: uav_battery: expected numbers >= 0 for "
+                           f"{', '.join(sorted(fields))}, got {data!r}")
+    return BatterySpec(**{k: float(v) for k, v in data.items()})
+
+
 @contextlib.contextmanager
 def _vehicle(request: FlyRequest, mission: Mission, echo: Echo) -> Iterator[LinkSettings]:
     if not request.sim:
@@ -109,8 +130,11 @@ def fly(request: FlyRequest, echo: Echo = print) -> FlightResult:
 
 def _fly_into(request: FlyRequest, out: Path, echo: Echo) -> FlightResult:
     mission = load_or_plan(request.target, request.autopilot, out, echo)
-    if not is_mission(request.target):  # the site's uav.battery sizes the pre-arm energy check
-        request = replace(request, flight=replace(request.flight, battery=load_site(request.target).uav.battery))
+    # the site's uav.battery sizes the pre-arm energy check (a mission folder records it)
+    battery = (mission_battery(request.target) if is_mission(request.target)
+               else load_site(request.target).uav.battery)
+    if battery is not None:
+        request = replace(request, flight=replace(request.flight, battery=battery))
     check_item_range(mission, request.max_item_range)
     with _vehicle(request, mission, echo) as settings:
         if settings.backend == "mavsdk":  # MAVSDK transfers on its own connection first

@@ -15,7 +15,7 @@ import json
 import os
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterator
 
@@ -98,6 +98,8 @@ def plan_site(
                          "viewpoints_moved_into_range": sum(
                              "gimbal range" in m for t in per_tower for m in t.moved)}
     summary["site_file"] = Path(site.source).name  # a name, not a path: golden files stay portable
+    # the powers the mission's energy is estimated with: `fly FOLDER` checks the battery with them
+    summary["uav_battery"] = asdict(site.uav.battery)
     warnings = ((moved,) if moved else ()) + tuple(d for t in per_tower for d in t.dropped)
     return PlanOutput(site, autopilot, plan.route, mission, summary, warnings, plan)
 
