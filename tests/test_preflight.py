@@ -21,7 +21,7 @@ def test_a_vehicle_at_0_percent_is_never_armed():
     lines: list[str] = []
     with fake_vehicle(VehicleConfig(battery_pct=0)) as vehicle, connect(vehicle.url) as link:
         flight = MissionFlight(link, sample_mission("ardupilot"), FlightOptions(ready_timeout=10), lines.append)
-        with pytest.raises(FlightError, match="battery at 0 %, below the 30 % reserve: not arming"):
+        with pytest.raises(FlightError, match="battery at 0 %, below the 25 % reserve: not arming"):
             flight.wait_ready()
     assert "armed" not in lines and vehicle.arm_refused == 0
 
@@ -33,7 +33,7 @@ def test_a_charged_vehicle_arms_and_the_battery_is_shown():
     # the fake gives no BATT_CAPACITY: the pack is uav.battery's 222 Wh
     line = next(x for x in lines if x.startswith("battery:"))
     assert "the vehicle has 193.1 Wh (87 % of uav.battery.energy_wh 222.0 Wh (the vehicle gives no capacity))" in line
-    assert "66.6 Wh reserve (30 %)" in line and "fits" in line and lines[-1] == "armed"
+    assert "55.5 Wh reserve (25 %)" in line and "fits" in line and lines[-1] == "armed"
     assert any(line.startswith("FS_GCS_ENABLE") for line in lines)
 
 
@@ -60,6 +60,11 @@ def test_the_mission_energy_and_the_reserve_against_the_pack_by_hand():
     with pytest.raises(FlightError, match=r"battery too low: the mission needs 15.0 Wh .* = 27.5 Wh;"
                                           r" the vehicle has 24.9 Wh \(60 % of 3300 mAh.*not arming"):
         preflight.check_battery_energy(preflight.BatteryReading(60, 12.6, 3300.0), need, spec, 30)
+    # a charged 6S 10 Ah pack reads 252 Wh at 25.2 V; its nominal 222 Wh is what counts
+    line = preflight.check_battery_energy(preflight.BatteryReading(100, 25.2, 10000.0), need,
+                                          BatterySpec(), 25)
+    assert "the vehicle has 222.0 Wh (100 % of uav.battery.energy_wh 222.0 Wh; the vehicle's " \
+           "10000 mAh x 25.20 V = 252.0 Wh at its present voltage is more)" in line
     # no capacity or no voltage from the vehicle: uav.battery's energy_wh stands in
     assert "80 % of uav.battery.energy_wh 222.0 Wh (the vehicle gives no voltage)" in \
         preflight.check_battery_energy(preflight.BatteryReading(80, None, 3300.0), need, spec, 30)
@@ -100,8 +105,10 @@ def test_the_built_in_vehicle_reports_its_pack_and_a_small_one_is_refused():
     lines, err = _sim_flight(None)
     assert err is None and lines[-1] == "armed"
     line = next(x for x in lines if x.startswith("battery:"))
-    # 6S 10 Ah at 25.2 V full (less the 0.5 A avionics through 0.02 ohm) = 252 Wh
-    assert re.search(r"\b(100|99) % of 10000 mAh x 25\.[12]\d V = 25[12]\.\d Wh", line), line
+    # 6S 10 Ah at 25.2 V full (less the 0.5 A avionics through 0.02 ohm) = 252 Wh, more than
+    # the 222 Wh nominal pack (3.7 V a cell) the mission was sized with: that bounds it
+    assert re.search(r"\b(100|99) % of uav.battery.energy_wh 222.0 Wh; the vehicle's 10000 mAh x "
+                     r"25\.[12]\d V = 25[12]\.\d Wh at its present voltage is more", line), line
     assert "fits" in line
     lines, err = _sim_flight(1000.0)  # 25.2 Wh: less than the mission and its reserve
     assert err is not None and "armed" not in lines
@@ -177,7 +184,7 @@ def test_fly_a_site_checks_with_its_own_uav_battery(tmp_path):
                                       "--no-report"])
     assert isinstance(result.exception, FlightError), result.output  # main() prints it as one line
     said = str(result.exception)
-    assert "battery too low" in said and "20000 W hover" in said and re.search(r"of 10000 mAh x 25\.[12]\d V", said)
+    assert "battery too low" in said and "20000 W hover" in said and re.search(r"10000 mAh x 25\.[12]\d V", said)
     assert "\narmed" not in result.output
 
 
@@ -232,3 +239,24 @@ def test_a_mission_folders_recorded_battery_is_checked(tmp_path):
         (tmp_path / "summary.json").write_text(json.dumps({"uav_battery": bad}))
         with pytest.raises(MissionError, match=r"summary.json: uav_battery: expected numbers >= 0"):
             mission_battery(tmp_path)
+
+
+def test_a_sortie_sized_to_its_reserve_is_not_refused_by_a_larger_default():
+    """Sorties are sized to leave uav.battery.reserve (25 %); fly's reserve defaults to the
+    same, so a sortie that uses 74 % of its pack arms (a fixed 30 % refused it)."""
+    from gcs_planner.config import BatterySpec
+
+    mission = sample_mission("ardupilot")
+    need = preflight.mission_energy(mission, BatterySpec()).energy_wh
+    pack = BatterySpec(energy_wh=need / 0.74)  # the sortie uses 74 %: fits a 25 % reserve
+    for reserve, arms in ((None, True), (30, False)):
+        lines: list[str] = []
+        with fake_vehicle(VehicleConfig(battery_pct=100)) as vehicle, connect(vehicle.url) as link:
+            flight = MissionFlight(link, mission, FlightOptions(ready_timeout=10, battery=pack,
+                                                                battery_reserve_pct=reserve), lines.append)
+            if arms:
+                flight.wait_ready()
+                assert lines[-1] == "armed" and any("reserve (25 %)" in x for x in lines), lines
+            else:
+                with pytest.raises(FlightError, match=r"battery too low: .*reserve \(30 %\)"):
+                    flight.wait_ready()

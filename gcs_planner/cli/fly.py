@@ -32,14 +32,16 @@ from gcs_planner.cli.link_options import link_options, settings_from
 @click.option("--require-camera", is_flag=True,
               help="Refuse to take off when the vehicle has no camera (or no mount for a mission "
                    "that aims the gimbal) configured; without it a warning is printed.")
-@click.option("--battery-reserve", type=click.IntRange(0, 100), default=30, show_default=True,
+@click.option("--battery-reserve", type=click.IntRange(0, 100), default=None,
               help="Battery kept unused at landing (% of the pack): refuse to arm unless the "
                    "mission's estimated energy plus this fits in what the vehicle has left "
-                   "(battery_remaining x BATT_CAPACITY x volts; a site's uav.battery powers).")
+                   "(battery_remaining x BATT_CAPACITY x volts, at most uav.battery.energy_wh; "
+                   "the site's or mission folder's uav.battery powers). Default: the "
+                   "uav.battery.reserve the mission was planned with (25 %).")
 def fly(target: Path, url: str | None, backend: str, signing_key: Path | None, autopilot: str | None,
         timeout: float, sim: bool, speedup: float, on_interrupt: str, ready_timeout: float,
         out_dir: Path, no_report: bool, max_home_offset: float, max_item_range: float, no_fence: bool,
-        require_camera: bool, battery_reserve: int) -> None:
+        require_camera: bool, battery_reserve: int | None) -> None:
     """Fly SITE (planned first) or MISSION_DIR on --connect URL or on --sim."""
     from gcs_planner.app.fly import FlyRequest
     from gcs_planner.app.fly import fly as run

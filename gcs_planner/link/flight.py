@@ -51,7 +51,9 @@ class FlightOptions:
     reconnect_timeout: float | None = None
     max_duration: float = 3600.0
     battery_low_pct: int = 20
-    battery_reserve_pct: int = 30  #: % of the pack kept unused at landing (refuse to arm below)
+    #: % of the pack kept unused at landing (refuse to arm below); None: ``battery.reserve``,
+    #: the reserve the mission (and its sorties) were sized with
+    battery_reserve_pct: int | None = None
     #: powers the mission's energy is estimated with (the site's ``uav.battery``), and the
     #: pack when the vehicle does not give BATT_CAPACITY and its voltage
     battery: BatterySpec = field(default_factory=BatterySpec)
@@ -150,6 +152,8 @@ class MissionFlight:
         """Refuse to arm unless the mission's estimated energy and the reserve fit the battery."""
         reading = preflight.read_battery(self.link)
         reserve = self.options.battery_reserve_pct
+        if reserve is None:
+            reserve = round(100.0 * self.options.battery.reserve)
         preflight.check_battery(reading.remaining_pct, reserve)  # below the reserve alone: refuse
         need = preflight.mission_energy(self.mission, self.options.battery, self.nav_params)
         self._event(preflight.check_battery_energy(reading, need, self.options.battery, reserve))

@@ -5,8 +5,11 @@ the energy the mission needs (:func:`gcs_planner.mission.sortie_energy.mission_c
 the flight-time model's seconds times ``uav.battery``'s powers) plus the reserve
 (``--battery-reserve`` % of the pack) must fit in what the vehicle has left:
 SYS_STATUS.battery_remaining x BATT_CAPACITY (mAh, read from the vehicle) x the
-battery voltage (SYS_STATUS, else BATTERY_STATUS). A vehicle that does not say its
-capacity or voltage is taken to carry ``uav.battery.energy_wh``.
+battery voltage (SYS_STATUS, else BATTERY_STATUS), at most ``uav.battery.energy_wh`` (the
+pack the mission's sorties were sized with: mAh x a charged LiPo's 4.2 V a cell is 13 %
+more than its nominal energy). A vehicle that does not say its capacity or voltage is
+taken to carry ``uav.battery.energy_wh``. The reserve defaults to ``uav.battery.reserve``
+(25 %), the one the sorties were sized with, so a sortie ``plan`` fitted is not refused.
 
 FS_GCS_ENABLE decides what the vehicle itself does when it stops hearing us: with 0
 (ArduCopter's default) it flies its AUTO mission on without a GCS, which is why a lost
@@ -113,6 +116,12 @@ def check_battery_energy(reading: BatteryReading, need: LegCost, battery: Batter
     if reading.capacity_mah is not None and reading.voltage_v is not None:
         pack_wh = reading.capacity_mah / 1000.0 * reading.voltage_v
         pack = f"{reading.capacity_mah:.0f} mAh x {reading.voltage_v:.2f} V = {pack_wh:.1f} Wh"
+        if round(pack_wh, 1) > round(battery.energy_wh, 1):  # more as shown, not by rounding
+            # mAh x the present voltage counts a charged LiPo at 4.2 V a cell, 13 % above its
+            # 3.7 V nominal energy; the pack the sorties were sized with bounds it
+            pack = (f"uav.battery.energy_wh {battery.energy_wh:.1f} Wh; the vehicle's {pack} at "
+                    "its present voltage is more")
+            pack_wh = battery.energy_wh
     else:
         pack_wh = battery.energy_wh
         missing = "capacity" if reading.capacity_mah is None else "voltage"
