@@ -1,5 +1,5 @@
-"""How the console and the pages say things: counted nouns ("1 tower", "48 viewpoints")
-and paths as the user named them."""
+"""How the console and the pages say things: counted nouns ("1 tower", "48 viewpoints"),
+runs of towers ("tower T97", "towers T4-T5") and paths as the user named them."""
 
 from __future__ import annotations
 
@@ -14,6 +14,11 @@ def count(n: int, noun: str, plural: str | None = None) -> str:
     "2 mission items".
     """
     return f"{n} {noun if n == 1 else (plural or noun + 's')}"
+
+
+def towers_span(first: str, last: str) -> str:
+    """"tower T97" for one tower, "towers T4-T5" for a run of them."""
+    return f"tower {first}" if first == last else f"towers {first}-{last}"
 
 
 def display_path(path: str | os.PathLike, start: str | os.PathLike | None = None) -> str:

@@ -276,6 +276,7 @@ def test_plan_sorties_writes_a_folder_per_sortie(tmp_path: Path, capsys) -> None
     index = json.loads((out / "sorties.json").read_text())
     rows = index["sorties"]
     assert [t for r in rows for t in r["towers"]] == ids
+    assert all(f"{r['folder']}: tower {r['towers'][0]}, " in captured.out for r in rows), captured.out
     for r in rows:
         folder = out / r["folder"]
         assert {"mission.plan", "mission.waypoints", "mission.geojson", "summary.json",

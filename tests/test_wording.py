@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from gcs_planner.link.transfer.results import Backend, TransferReport
-from gcs_planner.wording import count
+from gcs_planner.wording import count, towers_span
 
 
 def test_count():
@@ -12,6 +12,11 @@ def test_count():
     assert count(0, "mission item") == "0 mission items"
     assert count(1, "retry", "retries") == "1 retry"
     assert count(6, "retry", "retries") == "6 retries"
+
+
+def test_a_run_of_towers():
+    assert towers_span("T97", "T97") == "tower T97"  # was "towers T97-T97"
+    assert towers_span("T4", "T5") == "towers T4-T5"
 
 
 def test_transfer_summary_says_which_backend_ran():

@@ -24,6 +24,7 @@ from gcs_planner.config import Site
 from gcs_planner.errors import PlanningError
 from gcs_planner.geo import GeoPoint, LocalFrame
 from gcs_planner.mission.sortie_energy import LegCost, mission_cost
+from gcs_planner.wording import towers_span
 
 #: Items an ArduCopter without an SD card stores: the real ArduCopter 4.7 SITL says
 #: "Only 650 items are supported" (tests/test_capacity_sitl.py); PX4 holds ~2000.
@@ -182,7 +183,7 @@ def _fits(tried: _Tried, site: Site, first: int, last: int, index: int, budget: 
     """Whether a planned sortie fits the battery and the item capacity (and say so)."""
     cost, items = tried.cost, tried.items
     fits = cost.energy_wh <= budget and items <= max_items
-    echo(f"sortie {index}: towers {site.towers[first - 1].id}-{site.towers[last - 1].id}"
+    echo(f"sortie {index}: {towers_span(site.towers[first - 1].id, site.towers[last - 1].id)}"
          f" from {tried.launch}: {cost.energy_wh:.0f} of {budget:.0f} Wh, {items} items:"
          f" {'fits' if fits else 'too much'}")
     return fits

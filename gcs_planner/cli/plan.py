@@ -113,6 +113,7 @@ def _plan_sorties(site, out_dir: str, autopilot: str, planner: str | None, seed:
     """``plan --sorties``: battery-sized sorties, each a complete mission folder."""
     from gcs_planner.app.sortie_output import write_sorties
     from gcs_planner.app.sorties import plan_sorties, sortie_summary
+    from gcs_planner.wording import towers_span
 
     echo = (lambda _m: None) if no_progress else (lambda m: click.echo(m, err=True))
     planned = plan_sorties(site, autopilot=autopilot, planner=planner, seed=seed,
@@ -132,7 +133,7 @@ def _plan_sorties(site, out_dir: str, autopilot: str, planner: str | None, seed:
                          force=force, lock=False)  # plan holds the folder's lock
     for s in planned:
         r = sortie_summary(s)
-        click.echo(f"{path / r['folder']}: towers {r['towers'][0]}-{r['towers'][-1]}, "
+        click.echo(f"{path / r['folder']}: {towers_span(r['towers'][0], r['towers'][-1])}, "
                    f"{r['time_s'] / 60:.1f} min, {r['energy_wh']:.0f} of {r['usable_wh']:.0f} Wh "
                    f"(margin {100 * r['margin']:.0f} %), {r['items']} items, from {r['takeoff']['from']}")
 
