@@ -241,6 +241,22 @@ def test_a_mission_folders_recorded_battery_is_checked(tmp_path):
             mission_battery(tmp_path)
 
 
+def test_a_hand_edited_battery_outside_the_sites_rules_is_refused(tmp_path):
+    """reserve 5 (500 %) or an empty pack were taken as they were: 'battery at 100 %, below
+    the 500 % reserve' after the sim had started; refused like the site's uav.battery."""
+    from gcs_planner.app.fly import mission_battery
+    from gcs_planner.errors import MissionError
+
+    for text, key in (('{"reserve": 5}', "reserve"), ('{"reserve": 1}', "reserve"),
+                      ('{"energy_wh": 0}', "energy_wh"), ('{"hover_power_w": Infinity}', "hover_power_w"),
+                      ('{"energy_wh": 1e9}', "energy_wh")):
+        (tmp_path / "summary.json").write_text(f'{{"uav_battery": {text}}}')
+        with pytest.raises(MissionError, match=rf"summary.json: uav_battery.{key}: got .*, expected a value in"):
+            mission_battery(tmp_path)
+    (tmp_path / "summary.json").write_text('{"uav_battery": {"reserve": 0, "climb_wh_per_m": 0}}')
+    assert mission_battery(tmp_path).reserve == 0.0  # the rules' own edges still pass
+
+
 def test_a_sortie_sized_to_its_reserve_is_not_refused_by_a_larger_default():
     """Sorties are sized to leave uav.battery.reserve (25 %); fly's reserve defaults to the
     same, so a sortie that uses 74 % of its pack arms (a fixed 30 % refused it)."""

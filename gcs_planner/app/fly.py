@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 from collections.abc import Iterator
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
@@ -12,6 +13,7 @@ from gcs_planner.app.plan import plan_site, write_plan_outputs
 from gcs_planner.app.sim_process import run_sim
 from gcs_planner.app.track import write_track
 from gcs_planner.config import BatterySpec, load_site
+from gcs_planner.config.rules import RANGES
 from gcs_planner.errors import FlightError, GcsPlannerError, LinkError, MissionError
 from gcs_planner.fileio import write_text_atomic
 from gcs_planner.link.camera_check import check_camera
@@ -96,6 +98,11 @@ def mission_battery(target: Path) -> BatterySpec | None:
                        for v in data.values())):
         raise MissionError(f"{summary}: uav_battery: expected numbers >= 0 for "
                            f"{', '.join(sorted(fields))}, got {data!r}")
+    for key, value in data.items():  # a hand edit gets the site's own rules (reserve 5 = 500 %)
+        rule = RANGES[f"BatterySpec.{key}"]
+        if not math.isfinite(value) or not rule.contains(value):
+            raise MissionError(f"{summary}: uav_battery.{key}: got {value!r}, expected a value "
+                               f"{rule.describe()} (as the site's uav.battery.{key})")
     return BatterySpec(**{k: float(v) for k, v in data.items()})
 
 
