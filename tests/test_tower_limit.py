@@ -85,7 +85,7 @@ def test_a_big_ledger_is_refused_before_it_is_read(tmp_path: Path, suffix: str) 
         rows = ["Tower No.,Type,Height [m],Latitude,Longitude,Elevation [m]"]
         rows += [f"T{i},ZM,36,{28.2 + (i // 25) * 0.0018:.6f},{112.9 + (i % 25) * 0.002:.6f},80" for i in range(n)]
         text = "\n".join(rows) + "\n"
-        what = "600 rows (towers and launch points)"
+        what = "600 tower rows"
     else:
         marks = "".join(f"<Placemark><name>T{i}</name><Point><coordinates>{112.9 + (i % 25) * 0.002:.6f},"
                         f"{28.2 + (i // 25) * 0.0018:.6f},80</coordinates></Point></Placemark>\n" for i in range(n))
@@ -96,6 +96,41 @@ def test_a_big_ledger_is_refused_before_it_is_read(tmp_path: Path, suffix: str) 
     with pytest.raises(ConfigError) as info:
         load_site(path)
     assert str(info.value).startswith(f"{path}: towers: {what}, over the limit of 500 towers per plan")
+
+
+def _ledger_rows(n: int) -> list[str]:
+    rows = ["Tower No.,Type,Height [m],Latitude,Longitude,Elevation [m]"]
+    return rows + [f"T{i},ZM,36,{28.2 + (i // 25) * 0.0018:.6f},{112.9 + (i % 25) * 0.002:.6f},80" for i in range(n)]
+
+
+def test_a_ledger_at_the_limit_with_launch_points_is_not_refused(tmp_path: Path) -> None:
+    """500 towers and their launch points were refused as '517 rows (towers and launch
+    points)': the launch rows are not towers and are not counted."""
+    launch = ["P1,launch,,28.2,112.9,80", 'P2,"Launch ",,28.21,112.91,80', "P3;x".replace(";x", ",TAKEOFF,,28.22,112.92,80")]
+    path = tmp_path / "ledger.csv"
+    path.write_text("\r\n".join(_ledger_rows(500)[:201] + launch + _ledger_rows(500)[201:]) + "\r\n")
+    assert tower_limit.quick_count(path.read_bytes(), ".csv") == 500
+    tower_limit.check_file(path, path.read_bytes())  # at the limit: not refused
+    path.write_text("\n".join(_ledger_rows(501) + launch) + "\n")
+    with pytest.raises(ConfigError, match=r"ledger.csv: towers: 501 tower rows, over the limit of 500"):
+        tower_limit.check_file(path, path.read_bytes())
+
+
+def test_a_kml_ledger_at_the_limit_with_launch_placemarks_is_not_refused(tmp_path: Path) -> None:
+    def mark(name: str, extra: str = "") -> str:
+        return (f"<Placemark><name>{name}</name>{extra}<Point><coordinates>112.9,28.2,80"
+                "</coordinates></Point></Placemark>\n")
+    launch = '<ExtendedData><Data name="type"><value> Launch </value></Data></ExtendedData>'
+    for n, refused in ((500, False), (501, True)):
+        marks = "".join(mark(f"T{i}") for i in range(n)) + mark("P1", launch) + mark("P2", launch)
+        path = tmp_path / "ledger.kml"
+        path.write_text(f'<?xml version="1.0"?>\n<kml xmlns="http://www.opengis.net/kml/2.2"><Document>\n{marks}</Document></kml>\n')
+        assert tower_limit.quick_count(path.read_bytes(), ".kml") == n
+        if refused:
+            with pytest.raises(ConfigError, match=r"501 towers, over the limit of 500"):
+                tower_limit.check_file(path, path.read_bytes())
+        else:
+            tower_limit.check_file(path, path.read_bytes())
 
 
 def _main(argv: list[str], capsys) -> tuple[int, str]:

@@ -31,6 +31,9 @@ _FIRST_ITEM = re.compile(rb"^([ \t]*)-(?=[ \t\r\n])", re.M)
 #: re.M tried every byte, 0.5 s)
 _TOP_LEVEL = re.compile(rb"\n(?:[^\s#-]|-[^ \t\r\n])")
 _INDENTED_END = re.compile(rb"\n[^\s#]")  # the same when the items are indented
+#: a CSV cell (any delimiter, optionally quoted) holding only a launch type
+_LAUNCH_CELL = re.compile(rb'(?:^|[,;\t])[ \t]*"?[ \t]*(?:launch|launch_point|takeoff)[ \t]*"?[ \t]*(?:[,;\t]|$)')
+_LAUNCH_TEXT = re.compile(rb">\s*(?:launch|launch_point|takeoff)\s*</")
 _PLACEMARK = re.compile(rb"<(?:kml:)?Placemark[\s>]")
 
 
@@ -55,12 +58,14 @@ def quick_count(raw: bytes, suffix: str) -> int | None:
 
     Site YAML: the items of the top-level block sequence ``towers:`` (a flow sequence or
     an alias is left to :func:`check_count`). CSV ledger: non-blank lines after the
-    header (launch rows included: a bound, not the exact count). KML / KMZ: placemarks.
+    header, less the launch-point rows. KML / KMZ: placemarks, less
+    the launch ones. Either is at most the towers; the parsed count is exact.
     """
     suffix = suffix.lower()
     if suffix == ".csv":
         lines = raw.count(b"\n") + (0 if raw.endswith(b"\n") else 1)
-        return max(lines - raw.count(b"\n\n") - raw.count(b"\r\n\r\n") - 1, 0)
+        rows = max(lines - raw.count(b"\n\n") - raw.count(b"\r\n\r\n") - 1, 0)
+        return max(rows - _launch_rows(raw), 0)
     if suffix == ".kmz":
         try:
             with zipfile.ZipFile(io.BytesIO(raw)) as zf:
@@ -72,9 +77,30 @@ def quick_count(raw: bytes, suffix: str) -> int | None:
         except zipfile.BadZipFile:
             return None
         suffix = ".kml"
-    if suffix == ".kml":
-        return len(_PLACEMARK.findall(raw))
+    if suffix == ".kml":  # less the launch placemarks (an element text reading like a launch type)
+        return max(len(_PLACEMARK.findall(raw)) - len(_LAUNCH_TEXT.findall(raw.lower())), 0)
     return _yaml_count(raw)
+
+
+def _launch_rows(raw: bytes) -> int:
+    """CSV lines with a cell reading like a launch type (the ledger's LAUNCH_TYPES).
+
+    Any such cell counts, whichever column holds it, so the rows left are at most the
+    towers: a ledger of 500 towers and its launch points is never refused here (it was,
+    as 517 rows), and the parsed count decides the rest.
+    """
+    low = raw.lower()
+    lines = set()  # line starts: one per line, however many such cells it has
+    for word in (b"launch", b"takeoff"):  # literal finds: ~10 ms for 10 MB, a regex pass 0.4 s
+        at = low.find(word)
+        while at >= 0:
+            start = low.rfind(b"\n", 0, at) + 1
+            end = low.find(b"\n", at)
+            end = len(low) if end < 0 else end
+            if start not in lines and _LAUNCH_CELL.search(low[start:end].rstrip(b"\r")):
+                lines.add(start)
+            at = low.find(word, end)
+    return len(lines)
 
 
 def _yaml_count(raw: bytes) -> int | None:
@@ -98,7 +124,7 @@ def check_count(count: int | None, file: str, rows: bool = False) -> None:
     limit = max_towers()
     if count is None or count <= limit:
         return
-    what = f"{count} rows (towers and launch points)" if rows else f"{count} towers"
+    what = f"{count} tower rows" if rows else f"{count} towers"
     raise ConfigError(file, "towers", f"{what}, over the limit of {limit} towers per plan "
                       f"(about 3 s of planning each; raise it with gcs-planner --max-towers N, "
                       "or split the site)")
