@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from dataclasses import replace
 from pathlib import Path
 from types import SimpleNamespace
@@ -181,6 +182,34 @@ def test_launch_point_nearest_the_first_tower() -> None:
     assert label.startswith("launch_points[1] (60 m from T41")
     assert sub.inspection.towers == ("T41", "T42", "T43")
     assert {"T40", "T44"} <= {x.id for x in sub.towers}  # neighbours stay as obstacles
+
+
+def test_a_launch_point_beyond_a_batterys_reach_is_not_planned_from(monkeypatch) -> None:
+    """Launch points 37-40 km away were planned from, each a plan, and failed with
+    'takeoff: start at home ... vertical climb to -80.1 m is blocked; move site.home' (the
+    curvature drop at 37 km); no battery flies there and back, so they are not tried."""
+    import gcs_planner.app.sorties as sorties_mod
+
+    site = _line_site(3)
+    t = site.towers[0]
+    frame = LocalFrame(GeoPoint(t.lat, t.lon, t.ground_alt))
+    reach = sorties_mod.launch_reach_m(site)
+    # 222 Wh x 0.75 at 520 W = 1152.7 s, at 10 m/s out and back: 5763 m (a second computation)
+    assert reach == pytest.approx(222.0 * 0.75 * 3600 / 520.0 * 10.0 / 2, rel=1e-9)
+    far = frame.to_geodetic(np.array([0.0, 37_000.0, 0.0]))
+    near = frame.to_geodetic(np.array([reach - 100.0, 0.0, 0.0]))
+    site = replace(site, launch_points=(GeoPoint(far.lat, far.lon, 90.0), GeoPoint(near.lat, near.lon, 90.0)))
+    assert [label.split(" (")[0] for _, label in sorties_mod.sortie_sites(site, 1, 1)] == ["launch_points[1]", "home"]
+    site = replace(site, launch_points=site.launch_points[:1])
+    homes: list = []
+    monkeypatch.setattr(sorties_mod, "plan_site", lambda sub, **kw: homes.append(sub.home) or
+                        (_ for _ in ()).throw(PlanningError("no route")))
+    said: list[str] = []
+    with pytest.raises(PlanningError, match="no route"):
+        plan_sorties(site, echo=said.append)
+    assert homes and GeoPoint(far.lat, far.lon, 90.0) not in homes
+    assert re.match(r"sortie 1: launch_points\[0\] is 3699\d m from T1, beyond the 5763 m one battery"
+                    r" reaches out and back \(166 Wh usable at 520 W, 10 m/s\): not tried$", said[0]), said[0]
 
 
 def test_a_launch_point_the_planner_refuses_falls_back_to_the_next(monkeypatch) -> None:

@@ -74,14 +74,33 @@ def sortie_sites(site: Site, first: int, last: int) -> list[tuple[Site, str]]:
 
     sub = slice_towers(site, first, last)
     beside = (sub, "home" if first == 1 else f"beside {site.towers[first - 1].id}")
+    tower = site.towers[first - 1]
+    return [(replace(sub, home=site.launch_points[k]), f"launch_points[{k}] ({d:.0f} m from {tower.id})")
+            for k, d in _nearest_launches(site, first)[0]] + [beside]
+
+
+def launch_reach_m(site: Site) -> float:
+    """How far (m) a take-off point may be from a sortie's first tower: the usable energy
+    flown out and back at cruise power and the fastest allowed speed, nothing inspected.
+    A point beyond it cannot fit one battery whatever the sortie."""
+    uav = site.uav
+    seconds = uav.battery.usable_wh * 3600.0 / uav.battery.cruise_power_w
+    return seconds * max(uav.cruise_speed, uav.max_speed) / 2.0
+
+
+def _nearest_launches(site: Site, first: int) -> tuple[list[tuple[int, float]], list[tuple[int, float]]]:
+    """The nearest ``LAUNCH_CANDIDATES`` launch points to tower ``first`` as (index, metres):
+    those within :func:`launch_reach_m`, and those beyond it (not planned: a launch point
+    tens of km away cost a plan each and failed with a take-off error about site.home)."""
     if not site.launch_points:
-        return [beside]
+        return [], []
     tower = site.towers[first - 1]
     frame = LocalFrame(GeoPoint(tower.lat, tower.lon, tower.ground_alt))
     dist = [math.hypot(*frame.to_enu(p.lat, p.lon, p.alt)[:2]) for p in site.launch_points]
-    order = sorted(range(len(dist)), key=dist.__getitem__)[:LAUNCH_CANDIDATES]
-    return [(replace(sub, home=site.launch_points[k]),
-             f"launch_points[{k}] ({dist[k]:.0f} m from {tower.id})") for k in order] + [beside]
+    nearest = sorted(range(len(dist)), key=dist.__getitem__)[:LAUNCH_CANDIDATES]
+    reach = launch_reach_m(site)
+    return ([(k, dist[k]) for k in nearest if dist[k] <= reach],
+            [(k, dist[k]) for k in nearest if dist[k] > reach])
 
 
 def plan_sorties(site: Site, *, autopilot: str = "ardupilot", planner: str | None = None,
@@ -119,6 +138,11 @@ def _one_sortie(site: Site, order: list[int], pos: int, size: int, index: int, a
     """
     budget = site.uav.battery.usable_wh
     remaining = len(order) - pos
+    for k, d in _nearest_launches(site, order[pos])[1]:
+        echo(f"sortie {index}: launch_points[{k}] is {d:.0f} m from {site.towers[order[pos] - 1].id},"
+             f" beyond the {launch_reach_m(site):.0f} m one battery reaches out and back"
+             f" ({budget:.0f} Wh usable at {site.uav.battery.cruise_power_w:.0f} W, "
+             f"{max(site.uav.cruise_speed, site.uav.max_speed):g} m/s): not tried")
     best: Sortie | None = None
     fail: int | None = None  # smallest size found too big
     for _ in range(MAX_TRIES):
@@ -226,4 +250,4 @@ def sortie_summary(s: Sortie) -> dict:
     }
 
 
-__all__ = ["DEFAULT_MAX_ITEMS", "Sortie", "plan_sorties", "sortie_site", "sortie_sites", "sortie_summary"]
+__all__ = ["DEFAULT_MAX_ITEMS", "Sortie", "launch_reach_m", "plan_sorties", "sortie_site", "sortie_sites", "sortie_summary"]
