@@ -139,3 +139,21 @@ def test_the_checks_can_fail(loaded, tmp_path):
     urls = [e["params"]["request"]["url"] for e in page.events if e["method"] == "Network.requestWillBeSent"]
     assert "http://127.0.0.1:9/x.png" in urls
     assert any(e["method"] == "Runtime.consoleAPICalled" and e["params"]["type"] == "error" for e in page.events)
+
+
+def test_a_copy_without_its_shared_plotly_says_so(browser, tmp_path):
+    """A sortie folder copied out of its sorties folder links ../plotly.min.js, which is not
+    there: the 3-D view was blank without a word; the page now says why and what to run."""
+    import shutil
+
+    site = write_sample_site(tmp_path / "site.yaml")
+    folder = write_sample_mission_dir(tmp_path / "sorties" / "sortie-01", site_path=str(site))
+    write_page(load_report_data(folder), folder / "report.html", assets=tmp_path / "sorties")
+    moved = Path(shutil.copytree(folder, tmp_path / "usb" / "sortie-01"))
+    page = browser
+    for html, shown in ((folder / "report.html", False), (moved / "report.html", True)):
+        page.send("Page.navigate", url=html.as_uri())
+        assert page.wait_for("document.readyState === 'complete'", 20)
+        text = page.evaluate("document.getElementById('scene3d').textContent")
+        assert ("3-D view not shown: ../plotly.min.js" in text) is shown, text[:200]
+        assert "gcs-planner report MISSION_DIR -o MISSION_DIR/report.html" in text or not shown

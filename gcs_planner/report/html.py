@@ -12,6 +12,7 @@ resolves, the page sets ``window.reportReady = true`` (the browser test waits on
 from __future__ import annotations
 
 import html
+import json
 import os
 from pathlib import Path
 
@@ -74,9 +75,22 @@ def plot_div(data: ReportData, plotly_src: str | bool = True) -> str:
     """The 3-D view as a <div>; ``plotly_src``: a relative URL of plotly.min.js, or True
     to inline it."""
     fig = scene_3d(data.route, data.scene, data.flight)
-    return pio.to_html(fig, full_html=False, include_plotlyjs=plotly_src, include_mathjax=False,
-                       div_id="scene3d", post_script=READY_SCRIPT,
-                       config={"displaylogo": False, "responsive": True})
+    div = pio.to_html(fig, full_html=False, include_plotlyjs=plotly_src, include_mathjax=False,
+                      div_id="scene3d", post_script=READY_SCRIPT,
+                      config={"displaylogo": False, "responsive": True})
+    return div + (missing_js_script(plotly_src) if isinstance(plotly_src, str) else "")
+
+
+def missing_js_script(src: str) -> str:
+    """Says so in the page when the linked plotly.min.js is not there: a sortie or job folder
+    copied out of its parent loses the shared copy, and the 3-D view was left blank."""
+    text = (f"3-D view not shown: {src} (plotly.js, written once per output folder) is not beside "
+            "this page; the folder was probably copied without its parent. Write the report again "
+            "where it is now: gcs-planner report MISSION_DIR -o MISSION_DIR/report.html "
+            "(--telemetry LOG for a flight).")
+    literal = json.dumps(text).replace("<", "\\u003c")  # a folder named </script> stays text
+    return ('<script>if (typeof Plotly === "undefined") { const d = document.getElementById("scene3d");'
+            f' if (d) {{ d.className = "notes"; d.textContent = {literal}; }} }}</script>')
 
 
 def report_html(data: ReportData, figures: bool = True, plotly_src: str | bool = True,
