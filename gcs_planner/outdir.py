@@ -306,13 +306,43 @@ def written_in_place(folder: str | os.PathLike[str], kind: str) -> Iterator[Path
     final = Path(os.path.abspath(folder))
     state = check_writable(final)
     with folder_lock(final):
+        before = _snapshot(final) if state.exists else {}
         try:
+            old_marker = (final / MARKER).read_bytes() if state.ours else None
             final.mkdir(parents=True, exist_ok=True)
             _write_marker(final, kind, list(state.files), False)
         except OSError as exc:
             raise OutputError(f"{final}: cannot write: {exc.strerror or exc}") from None
-        yield final
+        try:
+            yield final
+        except BaseException:
+            if _snapshot(final) == before:  # refused before writing anything: leave it as it was
+                _undo_marker(final, state.exists, old_marker)
+            raise
         _write_marker(final, kind, _listing(final), True)
+
+
+def _snapshot(folder: Path) -> dict[str, tuple[int, int]]:
+    """Every file but the marker: relative path -> (size, mtime ns)."""
+    out = {}
+    for p in folder.rglob("*"):
+        if p.name != MARKER and p.is_file():
+            st = p.stat()
+            out[str(p.relative_to(folder))] = (st.st_size, st.st_mtime_ns)
+    return out
+
+
+def _undo_marker(folder: Path, existed: bool, old_marker: bytes | None) -> None:
+    """Put back the marker a failed in-place write found (a bad mission or a refused
+    connection left an empty folder marked incomplete, or marked a whole earlier flight
+    incomplete, which readers then refused)."""
+    with contextlib.suppress(OSError):
+        if old_marker is not None:
+            write_atomic(folder / MARKER, old_marker, fsync=True)
+            return
+        (folder / MARKER).unlink()
+        if not existed:
+            folder.rmdir()  # fails, and stays, if anything else is in it
 
 
 def check_job_name(src: str, key: str, name: object) -> str:

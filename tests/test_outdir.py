@@ -12,7 +12,7 @@ import pytest
 
 from gcs_planner import outdir
 from gcs_planner.batch.spec import load_batch
-from gcs_planner.errors import ConfigError
+from gcs_planner.errors import ConfigError, LinkError
 from gcs_planner.outdir import (
     MARKER,
     OutputError,
@@ -199,6 +199,33 @@ def test_a_growing_output_is_marked_incomplete_until_it_ends(tmp_path):
             _publish(out, {"a.txt": "1"})  # a second writer
     check_complete(out)
     assert json.loads((out / MARKER).read_text())["files"] == ["flight.tlog"]
+
+
+def test_a_growing_output_refused_before_any_file_is_left_as_it_was(tmp_path):
+    """fly of a bad mission folder, or to a port nobody listens on, left an empty folder
+    marked incomplete, and marked a whole earlier flight in it incomplete (report refused it)."""
+    from gcs_planner.outdir import written_in_place
+
+    out = tmp_path / "flight"
+    with pytest.raises(LinkError), written_in_place(out, "flight"):
+        raise LinkError("cannot open tcp:127.0.0.1:9")
+    assert not out.exists()  # new: nothing left
+    with written_in_place(out, "flight") as folder:
+        (folder / "flight.tlog").write_bytes(b"\x00")
+    whole = (out / MARKER).read_bytes()
+    with pytest.raises(LinkError), written_in_place(out, "flight"):
+        raise LinkError("refused")
+    assert (out / MARKER).read_bytes() == whole
+    check_complete(out)  # the earlier flight is still whole
+    with pytest.raises(LinkError), written_in_place(out, "flight") as folder:
+        (folder / "flight.tlog").write_bytes(b"\x00\x01")  # a log was written: it stays, marked so
+        raise LinkError("lost mid-flight")
+    with pytest.raises(OutputError, match="incomplete output"):
+        check_complete(out)
+    (tmp_path / "mine").mkdir()
+    with pytest.raises(LinkError), written_in_place(tmp_path / "mine", "flight"):
+        raise LinkError("refused")
+    assert (tmp_path / "mine").is_dir() and not any((tmp_path / "mine").iterdir())  # the user's, kept
 
 
 def test_a_second_plan_into_a_folder_being_written_is_refused_at_once(tmp_path, repo_root, capsys):
