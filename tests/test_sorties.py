@@ -318,6 +318,15 @@ def test_plan_sorties_writes_a_folder_per_sortie(tmp_path: Path, capsys) -> None
     assert index["totals"]["worst_margin"] == min(r["margin"] for r in rows)
     assert (out / "sorties.html").read_text().count("<polyline") == len(rows)
     assert len(rows) >= 2
+    # the top folder where one mission is expected: the error says which to give instead
+    for argv in (["fly", str(out), "--sim", "-o", str(tmp_path / "f")], ["report", str(out), "-o", str(tmp_path / "r.html")]):
+        with pytest.raises(SystemExit) as info:
+            main(argv)
+        err = capsys.readouterr().err
+        assert info.value.code == 4 and err.count("\n") == 1, err
+        assert err.rstrip().endswith(f"; this is a sorties folder: give one sortie, {out / 'sortie-01'}"
+                                     f" (sortie-01 .. sortie-{len(rows):02d})"), err
+    assert not (tmp_path / "f").exists() and not (tmp_path / "r.html").exists()
 
 
 def test_batch_sorties_key_is_validated(tmp_path: Path) -> None:

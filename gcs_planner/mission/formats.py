@@ -68,6 +68,15 @@ def write_mission_files(mission: Mission, out_dir: str | os.PathLike[str],
     )
 
 
+def sorties_hint(path: Path) -> str:
+    """For a ``plan --sorties`` folder given where one mission is expected: which to give instead."""
+    folders = sorted(p.name for p in Path(path).glob("sortie-*") if (p / "mission.plan").is_file())
+    if not (Path(path) / "sorties.json").is_file() or not folders:
+        return ""
+    span = folders[0] if len(folders) == 1 else f"{folders[0]} .. {folders[-1]}"
+    return f"; this is a sorties folder: give one sortie, {Path(path) / folders[0]} ({span})"
+
+
 def read_mission_dir(path: Path) -> Mission:
     """The mission.plan of a planned-mission folder (or a .plan / .waypoints file)."""
 
@@ -76,7 +85,8 @@ def read_mission_dir(path: Path) -> Mission:
         check_complete(path)
     plan = path / "mission.plan" if path.is_dir() else path
     if not plan.is_file():
-        raise MissionError(f"{path}: expected a mission folder with mission.plan, or a .plan file")
+        raise MissionError(f"{path}: expected a mission folder with mission.plan, or a .plan file"
+                           f"{sorties_hint(path)}")
     if plan.suffix == ".waypoints":
         return read_waypoints(plan, "ardupilot")
     return read_plan(plan)

@@ -17,7 +17,7 @@ from typing import Any
 from gcs_planner.config import Site, load_site
 from gcs_planner.errors import MissionError
 from gcs_planner.geo import LocalFrame
-from gcs_planner.mission.formats import read_plan
+from gcs_planner.mission.formats import read_plan, sorties_hint
 from gcs_planner.mission.model import Mission
 from gcs_planner.outdir import check_complete
 from gcs_planner.report.flight import FlightData, flight_data
@@ -51,7 +51,8 @@ def mission_folder(path: str | os.PathLike) -> Path:
     for candidate in (p, p / "mission"):
         if (candidate / "mission.plan").is_file():
             return candidate
-    raise MissionError(f"{p}: expected a mission folder with mission.plan (from gcs-planner plan)")
+    raise MissionError(f"{p}: expected a mission folder with mission.plan (from gcs-planner plan)"
+                       f"{sorties_hint(p)}")
 
 
 def _resolve_scene(site: SiteArg, summary: dict[str, Any], folder: Path,
