@@ -39,6 +39,9 @@ def _code(argv: list[str], capsys) -> tuple[int, str]:
     (["clear", "--connect", "bogus"], 5),
     (["track", "{tmp}/missing.tlog", "--plan", "{tmp}"], 2),
     (["fly", SITE, "-o", "{tmp}/f"], 2),
+    # the sim refused these once started, after planning: exit 7 "failed to start"
+    (["fly", str(REPO / "missions" / "single-tower"), "--sim", "--speedup", "0", "-o", "{tmp}/f"], 2),
+    (["fly", str(REPO / "missions" / "single-tower"), "--sim", "--speedup", "nan", "-o", "{tmp}/f"], 2),
     (["batch", "{tmp}/missing.yaml"], 2),
     (["sim", "--home", "95,0,0"], 2),
     (["towers"], 0),

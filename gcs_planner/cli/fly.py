@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import click
@@ -9,11 +10,18 @@ import click
 from gcs_planner.cli.link_options import link_options, settings_from
 
 
+def _positive(_ctx: click.Context, _param: click.Parameter, value: float) -> float:
+    if not (math.isfinite(value) and value > 0):  # the sim said so only once started: exit 7
+        raise click.BadParameter(f"expected a number > 0, got {value:g}")
+    return value
+
+
 @click.command("fly")
 @click.argument("target", type=click.Path(exists=True, path_type=Path), metavar="SITE|MISSION_DIR")
 @link_options(connect_required=False)
 @click.option("--sim", is_flag=True, help="Start the built-in simulated vehicle on a free loopback port.")
-@click.option("--speedup", type=float, default=10.0, show_default=True, help="Sim speed-up (with --sim).")
+@click.option("--speedup", type=float, default=10.0, show_default=True, callback=_positive,
+              help="Sim speed-up (with --sim), > 0.")
 @click.option("--on-interrupt", type=click.Choice(["rtl", "hold"]), default="rtl", show_default=True,
               help="What Ctrl-C asks the vehicle to do.")
 @click.option("--ready-timeout", type=float, default=120.0, show_default=True,
