@@ -57,6 +57,7 @@ def test_flavour_mismatch_is_refused(tmp_path: Path, capsys: pytest.CaptureFixtu
 
 @pytest.mark.parametrize("args,code,message", [
     (["clear", "--connect", "bogus"], 5, "expected SCHEME:HOST:PORT"),
+    (["clear", "--connect", "udpin:127.0.0.1:70000"], 5, "port 70000, expected 0-65535"),
     (["clear", "--connect", "udpout:127.0.0.1:9", "--timeout", "0.3"], 5,
      "no HEARTBEAT from a vehicle within 0.3 s on udpout:127.0.0.1:9; is the vehicle listening"),
     (["upload", ".", "--connect", "udpout:127.0.0.1:9"], 4, "expected a mission folder with mission.plan"),

@@ -83,6 +83,8 @@ def connect_nowait(url: str):
     ("bluetooth:aa", "unknown scheme 'bluetooth'"),
     ("tcp:127.0.0.1", "expected tcp:HOST:PORT"),
     ("udp:127.0.0.1", "expected udp:HOST:PORT"),
+    ("tcp:127.0.0.1:99999", "port 99999, expected 0-65535"),  # OverflowError, a traceback, before
+    ("tcpin:127.0.0.1:70000", "port 70000, expected 0-65535"),
     ("/dev/ttyUSB0,fast", "expected a serial DEVICE\\[,BAUD\\]"),
 ])
 def test_bad_url(url: str, message: str) -> None:

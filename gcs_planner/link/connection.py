@@ -94,6 +94,8 @@ def device_string(url: str) -> tuple[str, int]:
         host, _, port = rest.rpartition(":")
         if not host or not port.isdigit():
             raise LinkError(f"connection URL {url!r}: expected {scheme}:HOST:PORT")
+        if int(port) > 65535:  # the socket raised OverflowError: a traceback, exit 1
+            raise LinkError(f"connection URL {url!r}: port {int(port)}, expected 0-65535")
         return f"{'udpin' if scheme == 'udp' else scheme}:{rest}", DEFAULT_BAUD
     if not rest:
         raise LinkError(f"connection URL {url!r}: expected SCHEME:HOST:PORT (udpin, udpout, udp, tcp, tcpin) "
