@@ -49,6 +49,25 @@ def test_no_space_names_the_vehicles_capacity(arducopter) -> None:
         assert upload_verified(client, _items(650), link.autopilot).items == 650
 
 
+@pytest.mark.parametrize("personality,said", [
+    ("ardupilot", "mission: the vehicle holds at most 700 items and this list has 701"),
+    ("px4", "mission: the vehicle has no space for 701 items (MISSION_ACK NO_SPACE) and does not say"),
+])
+def test_the_built_in_vehicle_says_its_capacity_like_ardupilot(personality: str, said: str) -> None:
+    """The built-in ArduCopter refused with NO_SPACE alone, so fly --sim said 'does not say how
+    many it holds' where the real firmware names its capacity; PX4 says nothing either way."""
+    from sim_helpers import start_sim
+
+    sim = start_sim(personality, home=HOME, in_thread=True)
+    try:
+        with connect(sim.url, LinkOptions(heartbeat_timeout=10.0)) as link:
+            with pytest.raises(TransferRefused) as refused:
+                upload_verified(MissionClient(link), _items(701), link.autopilot, clear_on_failure=False)
+    finally:
+        sim.stop()
+    assert refused.value.result is MissionResult.NO_SPACE and str(refused.value).startswith(said), refused.value
+
+
 def test_the_line_without_a_capacity() -> None:
     assert "does not say how many it holds" in no_space_line("mission", 900, None)
     assert no_space_line("mission", 900, 650).endswith("--max-items 650")

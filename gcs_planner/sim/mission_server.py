@@ -176,6 +176,9 @@ class MissionServer:
             return
         if msg.count > CAPACITY[mission_type]:
             self._ack(peer, mission_type, mavlink.MAV_MISSION_NO_SPACE)
+            if not self._px4:  # ArduPilot says its capacity (MissionItemProtocol::handle_mission_count)
+                self.hooks.statustext(mavlink.MAV_SEVERITY_WARNING,
+                                      f"Only {CAPACITY[mission_type]} items are supported")
             return
         self.lists[mission_type] = []  # not atomic: truncated at once, like ArduPilot
         self._publish(mission_type)
