@@ -61,11 +61,18 @@ def test_the_built_in_vehicle_says_its_capacity_like_ardupilot(personality: str,
     sim = start_sim(personality, home=HOME, in_thread=True)
     try:
         with connect(sim.url, LinkOptions(heartbeat_timeout=10.0)) as link:
+            client = MissionClient(link)
+            held = upload_verified(client, _items(5), link.autopilot).items
             with pytest.raises(TransferRefused) as refused:
-                upload_verified(MissionClient(link), _items(701), link.autopilot, clear_on_failure=False)
+                upload_verified(client, _items(701), link.autopilot)  # the default clear policy
+            got, _ = client.download()
     finally:
         sim.stop()
     assert refused.value.result is MissionResult.NO_SPACE and str(refused.value).startswith(said), refused.value
+    # NO_SPACE comes before anything is stored: the list the vehicle held was read back as
+    # 'the first 1 of the new 701, then 4 that are not ours' and cleared
+    assert str(refused.value).endswith("; the vehicle's mission list is unchanged (refused at MISSION_COUNT)")
+    assert len(got) == held == 5
 
 
 def test_the_line_without_a_capacity() -> None:

@@ -23,18 +23,24 @@ PROBE_COUNT = 65535
 
 def ask_capacity(link: Any, mission_type: int, timeout: float = 3.0) -> int | None:
     """The vehicle's item capacity for ``mission_type`` from its NO_SPACE text, None if it does not say."""
-    with link.subscribe(("STATUSTEXT",)) as sub:
+    capacity, acked = None, False
+    with link.subscribe(("STATUSTEXT", "MISSION_ACK")) as sub:
         link.send(link.mav.mission_count_encode(link.target_system, link.target_component,
                                                 PROBE_COUNT, mission_type))
         deadline = time.monotonic() + timeout
-        while (left := deadline - time.monotonic()) > 0:
+        # until the probe's own ACK too: the text may be the refused upload's, and a probe
+        # ACK still on its way was taken by the next request (a read-back got NO_SPACE)
+        while not (acked and capacity is not None) and (left := deadline - time.monotonic()) > 0:
             msg = sub.get(left)
             if msg is None:
                 break
+            if msg.get_type() == "MISSION_ACK":
+                acked = acked or getattr(msg, "mission_type", 0) == mission_type
+                continue
             text = msg.text.rstrip("\x00") if isinstance(msg.text, str) else msg.text.decode(errors="replace")
             if (m := _ONLY_N.search(text)) is not None:
-                return int(m.group(1))
-    return None
+                capacity = int(m.group(1))
+    return capacity
 
 
 def no_space_line(what: str, items: int, capacity: int | None) -> str:

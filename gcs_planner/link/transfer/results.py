@@ -67,8 +67,11 @@ class TransferRefused(LinkError):
     mission; DENIED: retry later), never on the message text.
     """
 
-    def __init__(self, message: str, result: int) -> None:
+    def __init__(self, message: str, result: int, before_any_item: bool = False) -> None:
         super().__init__(message)
+        #: refused in answer to MISSION_COUNT: ArduPilot (MissionItemProtocol::handle_mission_count)
+        #: and PX4 answer NO_SPACE there before they change their list
+        self.before_any_item = before_any_item
         try:
             self.result: MissionResult | int = MissionResult(result)
         except ValueError:

@@ -274,7 +274,7 @@ class Upload:
                 f"{type_name(self.mission_type)} upload refused {at}: "
                 f"{describe_result(msg.type)}; "
                 + vehicle_holds(self.link.autopilot, stored, len(self.items)),
-                msg.type,
+                msg.type, before_any_item=self.highest < 0,
             )
         if self.highest_sent < last:
             raise LinkError(

@@ -111,6 +111,12 @@ def upload_verified(
             if exc.result == MissionResult.NO_SPACE and hasattr(transport, "link"):
                 message = no_space_line(type_name(mission_type), len(items),
                                         ask_capacity(transport.link, int(mission_type)))
+            if (exc.result == MissionResult.NO_SPACE and exc.before_any_item and not earlier
+                    and clear_on_failure is not True):
+                # nothing changed on the vehicle (real SITL: its list read back whole), so its
+                # list is not read back, judged spliced against ours, and cleared (it was)
+                raise TransferRefused(f"{message}; the vehicle's {type_name(mission_type)} list is "
+                                      "unchanged (refused at MISSION_COUNT)", exc.result, True) from exc
             raise TransferRefused(failed(message), exc.result) from exc
         except LinkError as exc:
             raise LinkError(failed(str(exc))) from exc
