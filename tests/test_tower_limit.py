@@ -150,6 +150,12 @@ def test_the_limit_is_raised_by_the_option_and_the_environment(tmp_path: Path, c
     finally:
         tower_limit.set_max_towers(None)  # the option sets a process-wide limit
     assert tower_limit.max_towers() == tower_limit.DEFAULT_MAX_TOWERS
+    for bad in ("abc", "0", "-5", "2.5"):  # the default, 1, 1 and the default before, silently
+        env = dict(os.environ, GCS_PLANNER_MAX_TOWERS=bad)
+        proc = subprocess.run([sys.executable, "-c", "from gcs_planner.cli import main; main()", "validate",
+                               "--no-scene", str(site)], env=env, capture_output=True, text=True, timeout=120, cwd=REPO)
+        assert proc.returncode == 2 and proc.stderr == (f"error: $GCS_PLANNER_MAX_TOWERS: expected a whole "
+                                                        f"number >= 1, got {bad!r}\n"), proc
     env = dict(os.environ, GCS_PLANNER_MAX_TOWERS="3")
     proc = subprocess.run([sys.executable, "-c", "from gcs_planner.cli import main; main()", "validate",
                            "--no-scene", str(site)], env=env, capture_output=True, text=True, timeout=120, cwd=REPO)

@@ -47,10 +47,16 @@ def max_towers() -> int:
     """The limit in force now."""
     if _limit is not None:
         return _limit
-    try:
-        return max(1, int(os.environ.get(_ENV, DEFAULT_MAX_TOWERS)))
-    except ValueError:
+    raw = os.environ.get(_ENV, "").strip()
+    if not raw:
         return DEFAULT_MAX_TOWERS
+    try:
+        value = int(raw)
+    except ValueError:
+        value = 0
+    if value < 1:  # 'abc' was the default and 0 or -5 was 1, silently; --max-towers refuses both
+        raise ConfigError(None, f"${_ENV}", f"expected a whole number >= 1, got {raw!r}")
+    return value
 
 
 def quick_count(raw: bytes, suffix: str) -> int | None:
