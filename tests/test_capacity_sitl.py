@@ -49,22 +49,25 @@ def test_no_space_names_the_vehicles_capacity(arducopter) -> None:
         assert upload_verified(client, _items(650), link.autopilot).items == 650
 
 
-@pytest.mark.parametrize("personality,said", [
-    ("ardupilot", "mission: the vehicle holds at most 700 items and this list has 701"),
-    ("px4", "mission: the vehicle has no space for 701 items (MISSION_ACK NO_SPACE) and does not say"),
+@pytest.mark.parametrize("personality,capacity,said", [
+    ("ardupilot", 650, "mission: the vehicle holds at most 650 items and this list has 651"),
+    ("px4", 2000, "mission: the vehicle has no space for 2001 items (MISSION_ACK NO_SPACE) and does not say"),
 ])
-def test_the_built_in_vehicle_says_its_capacity_like_ardupilot(personality: str, said: str) -> None:
+def test_the_built_in_vehicle_says_its_capacity_like_ardupilot(personality: str, capacity: int, said: str) -> None:
     """The built-in ArduCopter refused with NO_SPACE alone, so fly --sim said 'does not say how
-    many it holds' where the real firmware names its capacity; PX4 says nothing either way."""
+    many it holds' where the real firmware names its capacity, and held 700 items where the
+    real one holds 650 (above); PX4 (2000 on a flight controller) says nothing either way."""
     from sim_helpers import start_sim
 
     sim = start_sim(personality, home=HOME, in_thread=True)
     try:
         with connect(sim.url, LinkOptions(heartbeat_timeout=10.0)) as link:
             client = MissionClient(link)
+            if personality == "px4":  # 701 items were refused (was 700 for both)
+                assert upload_verified(client, _items(701), link.autopilot).items == 701
             held = upload_verified(client, _items(5), link.autopilot).items
             with pytest.raises(TransferRefused) as refused:
-                upload_verified(client, _items(701), link.autopilot)  # the default clear policy
+                upload_verified(client, _items(capacity + 1), link.autopilot)  # the default clear policy
             got, _ = client.download()
     finally:
         sim.stop()
