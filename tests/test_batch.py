@@ -140,6 +140,25 @@ def test_fly_sim_job_records_flight_report_and_track(tmp_path, line_site):
     assert "batch:" in result.output and "-> " + str(out) + " (-o)" in result.output
 
 
+def test_a_flight_refused_before_its_first_file_is_recorded(tmp_path, monkeypatch):
+    """fly leaves no folder when it is refused before writing (a bad summary.json, a sim that
+    does not start): the job's fly.log went into a missing folder, FileNotFoundError."""
+    from gcs_planner.batch import worker
+    from gcs_planner.batch.spec import BatchJob
+    from gcs_planner.errors import SimError
+
+    def refused(request, echo):
+        echo("starting the sim")
+        raise SimError("the simulated vehicle failed to start: no free port")
+
+    monkeypatch.setattr(worker, "fly", refused)
+    folder = tmp_path / "job"
+    folder.mkdir()
+    got = worker._fly(BatchJob(name="job", site="s.yaml", fly_sim=True), folder, tmp_path, None, lambda _s: None)
+    assert got == {"flight": "failed: the simulated vehicle failed to start: no free port"}
+    assert (folder / "flight" / "fly.log").read_text() == "starting the sim\n"
+
+
 def test_slice_keeps_lines_and_moves_home(line_site):
     site = load_site(line_site)
     part = slice_towers(site, 2, 3)

@@ -147,6 +147,7 @@ def _fly(job: BatchJob, folder: Path, assets: Path, label: str | None, stage) ->
         flown_s = round(result.vehicle_seconds, 1) if math.isfinite(result.vehicle_seconds) else None
     except GcsPlannerError as exc:
         outcome = f"failed: {exc}"
+    out.mkdir(parents=True, exist_ok=True)  # a flight refused before its first file leaves none
     (out / "fly.log").write_text("\n".join(log).replace(str(folder), label or job.name) + "\n")
     try:
         track = json.loads((out / "track.json").read_text())
