@@ -351,9 +351,12 @@ def test_batch_job_with_sorties_auto_writes_the_sorties(tmp_path: Path) -> None:
     data["uav"] = {"battery": {"energy_wh": 40.0}}  # 30 Wh usable: one tower each
     path = tmp_path / "s.yaml"
     path.write_text(yaml.safe_dump(data))
-    result = plan_job(BatchJob(name="j", site=str(path), towers=(1, 2), sorties="auto"),
+    result = plan_job(BatchJob(name="j", site=str(path), towers=(1, 2), sorties="auto", fly_sim=True),
                       label="out/j")
     index = json.loads(result.files["sorties.json"])
+    # --fly-sim / fly_sim does not fly a sorties job, and says so (the column was empty)
+    assert result.flight == (f"not flown: a sorties job has {len(index['sorties'])} missions; fly each one:"
+                             " gcs-planner fly out/j/sortie-01 --sim -o FOLDER")
     assert [t for r in index["sorties"] for t in r["towers"]] == ["T1", "T2"]
     assert result.towers == 2 and result.sorties.startswith(f"{len(index['sorties'])} sorties")
     assert all(f"{r['folder']}/mission.plan" in result.files for r in index["sorties"])

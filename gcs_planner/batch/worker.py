@@ -116,6 +116,9 @@ def _plan_job_sorties(job: BatchJob, site: Site, t0: float, label: str | None) -
         min_clearance_m=min(clearances) if clearances else None,
         planning_time_s=planning_time, files=files,
         sorties=f"{len(sorties)} sorties, worst margin {min(s.margin for s in sorties):.0%}",
+        # fly_sim flies one mission a job; said, not silently skipped (the column was empty)
+        **({"flight": f"not flown: a sorties job has {len(sorties)} missions; fly each one: gcs-planner "
+                      f"fly {label or job.name}/sortie-01 --sim -o FOLDER"} if job.fly_sim else {}),
     )
 
 
