@@ -49,6 +49,35 @@ def test_no_space_names_the_vehicles_capacity(arducopter) -> None:
         assert upload_verified(client, _items(650), link.autopilot).items == 650
 
 
+@pytest.mark.parametrize("personality,capacity,said", [
+    ("ardupilot", 650, "mission: the vehicle holds at most 650 items and this list has 651"),
+    ("px4", 2000, "mission: the vehicle has no space for 2001 items (MISSION_ACK NO_SPACE) and does not say"),
+])
+def test_the_built_in_vehicle_says_its_capacity_like_ardupilot(personality: str, capacity: int, said: str) -> None:
+    """The built-in ArduCopter refused with NO_SPACE alone, so fly --sim said 'does not say how
+    many it holds' where the real firmware names its capacity, and held 700 items where the
+    real one holds 650 (above); PX4 (2000 on a flight controller) says nothing either way."""
+    from sim_helpers import start_sim
+
+    sim = start_sim(personality, home=HOME, in_thread=True)
+    try:
+        with connect(sim.url, LinkOptions(heartbeat_timeout=10.0)) as link:
+            client = MissionClient(link)
+            if personality == "px4":  # 701 items were refused (was 700 for both)
+                assert upload_verified(client, _items(701), link.autopilot).items == 701
+            held = upload_verified(client, _items(5), link.autopilot).items
+            with pytest.raises(TransferRefused) as refused:
+                upload_verified(client, _items(capacity + 1), link.autopilot)  # the default clear policy
+            got, _ = client.download()
+    finally:
+        sim.stop()
+    assert refused.value.result is MissionResult.NO_SPACE and str(refused.value).startswith(said), refused.value
+    # NO_SPACE comes before anything is stored: the list the vehicle held was read back as
+    # 'the first 1 of the new 701, then 4 that are not ours' and cleared
+    assert str(refused.value).endswith("; the vehicle's mission list is unchanged (refused at MISSION_COUNT)")
+    assert len(got) == held == 5
+
+
 def test_the_line_without_a_capacity() -> None:
     assert "does not say how many it holds" in no_space_line("mission", 900, None)
     assert no_space_line("mission", 900, 650).endswith("--max-items 650")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from dataclasses import replace
 from pathlib import Path
 from types import SimpleNamespace
@@ -183,6 +184,34 @@ def test_launch_point_nearest_the_first_tower() -> None:
     assert {"T40", "T44"} <= {x.id for x in sub.towers}  # neighbours stay as obstacles
 
 
+def test_a_launch_point_beyond_a_batterys_reach_is_not_planned_from(monkeypatch) -> None:
+    """Launch points 37-40 km away were planned from, each a plan, and failed with
+    'takeoff: start at home ... vertical climb to -80.1 m is blocked; move site.home' (the
+    curvature drop at 37 km); no battery flies there and back, so they are not tried."""
+    import gcs_planner.app.sorties as sorties_mod
+
+    site = _line_site(3)
+    t = site.towers[0]
+    frame = LocalFrame(GeoPoint(t.lat, t.lon, t.ground_alt))
+    reach = sorties_mod.launch_reach_m(site)
+    # 222 Wh x 0.75 at 520 W = 1152.7 s, at 10 m/s out and back: 5763 m (a second computation)
+    assert reach == pytest.approx(222.0 * 0.75 * 3600 / 520.0 * 10.0 / 2, rel=1e-9)
+    far = frame.to_geodetic(np.array([0.0, 37_000.0, 0.0]))
+    near = frame.to_geodetic(np.array([reach - 100.0, 0.0, 0.0]))
+    site = replace(site, launch_points=(GeoPoint(far.lat, far.lon, 90.0), GeoPoint(near.lat, near.lon, 90.0)))
+    assert [label.split(" (")[0] for _, label in sorties_mod.sortie_sites(site, 1, 1)] == ["launch_points[1]", "home"]
+    site = replace(site, launch_points=site.launch_points[:1])
+    homes: list = []
+    monkeypatch.setattr(sorties_mod, "plan_site", lambda sub, **kw: homes.append(sub.home) or
+                        (_ for _ in ()).throw(PlanningError("no route")))
+    said: list[str] = []
+    with pytest.raises(PlanningError, match="no route"):
+        plan_sorties(site, echo=said.append)
+    assert homes and GeoPoint(far.lat, far.lon, 90.0) not in homes
+    assert re.match(r"sortie 1: launch_points\[0\] is 3699\d m from T1, beyond the 5763 m one battery"
+                    r" reaches out and back \(166 Wh usable at 520 W, 10 m/s\): not tried$", said[0]), said[0]
+
+
 def test_a_launch_point_the_planner_refuses_falls_back_to_the_next(monkeypatch) -> None:
     """line-100.csv: T14's nearest launch point (P16) is 45 m above it on a hill; the
     first waypoint is below it, which a take-off cannot reach: the run stopped there."""
@@ -290,6 +319,15 @@ def test_plan_sorties_writes_a_folder_per_sortie(tmp_path: Path, capsys) -> None
     assert index["totals"]["worst_margin"] == min(r["margin"] for r in rows)
     assert (out / "sorties.html").read_text().count("<polyline") == len(rows)
     assert len(rows) >= 2
+    # the top folder where one mission is expected: the error says which to give instead
+    for argv in (["fly", str(out), "--sim", "-o", str(tmp_path / "f")], ["report", str(out), "-o", str(tmp_path / "r.html")]):
+        with pytest.raises(SystemExit) as info:
+            main(argv)
+        err = capsys.readouterr().err
+        assert info.value.code == 4 and err.count("\n") == 1, err
+        assert err.rstrip().endswith(f"; this is a sorties folder: give one sortie, {out / 'sortie-01'}"
+                                     f" (sortie-01 .. sortie-{len(rows):02d})"), err
+    assert not (tmp_path / "f").exists() and not (tmp_path / "r.html").exists()
 
 
 def test_batch_sorties_key_is_validated(tmp_path: Path) -> None:
@@ -314,9 +352,12 @@ def test_batch_job_with_sorties_auto_writes_the_sorties(tmp_path: Path) -> None:
     data["uav"] = {"battery": {"energy_wh": 40.0}}  # 30 Wh usable: one tower each
     path = tmp_path / "s.yaml"
     path.write_text(yaml.safe_dump(data))
-    result = plan_job(BatchJob(name="j", site=str(path), towers=(1, 2), sorties="auto"),
+    result = plan_job(BatchJob(name="j", site=str(path), towers=(1, 2), sorties="auto", fly_sim=True),
                       label="out/j")
     index = json.loads(result.files["sorties.json"])
+    # --fly-sim / fly_sim does not fly a sorties job, and says so (the column was empty)
+    assert result.flight == (f"not flown: a sorties job has {len(index['sorties'])} missions; fly each one:"
+                             " gcs-planner fly out/j/sortie-01 --sim -o FOLDER")
     assert [t for r in index["sorties"] for t in r["towers"]] == ["T1", "T2"]
     assert result.towers == 2 and result.sorties.startswith(f"{len(index['sorties'])} sorties")
     assert all(f"{r['folder']}/mission.plan" in result.files for r in index["sorties"])
