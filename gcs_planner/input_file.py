@@ -9,9 +9,12 @@ hang us either.
 
 from __future__ import annotations
 
+import math
 import os
 import stat
 from typing import Callable
+
+from gcs_planner.errors import ConfigError
 
 #: default cap on any input file (MB); ``--max-input-mb`` or GCS_PLANNER_MAX_INPUT_MB
 DEFAULT_MAX_INPUT_MB = 20.0
@@ -29,10 +32,15 @@ def max_input_bytes() -> int:
     """The cap in bytes in force now."""
     mb = _cap_mb
     if mb is None:
+        raw = os.environ.get(_ENV, "").strip()
+        if not raw:
+            return int(DEFAULT_MAX_INPUT_MB * 1024 * 1024)
         try:
-            mb = float(os.environ.get(_ENV, DEFAULT_MAX_INPUT_MB))
+            mb = float(raw)
         except ValueError:
-            mb = DEFAULT_MAX_INPUT_MB
+            mb = math.nan
+        if not (math.isfinite(mb) and mb >= 0.001):  # 'abc' was the default, silently
+            raise ConfigError(None, f"${_ENV}", f"expected a number of MB >= 0.001, got {raw!r}")
     return int(mb * 1024 * 1024)
 
 
