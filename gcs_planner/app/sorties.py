@@ -151,16 +151,16 @@ def _one_sortie(site: Site, order: list[int], pos: int, size: int, index: int, a
         if best is not None and size <= len(best.tower_ids):
             break
         first, last = order[pos], order[pos + size - 1]
-        tried = _costed(site, _plan_from_best_launch(site, first, last, index, echo, plan_site,
-                                                     autopilot=autopilot, planner=planner, seed=seed))
+        candidates = sortie_sites(site, first, last)
+        kw = {"autopilot": autopilot, "planner": planner, "seed": seed}
+        tried = _costed(site, _plan_from_best_launch(candidates, first, last, index, echo, **kw))
         fits = _fits(tried, site, first, last, index, budget, max_items, echo)
         if not fits and size == 1:
             # one tower from a far launch point: a nearer take-off (the next ones, then
             # beside the tower) may fit where the long transit did not
-            while not fits and tried.k + 1 < len(sortie_sites(site, first, last)):
-                tried = _costed(site, _plan_from_best_launch(site, first, last, index, echo, plan_site,
-                                                             skip=tried.k + 1, autopilot=autopilot,
-                                                             planner=planner, seed=seed))
+            while not fits and tried.k + 1 < len(candidates):
+                tried = _costed(site, _plan_from_best_launch(candidates, first, last, index, echo,
+                                                             skip=tried.k + 1, **kw))
                 fits = _fits(tried, site, first, last, index, budget, max_items, echo)
         out, launch, cost, items = tried.out, tried.launch, tried.cost, tried.items
         ratio = min(budget / max(cost.energy_wh, 1e-9), max_items / max(items, 1))
@@ -213,12 +213,10 @@ def _fits(tried: _Tried, site: Site, first: int, last: int, index: int, budget: 
     return fits
 
 
-def _plan_from_best_launch(site: Site, first: int, last: int, index: int,
-                           echo: Callable[[str], None], plan_site: Callable, skip: int = 0,
-                           **kw) -> tuple[object, str, int]:
-    """Plan towers ``first..last`` from the first take-off point that plans (:func:`sortie_sites`,
-    from its ``skip``-th)."""
-    candidates = sortie_sites(site, first, last)
+def _plan_from_best_launch(candidates: list[tuple[Site, str]], first: int, last: int, index: int,
+                           echo: Callable[[str], None], skip: int = 0, **kw) -> tuple[object, str, int]:
+    """Plan towers ``first..last`` from the first take-off point that plans (``candidates``:
+    :func:`sortie_sites`, from its ``skip``-th)."""
     for k in range(skip, len(candidates)):
         sub, launch = candidates[k]
         try:

@@ -323,7 +323,6 @@ class _Walk:
         self.pos = (self.pos[0], self.pos[1], 0.0)
         return landing_s(self.p, z), z
 
-
     def _land(self, item: MissionItem) -> ItemTime:
         self.pending_overlap = None
         t = h = up = dn = 0.0

@@ -68,9 +68,7 @@ def items_cost(items: Sequence[MissionItem], home: GeoPoint, uav: UavSpec,
     ``params``, default the firmware's: the figure ``plan`` prints); the energy is its
     phases times the powers of ``uav.battery``.
     """
-    p = params or WpNavParams()
-    est = estimate_items(items, home, p, skip_home=skip_home)
-    return estimate_cost(est, items, uav)
+    return estimate_cost(estimate_items(items, home, params, skip_home=skip_home), items, uav)
 
 
 def estimate_cost(est: FlightEstimate, items: Sequence[MissionItem], uav: UavSpec) -> LegCost:
