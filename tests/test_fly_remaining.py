@@ -81,7 +81,9 @@ class _FakeLink:
         name = msg.param_id.decode() if isinstance(msg.param_id, bytes) else msg.param_id
         self.asked.append(name)
         if name in self.values:
-            self.q.put(SimpleNamespace(param_id=name, param_value=self.values[name]))
+            self.q.put(SimpleNamespace(param_id=name, param_value=self.values[name],
+                                       param_type=mavlink.MAV_PARAM_TYPE_REAL32,
+                                       get_srcSystem=lambda: self.target_system))
 
 
 def test_parameters_are_read_from_the_vehicle_and_defaults_fill_the_rest() -> None:

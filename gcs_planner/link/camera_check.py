@@ -15,13 +15,11 @@ camera on ArduPilot too.
 from __future__ import annotations
 
 import math
-import struct
-import time
-from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
 from gcs_planner.link.connection import Autopilot, VehicleLink, mavlink
+from gcs_planner.link.params import read_params
 from gcs_planner.mission.model import Mission
 
 PHOTO_COMMANDS = frozenset({mavlink.MAV_CMD_DO_DIGICAM_CONTROL, mavlink.MAV_CMD_IMAGE_START_CAPTURE,
@@ -80,39 +78,6 @@ def mission_needs(mission: Mission) -> tuple[int, int]:
     photos = sum(it.command in PHOTO_COMMANDS for it in mission.items)
     aims = sum(it.command in GIMBAL_COMMANDS and it.param1 != 0.0 for it in mission.items)
     return photos, aims
-
-
-def read_params(link: VehicleLink, names: Iterable[str], timeout: float = 1.0, retries: int = 2) -> dict[str, float | None]:
-    """Parameters by name (PARAM_REQUEST_READ, re-sent ``retries`` times); None for a name
-    the vehicle does not answer (ArduPilot stays silent about names it does not have)."""
-    wanted = list(names)
-    got: dict[str, float | None] = {}
-    with link.subscribe(("PARAM_VALUE",)) as sub:
-        for _ in range(retries + 1):
-            for name in (n for n in wanted if n not in got):
-                link.send(link.mav.param_request_read_encode(
-                    link.target_system, link.target_component, name.encode(), -1))
-            deadline = time.monotonic() + timeout
-            while len(got) < len(wanted) and (msg := sub.get(deadline - time.monotonic())) is not None:
-                name = _param_id(msg.param_id)
-                if name in wanted and msg.get_srcSystem() == link.target_system:
-                    got[name] = _decode(msg, link.autopilot)
-            if len(got) == len(wanted):
-                break
-    return {n: got.get(n) for n in wanted}
-
-
-def _param_id(raw: Any) -> str:
-    if isinstance(raw, bytes):
-        raw = raw.decode("ascii", "replace")
-    return raw.rstrip("\x00")
-
-
-def _decode(msg: Any, autopilot: Autopilot) -> float:
-    """PX4 sends integer parameters bytewise (the int32 bits in the float); ArduPilot casts."""
-    if autopilot is Autopilot.PX4 and msg.param_type != mavlink.MAV_PARAM_TYPE_REAL32:
-        return float(struct.unpack("<i", struct.pack("<f", msg.param_value))[0])
-    return float(msg.param_value)
 
 
 def _camera_heartbeat(sub: Any, system: int) -> bool:

@@ -11,7 +11,6 @@ are in other units per output), it says the limits were not checked.
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -19,6 +18,7 @@ from typing import Any
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from gcs_planner.errors import FlightError
+from gcs_planner.link import params
 from gcs_planner.mission.model import Mission, command_name
 
 Echo = Callable[[str], None]
@@ -36,26 +36,8 @@ class MountLimits:
 def read_params(link: Any, names: Iterable[str], timeout: float = 1.0,
                 retries: int = 1) -> dict[str, float]:
     """PARAM_REQUEST_READ each name, retried; the values that came (absent: no answer)."""
-    wanted = list(names)
-    got: dict[str, float] = {}
-    with link.subscribe(("PARAM_VALUE",)) as sub:
-        for _ in range(retries + 1):
-            missing = [n for n in wanted if n not in got]
-            if not missing:
-                break
-            for name in missing:
-                link.send(link.mav.param_request_read_encode(
-                    link.target_system, link.target_component, name.encode(), -1))
-            deadline = time.monotonic() + timeout
-            while any(n not in got for n in wanted):
-                msg = sub.get(deadline - time.monotonic())
-                if msg is None:
-                    break
-                pid = msg.param_id
-                name = (pid.decode(errors="replace") if isinstance(pid, bytes) else pid).rstrip("\0")
-                if name in wanted:
-                    got[name] = float(msg.param_value)
-    return got
+    values = params.read_params(link, names, timeout, retries)
+    return {name: value for name, value in values.items() if value is not None}
 
 
 def limits_from_params(values: Mapping[str, float]) -> MountLimits | None:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import struct
 import time
+from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
 
@@ -33,17 +34,42 @@ def _name(raw: Any) -> str:
     return str(raw).rstrip("\x00")
 
 
+def decode_value(wire: float, param_type: int, autopilot: Any) -> float:
+    """PX4 sends integer parameters bytewise (the int32 bits in the float); ArduPilot casts."""
+    if autopilot is Autopilot.PX4 and param_type != mavlink.MAV_PARAM_TYPE_REAL32:
+        return float(struct.unpack("<i", struct.pack("<f", wire))[0])
+    return float(wire)
+
+
+def read_params(link: Any, names: Iterable[str], timeout: float = 1.0,
+                retries: int = 2) -> dict[str, float | None]:
+    """Parameters by name (PARAM_REQUEST_READ for each missing one, re-sent ``retries``
+    times, ``timeout`` s per round); None for a name the vehicle does not answer
+    (ArduPilot stays silent about names it does not have)."""
+    wanted = list(names)
+    autopilot = getattr(link, "autopilot", None)
+    got: dict[str, float | None] = {}
+    with link.subscribe(("PARAM_VALUE",)) as sub:
+        for _ in range(retries + 1):
+            for name in (n for n in wanted if n not in got):
+                link.send(link.mav.param_request_read_encode(
+                    link.target_system, link.target_component, name.encode(), -1))
+            deadline = time.monotonic() + timeout
+            while len(got) < len(wanted) and (msg := sub.get(deadline - time.monotonic())) is not None:
+                name = _name(msg.param_id)
+                if name in wanted and msg.get_srcSystem() == link.target_system:
+                    got[name] = decode_value(msg.param_value, msg.param_type, autopilot)
+            if len(got) == len(wanted):
+                break
+    return {n: got.get(n) for n in wanted}
+
+
 class ParamClient:
     """Parameters of ``link``'s vehicle, with retries (``retries`` re-sends after ``timeout`` s)."""
 
     def __init__(self, link: VehicleLink, timeout: float = 1.5, retries: int = 3) -> None:
         self.link, self.timeout, self.retries = link, timeout, retries
         self._bytewise = link.autopilot is Autopilot.PX4
-
-    def _decode(self, wire: float, param_type: int) -> float:
-        if self._bytewise and param_type != mavlink.MAV_PARAM_TYPE_REAL32:
-            return float(struct.unpack("<i", struct.pack("<f", wire))[0])
-        return float(wire)
 
     def _encode(self, value: float, param_type: int) -> float:
         if self._bytewise and param_type != mavlink.MAV_PARAM_TYPE_REAL32:
@@ -57,7 +83,8 @@ class ParamClient:
                 deadline = time.monotonic() + self.timeout
                 while (msg := sub.get(deadline - time.monotonic())) is not None:
                     if _name(msg.param_id) == name:
-                        return ParamValue(name, self._decode(msg.param_value, msg.param_type), msg.param_type)
+                        return ParamValue(name, decode_value(msg.param_value, msg.param_type,
+                                                             self.link.autopilot), msg.param_type)
         raise LinkError(f"parameter {name}: no PARAM_VALUE after {what} ({self.retries} retries); "
                         "does this firmware have it?")
 

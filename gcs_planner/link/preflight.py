@@ -24,6 +24,7 @@ from typing import Any
 
 from gcs_planner.config import BatterySpec, UavSpec
 from gcs_planner.errors import FlightError
+from gcs_planner.link.params import read_params
 from gcs_planner.mission.flight_time import WpNavParams
 from gcs_planner.mission.model import Mission
 from gcs_planner.mission.sortie_energy import LegCost, mission_cost
@@ -139,21 +140,8 @@ def check_battery_energy(reading: BatteryReading, need: LegCost, battery: Batter
 
 
 def read_param(link: Any, name: str, timeout: float = 2.0) -> float | None:
-    """One parameter by name (PARAM_REQUEST_READ), None if the vehicle does not answer."""
-    with link.subscribe(("PARAM_VALUE",)) as sub:
-        for _ in range(2):
-            link.send(link.mav.param_request_read_encode(
-                link.target_system, link.target_component, name.encode(), -1))
-            deadline = time.monotonic() + timeout / 2
-            while (left := deadline - time.monotonic()) > 0:
-                msg = sub.get(left)
-                if msg is None:
-                    break
-                pid = msg.param_id
-                pid = pid.decode(errors="replace") if isinstance(pid, bytes) else pid
-                if pid.rstrip("\x00") == name:
-                    return float(msg.param_value)
-    return None
+    """One parameter by name (PARAM_REQUEST_READ, asked twice), None if the vehicle does not answer."""
+    return read_params(link, (name,), timeout / 2, retries=1)[name]
 
 
 def gcs_failsafe_line(value: float | None) -> str:

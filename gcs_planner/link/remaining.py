@@ -9,7 +9,6 @@ scaled by the same ratio.
 
 from __future__ import annotations
 
-import time
 from typing import Any
 
 import numpy as np
@@ -17,6 +16,7 @@ import numpy as np
 from gcs_planner.analysis.tracking import planned_route
 from gcs_planner.errors import LinkError
 from gcs_planner.geo import LocalFrame
+from gcs_planner.link.params import read_params
 from gcs_planner.mission.flight_time import (
     VEHICLE_PARAMS,
     FlightEstimate,
@@ -36,27 +36,11 @@ def read_nav_params(link: Any, timeout: float = 1.5) -> WpNavParams:
     """
     if getattr(getattr(link, "autopilot", None), "value", "ardupilot") != "ardupilot":
         return WpNavParams()
-    found: dict[str, float] = {}
     try:
-        with link.subscribe(("PARAM_VALUE",)) as sub:
-            for _attempt in range(2):
-                for name in VEHICLE_PARAMS:
-                    if name not in found:
-                        link.send(link.mav.param_request_read_encode(
-                            link.target_system, link.target_component, name.encode(), -1))
-                deadline = time.monotonic() + timeout / 2.0
-                while len(found) < len(VEHICLE_PARAMS):
-                    msg = sub.get(deadline - time.monotonic())
-                    if msg is None:
-                        break
-                    name = msg.param_id.rstrip("\x00") if isinstance(msg.param_id, str) else msg.param_id
-                    if name in VEHICLE_PARAMS:
-                        found[name] = float(msg.param_value)
-                if len(found) == len(VEHICLE_PARAMS):
-                    break
+        values = read_params(link, VEHICLE_PARAMS, timeout / 2.0, retries=1)
     except (LinkError, OSError, AttributeError):
         return WpNavParams()
-    return WpNavParams.from_vehicle(found)
+    return WpNavParams.from_vehicle({k: v for k, v in values.items() if v is not None})
 
 
 class Progress:
