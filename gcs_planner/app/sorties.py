@@ -23,12 +23,12 @@ from gcs_planner.app.plan import plan_site
 from gcs_planner.config import Site
 from gcs_planner.errors import PlanningError
 from gcs_planner.geo import GeoPoint, LocalFrame
+from gcs_planner.mission.items import MISSION_CAPACITY
 from gcs_planner.mission.sortie_energy import LegCost, mission_cost
 from gcs_planner.wording import towers_span
 
-#: Items an ArduCopter without an SD card stores: the real ArduCopter 4.7 SITL says
-#: "Only 650 items are supported" (tests/test_capacity_sitl.py); PX4 holds ~2000.
-DEFAULT_MAX_ITEMS = 650
+#: Items an ArduCopter without an SD card stores (``MISSION_CAPACITY``: the real 4.7 SITL's)
+DEFAULT_MAX_ITEMS = MISSION_CAPACITY["ardupilot"]
 #: A first guess of one tower's share of a sortie (s), only to size the first try.
 GUESS_TOWER_S = 300.0
 #: Tries per sortie before taking the best that fitted.

@@ -9,13 +9,13 @@ import click
 
 from gcs_planner.cli.choices import PlannerChoice
 from gcs_planner.errors import ConfigError
+from gcs_planner.mission.items import MISSION_CAPACITY
 
 if TYPE_CHECKING:
     from gcs_planner.config import Site
 
-#: items an ArduCopter stores without an SD card: the real ArduCopter 4.7 SITL takes
-#: MISSION_COUNT 650 and refuses 651 ("Only 650 items are supported"); PX4: ~2000
-TYPICAL_CAPACITY = 650
+#: items an ArduCopter stores without an SD card (the real ArduCopter 4.7 SITL's 650)
+TYPICAL_CAPACITY = MISSION_CAPACITY["ardupilot"]
 
 
 @click.command("plan")

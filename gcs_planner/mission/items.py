@@ -14,6 +14,13 @@ class MissionType(enum.IntEnum):
     RALLY = 2
 
 
+#: mission items a vehicle stores, by autopilot: the real ArduCopter 4.7 SITL takes
+#: MISSION_COUNT 650 and refuses 651 ("Only 650 items are supported",
+#: tests/test_capacity_sitl.py); PX4 on a flight controller NUM_MISSIONS_SUPPORTED 2000
+#: (navigator's navigation.h). plan warns above ArduPilot's; the sim holds these.
+MISSION_CAPACITY: dict[str, int] = {"ardupilot": 650, "px4": 2000}
+
+
 @dataclass(frozen=True)
 class MissionItem:
     """One MISSION_ITEM_INT.

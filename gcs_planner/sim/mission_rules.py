@@ -67,14 +67,11 @@ NAN_YAW_OK: frozenset[int] = frozenset({
     C.MAV_CMD_NAV_WAYPOINT, C.MAV_CMD_NAV_LOITER_UNLIM, C.MAV_CMD_NAV_LAND, C.MAV_CMD_NAV_TAKEOFF,
 })
 
-#: how many items each list holds (beyond that: MAV_MISSION_NO_SPACE); the mission list's
-#: by personality (:data:`MISSION_CAPACITY`)
-CAPACITY: dict[int, int] = {MissionType.MISSION: 650, MissionType.FENCE: 84, MissionType.RALLY: 10}
-#: mission items by personality: the real ArduCopter 4.7 SITL takes 650 and refuses 651
-#: (tests/test_capacity_sitl.py); PX4 on a flight controller NUM_MISSIONS_SUPPORTED 2000
-#: (navigator's navigation.h). Was 700 for both: a 651-700-item mission flew on the sim
-#: and not on ArduCopter, and the 903-item line-220kv-px4 mission was refused.
-MISSION_CAPACITY: dict[str, int] = {"ardupilot": 650, "px4": 2000}
+#: how many items the fence and rally lists hold (beyond that: MAV_MISSION_NO_SPACE); the
+#: mission list's by personality, :data:`gcs_planner.mission.items.MISSION_CAPACITY` (was
+#: 700 for both: a 651-700-item mission flew on the sim and not on ArduCopter, and the
+#: 903-item line-220kv-px4 mission was refused)
+CAPACITY: dict[int, int] = {MissionType.FENCE: 84, MissionType.RALLY: 10}
 
 _PARAM_RESULTS = (
     C.MAV_MISSION_INVALID_PARAM1, C.MAV_MISSION_INVALID_PARAM2, C.MAV_MISSION_INVALID_PARAM3,

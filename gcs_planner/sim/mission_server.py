@@ -22,8 +22,8 @@ from dataclasses import dataclass, replace
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from gcs_planner.mission.items import MissionItem, MissionType
-from gcs_planner.sim.mission_rules import CAPACITY, MISSION_CAPACITY, POSITIONAL, check_item
+from gcs_planner.mission.items import MISSION_CAPACITY, MissionItem, MissionType
+from gcs_planner.sim.mission_rules import CAPACITY, POSITIONAL, check_item
 from gcs_planner.sim.personality import Personality, PersonalityKind
 
 #: wall seconds before an item is requested again, and how many times
@@ -174,9 +174,8 @@ class MissionServer:
         if self._upload is not None and self._upload.peer != peer:
             self._ack(peer, mission_type, mavlink.MAV_MISSION_DENIED)
             return
-        capacity = CAPACITY[mission_type]
-        if mission_type == MissionType.MISSION:
-            capacity = MISSION_CAPACITY["px4" if self._px4 else "ardupilot"]
+        capacity = (MISSION_CAPACITY["px4" if self._px4 else "ardupilot"]
+                    if mission_type == MissionType.MISSION else CAPACITY[mission_type])
         if msg.count > capacity:
             self._ack(peer, mission_type, mavlink.MAV_MISSION_NO_SPACE)
             if not self._px4:  # ArduPilot says its capacity (MissionItemProtocol::handle_mission_count)
