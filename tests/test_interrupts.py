@@ -1,7 +1,7 @@
 """Interrupts stop the run: inside FCL callbacks, in plan's report gap, and batch workers.
 
-Signals are sent at observable points (a C callback running, the staging folder
-existing, the workers existing), never after a sleep.
+Signals are sent at observable points (a C callback running, the re-plan frozen in its staging
+gap, the workers existing), never after a sleep.
 """
 
 from __future__ import annotations
@@ -75,26 +75,52 @@ def planned(tmp_path_factory):
     return out
 
 
+def _frozen_in_the_gap(site: Path, out: Path, tmp_path: Path) -> tuple[subprocess.Popen, bool]:
+    """Start a re-plan into ``out``; freeze it (SIGSTOP) once its staging folder exists.
+
+    Returns the process (stopped, or ended) and whether it is frozen before publishing:
+    its staging folder there without the marker that publishing writes first. A test
+    process starved of the CPU on a loaded machine can look only after the ~7 s gap (the
+    report), when the run is publishing or exiting: then it is not in the gap, and a signal
+    sent now would land after the new folder is in place (or during the interpreter's exit,
+    killing it with the default action), which is not what this test is about.
+    """
+    proc = subprocess.Popen([GCS, "plan", str(site), "-o", str(out), "--no-progress", "--seed", "5"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+    def stages():
+        return [p for p in tmp_path.iterdir() if p.name.startswith(".out.tmp-")]
+
+    _wait_for(lambda: stages() or proc.poll() is not None)
+    if proc.poll() is not None:
+        return proc, False
+    proc.send_signal(signal.SIGSTOP)
+    _wait_for(lambda: Path(f"/proc/{proc.pid}/stat").read_text().split()[2] in "TtZ", 30)
+    return proc, any(not (s / ".gcs-planner.json").exists() for s in stages())
+
+
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_plan_interrupted_while_writing_keeps_the_previous_folder_whole(tmp_path, sig, planned):
     import shutil
 
-    site = SINGLE_TOWER
     out = Path(shutil.copytree(planned, tmp_path / "out"))
     before = {p.name: p.read_bytes() for p in out.iterdir()}
-    proc = subprocess.Popen([GCS, "plan", str(site), "-o", str(out), "--no-progress", "--seed", "5"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        # the staging folder exists from the first file written to the report's end:
-        # the gap in which a signal used to leave 4 of 5 files
-        _wait_for(lambda: any(p.name.startswith(".out.tmp-") for p in tmp_path.iterdir())
-                  or proc.poll() is not None)
-        proc.send_signal(sig)
-        _, err = proc.communicate(timeout=30)
-    finally:
-        proc.kill()
-    if proc.returncode == 0:
-        pytest.skip("the run finished before the signal landed (machine too fast for the gap)")
+    for _attempt in range(3):  # a frozen look that came too late says so; it asserts nothing
+        proc, in_gap = _frozen_in_the_gap(SINGLE_TOWER, out, tmp_path)
+        try:
+            if in_gap:
+                proc.send_signal(sig)  # pending while stopped: taken first thing on SIGCONT
+            proc.send_signal(signal.SIGCONT)
+            _, err = proc.communicate(timeout=60)
+        finally:
+            proc.kill()
+        if in_gap:
+            break
+        assert proc.returncode == 0, err  # the unsignalled run ended normally
+        shutil.rmtree(out)
+        out = Path(shutil.copytree(planned, tmp_path / "out"))
+    else:
+        pytest.fail("3 re-plans in a row were seen only after their staging gap")
     assert proc.returncode == 128 + sig, err
     lines = [line for line in err.splitlines() if not line.startswith("warning: ")]
     assert len(lines) == 1 and lines[0].startswith(f"interrupted by {signal.Signals(sig).name}"), err
