@@ -67,6 +67,29 @@ def test_read_shots_takes_the_pose_and_motion_at_the_shutter(tmp_path: Path) -> 
     assert (shot.heading_deg, shot.pitch_deg, shot.roll_deg) == pytest.approx((0.0, 0.0, 1.5))
 
 
+def test_the_velocity_at_the_shutter_is_between_the_samples_around_it(tmp_path: Path) -> None:
+    """Slowing into a shot: 2 m/s east at x = 0, 0 m/s at x = 1 m, the shutter at x = 0.25 m.
+    By hand: a quarter of the way, 2 + 0.25 (0 - 2) = 1.5 m/s (the latest sample alone said 2)."""
+    frame = LocalFrame(HOME)
+
+    def gpi(t_ms, east, vy_cm_s):
+        g = frame.to_geodetic((east, -5.0, 10.0))
+        return mav2.MAVLink_global_position_int_message(t_ms, int(round(g.lat * 1e7)),
+                                                        int(round(g.lon * 1e7)), 110_000, 10_000,
+                                                        0, vy_cm_s, 0, 0)
+
+    g = frame.to_geodetic((0.25, -5.0, 10.0))
+    feedback = mav2.MAVLink_camera_feedback_message(0, 0, 0, 0, int(round(g.lat * 1e7)),
+                                                    int(round(g.lon * 1e7)), 110.0, 10.0, 0.0,
+                                                    0.0, 0.0, 0.0, 0, 1)
+    (shot,) = read_shots(_tlog(tmp_path / "b.tlog", [gpi(1000, 0.0, 200), feedback,
+                                                     gpi(1500, 1.0, 0)]), HOME)
+    assert shot.velocity == pytest.approx((1.5, 0.0, 0.0), abs=0.02)
+    # no sample after the shot (the log's end): the latest before it
+    (shot,) = read_shots(_tlog(tmp_path / "e.tlog", [gpi(1000, 0.0, 200), feedback]), HOME)
+    assert shot.velocity == pytest.approx((2.0, 0.0, 0.0))
+
+
 def _judge(tmp_path: Path, vx_cm_s: int, exposure_s: float):
     shots = read_shots(_feedback_flight(tmp_path, vx_cm_s), HOME)
     target = PhotoTarget("T1/x", "insulator", (0.0, 0.0, 10.0), 1.0)

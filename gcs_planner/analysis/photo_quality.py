@@ -14,8 +14,12 @@ A flight's ``.tlog`` holds, for each photo, what the firmware reported at the sh
 - **PX4** (a MAVLink camera): ``CAMERA_IMAGE_CAPTURED`` with the camera's attitude
   quaternion.
 
-The velocity is the latest ``GLOBAL_POSITION_INT`` before the photo message (its
-``vx, vy, vz``), the yaw rate the latest ``ATTITUDE.yawspeed``, the gimbal's pitch rate
+The velocity is ``GLOBAL_POSITION_INT``'s (its ``vx, vy, vz``) at the shutter: interpolated
+between the sample before the photo message and the one after it, by where the shot lies
+between the two samples' positions (clock-free: the photo and position messages carry
+different time bases, and a telemetry stream at 2-4 Hz is 0.25-0.5 s apart, in which a
+vehicle slowing into a shot changes its speed by up to ~1 m/s); the latest sample alone
+when none follows. The yaw rate is the latest ``ATTITUDE.yawspeed``, the gimbal's pitch rate
 the change between its last two reports (or ``GIMBAL_DEVICE_ATTITUDE_STATUS``'s own
 rate). Each photo is paired with the planned photo point nearest where it was taken
 (one to one, as :mod:`gcs_planner.analysis.tracking` pairs them) and judged against that
@@ -69,9 +73,11 @@ class FlownShot:
 class _Latest:
     """The latest value of each message the judgement needs, as the log is read."""
 
-    def __init__(self) -> None:
+    def __init__(self, frame: LocalFrame, home: GeoPoint) -> None:
+        self._frame, self._home = frame, home
         self.time_s = 0.0
         self.velocity = (0.0, 0.0, 0.0)
+        self.position: tuple[float, float, float] | None = None  #: of the latest sample, ENU
         self.yaw_rate = 0.0
         self.yaw_deg = math.nan
         self.mount: list[tuple[float, float, float, float]] = []  # (t, pitch, roll, rel yaw)
@@ -83,6 +89,8 @@ class _Latest:
             self.time_s = msg.time_boot_ms / 1e3
             # NED cm/s -> ENU m/s
             self.velocity = (msg.vy / 100.0, msg.vx / 100.0, -msg.vz / 100.0)
+            self.position = tuple(float(v) for v in self._frame.to_enu(
+                msg.lat / 1e7, msg.lon / 1e7, self._home.alt + msg.relative_alt / 1e3))
         elif kind == "ATTITUDE":
             self.yaw_rate = float(msg.yawspeed)
             self.yaw_deg = math.degrees(msg.yaw) % 360.0
@@ -133,8 +141,9 @@ def read_shots(tlog: str | Path, home: GeoPoint) -> list[FlownShot]:
 
     frame = LocalFrame(home)
     log = mavutil.mavlink_connection(str(tlog), dialect="ardupilotmega")
-    latest = _Latest()
+    latest = _Latest(frame, home)
     streams: dict[str, dict[int, FlownShot]] = {}
+    waiting: list[tuple[FlownShot, tuple | None, tuple]] = []  # for the next position sample
     wanted = ["GLOBAL_POSITION_INT", "ATTITUDE", *_MOUNTS, FEEDBACK, IMAGE_CAPTURED]
     try:
         while (msg := log.recv_match(type=wanted)) is not None:
@@ -143,16 +152,36 @@ def read_shots(tlog: str | Path, home: GeoPoint) -> list[FlownShot]:
             kind = msg.get_type()
             if kind in (FEEDBACK, IMAGE_CAPTURED):
                 shot = _shot(msg, latest, frame, home)
-                if shot is not None:
-                    streams.setdefault(kind, {}).setdefault(shot.index, shot)
+                if shot is not None and shot.index not in streams.setdefault(kind, {}):
+                    streams[kind][shot.index] = shot
+                    waiting.append((shot, latest.position, latest.velocity))
             else:
                 latest.update(msg)
+                if kind == "GLOBAL_POSITION_INT" and waiting:
+                    for shot, p0, v0 in waiting:
+                        streams[shot.source][shot.index] = replace(
+                            shot, velocity=_between(shot.position, p0, v0, latest.position,
+                                                    latest.velocity))
+                    waiting = []
     finally:
         log.close()
     if not streams:
         return []
     best = max(streams, key=lambda s: (len(streams[s]), s == IMAGE_CAPTURED))
     return list(streams[best].values())
+
+
+def _between(at: tuple, p0: tuple | None, v0: tuple, p1: tuple | None, v1: tuple) -> tuple:
+    """The velocity at ``at`` between samples (p0, v0) and (p1, v1): linear in where ``at``
+    projects onto the segment p0 -> p1 (clamped to it); the mean when the vehicle hardly
+    moved between them (< 1 cm: a hover, where both are near zero anyway)."""
+    if p0 is None or p1 is None:
+        return v0 if p0 is not None else v1
+    a, b, x = np.asarray(p0), np.asarray(p1), np.asarray(at)
+    d = b - a
+    n2 = float(d @ d)
+    w = 0.5 if n2 < 1e-4 else min(1.0, max(0.0, float((x - a) @ d) / n2))
+    return tuple(float(u + w * (v - u)) for u, v in zip(v0, v1))
 
 
 def _shot(msg: Any, latest: _Latest, frame: LocalFrame, home: GeoPoint) -> FlownShot | None:
