@@ -20,6 +20,7 @@ $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install --progress-bar off -e '.[dev]'
+	$(PY) -m pip install --progress-bar off --no-deps 'mavproxy>=1.8.70,<2'  # see pyproject's dev
 	touch $(STAMP)
 
 # headless Chromium for tests/test_report_browser.py (Debian's package; needs root to install)
