@@ -66,14 +66,13 @@ def test_the_table_is_in_help_and_readme():
 
 
 def test_help_lists_the_planner_names():
-    import gcs_planner.planning.registry  # noqa: F401
-    from gcs_planner.planning.base import REGISTRY
+    from gcs_planner.planning.presets import PRESETS
 
     for command in ("path", "plan"):
         out = CliRunner().invoke(cli, [command, "--help"], terminal_width=400).output
         listed = re.search(r"--planner \[([^\]]+)\]", out)
         assert listed, out
-        assert set(listed.group(1).split("|")) == set(REGISTRY) and len(REGISTRY) > 3
+        assert set(listed.group(1).split("|")) == set(PRESETS) and len(PRESETS) > 3
 
 
 def test_download_creates_the_folder(tmp_path, capsys):

@@ -97,8 +97,8 @@ def test_units_aliases_and_overrides() -> None:
     assert table[110.0] == dict(DEFAULT_CONDUCTOR_CLEARANCE)[110.0]  # merged, not replaced
     assert site.safety.conductor_clearance_for(220) == pytest.approx(6.5 + 2.0)
     assert site.planner.planner == "layered-goalbias"  # YAML key ``name``
-    assert site.planner.alpha == 50 and site.planner.connect_goal is True
-    assert site.planner.beta is None  # not written: the preset's value
+    assert site.planner.setting("alpha") == 50 and site.planner.setting("connect_goal") is True
+    assert site.planner.setting("beta") is None  # not written: the preset's value
 
 
 def test_a_new_planner_field_is_configurable_without_code(tmp_path: Path) -> None:
@@ -212,6 +212,9 @@ def test_every_rule_names_a_real_field() -> None:
     from gcs_planner.config.fleet import FleetRules, VehicleSpec  # fleet.yaml too
 
     classes["FleetRules"], classes["VehicleSpec"] = FleetRules, VehicleSpec
+    from gcs_planner.planning.presets import ALGORITHMS  # each algorithm's own settings
+
+    classes.update({a.settings.__name__: a.settings for a in ALGORITHMS.values()})
     tables = [config_rules.UNITS, config_rules.RANGES, config_rules.CHOICES, dict.fromkeys(config_rules.HEADINGS)]
     for table in tables:
         for rule in table:

@@ -35,7 +35,7 @@ def _warm_imports():
     """The 2 s budget is for the check, not for importing fcl and the planners once."""
     import gcs_planner.cli.batch  # noqa: F401
     import gcs_planner.cli.site  # noqa: F401
-    import gcs_planner.planning.registry  # noqa: F401
+    import gcs_planner.planning.presets  # noqa: F401
 
 
 def _run(argv, capsys):

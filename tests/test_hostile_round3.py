@@ -260,7 +260,9 @@ def _numeric_fields():
                     or tp in (int, float):
                 out.append((cls.__name__, f.name, tp))
 
-    for cls in (model.Site, model.Scenario, GeoPoint):
+    from gcs_planner.planning.presets import ALGORITHMS  # a planner: section's algorithm keys
+
+    for cls in (model.Site, model.Scenario, GeoPoint, *(a.settings for a in ALGORITHMS.values())):
         walk(cls)
     return out
 

@@ -16,9 +16,9 @@ from gcs_planner.planning import layers
 from gcs_planner.planning.base import Budget, PlanResult, PlanStats, PlanStatus
 from gcs_planner.planning.boxworld import BoxWorld
 from gcs_planner.planning.common import GENERAL
+from gcs_planner.planning.common import SettingError
 from gcs_planner.planning.layered import LayeredSettings
-from gcs_planner.planning.presets import ALGORITHMS, unclaimed_fields
-from gcs_planner.planning.registry import get_planner
+from gcs_planner.planning.presets import ALGORITHMS, PlannerNameError, planner_for, setting_names
 from gcs_planner.routing.legs import ATTEMPTS, LegSpace, plan_leg
 
 SCENARIO = """\
@@ -52,10 +52,22 @@ def _yaml(value) -> str:
     return str(value).lower() if isinstance(value, bool) else str(value)
 
 
-def test_every_field_is_a_general_or_an_algorithm_setting() -> None:
+def test_every_field_is_a_general_setting_and_each_algorithm_owns_its_settings() -> None:
     fields = {f.name for f in dataclasses.fields(PlannerParams)}
-    assert fields == set(GENERAL) | set(SETTINGS)
-    assert unclaimed_fields() == []
+    assert fields == set(GENERAL) | {"settings"}
+    assert set(setting_names()) == set(SETTINGS)
+    for algorithm in ALGORITHMS.values():
+        assert dataclasses.fields(algorithm.settings)  # a frozen dataclass of its own
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            algorithm.settings().__setattr__(dataclasses.fields(algorithm.settings)[0].name, None)
+
+
+def test_the_one_name_check_raises_one_error_kind_per_cause() -> None:
+    with pytest.raises(PlannerNameError):
+        planner_for("nope")
+    with pytest.raises(SettingError) as caught:
+        planner_for("rrt", PlannerParams(settings=(("alpha", 40),)))
+    assert caught.value.key == "alpha"
 
 
 @pytest.mark.parametrize("key", sorted(SETTINGS))
@@ -66,7 +78,7 @@ def test_algorithm_setting_from_yaml_reaches_the_planner(tmp_path: Path, key: st
         sc = _load(tmp_path, f"name: {algorithm.name}, {key}: {_yaml(SETTINGS[key])}")
         default = getattr(algorithm.settings(), key)
         assert default != SETTINGS[key]  # else the test could not fail
-        result = get_planner(algorithm.name).solve(problem_from_scenario(sc, WALL), Budget(iterations=300), 0)
+        result = planner_for(algorithm.name).solve(problem_from_scenario(sc, WALL), Budget(iterations=300), 0)
         assert getattr(result.settings, key) == SETTINGS[key], algorithm.name
         if key == "batch":  # and the planner acted on it: rounds of 7 samples
             assert result.stats.iterations % 7 == 0
@@ -100,13 +112,13 @@ def test_general_settings_from_yaml_reach_the_planner(tmp_path: Path, monkeypatc
     monkeypatch.setattr(layers.LayerState, "start", classmethod(
         lambda cls, s, dh, *a: seen.append(dh) or real(cls, s, dh, *a)))
     for name in ("layered-goalbias", "bilayered"):
-        result = get_planner(name).solve(problem, Budget(iterations=20_000), 1)
+        result = planner_for(name).solve(problem, Budget(iterations=20_000), 1)
         assert result.success and result.planner == name
         child = np.flatnonzero(result.tree_parents >= 0)
         edges = np.linalg.norm(result.tree_nodes[child] - result.tree_nodes[result.tree_parents[child]], axis=1)
         assert np.allclose(edges, 0.5)  # every tree edge is one step of 0.5 m
     assert seen and set(seen) == {0.4}
-    ours = get_planner("bilayered")
+    ours = planner_for("bilayered")
     ours._setup(problem, np.random.default_rng(0))
     assert math.isclose(ours.extender.max_turn, math.radians(40.0))  # phi / 2 of phi = 80
 
@@ -116,7 +128,7 @@ def test_max_heading_angle_bounds_every_turn(tmp_path: Path) -> None:
 
     sc = _load(tmp_path, "max_heading_angle: 40")
     problem = problem_from_scenario(sc, WALL)
-    result = get_planner(sc.planner.planner).solve(problem, Budget(iterations=40_000), 2)
+    result = planner_for(sc.planner.planner).solve(problem, Budget(iterations=40_000), 2)
     assert result.success
     assert np.degrees(flown_turn_angles(result.path, problem.params.step)).max() <= 20.0 + 1e-6
 
@@ -151,7 +163,7 @@ class _Spy:
 
 @pytest.mark.parametrize("params, step, connect", [
     (PlannerParams(planner="layered-goalbias", step=2.0), 2.0, True),  # unset: turned on for legs
-    (PlannerParams(planner="layered-goalbias", connect_goal=False), 0.3, False),  # the file's word
+    (PlannerParams(planner="layered-goalbias", settings=(("connect_goal", False),)), 0.3, False),  # the file's word
 ])
 def test_site_step_is_the_legs_finest_step_and_connect_goal_is_kept(params, step, connect) -> None:
     wall = BoxWorld([(np.array([9.0, -20.0, 0.0]), np.array([11.0, 20.0, 20.0]))])
@@ -162,7 +174,7 @@ def test_site_step_is_the_legs_finest_step_and_connect_goal_is_kept(params, step
     assert len(spy.problems) == ATTEMPTS  # every attempt, none skipped
     for problem in spy.problems:
         assert problem.params.step >= step and problem.params.dh == problem.params.step
-        assert problem.params.connect_goal is connect
+        assert problem.params.setting("connect_goal") is connect
 
 
 def test_cli_planner_without_the_files_settings_is_a_usage_error(tmp_path: Path, capsys) -> None:

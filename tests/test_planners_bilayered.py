@@ -10,7 +10,7 @@ from gcs_planner.planning.base import Budget, PlanningProblem
 from gcs_planner.planning.bilayered import BiLayered, BiLayeredSettings, add_runs
 from gcs_planner.planning.boxworld import BoxWorld
 from gcs_planner.planning.heading import flight_problems, vertical_reversals
-from gcs_planner.planning.presets import PRESETS, make_planner
+from gcs_planner.planning.presets import PRESETS, planner_for
 from gcs_planner.planning.tree import Tree
 from gcs_planner.routing.check import check_path
 from gcs_planner.types import FreeSpace
@@ -55,7 +55,7 @@ def test_runs_become_chains_of_exactly_one_step() -> None:
 def test_tree_edges_are_exactly_one_step(name: str) -> None:
     wall = BoxWorld([((2.8, 0.0, 0.0), (3.2, 4.5, 3.0))])
     problem = _problem(wall, (0.5, 0.5, 0.2), (5.5, 0.5, 2.0))
-    result = make_planner(name).solve(problem, Budget(time_s=60.0, iterations=40_000), 3)
+    result = planner_for(name).solve(problem, Budget(time_s=60.0, iterations=40_000), 3)
     assert result.success
     assert np.allclose(_edge_lengths(result.tree_nodes, result.tree_parents), problem.params.step)
     assert check_path(result.path, wall, 0.2, LIMIT, BOX) == []

@@ -35,8 +35,7 @@ from gcs_planner.app.scenario import problem_from_scenario  # noqa: E402
 from gcs_planner.config import load_scenario  # noqa: E402
 from gcs_planner.planning.base import Budget
 from gcs_planner.planning.heading import flight_problems  # noqa: E402
-from gcs_planner.planning.presets import PRESETS  # noqa: E402
-from gcs_planner.planning.registry import get_planner
+from gcs_planner.planning.presets import PRESETS, planner_for  # noqa: E402
 from gcs_planner.planning.simplify import simplify  # noqa: E402
 from gcs_planner.routing.check import check_path
 
@@ -73,7 +72,7 @@ def run_one(name: str, problem, budget_s: float, seed: int) -> dict:
         ok, t, path, checks, nodes, extra = r.success, r.time_s, r.path, r.collision_checks, r.nodes, {}
         max_turn = math.pi  # OMPL knows no heading limit: simplify without one
     else:
-        res = get_planner(name).solve(problem, Budget(time_s=budget_s), seed)
+        res = planner_for(name).solve(problem, Budget(time_s=budget_s), seed)
         s = res.stats
         ok, t, path, checks, nodes = res.success, s.wall_time_s, res.path, s.collision_checks, s.nodes
         extra = {"iterations": s.iterations, "heading_rejections": s.heading_rejections,
@@ -94,7 +93,7 @@ def run_one(name: str, problem, budget_s: float, seed: int) -> dict:
 
 def growth_run(name: str, problem, max_nodes: int, seed: int) -> dict:
     """The article's experiment 1: grow to ``max_nodes`` and measure the height spread."""
-    res = get_planner(name).solve(problem, Budget(time_s=60.0, max_nodes=max_nodes), seed)
+    res = planner_for(name).solve(problem, Budget(time_s=60.0, max_nodes=max_nodes), seed)
     z, par = res.tree_nodes[:, 2], res.tree_parents
     child = np.flatnonzero(par >= 0)
     dz = np.abs(z[child] - z[par[child]])

@@ -135,7 +135,7 @@ def planner_rows(seeds: int) -> list[dict]:
         budget_from_scenario,
         problem_from_scenario,
     )
-    from gcs_planner.planning.registry import get_planner
+    from gcs_planner.planning.presets import planner_for
 
     batching = scene_mod.batch_min_rows
     rows = []
@@ -149,7 +149,7 @@ def planner_rows(seeds: int) -> list[dict]:
                 times, paths = [], []
                 for seed in range(seeds):
                     t0 = time.perf_counter()
-                    res = get_planner(planner).solve(problem, budget, np.random.default_rng(seed))
+                    res = planner_for(planner).solve(problem, budget, np.random.default_rng(seed))
                     times.append(time.perf_counter() - t0)
                     paths.append(None if res.path is None else np.asarray(res.path).tolist())
                 out[mode] = (statistics.median(times), paths)

@@ -74,14 +74,14 @@ def plan_paths(seeds: int, planner_name: str) -> tuple[list[np.ndarray], dict]:
         problem_from_scenario,
     )
     from gcs_planner.config import load_scenario
-    from gcs_planner.planning.registry import get_planner
+    from gcs_planner.planning.presets import planner_for
     from gcs_planner.planning.simplify import simplify
 
     sc = load_scenario(SCENARIO)
     problem = problem_from_scenario(sc)
     paths, raw, failed = [], [], 0
     for seed in range(seeds):
-        result = get_planner(planner_name).solve(problem, budget_from_scenario(sc),
+        result = planner_for(planner_name).solve(problem, budget_from_scenario(sc),
                                                  np.random.default_rng(seed))
         if not result.status.success:
             failed += 1

@@ -27,6 +27,7 @@ from gcs_planner.app.capture import (
     shot_pose_of,
     viewpoint_order,
 )
+from gcs_planner.autopilot import Autopilot
 from gcs_planner.mission.capture import CaptureMode
 from gcs_planner.app.crew_warnings import crew_warnings
 from gcs_planner.config import Site
@@ -38,8 +39,7 @@ from gcs_planner.mission.sortie_energy import energy_plan, nav_params
 from gcs_planner.mission.summary import build_summary
 from gcs_planner.mission.wpml import write_wpml_kmz
 from gcs_planner.outdir import output_folder
-from gcs_planner.planning.presets import check_params
-from gcs_planner.planning.registry import get_planner
+from gcs_planner.planning.presets import planner_for
 from gcs_planner.progress import progress_bar
 from gcs_planner.report.scene_file import write_scene_file
 from gcs_planner.report.scene_geometry import scene_geometry
@@ -93,7 +93,7 @@ def plan_site(
     t0 = time.perf_counter()
     name = planner or site.planner.planner
     seed = site.planner.seed if seed is None else seed
-    if autopilot != "ardupilot" and capture_mode(site) is CaptureMode.AUTO:
+    if autopilot != Autopilot.ARDUPILOT and capture_mode(site) is CaptureMode.AUTO:
         # PX4 missions are written stop and shoot (mission.flavours.moves): order and
         # place the viewpoints for that, as "stop" does
         site = replace(site, inspection=replace(site.inspection, capture=CaptureMode.STOP.value))
@@ -204,8 +204,7 @@ def _limits(site: Site, view: SiteView) -> LimitSpec:
 
 def _space(site: Site, view: SiteView, planner_name: str) -> LegSpace:
     try:
-        planner = get_planner(planner_name)
-        check_params(site.planner, planner_name)
+        planner = planner_for(planner_name, site.planner)
     except ValueError as exc:
         raise PlanningError(f"planner {planner_name}: {exc}") from None
     limited = LimitedChecker(view.checker, view.ground_z, site.safety.ground_clearance,

@@ -18,7 +18,6 @@ command runs in, like ``-o`` (so a batch file in the repository does not write i
 
 from __future__ import annotations
 
-import difflib
 import os
 import re
 from collections import Counter
@@ -27,12 +26,12 @@ from pathlib import Path
 from typing import Any
 
 from gcs_planner.config import load_site
-from gcs_planner.config.schema import Where, parse_value, read_yaml
+from gcs_planner.config.schema import Where, parse_value, read_yaml, reject_unknown
 from gcs_planner.errors import ConfigError
 from gcs_planner.escape import has_unsafe
 from gcs_planner.input_file import check_input_file
 from gcs_planner.outdir import MARKER, check_job_name
-from gcs_planner.planning.registry import get_planner
+from gcs_planner.config.planner_section import choose_planner
 
 _OVERRIDES = {"planner": str, "seed": int, "autopilot": str, "standoff": float, "fly_sim": bool,
               "report": bool, "speedup": float, "sorties": str}
@@ -101,12 +100,7 @@ def load_batch(path: str | Path) -> BatchSpec:
 
 
 def _check_keys(src: str, where: str, raw: dict, allowed: set[str]) -> None:
-    unknown = sorted((str(k) for k in raw if k not in allowed))
-    if unknown:
-        key = f"{where}.{unknown[0]}" if where else unknown[0]
-        hint = difflib.get_close_matches(unknown[0], sorted(allowed), n=1)
-        close = f" (did you mean {hint[0]!r}?)" if hint else ""
-        raise ConfigError(src, key, f"unknown key{close}; expected one of: {', '.join(sorted(allowed))}")
+    reject_unknown(raw, sorted(allowed), Where(src, where))
 
 
 def _check_unique_names(src: str, jobs: tuple[BatchJob, ...]) -> None:
@@ -134,17 +128,10 @@ def _overrides(src: str, where: str, raw: Any) -> dict[str, Any]:
         kind = _OVERRIDES[key]
         out[key] = parse_value(kind, value, Where(src, f"{where}.{key}"), _RULES.get(key, f"BatchJob.{key}"))
     if "planner" in out:
-        _check_planner(src, f"{where}.planner", out["planner"])
+        choose_planner(out["planner"], None, Where(src, f"{where}.planner"))
     if "sorties" in out and out["sorties"] not in ("auto", "off"):
         raise ConfigError(src, f"{where}.sorties", f"expected auto or off, got {out['sorties']!r}")
     return out
-
-
-def _check_planner(src: str, key: str, name: str) -> None:
-    try:
-        get_planner(name)
-    except ValueError as exc:
-        raise ConfigError(src, key, str(exc)) from None
 
 
 def _job(src: str, base: Path, i: int, raw: Any, defaults: dict[str, Any],

@@ -11,7 +11,7 @@ class PlannerChoice(click.Choice):
     """``--planner NAME``: one of the registered planners, looked up when first needed.
 
     ``--help`` lists them and a wrong name is a usage error (exit 2) naming them; the
-    registry (every planner module) is imported only then, not for every command.
+    presets (every planner module) are imported only then, not for every command.
     """
 
     name = "planner"
@@ -21,10 +21,9 @@ class PlannerChoice(click.Choice):
 
     @property
     def choices(self) -> tuple[str, ...]:  # type: ignore[override]
-        import gcs_planner.planning.registry  # noqa: F401  (registers every planner)
-        from gcs_planner.planning.base import REGISTRY
+        from gcs_planner.planning.presets import PRESETS
 
-        return tuple(sorted(REGISTRY))
+        return tuple(sorted(PRESETS))
 
 
 class Number(click.FloatRange):

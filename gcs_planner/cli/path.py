@@ -12,7 +12,7 @@ import numpy as np
 from gcs_planner.cli.choices import SEED, Number, PlannerChoice
 from gcs_planner.cli.outputs import parent_folder
 from gcs_planner.config.rules import MAX_TIME_BUDGET_S
-from gcs_planner.errors import ConfigError, PlanningError
+from gcs_planner.errors import PlanningError
 
 #: the JSON keys, in order; other tools read them: keep this stable
 KEYS = (
@@ -41,7 +41,8 @@ def path(scenario: str, planner_name: str | None, seed: int | None, do_simplify:
         problem_from_scenario,
     )
     from gcs_planner.config import load_scenario
-    from gcs_planner.planning.registry import get_planner
+    from gcs_planner.config.planner_section import choose_planner
+    from gcs_planner.config.schema import Where
 
     sc = load_scenario(scenario)
     if plot:
@@ -49,15 +50,9 @@ def path(scenario: str, planner_name: str | None, seed: int | None, do_simplify:
 
         check_output_file(plot, "--plot", force=force, inputs=(scenario,))
         parent_folder(plot, "--plot")
-    from gcs_planner.planning.presets import check_params
-
     name = planner_name or sc.planner.planner
     seed = sc.planner.seed if seed is None else seed
-    try:
-        planner = get_planner(name)
-        check_params(sc.planner, name)
-    except ValueError as exc:
-        raise ConfigError(str(scenario), "planner", str(exc)) from None  # the scenario's own name
+    planner = choose_planner(name, sc.planner, Where(str(scenario), "planner"))  # the scenario's own key
     problem = problem_from_scenario(sc)
     result = planner.solve(problem, budget_from_scenario(sc, time_s), seed)
     route = _final_path(result, problem, seed, do_simplify)

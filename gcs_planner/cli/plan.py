@@ -7,16 +7,16 @@ from typing import TYPE_CHECKING
 
 import click
 
+from gcs_planner.autopilot import Autopilot
 from gcs_planner.cli.choices import SEED, PlannerChoice
 from gcs_planner.cli.energy_options import energy_options
-from gcs_planner.errors import ConfigError
 from gcs_planner.mission.items import MISSION_CAPACITY
 
 if TYPE_CHECKING:
     from gcs_planner.config import Site
 
 #: items an ArduCopter stores without an SD card (the real ArduCopter 4.7 SITL's 650)
-TYPICAL_CAPACITY = MISSION_CAPACITY["ardupilot"]
+TYPICAL_CAPACITY = MISSION_CAPACITY[Autopilot.ARDUPILOT]
 
 
 @click.command("plan")
@@ -150,12 +150,7 @@ def _dji_options(drone: str | None):
 def _check_planner(name: str, params=None) -> None:  # noqa: ANN001 - PlannerParams
     """Unknown planner names, and a site's settings the named planner does not have, are
     a usage error (exit 2), listing the known names or the planner's settings."""
-    from gcs_planner.planning.presets import check_params
-    from gcs_planner.planning.registry import get_planner
+    from gcs_planner.config.planner_section import choose_planner
+    from gcs_planner.config.schema import Where
 
-    try:
-        get_planner(name)
-        if params is not None:
-            check_params(params, name)
-    except ValueError as exc:
-        raise ConfigError(None, "--planner", str(exc)) from None
+    choose_planner(name, params, Where(None, "--planner"))  # no file: the command line

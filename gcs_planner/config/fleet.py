@@ -29,7 +29,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from gcs_planner.config.profile import Profile, read_profile
-from gcs_planner.config.schema import Where, expect_mapping, parse_dataclass, read_yaml
+from gcs_planner.config.schema import Where, expect_mapping, parse_dataclass, read_yaml, reject_unknown
 from gcs_planner.geo import GeoPoint
 
 #: the top-level keys of fleet.yaml
@@ -76,9 +76,7 @@ def read_fleet(path: str | Path) -> FleetFile:
     """Read and check fleet.yaml (ConfigError naming the file and the key)."""
     root = Where(str(path))
     data = expect_mapping(read_yaml(path), root, list(SECTIONS))
-    for key in data:
-        if key not in SECTIONS:
-            raise root.key(str(key), data).error(f"unknown key, expected one of: {', '.join(SECTIONS)}")
+    reject_unknown(data, list(SECTIONS), root)
     rules = parse_dataclass(FleetRules, data.get("fleet") or {}, root.key("fleet", data))
     listed = data.get("vehicles")
     where_v = root.key("vehicles", data)

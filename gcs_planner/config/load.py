@@ -34,6 +34,7 @@ from gcs_planner.config.model import (
 )
 from gcs_planner.config import tower_limit
 from gcs_planner.config.camera_key import expand_camera
+from gcs_planner.config.planner_section import parse_planner
 from gcs_planner.config.profile import check_power_curve, merge_site_profile, parse_params
 from gcs_planner.config.rules import MAX_SCENARIO_CELLS, MAX_SCENARIO_EXTENT_M
 from gcs_planner.config.schema import (
@@ -46,8 +47,6 @@ from gcs_planner.config.schema import (
 from gcs_planner.errors import ConfigError
 from gcs_planner.geo import GeoPoint, LocalFrame
 from gcs_planner.input_file import check_input_file, read_input_bytes
-from gcs_planner.planning.common import SettingError
-from gcs_planner.planning.presets import check_params
 from gcs_planner.scene.dem import read_dem
 
 #: Custom tower meshes trimesh reads and the scene can use.
@@ -124,7 +123,6 @@ def site_from_mapping(document: Any, path: str | Path) -> Site:
     kwargs.setdefault("home", GeoPoint(first.lat, first.lon, first.ground_alt))
     site = Site(**kwargs)
     _check_site(site, data, root)
-    _check_planner(site.planner, data, root)
     return site
 
 
@@ -142,23 +140,7 @@ def load_scenario(path: str | Path) -> Scenario:
     root, data, kwargs = _read_fields(Scenario, path, optional=("name",))
     scenario = Scenario(**kwargs)
     _check_scenario(scenario, data, root)
-    _check_planner(scenario.planner, data, root)
     return scenario
-
-
-def _check_planner(params: Any, data: dict, root: Where) -> None:
-    """The ``planner:`` section names a preset and only settings of its algorithm."""
-
-    try:
-        check_params(params)
-    except SettingError as exc:
-        section = data.get("planner")
-        where = root.key("planner", data).key(exc.key, section)
-        raise where.error(str(exc).split(": ", 1)[1]) from None
-    except ValueError as exc:
-        section = data.get("planner")
-        key = "name" if isinstance(section, dict) and "name" in section else "planner"
-        raise root.key("planner", data).key(key, section).error(str(exc)) from None
 
 
 def _read_fields(cls: type, path: str | Path, optional: tuple[str, ...],
@@ -173,7 +155,8 @@ def _read_fields(cls: type, path: str | Path, optional: tuple[str, ...],
     if cls is Scenario:
         data = _expand_bounds(data, root)
     data = expand_camera(data, root)  # uav.camera: a preset name, or a preset + overrides
-    kwargs = parse_fields(cls, data, root, skip=("source",), optional=optional)
+    kwargs = parse_fields(cls, data, root, skip=("source",), optional=optional,
+                          custom={"planner": parse_planner})  # its keys: the named algorithm's
     kwargs.setdefault("name", Path(path).stem)
     kwargs["source"] = str(Path(path).resolve())
     return root, data, kwargs

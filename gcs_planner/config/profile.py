@@ -33,7 +33,7 @@ from typing import Any
 
 from gcs_planner.config.model import BatterySpec, Site, UavSpec, WindSpec
 from gcs_planner.config.rules import RANGES
-from gcs_planner.config.schema import Where, _Map, expect_mapping, parse_value, read_yaml
+from gcs_planner.config.schema import Where, _Map, expect_mapping, parse_value, read_yaml, reject_unknown
 from gcs_planner.errors import ConfigError
 
 #: the top-level keys of a profile
@@ -59,18 +59,14 @@ def read_profile(path: str | Path) -> Profile:
     """Read and check a profile file (ConfigError naming the file and the key)."""
     root = Where(str(path))
     data = expect_mapping(read_yaml(path), root, list(SECTIONS))
-    for key in data:
-        if key not in SECTIONS:
-            raise root.key(str(key), data).error(f"unknown key, expected one of: {', '.join(SECTIONS)}")
+    reject_unknown(data, list(SECTIONS), root)
     battery = data.get("battery") or _Map()
     where_b = root.key("battery", data)
     expect_mapping(battery, where_b, [f.name for f in dataclasses.fields(BatterySpec)])
     hints = typing.get_type_hints(BatterySpec)
+    reject_unknown(battery, list(hints), where_b)
     parsed: dict[str, Any] = {}
     for key, value in battery.items():
-        if key not in hints:
-            raise where_b.key(str(key), battery).error(
-                f"unknown key, expected one of: {', '.join(hints)}")
         parsed[key] = parse_value(hints[key], value, where_b.key(key, battery), f"BatterySpec.{key}")
     if "power_curve" in parsed:
         check_power_curve(parsed["power_curve"], where_b.key("power_curve", battery))

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from gcs_planner.autopilot import PLANNED_NAMES
+
 
 @dataclass(frozen=True)
 class Range:
@@ -187,23 +189,27 @@ RANGES: dict[str, Range] = {
     "PlannerParams.max_heading_angle": Range(0.0, 360.0, lo_open=True),
     "PlannerParams.step": Range(0.01, 100.0),
     "PlannerParams.dh": Range(0.01, 100.0),
-    "PlannerParams.alpha": Range(0.0, MAX_COUNT, lo_open=True),
-    "PlannerParams.beta": Range(0.0, MAX_COUNT, lo_open=True),
-    "PlannerParams.r": Range(0.0, 1000.0, lo_open=True),
+    "LayeredSettings.alpha": Range(0.0, MAX_COUNT, lo_open=True),
+    "BiLayeredSettings.alpha": Range(0.0, MAX_COUNT, lo_open=True),
+    "LayeredSettings.beta": Range(0.0, MAX_COUNT, lo_open=True),
+    "BiLayeredSettings.beta": Range(0.0, MAX_COUNT, lo_open=True),
+    "LayeredSettings.r": Range(0.0, 1000.0, lo_open=True),
+    "BiLayeredSettings.r": Range(0.0, 1000.0, lo_open=True),
     "PlannerParams.goal_tolerance": Range(0.0, 100.0, lo_open=True),
-    "PlannerParams.goal_bias": FRACTION,
+    "RRTSettings.goal_bias": FRACTION,
+    "LayeredSettings.goal_bias": FRACTION,
     "PlannerParams.max_iterations": Range(0.0, 1e8, lo_open=True),
     "PlannerParams.time_budget": Range(0.0, MAX_TIME_BUDGET_S, lo_open=True),
     "PlannerParams.seed": Range(0.0, MAX_SEED),
-    "PlannerParams.batch": Range(0.0, MAX_COUNT, lo_open=True),
-    "PlannerParams.uniform_share": FRACTION,
-    "PlannerParams.extend_candidates": Range(0.0, MAX_COUNT, lo_open=True),
-    "PlannerParams.reach_steps": Range(0.0, MAX_COUNT, lo_open=True),
-    "PlannerParams.candidates": Range(0.0, MAX_COUNT, lo_open=True),
-    "PlannerParams.tries": Range(0.0, MAX_COUNT, lo_open=True),
-    "PlannerParams.bridge_reach": Range(0.0, 1.0, lo_open=True, hi_open=True),
-    "PlannerParams.connect_cap": Range(0.0, MAX_COUNT, lo_open=True),
-    "PlannerParams.max_reversals": Range(-1.0, MAX_COUNT),
+    "BiLayeredSettings.batch": Range(0.0, MAX_COUNT, lo_open=True),
+    "BiLayeredSettings.uniform_share": FRACTION,
+    "BiLayeredSettings.extend_candidates": Range(0.0, MAX_COUNT, lo_open=True),
+    "BiLayeredSettings.reach_steps": Range(0.0, MAX_COUNT, lo_open=True),
+    "BiLayeredSettings.candidates": Range(0.0, MAX_COUNT, lo_open=True),
+    "BiLayeredSettings.tries": Range(0.0, MAX_COUNT, lo_open=True),
+    "BiLayeredSettings.bridge_reach": Range(0.0, 1.0, lo_open=True, hi_open=True),
+    "BiLayeredSettings.connect_cap": Range(0.0, MAX_COUNT, lo_open=True),
+    "BiLayeredSettings.max_reversals": Range(-1.0, MAX_COUNT),
     # beyond ~200 m no inspection camera resolves a pin, and the placement search grows
     # with the standoff: 1e6 passed validate and planned for >600 s
     "InspectionParams.standoff": Range(0.0, MAX_STANDOFF_M, lo_open=True),
@@ -260,7 +266,7 @@ MAX_CHARS: dict[str, int] = {
 HEADINGS: frozenset[str] = frozenset({"TowerSpec.heading", "ScenarioTower.heading", "WindSpec.direction"})
 
 CHOICES: dict[str, tuple[str, ...]] = {
-    "BatchJob.autopilot": ("ardupilot", "px4"),
+    "BatchJob.autopilot": PLANNED_NAMES,
     "InspectionParams.capture": ("stop", "move", "auto"),
     "AttachmentSpec.kind": ("conductor", "ground_wire"),
     "AttachmentSpec.side": ("back", "ahead", "both"),

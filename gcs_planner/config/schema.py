@@ -20,7 +20,7 @@ import types
 import typing
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import yaml
 
@@ -128,9 +128,9 @@ def read_yaml(path: str | Path, top_limits: dict | None = None) -> Any:
 
 @dataclass(frozen=True)
 class Where:
-    """A place in a YAML document: file, key path and (if known) line."""
+    """A place in a YAML document: file (None: the command line), key path and (if known) line."""
 
-    file: str
+    file: str | None
     path: str = ""
     line: int | None = None
 
@@ -182,34 +182,46 @@ def parse_dataclass(cls: type, value: Any, where: Where, skip: tuple[str, ...] =
     return cls(**parse_fields(cls, value, where, skip=skip))
 
 
+def reject_unknown(data: dict, allowed: list[str] | tuple[str, ...], where: Where) -> None:
+    """ConfigError at the first key of ``data`` not in ``allowed``: ``<path>.<key>: unknown
+    key (did you mean 'x'?), expected one of: ...`` (the hint when a name is close)."""
+    for key in data:
+        if key not in allowed:
+            hint = difflib.get_close_matches(str(key), list(allowed), n=1)
+            close = f" (did you mean {hint[0]!r}?)" if hint else ""
+            raise where.key(str(key), data).error(
+                f"unknown key{close}, expected one of: {', '.join(allowed)}"
+            )
+
+
 def parse_fields(
     cls: type,
     value: Any,
     where: Where,
     skip: tuple[str, ...] = (),
     optional: tuple[str, ...] = (),
+    custom: dict[str, Callable[[Any, Where], Any]] | None = None,
 ) -> dict[str, Any]:
     """Parse a mapping into keyword arguments for ``cls``.
 
     ``skip`` names fields the caller fills in itself (not accepted as keys);
-    ``optional`` names required fields the caller gives a default when absent.
+    ``optional`` names required fields the caller gives a default when absent;
+    ``custom`` maps a field to the function that parses its value instead of its type
+    (``planner:``, whose keys depend on the algorithm it names).
     """
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init and f.name not in skip}
-    data = _resolve_aliases(cls, expect_mapping(value, where, list(fields)), where)
-    allowed = list(fields)
-    for key in data:
-        if key not in allowed:
-            hint = difflib.get_close_matches(str(key), allowed, n=1)
-            close = f" (did you mean {hint[0]!r}?)" if hint else ""
-            raise where.key(str(key), data).error(
-                f"unknown key{close}, expected one of: {', '.join(allowed)}"
-            )
+    data = resolve_aliases(cls, expect_mapping(value, where, list(fields)), where)
+    reject_unknown(data, list(fields), where)
     hints = typing.get_type_hints(cls)
     out: dict[str, Any] = {}
     for name, f in fields.items():
         if name not in data:
             if is_required(f) and name not in optional:
                 raise where.key(name).error(f"missing required key {name!r} ({_expect(hints[name])})")
+            continue
+        parse = (custom or {}).get(name)
+        if parse is not None:
+            out[name] = parse(data[name], where.key(name, data))
             continue
         out[name] = parse_value(hints[name], data[name], where.key(name, data), f"{cls.__name__}.{name}")
     return out
@@ -225,7 +237,8 @@ def expect_mapping(value: Any, where: Where, keys: list[str] | None = None) -> d
     return _fail(where, f"expected a mapping{listed}, got {show(value)}")
 
 
-def _resolve_aliases(cls: type, data: dict, where: Where) -> dict:
+def resolve_aliases(cls: type, data: dict, where: Where) -> dict:
+    """``data`` with the alternative keys of ``cls`` (:data:`~gcs_planner.config.rules.ALIASES`) renamed."""
     aliases = ALIASES.get(cls.__name__, {})
     if not any(k in aliases for k in data):
         return data

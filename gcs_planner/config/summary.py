@@ -15,7 +15,7 @@ import numpy as np
 
 from gcs_planner.config.model import Scenario, Site
 from gcs_planner.geo import LocalFrame, bearing_deg
-from gcs_planner.planning.presets import preset, resolve
+from gcs_planner.planning.presets import algorithm_of, resolve
 
 #: A tower heading further than this from its line direction is flagged (deg).
 HEADING_WARN_DEG = 10.0
@@ -278,4 +278,4 @@ def _settings_line(p: Any) -> str:
     except ValueError as exc:
         return str(exc)
     pairs = ", ".join(f"{f.name} {getattr(settings, f.name)}" for f in dataclasses.fields(settings))
-    return f"{preset(p.planner).algorithm}: {pairs}"
+    return f"{algorithm_of(p.planner).name}: {pairs}"

@@ -2,15 +2,15 @@
 
 CONTRACT (fields may be added, not renamed). Modelled on OMPL's split: outcomes are
 values (:class:`PlanStatus`), misuse raises. A planner is any object with
-``solve(problem, budget, rng) -> PlanResult``; :func:`gcs_planner.planning.registry.get_planner` builds one by preset
-name (:mod:`gcs_planner.planning.presets`).
+``solve(problem, budget, rng) -> PlanResult``; :func:`gcs_planner.planning.presets.planner_for` builds one by
+preset name.
 """
 
 from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
-from typing import Any, Callable, Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -98,9 +98,3 @@ class Planner(Protocol):
     ) -> PlanResult:
         """Plan from ``problem.start`` to ``problem.goal`` within ``budget``."""
         ...
-
-
-#: preset name -> factory (filled by gcs_planner.planning.registry).
-REGISTRY: dict[str, Callable[[], Planner]] = {}
-
-

@@ -69,39 +69,39 @@ class CountedChecker:
         return np.array([self._checker.segment_free(p, q, self._radius) for p, q in zip(P, Q)])
 
 
-#: PlannerParams fields every algorithm reads; every other field is an algorithm setting
-GENERAL = ("planner", "max_heading_angle", "step", "dh", "goal_tolerance", "max_iterations", "time_budget", "seed")
-SETTING_FIELDS = tuple(f.name for f in dataclasses.fields(PlannerParams) if f.name not in GENERAL)
-
-
-def explicit_settings(params: PlannerParams) -> dict[str, Any]:
-    """The algorithm settings ``params`` sets (its setting fields that are not None)."""
-    return {k: v for k in SETTING_FIELDS if (v := getattr(params, k)) is not None}
+#: PlannerParams fields every algorithm reads (the rest of a ``planner:`` section is the
+#: algorithm's own settings, :attr:`PlannerParams.settings`)
+GENERAL = tuple(f.name for f in dataclasses.fields(PlannerParams) if f.name != "settings")
 
 
 class SettingError(ValueError):
-    """A ``planner:`` setting the chosen algorithm does not have; ``key`` names it."""
+    """A ``planner:`` setting the chosen algorithm does not have; ``key`` names it and
+    ``reason`` is the message without the ``planner.<key>: `` prefix."""
 
-    def __init__(self, key: str, message: str) -> None:
-        super().__init__(message)
-        self.key = key
+    def __init__(self, key: str, reason: str) -> None:
+        super().__init__(f"planner.{key}: {reason}")
+        self.key, self.reason = key, reason
+
+
+def not_a_setting(key: str, settings_cls: type, algorithm: str) -> SettingError:
+    """The one-line refusal of ``key`` for an algorithm whose settings are ``settings_cls``."""
+    own = sorted(f.name for f in dataclasses.fields(settings_cls))
+    return SettingError(key, f"not a setting of {algorithm}; its settings: {', '.join(own)}")
 
 
 def with_settings(defaults: Any, params: PlannerParams, algorithm: str) -> Any:
-    """``defaults`` (a settings dataclass) with the settings ``params`` sets applied.
+    """``defaults`` (a settings dataclass) with the settings ``params`` changes applied.
 
-    ValueError ``planner.<key>: not a setting of <algorithm>`` for one it does not have:
-    a setting is used or refused, never ignored.
+    :class:`SettingError` ``planner.<key>: not a setting of <algorithm>`` for one it does
+    not have: a setting is used or refused, never ignored.
     """
-    given = explicit_settings(params)
-    if not given:
+    if not params.settings:
         return defaults
     own = {f.name for f in dataclasses.fields(defaults)}
-    for key in given:
+    for key, _ in params.settings:
         if key not in own:
-            raise SettingError(key, f"planner.{key}: not a setting of {algorithm}; its settings: "
-                               f"{', '.join(sorted(own))}")
-    return dataclasses.replace(defaults, **given)
+            raise not_a_setting(key, type(defaults), algorithm)
+    return dataclasses.replace(defaults, **dict(params.settings))
 
 
 def out_of_budget(counters: Counters, budget: Budget, nodes: int) -> bool:

@@ -4,7 +4,12 @@ Shaped like OMPL: an algorithm is one class with one frozen settings dataclass (
 declared parameters); a preset is a name for an algorithm with some settings changed,
 one for each reading the benchmark compares (docs/planning.md). A ``planner:`` section
 names a preset and may change any setting of that preset's algorithm; a setting of
-another algorithm is refused (:func:`check_params`), so none is silently ignored.
+another algorithm is refused, so none is silently ignored.
+
+:func:`planner_for` is the one place a name becomes a planner: every caller (the loader,
+``plan`` / ``path`` ``--planner``, a batch job's ``planner``, :func:`gcs_planner.app.plan.plan_site`)
+goes through it, and :func:`gcs_planner.config.planner_section.choose_planner` words its
+refusal as the one-line error naming the file and the key.
 
 The three algorithms:
 
@@ -22,12 +27,8 @@ from dataclasses import dataclass
 from typing import Any, Callable
 
 from gcs_planner.planning.bilayered import BiLayered, BiLayeredSettings
-from gcs_planner.planning.common import (
-    GENERAL,
-    SETTING_FIELDS,
-    explicit_settings,
-    with_settings,
-)
+from gcs_planner.planning.base import Planner
+from gcs_planner.planning.common import GENERAL, SettingError, not_a_setting, with_settings
 from gcs_planner.planning.layered import LayeredRRT, LayeredSettings
 from gcs_planner.planning.params import PlannerParams
 from gcs_planner.planning.rrt import ClassicRRT, RRTSettings
@@ -108,45 +109,58 @@ RETIRED = {
 }
 
 
+class PlannerNameError(ValueError):
+    """A name that is no preset (unknown, or retired): the message lists the presets."""
+
+
 def preset(name: str) -> Preset:
-    """The preset called ``name``; ValueError naming the known ones."""
+    """The preset called ``name``; :class:`PlannerNameError` naming the known ones."""
     try:
         return PRESETS[name]
     except KeyError:
         pass
     known = ", ".join(PRESETS)
     if name in RETIRED:
-        raise ValueError(f"planner {name!r} was removed: {RETIRED[name]} (presets: {known})")
-    raise ValueError(f"unknown planner {name!r}; expected one of: {known}")
+        raise PlannerNameError(f"planner {name!r} was removed: {RETIRED[name]} (presets: {known})")
+    raise PlannerNameError(f"unknown planner {name!r}; expected one of: {known}")
+
+
+def algorithm_of(name: str) -> Algorithm:
+    """The algorithm preset ``name`` selects (:class:`PlannerNameError` for no preset)."""
+    return ALGORITHMS[preset(name).algorithm]
+
+
+def setting_names() -> list[str]:
+    """Every algorithm setting of any algorithm, each once (the article's first)."""
+    order = ("layered", "rrt", "bilayered")  # the order docs and messages have always listed
+    names = [f.name for a in order for f in dataclasses.fields(ALGORITHMS[a].settings)]
+    return list(dict.fromkeys(names))
 
 
 def resolve(name: str, params: PlannerParams) -> Any:
-    """Settings of preset ``name`` with the ones ``params`` sets applied (ValueError
-    ``planner.<key>: not a setting of <algorithm> ...`` for another algorithm's)."""
+    """Settings of preset ``name`` with the ones ``params`` changes applied
+    (:class:`~gcs_planner.planning.common.SettingError` ``planner.<key>: not a setting of
+    <algorithm> ...`` for another algorithm's)."""
     p = preset(name)
     return with_settings(p.settings(), params, f"{p.algorithm} (planner {name!r})")
 
 
-def check_params(params: PlannerParams, name: str | None = None) -> None:
-    """ValueError (one line) unless every setting ``params`` sets reaches planner ``name``
-    (default: ``params.planner``)."""
-    resolve(name or params.planner, params)
+def planner_for(name: str, params: PlannerParams | None = None) -> Planner:
+    """A planner for preset ``name``: its algorithm with the preset's settings.
 
-
-def make_planner(name: str) -> Any:
-    """A planner for preset ``name``: its algorithm with the preset's settings."""
+    The one place a planner name is checked: :class:`PlannerNameError` for no preset,
+    :class:`~gcs_planner.planning.common.SettingError` when ``params`` changes a setting
+    the preset's algorithm does not have (both ValueError, one line).
+    """
     p = preset(name)
+    if params is not None:
+        resolve(name, params)
     return ALGORITHMS[p.algorithm].cls(name, p.settings())
 
 
-def unclaimed_fields() -> list[str]:
-    """PlannerParams setting fields no algorithm declares (must be empty: a test checks)."""
-    own = {f.name for a in ALGORITHMS.values() for f in dataclasses.fields(a.settings)}
-    return [k for k in SETTING_FIELDS if k not in own]
-
-
-__all__ = ["ALGORITHMS", "DEFAULT", "GENERAL", "PRESETS", "RETIRED", "Algorithm", "Preset", "check_params", "settings_table",
-           "explicit_settings", "make_planner", "preset", "resolve", "unclaimed_fields"]
+__all__ = ["ALGORITHMS", "DEFAULT", "GENERAL", "PRESETS", "RETIRED", "Algorithm", "Preset", "PlannerNameError",
+           "SettingError", "algorithm_of", "not_a_setting", "planner_for", "preset", "resolve", "setting_names",
+           "settings_table"]
 
 
 def _field_docs(cls: type) -> dict[str, str]:

@@ -144,15 +144,14 @@ def _search(
 ) -> tuple[PlanResult, float]:
     lo, hi = local_box(a, b, margin, space)
     step = scaled_step(float(np.max(hi - lo)), space.params.step)
-    connect = space.params.connect_goal
+    connect = space.params.setting("connect_goal")
     if connect is None and hasattr(getattr(space.planner, "settings", None), "connect_goal"):
         connect = True
     params = dataclasses.replace(
-        space.params,
+        space.params.with_settings(connect_goal=connect),
         step=step,
         dh=step,
         goal_tolerance=max(space.params.goal_tolerance, step),
-        connect_goal=connect,
         seed=seed,
         time_budget=space.params.time_budget * attempt,
         max_iterations=min(space.params.max_iterations, LEG_ITERATIONS) * attempt,
