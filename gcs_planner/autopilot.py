@@ -64,6 +64,21 @@ class Autopilot(str, enum.Enum):
                          f"{mavlink.MAV_AUTOPILOT_PX4} (PX4) expected, got {firmware_type}")
 
 
+def family_of(link: object, default: Autopilot = Autopilot.ARDUPILOT) -> Autopilot:
+    """The family a link reports (its ``autopilot``); ``default`` when it reports none.
+
+    Read by its word (``.value``), so a stand-in link that has only the word is read too;
+    a word that is no family is GENERIC.
+    """
+    word = getattr(getattr(link, "autopilot", None), "value", None)
+    if word is None:
+        return default
+    try:
+        return Autopilot(word)
+    except ValueError:
+        return Autopilot.GENERIC
+
+
 #: the families a mission is encoded for, and the built-in vehicle pretends to be
 PLANNED = (Autopilot.ARDUPILOT, Autopilot.PX4)
 #: their words, for the command line's choices

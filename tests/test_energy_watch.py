@@ -14,6 +14,7 @@ from pathlib import Path
 
 import pytest
 
+from gcs_planner.autopilot import Autopilot
 from gcs_planner.app.calibrate import calibrate, profile_document
 from gcs_planner.config import BatterySpec, UavSpec, WindSpec
 from gcs_planner.config.profile import apply_profile
@@ -123,7 +124,7 @@ def test_the_progress_line_shows_the_energy(calibrated):
     ({}, "WARNING: battery failsafe: the vehicle did not say"),
 ])
 def test_the_ardupilot_battery_failsafe_against_the_reserve(values, words):
-    lines = preflight.battery_failsafe_lines(preflight.BatteryFailsafe("ardupilot", values), 0.25)
+    lines = preflight.battery_failsafe_lines(preflight.BatteryFailsafe(Autopilot.ARDUPILOT, values), 0.25)
     assert len(lines) == 1 and lines[0].startswith(words), lines
 
 
@@ -134,7 +135,7 @@ def test_the_ardupilot_battery_failsafe_against_the_reserve(values, words):
     ({"COM_LOW_BAT_ACT": 0}, "WARNING: battery failsafe: COM_LOW_BAT_ACT 0 (warn only): nothing acts"),
 ])
 def test_the_px4_battery_failsafe_against_the_reserve(values, words):
-    lines = preflight.battery_failsafe_lines(preflight.BatteryFailsafe("px4", values), 0.25)
+    lines = preflight.battery_failsafe_lines(preflight.BatteryFailsafe(Autopilot.PX4, values), 0.25)
     assert lines[0].startswith(words), lines
 
 

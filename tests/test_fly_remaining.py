@@ -9,6 +9,7 @@ from types import SimpleNamespace
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from gcs_planner.autopilot import Autopilot
 from gcs_planner.link.remaining import Progress, read_nav_params
 from gcs_planner.mission.flight_time import WpNavParams, estimate
 from gcs_planner.mission.formats import read_mission_dir
@@ -53,7 +54,7 @@ def test_remaining_time_is_corrected_by_the_flight_so_far(mission) -> None:
 class _FakeLink:
     """Answers PARAM_REQUEST_READ for the names it knows, like a vehicle would."""
 
-    autopilot = SimpleNamespace(value="ardupilot")
+    autopilot = Autopilot.ARDUPILOT
     target_system, target_component = 1, 1
 
     def __init__(self, values: dict[str, float]) -> None:
@@ -98,5 +99,5 @@ def test_parameters_are_read_from_the_vehicle_and_defaults_fill_the_rest() -> No
 
 def test_another_autopilot_gets_the_defaults() -> None:
     link = _FakeLink({"WPNAV_SPEED": 700.0})
-    link.autopilot = SimpleNamespace(value="px4")
+    link.autopilot = Autopilot.PX4
     assert read_nav_params(link) == WpNavParams() and link.asked == []

@@ -7,6 +7,7 @@ batch index, so a 1828-item, 95-minute job is never shown as plain "ok".
 
 from __future__ import annotations
 
+from gcs_planner.autopilot import Autopilot
 from gcs_planner.config import Site
 from gcs_planner.mission.items import MISSION_CAPACITY
 from gcs_planner.mission.model import Mission
@@ -15,7 +16,7 @@ from gcs_planner.routing.route import Route
 from gcs_planner.wording import count
 
 #: how each firmware's capacity is described (MISSION_CAPACITY: the real 4.7 SITL's, PX4's)
-_WHO = {"ardupilot": "an ArduCopter without an SD card stores", "px4": "PX4 stores"}
+_WHO = {Autopilot.ARDUPILOT: "an ArduCopter without an SD card stores", Autopilot.PX4: "PX4 stores"}
 
 
 def crew_warnings(site: Site, mission: Mission, route: Route) -> tuple[str, ...]:

@@ -39,6 +39,7 @@ from gcs_planner.app.fleet_schedule import Assignment, FleetSortie, Schedule
 from gcs_planner.app.fleet_watch import Seen, State, decide
 from gcs_planner.app.fly import FlyRequest, fly
 from gcs_planner.app.sim_process import run_sim
+from gcs_planner.autopilot import Autopilot
 from gcs_planner.errors import FlightError, GcsPlannerError
 from gcs_planner.fileio import write_text_atomic
 from gcs_planner.geo import GeoPoint, LocalFrame
@@ -196,7 +197,7 @@ class _Pilot:
         if want == self.held or self.run.stopping.is_set():
             return  # after a Ctrl-C the vehicle does what the interrupt asked, nothing else
         if want:
-            names = HOLD_MODES if flight.link.autopilot.value == "ardupilot" else ("LOITER",)
+            names = HOLD_MODES if flight.link.autopilot is Autopilot.ARDUPILOT else ("LOITER",)
             mode = next((m for m in names if flight.command_mode(m)), "")
             if not mode:
                 self.echo("HOLD refused by the vehicle (BRAKE / LOITER); asking again")

@@ -75,7 +75,7 @@ def fly(target: Path, url: str | None, backend: str, signing_key: Path | None, a
     settings = settings_from(url or "", backend, signing_key, autopilot, timeout)
     request = FlyRequest(
         target=target, out_dir=out_dir, settings=settings, sim=sim, speedup=speedup,
-        autopilot=Autopilot(autopilot or "ardupilot"),
+        autopilot=Autopilot(autopilot or Autopilot.ARDUPILOT),
         flight=FlightOptions(on_interrupt=on_interrupt, ready_timeout=ready_timeout,
                              max_home_offset=max_home_offset,
                              # one unit inside: a fraction of the pack (the option is a percent)

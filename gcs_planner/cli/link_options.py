@@ -8,6 +8,7 @@ from typing import Any
 
 import click
 
+from gcs_planner.autopilot import PLANNED_NAMES
 from gcs_planner.cli.choices import Number
 
 F = Callable[..., Any]
@@ -27,7 +28,7 @@ def link_options(connect_required: bool = True) -> Callable[[F], F]:
                          show_default=True, help="Mission transfer implementation."),
             click.option("--signing-key", type=click.Path(dir_okay=False, path_type=Path),
                          help="MAVLink 2 signing key file (32 raw bytes or 64 hex digits)."),
-            click.option("--autopilot", type=click.Choice(["ardupilot", "px4"]), default=None,
+            click.option("--autopilot", type=click.Choice(PLANNED_NAMES), default=None,
                          help="Override the flavour detected from the HEARTBEAT."),
             click.option("--timeout", type=Number(0.0, 3600.0, min_open=True), default=15.0, show_default=True,
                          help="Seconds to wait for the vehicle's HEARTBEAT."),

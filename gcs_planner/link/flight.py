@@ -39,6 +39,7 @@ import time
 from collections.abc import Callable
 from dataclasses import replace
 
+from gcs_planner.autopilot import Autopilot
 from gcs_planner.link.action import Commander
 from gcs_planner.link.connection import VehicleLink
 from gcs_planner.link.crew_log import CrewLog
@@ -148,7 +149,7 @@ class MissionFlight:
             try:
                 self.nav_params = read_nav_params(self.link)
                 est = Progress(self.mission, self.nav_params).estimate.total_s
-                source = ("the vehicle's WPNAV parameters" if self.link.autopilot.value == "ardupilot"
+                source = ("the vehicle's WPNAV parameters" if self.link.autopilot is Autopilot.ARDUPILOT
                           else "ArduCopter's default WPNAV parameters")
                 self.echo(f"estimated flight time {est:.0f} s (vehicle time, from {source})")
                 self.wait_ready()

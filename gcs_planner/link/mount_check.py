@@ -17,6 +17,7 @@ from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from gcs_planner.autopilot import Autopilot, family_of
 from gcs_planner.errors import FlightError
 from gcs_planner.link import params
 from gcs_planner.mission.model import Mission, command_name
@@ -72,7 +73,7 @@ def check_mount_limits(link: Any, mission: Mission, echo: Echo, timeout: float =
     pitches = mission_pitches(mission)
     if not pitches:
         return  # nothing asks the gimbal for an angle
-    if getattr(link.autopilot, "value", "") != "ardupilot":
+    if family_of(link, Autopilot.GENERIC) is not Autopilot.ARDUPILOT:
         echo("mount limits: not checked (ArduPilot MNT1_PITCH_MIN/MAX only)")
         return
     values = read_params(link, (MOUNT_TYPE,), timeout)

@@ -31,6 +31,7 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
+from gcs_planner.autopilot import Autopilot, family_of
 from gcs_planner.errors import FlightError
 from gcs_planner.link.params import read_params
 from gcs_planner.mission.energy_plan import EnergyPlan
@@ -75,7 +76,7 @@ def _pct(fraction: float) -> str:
 
 
 #: the pack's capacity parameter (mAh) by autopilot
-CAPACITY_PARAM = {"ardupilot": "BATT_CAPACITY", "px4": "BAT1_CAPACITY"}
+CAPACITY_PARAM = {Autopilot.ARDUPILOT: "BATT_CAPACITY", Autopilot.PX4: "BAT1_CAPACITY"}
 
 
 @dataclass(frozen=True)
@@ -99,8 +100,7 @@ def read_battery(link: Any, wait_s: float = 3.0, param_timeout: float = 1.0) -> 
         volts = sum(cells) / 1000.0 if cells else None
     capacity = None
     if pct is not None:  # without a charge there is nothing to multiply
-        autopilot = getattr(getattr(link, "autopilot", None), "value", "ardupilot")
-        value = read_param(link, CAPACITY_PARAM.get(autopilot, "BATT_CAPACITY"), param_timeout)
+        value = read_param(link, CAPACITY_PARAM.get(family_of(link), "BATT_CAPACITY"), param_timeout)
         capacity = value if value is not None and value > 0 else None
     return BatteryReading(pct, volts, capacity)
 
@@ -153,15 +153,15 @@ def pack_energy(reading: BatteryReading, planned_wh: float) -> tuple[float, str]
 class BatteryFailsafe:
     """The vehicle's own battery failsafe, as its parameters say (None: not answered)."""
 
-    autopilot: str
+    autopilot: Autopilot
     values: dict  #: parameter name -> value
 
 
 #: what each autopilot's battery failsafe is set by
 FAILSAFE_PARAMS = {
-    "ardupilot": ("BATT_CAPACITY", "BATT_LOW_MAH", "BATT_CRT_MAH", "BATT_FS_LOW_ACT", "BATT_FS_CRT_ACT",
+    Autopilot.ARDUPILOT: ("BATT_CAPACITY", "BATT_LOW_MAH", "BATT_CRT_MAH", "BATT_FS_LOW_ACT", "BATT_FS_CRT_ACT",
                   "BATT_LOW_VOLT", "BATT_CRT_VOLT"),
-    "px4": ("COM_LOW_BAT_ACT", "BAT_LOW_THR", "BAT_CRIT_THR", "BAT_EMERGEN_THR"),
+    Autopilot.PX4: ("COM_LOW_BAT_ACT", "BAT_LOW_THR", "BAT_CRIT_THR", "BAT_EMERGEN_THR"),
 }
 #: ArduPilot BATT_FS_*_ACT values (AP_BattMonitor: Failsafe_Action); 0 only warns
 ARDUPILOT_FS_ACTIONS = {0: "warn only", 1: "land", 2: "RTL", 3: "SmartRTL or RTL", 4: "SmartRTL or land",
@@ -173,8 +173,8 @@ PX4_FS_ACTIONS = {0: ("warn only", None), 1: ("return", "BAT_CRIT_THR"), 2: ("la
 
 def read_battery_failsafe(link: Any, timeout: float = 2.0) -> BatteryFailsafe:
     """The battery failsafe parameters of the connected vehicle (PARAM_REQUEST_READ)."""
-    autopilot = getattr(getattr(link, "autopilot", None), "value", "ardupilot")
-    names = FAILSAFE_PARAMS.get(autopilot, FAILSAFE_PARAMS["ardupilot"])
+    autopilot = family_of(link)
+    names = FAILSAFE_PARAMS.get(autopilot, FAILSAFE_PARAMS[Autopilot.ARDUPILOT])
     return BatteryFailsafe(autopilot, dict(read_params(link, names, timeout / 2.0, retries=1)))
 
 
@@ -182,7 +182,7 @@ def battery_failsafe_lines(fs: BatteryFailsafe, reserve: float) -> list[str]:
     """Lines saying whether the vehicle acts before the planned reserve is crossed
     (a line starting "WARNING:" when it would not, or cannot be told)."""
     v = fs.values
-    if fs.autopilot == "px4":
+    if fs.autopilot is Autopilot.PX4:
         return _px4_failsafe(v, reserve)
     capacity = v.get("BATT_CAPACITY")
     reserve_mah = reserve * capacity if capacity else None

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from gcs_planner.analysis.tracking import planned_route
+from gcs_planner.autopilot import Autopilot, family_of
 from gcs_planner.errors import LinkError
 from gcs_planner.geo import LocalFrame
 from gcs_planner.link.params import read_params
@@ -38,7 +39,7 @@ def read_nav_params(link: Any, timeout: float = 1.5) -> WpNavParams:
 
     ArduPilot names only: another autopilot (or a silent one) gets the firmware defaults.
     """
-    if getattr(getattr(link, "autopilot", None), "value", "ardupilot") != "ardupilot":
+    if family_of(link) is not Autopilot.ARDUPILOT:
         return WpNavParams()
     try:
         values = read_params(link, VEHICLE_PARAMS, timeout / 2.0, retries=1)

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable
 
+from gcs_planner.autopilot import Autopilot
 from gcs_planner.errors import MissionError
 from gcs_planner.mission.geojson_file import (
     Feature,
@@ -88,5 +89,5 @@ def read_mission_dir(path: Path) -> Mission:
         raise MissionError(f"{path}: expected a mission folder with mission.plan, or a .plan file"
                            f"{sorties_hint(path)}")
     if plan.suffix == ".waypoints":
-        return read_waypoints(plan, "ardupilot")
+        return read_waypoints(plan, Autopilot.ARDUPILOT)
     return read_plan(plan)

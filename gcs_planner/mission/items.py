@@ -5,6 +5,8 @@ from __future__ import annotations
 import enum
 from dataclasses import dataclass, replace
 
+from gcs_planner.autopilot import Autopilot
+
 
 class MissionType(enum.IntEnum):
     """MAV_MISSION_TYPE: which of the vehicle's three lists an item belongs to."""
@@ -18,7 +20,7 @@ class MissionType(enum.IntEnum):
 #: MISSION_COUNT 650 and refuses 651 ("Only 650 items are supported",
 #: tests/test_capacity_sitl.py); PX4 on a flight controller NUM_MISSIONS_SUPPORTED 2000
 #: (navigator's navigation.h). plan warns above ArduPilot's; the sim holds these.
-MISSION_CAPACITY: dict[str, int] = {"ardupilot": 650, "px4": 2000}
+MISSION_CAPACITY: dict[Autopilot, int] = {Autopilot.ARDUPILOT: 650, Autopilot.PX4: 2000}
 
 
 @dataclass(frozen=True)
