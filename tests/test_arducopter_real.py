@@ -185,7 +185,7 @@ def test_852_items_refused_with_no_space(arducopter) -> None:
     items = [MissionItem(seq=0, frame=0, command=16, x=int(home.lat * 1e7), y=int(home.lon * 1e7), z=home.alt)]
     items += [nav_waypoint(home.lat + 1e-5 * (i % 50), home.lon, 20.0).with_seq(i + 1) for i in range(851)]
     with connect(vehicle.url, LinkOptions(heartbeat_timeout=30.0)) as link:
-        with pytest.raises(LinkError, match="NO_SPACE") as refused:
+        with pytest.raises(LinkError) as refused:
             upload_verified(MissionClient(link), items, link.autopilot)
     # callers branch on the value the firmware sent, not on the text
     assert isinstance(refused.value, TransferRefused)

@@ -177,36 +177,39 @@ def test_slice_keeps_lines_and_moves_home(line_site):
 
 
 @pytest.mark.parametrize(
-    "text, match",
+    "text, key, reason",
     [
-        ("jobs: []\n", r"batch.yaml: jobs: expected a non-empty list"),
-        ("jobs:\n  - {site: a.yaml, towers: 'x-y'}\n", r"jobs\[0\]\.towers: expected a tower range"),
-        ("jobs:\n  - {site: a.yaml, autopilot: inav}\n", r"jobs\[0\]\.autopilot: got 'inav', expected one of: ardupilot, px4"),
-        ("jobs:\n  - {site: a.yaml, fly_sim: 3}\n", r"jobs\[0\]\.fly_sim: expected true or false, got 3"),
-        ("defaults: {speedup: -1}\njobs:\n  - {site: a.yaml}\n", r"defaults\.speedup: got -1, expected a value in \(0, 1000\]"),
+        ("jobs: []\n", "jobs", r"^expected a non-empty list"),
+        ("jobs:\n  - {site: a.yaml, towers: 'x-y'}\n", "jobs[0].towers", r"^expected a tower range"),
+        ("jobs:\n  - {site: a.yaml, autopilot: inav}\n", "jobs[0].autopilot", r"^got 'inav', expected one of: ardupilot, px4"),
+        ("jobs:\n  - {site: a.yaml, fly_sim: 3}\n", "jobs[0].fly_sim", r"^expected true or false, got 3"),
+        ("defaults: {speedup: -1}\njobs:\n  - {site: a.yaml}\n", "defaults.speedup", r"^got -1, expected a value in \(0, 1000\]"),
         # the same validator as site files (issue 19): NaN, inf, seed -1, unknown planners
-        ("jobs:\n  - {site: a.yaml, standoff: .nan}\n", r"jobs\[0\]\.standoff: expected a finite number"),
-        ("jobs:\n  - {site: a.yaml, speedup: .inf}\n", r"jobs\[0\]\.speedup: expected a finite number"),
-        ("jobs:\n  - {site: a.yaml, seed: -1}\n", r"jobs\[0\]\.seed: got -1, expected a value in \[0, "),
-        ("jobs:\n  - {site: a.yaml, planner: warpdrive}\n", r"jobs\[0\]\.planner: unknown planner 'warpdrive'"),
-        ("jobs:\n  - {site: a.yaml, colour: red}\n", r"jobs\[0\]\.colour: unknown key"),
-        ("jobs:\n  - {site: a.yaml}\n  - {site: a.yaml}\n", r"job names must be unique"),
-        ("jobs: [\n", r"malformed YAML at line 2"),
+        ("jobs:\n  - {site: a.yaml, standoff: .nan}\n", "jobs[0].standoff", r"^expected a finite number"),
+        ("jobs:\n  - {site: a.yaml, speedup: .inf}\n", "jobs[0].speedup", r"^expected a finite number"),
+        ("jobs:\n  - {site: a.yaml, seed: -1}\n", "jobs[0].seed", r"^got -1, expected a value in \[0, "),
+        ("jobs:\n  - {site: a.yaml, planner: warpdrive}\n", "jobs[0].planner", r"^unknown planner 'warpdrive'"),
+        ("jobs:\n  - {site: a.yaml, colour: red}\n", "jobs[0].colour", r"^unknown key"),
+        ("jobs:\n  - {site: a.yaml}\n  - {site: a.yaml}\n", None, r"job names must be unique"),
+        ("jobs: [\n", None, r"malformed YAML at line 2"),
         # issue 25: duplicate keys and typos in defaults were silently accepted
-        ("defaults: {sed: 1}\njobs:\n  - {site: a.yaml}\n", r"defaults\.sed: unknown key \(did you mean 'seed'\?\)"),
-        ("jobs:\n  - {site: a.yaml, seed: 1, seed: 2}\n", r"batch.yaml: seed: duplicate key"),
-        ("jobs:\n  - {site: a.yaml, name: index.html}\n", r"jobs\[0\]\.name: 'index.html' is taken"),
-        ("jobs:\n  - {site: a.yaml, name: summary.csv}\n", r"jobs\[0\]\.name: 'summary.csv' is taken"),
-        ("jobs:\n  - {site: a.yaml, name: " + "a" * 300 + "}\n", r"at most 100 .*got 300 characters"),
-        ("jobs:\n  - {site: a.yaml, name: T1}\n  - {site: a.yaml, name: t1}\n", r"unique \(ignoring case\)"),
-        ("jobs: " + "[" * 10_000 + "]" * 10_000 + "\n", r"nested|nesting"),
+        ("defaults: {sed: 1}\njobs:\n  - {site: a.yaml}\n", "defaults.sed", r"^unknown key \(did you mean 'seed'\?\)"),
+        ("jobs:\n  - {site: a.yaml, seed: 1, seed: 2}\n", "seed", r"^duplicate key"),
+        ("jobs:\n  - {site: a.yaml, name: index.html}\n", "jobs[0].name", r"^'index.html' is taken"),
+        ("jobs:\n  - {site: a.yaml, name: summary.csv}\n", "jobs[0].name", r"^'summary.csv' is taken"),
+        ("jobs:\n  - {site: a.yaml, name: " + "a" * 300 + "}\n", None, r"at most 100 .*got 300 characters"),
+        ("jobs:\n  - {site: a.yaml, name: T1}\n  - {site: a.yaml, name: t1}\n", None, r"unique \(ignoring case\)"),
+        ("jobs: " + "[" * 10_000 + "]" * 10_000 + "\n", None, r"nested|nesting"),
     ],
 )
-def test_bad_batch_files(tmp_path, text, match):
+def test_bad_batch_files(tmp_path, text, key, reason):
     path = tmp_path / "batch.yaml"
     path.write_text(text)
-    with pytest.raises(ConfigError, match=match):
+    with pytest.raises(ConfigError) as info:
         load_batch(path)
+    if key is not None:  # the key the error names (ConfigError.key), then what it says of it
+        assert (info.value.file, info.value.key) == (str(path), key)
+    assert re.search(reason, info.value.detail if key is not None else str(info.value)), str(info.value)
 
 
 @pytest.mark.parametrize("site", ["missing.yaml", ".", "fifo.yaml", "batch.yaml", "bad.yaml", "range"])

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from pathlib import Path
 
 import pytest
@@ -138,30 +139,33 @@ def test_load_config_tells_sites_from_scenarios(tmp_path: Path) -> None:
 
 # --- bad input -------------------------------------------------------------------------
 
+#: file, the key the error names (ConfigError.key; None: the whole file), what the rest says
 BAD = [
-    ("malformed.yaml", r"malformed YAML at line 4, column 5"),
-    ("unknown_type.yaml", r"towers\[1\]\.type: unknown tower type 'XYZ9', expected one of: GG, JG3, ZB, ZM"),
-    ("missing_key.yaml", r"towers\[1\]\.height: missing required key 'height'"),
-    ("wrong_type.yaml", r"towers\[0\]\.height: expected a number in m, got 'tall'"),
-    ("wrong_unit.yaml", r"towers\[0\]\.height: unit 'ft' not accepted"),
-    ("negative_height.yaml", r"towers\[0\]\.height: got -36, expected a value in \(0, 400\]"),
-    ("lat_out_of_range.yaml", r"towers\[2\]\.lat: got 128\.205, expected a value in \[-90, 90\]"),
-    ("lon_out_of_range.yaml", r"home\.lon: got 212\.9, expected a value in \[-180, 180\]"),
-    ("too_close.yaml", r"towers\[1\]: tower 'T2' is 1\.9\d m from tower 'T1', expected at least"),
-    ("line_unknown_tower.yaml", r"lines\[0\]\.towers\[2\]: unknown tower 'T9', expected one of"),
-    ("mesh_missing.yaml", r"towers\[0\]\.mesh: mesh file .*nowhere\.stl' not found"),
-    ("mesh_not_mesh.yaml", r"towers\[0\]\.mesh: not_a_mesh\.stl is not a readable triangle mesh"),
-    ("unknown_key.yaml", r"towers\[0\]\.hieght: unknown key \(did you mean 'height'\?\)"),
-    ("duplicate_id.yaml", r"towers\[1\]\.id: duplicate tower id 'T1'"),
-    ("duplicate_key.yaml", r": name: duplicate key \(line 4\)"),
+    ("malformed.yaml", None, r"^malformed YAML at line 4, column 5"),
+    ("unknown_type.yaml", "towers[1].type", r"^unknown tower type 'XYZ9', expected one of: GG, JG3, ZB, ZM"),
+    ("missing_key.yaml", "towers[1].height", r"^missing required key 'height'"),
+    ("wrong_type.yaml", "towers[0].height", r"^expected a number in m, got 'tall'"),
+    ("wrong_unit.yaml", "towers[0].height", r"^unit 'ft' not accepted"),
+    ("negative_height.yaml", "towers[0].height", r"^got -36, expected a value in \(0, 400\]"),
+    ("lat_out_of_range.yaml", "towers[2].lat", r"^got 128\.205, expected a value in \[-90, 90\]"),
+    ("lon_out_of_range.yaml", "home.lon", r"^got 212\.9, expected a value in \[-180, 180\]"),
+    ("too_close.yaml", "towers[1]", r"^tower 'T2' is 1\.9\d m from tower 'T1', expected at least"),
+    ("line_unknown_tower.yaml", "lines[0].towers[2]", r"^unknown tower 'T9', expected one of"),
+    ("mesh_missing.yaml", "towers[0].mesh", r"^mesh file .*nowhere\.stl' not found"),
+    ("mesh_not_mesh.yaml", "towers[0].mesh", r"^not_a_mesh\.stl is not a readable triangle mesh"),
+    ("unknown_key.yaml", "towers[0].hieght", r"^unknown key \(did you mean 'height'\?\)"),
+    ("duplicate_id.yaml", "towers[1].id", r"^duplicate tower id 'T1'"),
+    ("duplicate_key.yaml", "name", r"^duplicate key \(line 4\)"),
 ]
 
 
-@pytest.mark.parametrize(("name", "pattern"), BAD, ids=[b[0] for b in BAD])
-def test_bad_site_is_one_clear_config_error(name: str, pattern: str) -> None:
+@pytest.mark.parametrize(("name", "key", "reason"), BAD, ids=[b[0] for b in BAD])
+def test_bad_site_is_one_clear_config_error(name: str, key: str | None, reason: str) -> None:
     path = CONFIG / name
-    with pytest.raises(ConfigError, match=pattern) as info:
+    with pytest.raises(ConfigError) as info:
         load_site(path)
+    assert (info.value.file, info.value.key) == (str(path), key)
+    assert re.search(reason, info.value.detail), info.value.detail
     message = str(info.value)
     assert message.startswith(str(path) + ": ")
     assert "\n" not in message
@@ -175,22 +179,23 @@ def test_unknown_type_lists_the_library() -> None:
 
 
 @pytest.mark.parametrize(
-    ("text", "pattern"),
+    ("text", "key", "reason"),
     [
-        ("start: [50, 2, 0.2]\ngoal: [20, 18, 14]\n", r"start: point .* outside the bounds"),
-        ("start: [2, 2, 0.2]\ngoal: null\n", r"goal: goal is null, expected max_nodes"),
-        ("start: [2, 2]\ngoal: [20, 18, 14]\n", r"start: expected 3 items"),
-        ("start: [2, 2, 1]\ngoal: [20, 18, 14]\nmax_nodes: yes\n", r"max_nodes: expected an integer"),
+        ("start: [50, 2, 0.2]\ngoal: [20, 18, 14]\n", "start", r"^point .* outside the bounds"),
+        ("start: [2, 2, 0.2]\ngoal: null\n", "goal", r"^goal is null, expected max_nodes"),
+        ("start: [2, 2]\ngoal: [20, 18, 14]\n", "start", r"^expected 3 items"),
+        ("start: [2, 2, 1]\ngoal: [20, 18, 14]\nmax_nodes: yes\n", "max_nodes", r"^expected an integer"),
         ("start: [1, 1, 1]\ngoal: [2, 2, 2]\ntowers:\n  - {type: QQ, height: 30, x: 10, y: 10}\n",
-         r"towers\[0\]\.type: unknown tower type 'QQ', expected one of: GG, JG3"),
-        ("start: [1, 1, 1]\ngoal: [2, 2, 2]\nboxes:\n  - [[5, 5, 5], [4, 6, 6]]\n", r"boxes\[0\]: expected"),
+         "towers[0].type", r"^unknown tower type 'QQ', expected one of: GG, JG3"),
+        ("start: [1, 1, 1]\ngoal: [2, 2, 2]\nboxes:\n  - [[5, 5, 5], [4, 6, 6]]\n", "boxes[0]", r"^expected"),
     ],
 )
-def test_bad_scenario(tmp_path: Path, text: str, pattern: str) -> None:
+def test_bad_scenario(tmp_path: Path, text: str, key: str, reason: str) -> None:
     path = tmp_path / "bad.yaml"
     path.write_text("bounds: [[0, 0, 0], [36, 36, 24]]\n" + text)
-    with pytest.raises(ConfigError, match=pattern):
+    with pytest.raises(ConfigError) as info:
         load_scenario(path)
+    assert info.value.key == key and re.search(reason, info.value.detail), str(info.value)
 
 
 def test_missing_file_is_a_config_error(tmp_path: Path) -> None:
@@ -230,8 +235,9 @@ def test_inspection_targets_are_checked_against_target_kinds(tmp_path: Path) -> 
     path.write_text(body + "inspection:\n  targets: [insulator, base]\n")
     assert load_site(path).inspection.targets == ("insulator", "base")
     path.write_text(body + "inspection:\n  targets: [insulator, nest]\n")
-    with pytest.raises(ConfigError, match=r"inspection\.targets\[1\]: got 'nest', expected one of: whole"):
+    with pytest.raises(ConfigError) as info:
         load_site(path)
+    assert info.value.key == "inspection.targets[1]" and info.value.detail.startswith("got 'nest', expected one of: whole")
 
 
 def test_height_outside_the_types_range() -> None:
@@ -239,8 +245,9 @@ def test_height_outside_the_types_range() -> None:
 
     lo, hi = get_tower_type("JG3").height_range
     assert not lo <= 60 <= hi  # the fixture's height
-    with pytest.raises(ConfigError, match=r"towers\[0\]\.height: .*JG3") as info:
+    with pytest.raises(ConfigError) as info:
         load_site(CONFIG / "height_out_of_range.yaml")
+    assert info.value.key == "towers[0].height" and "JG3" in info.value.detail
     assert f"{lo:g}" in str(info.value) and f"{hi:g}" in str(info.value)
 
 
@@ -274,8 +281,9 @@ def test_scenario_towers_may_not_overlap(tmp_path: Path) -> None:
         "bounds: [[0, 0, 0], [36, 36, 24]]\nstart: [1, 1, 1]\ngoal: [30, 30, 10]\n"
         "towers:\n  - {type: ZM, height: 30, x: 10, y: 10}\n  - {type: ZM, height: 30, x: 12, y: 10}\n"
     )
-    with pytest.raises(ConfigError, match=r"towers\[1\]: tower '#1' is 2\.00 m from tower '#0'"):
+    with pytest.raises(ConfigError) as info:
         load_scenario(path)
+    assert info.value.key == "towers[1]" and info.value.detail.startswith("tower '#1' is 2.00 m from tower '#0'")
 
 
 ODD_VALUES = [None, "x", -1, 0, 1e9, [], {}, True, "5 m", [1, 2, 3], ".nan"]

@@ -138,7 +138,7 @@ def test_a_coarse_ground_grid_above_the_tower_base_does_not_hide_the_foundation(
     is lowered by how far it stands above the bases (the true ground passes through them)."""
     from types import SimpleNamespace
 
-    from gcs_planner.app.flown_photos import _grid_excess, _ground
+    from gcs_planner.app.flown_photos import grid_excess, ground_surface
     from gcs_planner.routing.photo_check import scene_sight
     from gcs_planner.scene.world import Scene
 
@@ -148,10 +148,10 @@ def test_a_coarse_ground_grid_above_the_tower_base_does_not_hide_the_foundation(
     gz = np.array([[1.36 + 0.12 * y for _ in gx] for y in gy])
     geometry = SimpleNamespace(ground_x=gx, ground_y=gy, ground_z=gz,
                                towers=[SimpleNamespace(base=(0.0, 0.0, 0.0))])
-    assert _grid_excess(geometry) == pytest.approx(1.36)
+    assert grid_excess(geometry) == pytest.approx(1.36)
     camera, target = (0.0, -6.0, 1.5), (0.0, -0.3, 0.05)  # 6 m south, looking at the foot
     lo, hi = np.array([-40.0, -30.0, -10.0]), np.array([40.0, 30.0, 30.0])
-    as_drawn = scene_sight(Scene([_ground(gx, gy, gz)], lo, hi))
-    lowered = scene_sight(Scene([_ground(gx, gy, gz, _grid_excess(geometry))], lo, hi))
+    as_drawn = scene_sight(Scene([ground_surface(gx, gy, gz)], lo, hi))
+    lowered = scene_sight(Scene([ground_surface(gx, gy, gz, grid_excess(geometry))], lo, hi))
     assert as_drawn(camera, target) == "the ground"  # the old rule: 1 m under the grid only
     assert lowered(camera, target) is None

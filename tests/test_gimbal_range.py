@@ -22,7 +22,7 @@ SITE = Path(__file__).resolve().parents[1] / "configs" / "sites" / "single-tower
 
 
 def _viewpoints(site):
-    per = pipeline._all_viewpoints(site, site_view(site), False)
+    per = pipeline.all_viewpoints(site, site_view(site), False)
     return [v for t in per for v in t.viewpoints], per
 
 
@@ -44,8 +44,10 @@ def test_gimbal_range_in_yaml_is_validated(tmp_path):
     text = SITE.read_text() + "uav:\n  gimbal_pitch_min: 10\n  gimbal_pitch_max: 5\n"
     bad = tmp_path / "bad.yaml"
     bad.write_text(text)
-    with pytest.raises(ConfigError, match=r"bad\.yaml.*uav\.gimbal_pitch_max.*min < max"):
+    with pytest.raises(ConfigError) as info:
         load_site(bad)
+    assert (info.value.file, info.value.key) == (str(bad), "uav.gimbal_pitch_max") and "min < max" in info.value.detail
     bad.write_text(SITE.read_text() + "uav:\n  gimbal_pitch_max: 120\n")
-    with pytest.raises(ConfigError, match=r"uav\.gimbal_pitch_max"):
+    with pytest.raises(ConfigError) as info:
         load_site(bad)
+    assert info.value.key == "uav.gimbal_pitch_max"

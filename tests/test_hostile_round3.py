@@ -269,7 +269,7 @@ def _numeric_fields():
 
 def test_every_number_of_every_file_kind_has_a_finite_range_on_both_sides():
     """The class fix: a field without a range took 1e308 (FCL segfaults), 1e-300, 1e300."""
-    from gcs_planner.batch.spec import _OVERRIDES, _RULES
+    from gcs_planner.batch.spec import OVERRIDES, OVERRIDE_RULES
     from gcs_planner.config.rules import HEADINGS, RANGES
 
     missing = []
@@ -282,8 +282,8 @@ def test_every_number_of_every_file_kind_has_a_finite_range_on_both_sides():
         ranges = [RANGES[r] for r in (rule, f"{rule}[0]", f"{rule}[1]") if r in RANGES]
         if not ranges or any(r.lo is None or r.hi is None for r in ranges):
             missing.append(rule)
-    for key, kind in _OVERRIDES.items():  # batch files: the same table
-        rule = _RULES.get(key, f"BatchJob.{key}")
+    for key, kind in OVERRIDES.items():  # batch files: the same table
+        rule = OVERRIDE_RULES.get(key, f"BatchJob.{key}")
         if kind in (int, float) and (rule not in RANGES or RANGES[rule].hi is None):
             missing.append(rule)
     assert not missing, f"numbers without a two-sided range in config/rules.py: {missing}"
@@ -516,14 +516,14 @@ def test_escaping_for_terminals_html_and_csv():
 
 
 def test_a_formula_id_is_a_text_cell_in_sorties_csv_and_summary_csv():
-    from gcs_planner.app.sortie_output import _csv
+    from gcs_planner.app.sortie_output import sorties_csv
     from gcs_planner.batch.spec import JobResult
     from gcs_planner.batch.summary import summary_csv
 
     row = {"sortie": 1, "towers": ['=HYPERLINK("http://evil","x")', "T2"],
            "takeoff": {"lat": 28.2, "lon": 112.9, "from": "@launch"}, "time_s": 1.0,
            "energy_wh": 1.0, "usable_wh": 2.0, "margin": 0.5, "items": 10}
-    cells = next(iter(csv.reader(io.StringIO(_csv([row]).splitlines()[1]))))
+    cells = next(iter(csv.reader(io.StringIO(sorties_csv([row]).splitlines()[1]))))
     assert cells[1].startswith("'=HYPERLINK") and cells[4] == "'@launch"
     text = summary_csv([JobResult("j1", "failed", "/x/site.yaml", error="=cmd|' /C calc'!A0")])
     assert "'=cmd" in text

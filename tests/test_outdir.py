@@ -183,8 +183,9 @@ def test_batch_job_names_that_are_not_one_folder_are_refused(tmp_path, name):
     site.write_text("x: 1\n")
     batch = tmp_path / "b.yaml"
     batch.write_text(json.dumps({"jobs": [{"site": "s.yaml", "name": name}]}))
-    with pytest.raises(ConfigError, match=r"jobs\[0\]\.name"):
+    with pytest.raises(ConfigError) as info:
         load_batch(batch)
+    assert info.value.key == "jobs[0].name"
 
 
 def test_a_growing_output_is_marked_incomplete_until_it_ends(tmp_path):

@@ -85,20 +85,26 @@ def test_algorithm_setting_from_yaml_reaches_the_planner(tmp_path: Path, key: st
 
 
 def test_a_setting_of_another_algorithm_is_refused_by_name(tmp_path: Path) -> None:
-    with pytest.raises(ConfigError, match=r"s\.yaml: planner\.alpha: not a setting of rrt .*its settings: "
-                                          r"connect_goal, goal_bias"):
+    with pytest.raises(ConfigError) as info:
         _load(tmp_path, "name: rrt, alpha: 40")
-    with pytest.raises(ConfigError, match=r"planner\.goal_bias: not a setting of bilayered"):
+    assert (Path(info.value.file).name, info.value.key) == ("s.yaml", "planner.alpha")
+    assert info.value.detail.startswith("not a setting of rrt (planner 'rrt'); its settings: connect_goal, goal_bias")
+    with pytest.raises(ConfigError) as info:
         _load(tmp_path, "goal_bias: 0.1")  # the default preset is bilayered
+    assert info.value.key == "planner.goal_bias" and info.value.detail.startswith("not a setting of bilayered")
 
 
 def test_unknown_and_retired_names_are_refused_naming_the_presets(tmp_path: Path) -> None:
-    with pytest.raises(ConfigError, match=r"planner\.name: unknown planner 'nope'; expected one of: rrt, "):
+    with pytest.raises(ConfigError) as info:
         _load(tmp_path, "name: nope")
-    with pytest.raises(ConfigError, match=r"planner\.planner: planner 'layered-bridge-step6' was removed"):
+    assert info.value.key == "planner.name"
+    assert info.value.detail.startswith("unknown planner 'nope'; expected one of: rrt, ")
+    with pytest.raises(ConfigError) as info:
         _load(tmp_path, "planner: layered-bridge-step6")
-    with pytest.raises(ConfigError, match=r"planner\.batch: got 0, expected a value in \(0, 100000\]"):
+    assert info.value.key == "planner.planner" and "'layered-bridge-step6' was removed" in info.value.detail
+    with pytest.raises(ConfigError) as info:
         _load(tmp_path, "batch: 0")
+    assert info.value.key == "planner.batch" and info.value.detail.startswith("got 0, expected a value in (0, 100000]")
 
 
 def test_general_settings_from_yaml_reach_the_planner(tmp_path: Path, monkeypatch) -> None:
@@ -119,7 +125,7 @@ def test_general_settings_from_yaml_reach_the_planner(tmp_path: Path, monkeypatc
         assert np.allclose(edges, 0.5)  # every tree edge is one step of 0.5 m
     assert seen and set(seen) == {0.4}
     ours = planner_for("bilayered")
-    ours._setup(problem, np.random.default_rng(0))
+    ours.prepare(problem, np.random.default_rng(0))
     assert math.isclose(ours.extender.max_turn, math.radians(40.0))  # phi / 2 of phi = 80
 
 

@@ -33,7 +33,7 @@ def _edge_lengths(nodes: np.ndarray, parents: np.ndarray) -> np.ndarray:
 def _with_trees(problem, fwd_chain, bwd_chain, **settings) -> BiLayered:
     """A planner set up on ``problem`` whose two trees are the given chains (root first)."""
     planner = BiLayered(settings=BiLayeredSettings(**settings))
-    planner._setup(problem, np.random.default_rng(0))
+    planner.prepare(problem, np.random.default_rng(0))
     for side, chain in zip(planner.sides, (fwd_chain, bwd_chain)):
         for i, p in enumerate(chain[1:]):
             side.tree.add(np.array(p, float), i)

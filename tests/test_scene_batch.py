@@ -175,7 +175,7 @@ def _ground_segments(scene: Scene, radius: float, n: int, rng, gaps=(-9, -2), lo
     lo, hi = scene.bounds_min, scene.bounds_max
     P = rng.uniform(lo, hi, (n, 3))
     lift = radius + rng.choice([-1.0, 1.0], n) * 10.0 ** rng.uniform(*gaps, n)
-    P[:, 2] = scene.ground_z(P[:, 0], P[:, 1]) + scene._ground_margin + lift
+    P[:, 2] = scene.ground_z(P[:, 0], P[:, 1]) + scene.ground_margin + lift
     d = rng.normal(size=(n, 3))
     d[: n // 2, 2] *= 0.05
     d *= np.exp(rng.uniform(np.log(0.3), np.log(longest), n))[:, None] / np.linalg.norm(d, axis=1)[:, None]

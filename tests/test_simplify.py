@@ -131,9 +131,9 @@ def test_short_last_approach_never_starts_with_a_sharp_turn() -> None:
     # the goal tolerance lets the last segment be shorter than the step; flown, its turn
     # is merged away, but a vertex turning 59 deg into it must still be refused (the
     # route re-check's rule; a route leg failed it before)
-    from gcs_planner.planning.simplify import _acceptable
+    from gcs_planner.planning.simplify import acceptable
 
     old = np.array([[0, 0, 0], [3, 0, 0], [6, 0, 0], [6, 2, 0]], float)
     cand = np.array([[0, 0, 0], [3, 0, 0], [6, 1.8, 0], [6, 2, 0]], float)
     assert flight_problems(cand, 0.3, LIMIT, 0.3) == []  # as flown it is legal
-    assert not _acceptable(cand, old, FreeSpace(), RADIUS, LIMIT, 0, 0.3, 0.3)
+    assert not acceptable(cand, old, FreeSpace(), RADIUS, LIMIT, 0, 0.3, 0.3)

@@ -401,7 +401,7 @@ def test_sorties_map_labels_do_not_overprint() -> None:
     stands clear of the others (the rest are in the table)."""
     import re
 
-    from gcs_planner.app.sortie_map import _CHAR_W, _LINE_H, sorties_html
+    from gcs_planner.app.sortie_map import CHAR_W, LINE_H, sorties_html
     from gcs_planner.app.sorties import Sortie
 
     site = load_site(LINE100)
@@ -412,7 +412,7 @@ def test_sorties_map_labels_do_not_overprint() -> None:
         sorties.append(Sortie(k + 1, 1, 1, (site.towers[0].id,), home, "home",
                               LegCost(600.0, 50.0), 166.5, 100, out))
     page = sorties_html(tuple(sorties), "line: sorties")
-    boxes = [(float(x), float(y) - _LINE_H, float(x) + len(t) * _CHAR_W, float(y))
+    boxes = [(float(x), float(y) - LINE_H, float(x) + len(t) * CHAR_W, float(y))
              for x, y, t in re.findall(r'<text x="([0-9.]+)" y="([0-9.]+)" font-size="12" fill="#[0-9a-f]+">([^<]+)</text>', page)]
     assert len(boxes) >= 3
     for i, a in enumerate(boxes):

@@ -86,8 +86,8 @@ def sight_from_scene_file(mission_dir: Path, frame: LocalFrame) -> Sight | None:
         pts = np.asarray(w.points, float)
         parts += [rod_between(pts[i], pts[i + 1], WIRE_RADIUS, shape="capsule", cls=w.kind, owner=w.name)
                   for i in range(len(pts) - 1)]
-    parts.append(_ground(geometry.ground_x, geometry.ground_y, geometry.ground_z,
-                         _grid_excess(geometry)))
+    parts.append(ground_surface(geometry.ground_x, geometry.ground_y, geometry.ground_z,
+                         grid_excess(geometry)))
     lo = np.min([np.min(p.vertices, axis=0) if isinstance(p, Surface) else np.minimum(p.p0, p.p1)
                  for p in parts], axis=0) - 100.0
     hi = np.max([np.max(p.vertices, axis=0) if isinstance(p, Surface) else np.maximum(p.p0, p.p1)
@@ -104,7 +104,7 @@ def _tower_rods(t) -> list:
     return [p for p in tower_parts(placed, 0.0) if isinstance(p, Rod)]
 
 
-def _grid_excess(geometry) -> float:  # noqa: ANN001
+def grid_excess(geometry) -> float:  # noqa: ANN001
     """m the drawn ground grid stands above the tower bases at most (0 if never above)."""
     gx, gy, gz = (np.asarray(v, float) for v in (geometry.ground_x, geometry.ground_y, geometry.ground_z))
     if gz.shape != (len(gy), len(gx)) or len(gx) < 2 or len(gy) < 2:
@@ -114,7 +114,7 @@ def _grid_excess(geometry) -> float:  # noqa: ANN001
     return max([0.0, *excess])
 
 
-def _ground(gx: np.ndarray, gy: np.ndarray, gz: np.ndarray, excess: float = 0.0) -> Surface:
+def ground_surface(gx: np.ndarray, gy: np.ndarray, gz: np.ndarray, excess: float = 0.0) -> Surface:
     nx, ny = len(gx), len(gy)
     mx, my = np.meshgrid(gx, gy, indexing="xy")
     lower = max(GROUND_TOLERANCE_M, excess + GROUND_TOLERANCE_M / 2)

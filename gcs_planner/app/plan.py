@@ -102,7 +102,7 @@ def plan_site(
     if moved:
         view = site_view(site)  # the frame's origin moved with home
     t_scene = time.perf_counter()
-    per_tower = _all_viewpoints(site, view, progress)
+    per_tower = all_viewpoints(site, view, progress)
     t_vp = time.perf_counter()
     plan = plan_route(_request(site, view, per_tower), _space(site, view, name), seed,
                       _bar("legs", progress))
@@ -155,7 +155,7 @@ def _photo_quality(site: Site, view: SiteView, route: Route,
     return out
 
 
-def _all_viewpoints(site: Site, view: SiteView, progress: bool) -> list[TowerViewpoints]:
+def all_viewpoints(site: Site, view: SiteView, progress: bool) -> list[TowerViewpoints]:
     """Viewpoints of every tower in flight order; PlanningError if a tower has none left."""
     rules = PlacementRules(view.checker, site.uav.radius, view.ground_z,
                            site.safety.ground_clearance,

@@ -19,7 +19,7 @@ from gcs_planner.app.sorties import Sortie, sortie_summary
 _COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#8c564b", "#e377c2")
 _SIZE = 900.0  #: px, the map's longer side
 _M_PER_DEG = 111_320.0  #: metres per degree of latitude (equirectangular map scale)
-_CHAR_W, _LINE_H = 6.6, 14.0  #: px per character and per line of a 12 px label
+CHAR_W, LINE_H = 6.6, 14.0  #: px per character and per line of a 12 px label
 
 
 def _overlaps(box: tuple[float, float, float, float], placed: list) -> bool:
@@ -30,14 +30,14 @@ def _overlaps(box: tuple[float, float, float, float], placed: list) -> bool:
 def _place_label(x: float, y: float, text: str, placed: list, w: float, h: float):
     """(x, y) of a label's baseline near the point (x, y) that overlaps no placed label
     and stays on the map; None when every tried place overlaps (the table has it)."""
-    tw = len(text) * _CHAR_W
+    tw = len(text) * CHAR_W
     for r in (6.0, 18.0, 32.0, 50.0):
         for dx, dy in ((1, -1), (1, 1), (-1, -1), (-1, 1), (0, -1.6), (0, 1.6)):
             lx = x + dx * r if dx >= 0 else x + dx * r - tw
             if dx == 0:
                 lx = x - tw / 2
-            ly = y + dy * r + (_LINE_H * 0.8 if dy > 0 else 0.0)
-            box = (lx - 1, ly - _LINE_H + 2, lx + tw + 1, ly + 3)
+            ly = y + dy * r + (LINE_H * 0.8 if dy > 0 else 0.0)
+            box = (lx - 1, ly - LINE_H + 2, lx + tw + 1, ly + 3)
             if box[0] >= 0 and box[2] <= w and box[1] >= 0 and box[3] <= h and not _overlaps(box, placed):
                 placed.append(box)
                 return lx, ly
@@ -156,4 +156,4 @@ def _row(r: dict, summary: dict) -> str:
             f"<td>{html.escape(warnings)}</td></tr>")
 
 
-__all__ = ["sorties_html"]
+__all__ = ["CHAR_W", "LINE_H", "sorties_html"]

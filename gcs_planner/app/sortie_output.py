@@ -54,7 +54,7 @@ def write_sorties(sorties: tuple[Sortie, ...], out_dir: str | Path, *, dji_kmz: 
             rows.append(row)
         index = {"sorties": rows, "totals": _totals(sorties)}
         (tmp / SORTIES_JSON).write_text(json_text(index, indent=2), encoding="utf-8")
-        (tmp / SORTIES_CSV).write_text(_csv(rows), encoding="utf-8")
+        (tmp / SORTIES_CSV).write_text(sorties_csv(rows), encoding="utf-8")
         if sorties:
             title = f"{re.split(' towers? ', sorties[0].output.site.name)[0]}: sorties"
             (tmp / SORTIES_HTML).write_text(sorties_html(sorties, title), encoding="utf-8")
@@ -72,7 +72,8 @@ def _totals(sorties: tuple[Sortie, ...]) -> dict[str, Any]:
     }
 
 
-def _csv(rows: list[dict]) -> str:
+def sorties_csv(rows: list[dict]) -> str:
+    """sorties.csv's text: one row per sortie (ids escaped as text cells, never formulas)."""
     buf = io.StringIO()
     w = csv.writer(buf)
     w.writerow(["sortie", "towers", "takeoff_lat", "takeoff_lon", "takeoff_from", "time_s",
@@ -85,4 +86,4 @@ def _csv(rows: list[dict]) -> str:
     return buf.getvalue()
 
 
-__all__ = ["SORTIES_CSV", "SORTIES_HTML", "SORTIES_JSON", "write_sorties"]
+__all__ = ["SORTIES_CSV", "SORTIES_HTML", "SORTIES_JSON", "sorties_csv", "write_sorties"]

@@ -33,10 +33,10 @@ from gcs_planner.input_file import check_input_file
 from gcs_planner.outdir import MARKER, check_job_name
 from gcs_planner.config.planner_section import choose_planner
 
-_OVERRIDES = {"planner": str, "seed": int, "autopilot": str, "standoff": float, "fly_sim": bool,
+OVERRIDES = {"planner": str, "seed": int, "autopilot": str, "standoff": float, "fly_sim": bool,
               "report": bool, "speedup": float, "sorties": str}
 #: the range-table rule of each override (gcs_planner.config.rules), when not BatchJob.<key>
-_RULES = {"standoff": "InspectionParams.standoff"}
+OVERRIDE_RULES = {"standoff": "InspectionParams.standoff"}
 _NAME_RE = re.compile(r"^[A-Za-z0-9._-]+$")
 #: longest job name (a folder name; the file systems' limit is 255 bytes, and names are
 #: shown in tables and progress lines)
@@ -85,7 +85,7 @@ def load_batch(path: str | Path) -> BatchSpec:
     _check_keys(src, "", raw, {"jobs", "defaults", "output"})
     defaults_raw = raw.get("defaults") or {}
     if isinstance(defaults_raw, dict):  # a typo here applied nothing to every job, silently
-        _check_keys(src, "defaults", defaults_raw, set(_OVERRIDES))
+        _check_keys(src, "defaults", defaults_raw, set(OVERRIDES))
     defaults = _overrides(src, "defaults", defaults_raw)
     jobs_raw = raw.get("jobs")
     if not isinstance(jobs_raw, list) or not jobs_raw:
@@ -123,10 +123,10 @@ def _overrides(src: str, where: str, raw: Any) -> dict[str, Any]:
         raise ConfigError(src, where, "expected a mapping")
     out: dict[str, Any] = {}
     for key, value in raw.items():
-        if key not in _OVERRIDES:
+        if key not in OVERRIDES:
             continue
-        kind = _OVERRIDES[key]
-        out[key] = parse_value(kind, value, Where(src, f"{where}.{key}"), _RULES.get(key, f"BatchJob.{key}"))
+        kind = OVERRIDES[key]
+        out[key] = parse_value(kind, value, Where(src, f"{where}.{key}"), OVERRIDE_RULES.get(key, f"BatchJob.{key}"))
     if "planner" in out:
         choose_planner(out["planner"], None, Where(src, f"{where}.planner"))
     if "sorties" in out and out["sorties"] not in ("auto", "off"):
@@ -139,7 +139,7 @@ def _job(src: str, base: Path, i: int, raw: Any, defaults: dict[str, Any],
     where = f"jobs[{i}]"
     if not isinstance(raw, dict):
         raise ConfigError(src, where, "expected a mapping with a 'site' key")
-    _check_keys(src, where, raw, {"site", "line", "towers", "name"} | set(_OVERRIDES))
+    _check_keys(src, where, raw, {"site", "line", "towers", "name"} | set(OVERRIDES))
     site = raw.get("site", raw.get("line"))
     if not isinstance(site, str) or not site.strip() or has_unsafe(site):  # a NUL: ValueError in realpath
         raise ConfigError(src, f"{where}.site", f"expected the path of a site YAML file, got {site!r:.60}")

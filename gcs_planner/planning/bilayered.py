@@ -246,7 +246,7 @@ class BiLayered:
 
     def solve(self, problem: PlanningProblem, budget: Budget, rng: Any) -> PlanResult:
         """Grow both trees in turn until they connect or the budget is spent."""
-        self._setup(problem, np.random.default_rng(rng))
+        self.prepare(problem, np.random.default_rng(rng))
         invalid = endpoint_status(problem, self.check)
         if invalid is not None or problem.goal is None:
             return self._end(None, invalid or PlanStatus.INVALID_GOAL)
@@ -270,7 +270,8 @@ class BiLayered:
         a, b = self.sides
         return make_result(self.name, status, path, a.tree, self.counters, second=b.tree, settings=self.run_settings)
 
-    def _setup(self, problem: PlanningProblem, rng: np.random.Generator) -> None:
+    def prepare(self, problem: PlanningProblem, rng: np.random.Generator) -> None:
+        """Set up one solve of ``problem``: its settings, both trees, sampler, extender, connector."""
         s = self.run_settings = with_settings(self.settings, problem.params, self.algorithm)
         self.params = problem.params
         self.counters = Counters()

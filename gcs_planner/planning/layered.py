@@ -41,8 +41,8 @@ class LayeredRRT(TreeSearch):
     algorithm = "layered"
     settings = LayeredSettings()
 
-    def _setup(self, problem, rng) -> None:  # type: ignore[no-untyped-def]
-        super()._setup(problem, rng)
+    def prepare(self, problem, rng) -> None:  # type: ignore[no-untyped-def]
+        super().prepare(problem, rng)
         self.layer = LayerState.start(
             self.run_settings, self.params.dh, float(problem.start[2]), float(self.lo[2]), float(self.hi[2])
         )

@@ -70,7 +70,7 @@ class TreeSearch:
     # -- public -------------------------------------------------------------------
     def solve(self, problem: PlanningProblem, budget: Budget, rng: Any) -> PlanResult:
         """Grow the tree until the goal neighbourhood is reached or the budget is spent."""
-        self._setup(problem, np.random.default_rng(rng))
+        self.prepare(problem, np.random.default_rng(rng))
         invalid = endpoint_status(problem, self.check)
         if invalid is not None:
             return self._result(invalid, None)
@@ -144,7 +144,8 @@ class TreeSearch:
         return self.check.segment_free(node, q)
 
     # -- setup --------------------------------------------------------------------------
-    def _setup(self, problem: PlanningProblem, rng: np.random.Generator) -> None:
+    def prepare(self, problem: PlanningProblem, rng: np.random.Generator) -> None:
+        """Set up one solve of ``problem``: its settings, counters, checker and the root."""
         self.problem = problem
         self.params: PlannerParams = problem.params
         self.run_settings = with_settings(self.settings, problem.params, self.algorithm)

@@ -62,7 +62,7 @@ def simplify(
         if len(p) < 3 or fails >= max_failures:
             break
         candidate = _shortcut(p, rng)
-        if candidate is not None and _acceptable(candidate, p, checker, radius, max_turn_rad, reversals,
+        if candidate is not None and acceptable(candidate, p, checker, radius, max_turn_rad, reversals,
                                                  step, goal_tolerance):
             p, fails = candidate, 0
         else:
@@ -106,7 +106,7 @@ def _shortcut(p: Points, rng: np.random.Generator) -> Points | None:
     return np.vstack([p[: i + 1], a, b, p[j + 1 :]])
 
 
-def _acceptable(
+def acceptable(
     cand: Points, old: Points, checker: CollisionChecker, radius: float, max_turn: float, reversals: int,
     step: float, goal_tolerance: float,
 ) -> bool:

@@ -260,6 +260,11 @@ class Scene:
     # --- bounds ---------------------------------------------------------------------
 
     @property
+    def ground_margin(self) -> float:
+        """Metres above the ground grid a point must be to be free (the point test's)."""
+        return self._ground_margin
+
+    @property
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """(bounds_min, bounds_max) of the workspace."""
         return self.bounds_min, self.bounds_max
