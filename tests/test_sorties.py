@@ -199,7 +199,8 @@ def test_a_launch_point_beyond_a_batterys_reach_is_not_planned_from(monkeypatch)
     far = frame.to_geodetic(np.array([0.0, 37_000.0, 0.0]))
     near = frame.to_geodetic(np.array([reach - 100.0, 0.0, 0.0]))
     site = replace(site, launch_points=(GeoPoint(far.lat, far.lon, 90.0), GeoPoint(near.lat, near.lon, 90.0)))
-    assert [label.split(" (")[0] for _, label in sorties_mod.sortie_sites(site, 1, 1)] == ["launch_points[1]", "home"]
+    # home is tried first: beside the tower, the transit is 11 km shorter
+    assert [label.split(" (")[0] for _, label in sorties_mod.sortie_sites(site, 1, 1)] == ["home", "launch_points[1]"]
     site = replace(site, launch_points=site.launch_points[:1])
     homes: list = []
     monkeypatch.setattr(sorties_mod, "plan_site", lambda sub, **kw: homes.append(sub.home) or
@@ -220,6 +221,7 @@ def test_a_launch_point_the_planner_refuses_falls_back_to_the_next(monkeypatch) 
     site = load_site(REPO / "configs" / "ledgers" / "line-100.csv")
     k14 = [t.id for t in site.towers].index("T14") + 1
     site = replace(site, inspection=replace(site.inspection, towers=("T14",)))
+    monkeypatch.setattr(sorties_mod, "LAUNCH_PREFERENCE_M", 1e9)  # the launch points first
     homes: list = []
     real = sorties_mod.plan_site
 
@@ -251,6 +253,8 @@ def test_one_tower_too_far_from_its_launch_point_takes_off_nearer(monkeypatch) -
     assert site.launch_points
     site = replace(site, inspection=replace(site.inspection, towers=("T38",)))
     launches = set(site.launch_points)
+    # the launch points first, as when the crew's places are preferred whatever the transit
+    monkeypatch.setattr(sorties_mod, "LAUNCH_PREFERENCE_M", 1e9)
 
     def fake(sub, **_kw):
         wh = 185.0 if sub.home in launches else 120.0  # the long transit costs the difference
@@ -263,6 +267,29 @@ def test_one_tower_too_far_from_its_launch_point_takes_off_nearer(monkeypatch) -
     (sortie,) = plan_sorties(site, echo=said.append)
     assert sortie.launch == "beside T38" and sortie.cost.energy_wh == 120.0
     assert sum("too much" in line for line in said) == sorties_mod.LAUNCH_CANDIDATES
+
+
+def test_the_take_off_with_the_shorter_transit_is_tried_first() -> None:
+    """line-100.csv T1-T2: its nearest launch point (P4) is 1246 m from T1 and 860 m from
+    T2 (159 Wh of 166 planned from there); the site's home beside T1 saves about 1.7 km of
+    transit, more than LAUNCH_PREFERENCE_M, so it is tried first. A launch point a little
+    farther than the spot beside (within the preference) still goes first."""
+    import gcs_planner.app.sorties as sorties_mod
+
+    site = load_site(REPO / "configs" / "ledgers" / "line-100.csv")
+    (home, near_home), (lp, lp_label) = sorties_mod.sortie_sites(site, 1, 2)[:2]
+    assert near_home == "home" and lp_label.startswith("launch_points[0] (1246 m from T1")
+    saved = sorties_mod.transit_m(site, lp.home, 1, 2) - sorties_mod.transit_m(site, home.home, 1, 2)
+    assert saved > 1500.0
+    # a launch point 30 m farther out than the spot beside T41 (40 m to its right)
+    t = site.towers[40]
+    frame = LocalFrame(GeoPoint(t.lat, t.lon, t.ground_alt))
+    beside = sorties_mod.slice_towers(site, 41, 41).home
+    e, n, _ = frame.to_enu(beside.lat, beside.lon, beside.alt)
+    out = frame.to_geodetic(np.array([e * 70.0 / 40.0, n * 70.0 / 40.0, 0.0]))
+    site = replace(site, launch_points=(GeoPoint(out.lat, out.lon, t.ground_alt),))
+    labels = [label for _, label in sorties_mod.sortie_sites(site, 41, 41)]
+    assert labels[0].startswith("launch_points[0] (70 m from T41") and labels[1] == "beside T41"
 
 
 def test_battery_and_launch_points_in_the_site_file(tmp_path: Path) -> None:

@@ -1,8 +1,8 @@
 """Split a line's inspection into sorties that each fit one battery with its reserve.
 
 A sortie is a run of consecutive towers (a tower's photo set is never split), flown
-from a take-off point: the nearest of the site's ``launch_points`` to its first tower,
-or a free spot beside that tower. Each candidate sortie is planned like any site (its
+from a take-off point: of the site's ``launch_points`` near its first tower and a free
+spot beside that tower, the one that makes its transit shortest. Each candidate sortie is planned like any site (its
 transit from and back to the take-off point is planned and re-checked like every other
 leg; the towers just outside it stay in its scene as obstacles), and its cost is the
 planned mission's time and energy (:func:`gcs_planner.mission.sortie_energy.mission_cost`:
@@ -34,8 +34,14 @@ DEFAULT_MAX_ITEMS = MISSION_CAPACITY["ardupilot"]
 GUESS_TOWER_S = 300.0
 #: Tries per sortie before taking the best that fitted.
 MAX_TRIES = 4
-#: Launch points tried per sortie (nearest first) before the spot beside its first tower.
+#: Launch points tried per sortie (the nearest its first tower), beside the spot beside it.
 LAUNCH_CANDIDATES = 2
+#: m of transit a listed launch point may cost beyond the spot beside the first tower
+#: and still be tried first (the crew chose it: a road, a clearing); the spot beside is
+#: tried first when it saves more. line-100.csv's launch points stand every sixth tower,
+#: up to 1.4 km from a sortie's towers: 1 km out and back is 29 Wh of the 166 Wh a
+#: default battery gives at 5 m/s and 520 W
+LAUNCH_PREFERENCE_M = 100.0
 
 
 @dataclass(frozen=True)
@@ -68,17 +74,32 @@ def sortie_site(site: Site, first: int, last: int) -> tuple[Site, str]:
 def sortie_sites(site: Site, first: int, last: int) -> list[tuple[Site, str]]:
     """The sortie's site from each take-off point worth trying, best first.
 
-    The site's ``launch_points`` nearest the first tower first (at most
-    ``LAUNCH_CANDIDATES``), then the spot beside the first tower: a launch point on a
-    hill above the line can leave the first waypoint below the take-off point, which
-    the planner refuses (a take-off only climbs), so the next one is tried.
+    The candidates are the site's ``launch_points`` nearest the first tower (at most
+    ``LAUNCH_CANDIDATES``, within :func:`launch_reach_m`) and the spot beside the first
+    tower (the site's home for the first tower), tried by the sortie's transit: the
+    metres out to its first tower plus back from its last (:func:`transit_m`), a listed
+    launch point first unless the spot beside saves more than :data:`LAUNCH_PREFERENCE_M`.
+    A launch point on a hill above the line can leave the first waypoint below the
+    take-off point, which the planner refuses (a take-off only climbs), so the next one
+    is tried.
     """
 
     sub = slice_towers(site, first, last)
     beside = (sub, "home" if first == 1 else f"beside {site.towers[first - 1].id}")
     tower = site.towers[first - 1]
-    return [(replace(sub, home=site.launch_points[k]), f"launch_points[{k}] ({d:.0f} m from {tower.id})")
-            for k, d in _nearest_launches(site, first)[0]] + [beside]
+    listed = [(transit_m(site, site.launch_points[k], first, last) - LAUNCH_PREFERENCE_M,
+               (replace(sub, home=site.launch_points[k]), f"launch_points[{k}] ({d:.0f} m from {tower.id})"))
+              for k, d in _nearest_launches(site, first)[0]]
+    ranked = sorted(listed + [(transit_m(site, sub.home, first, last), beside)], key=lambda c: c[0])
+    return [c for _, c in ranked]
+
+
+def transit_m(site: Site, home: GeoPoint, first: int, last: int) -> float:
+    """Horizontal metres from ``home`` to tower ``first`` plus from tower ``last`` back
+    (1-based): the part of a sortie's transit its take-off point decides."""
+    frame = LocalFrame(home)
+    return sum(math.hypot(*frame.to_enu(t.lat, t.lon, t.ground_alt)[:2])
+               for t in (site.towers[first - 1], site.towers[last - 1]))
 
 
 def launch_reach_m(site: Site) -> float:
@@ -252,4 +273,4 @@ def sortie_summary(s: Sortie) -> dict:
     }
 
 
-__all__ = ["DEFAULT_MAX_ITEMS", "Sortie", "launch_reach_m", "plan_sorties", "sortie_site", "sortie_sites", "sortie_summary"]
+__all__ = ["DEFAULT_MAX_ITEMS", "LAUNCH_PREFERENCE_M", "Sortie", "launch_reach_m", "plan_sorties", "sortie_site", "sortie_sites", "sortie_summary", "transit_m"]
