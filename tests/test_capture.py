@@ -170,6 +170,27 @@ def test_time_order_makes_one_descent_down_two_columns() -> None:
     assert z == sorted(z, reverse=True)
 
 
+def test_the_way_in_is_level_then_down_and_the_climb_out_is_priced() -> None:
+    """The route enters a tower level at the transit altitude to over its first photo point,
+    then straight down: after a 400 m crossing, a point 30 m lower costs the 30 m descent
+    at 1.5 m/s (priced as one slanted leg it cost 0.1 s more and sorties entered their towers
+    at the bottom). ``climb_z`` prices the climb over the last point to the next crossing."""
+    start = np.array([400.0, 0.0, 40.0])
+    pts = [(0.0, 0.0, 35.0), (0.0, 0.0, 5.0)]
+    vps = [_vp(k, p, (p[0], p[1] + 5.0, p[2])) for k, p in enumerate(pts)]
+    costs = time_costs(start, vps, None, "move", 5.0, constant(10.0))
+    level = leg(400.0, 5.0, 2.5, 1.0, 0.15).duration
+    for k, drop in ((1, 5.0), (2, 35.0)):  # by hand: WPNav's vertical limits, 1.5 m/s, 1 m/s^2
+        assert costs.leg[0, k] == pytest.approx(level + leg(drop, 1.5, 1.0, 1.0, 0.15).duration, rel=1e-6)
+    assert costs.leg[0, 2] - costs.leg[0, 1] > 30.0 / 1.5 - 2.0
+    assert costs.exit is None
+    out = time_costs(start, vps, None, "move", 5.0, constant(10.0), climb_z=40.0)
+    assert out.exit[1] == pytest.approx(leg(5.0, 2.5, 1.0, 1.0, 0.15).duration, rel=1e-6)
+    assert out.exit[2] == pytest.approx(leg(35.0, 2.5, 1.0, 1.0, 0.15).duration, rel=1e-6)
+    # ending low costs its climb: the order entering at the top and ending there is now cheaper
+    assert out.sequence_s([1, 0]) - costs.sequence_s([1, 0]) == pytest.approx(out.exit[1], rel=1e-9)
+
+
 def test_builtin_vehicle_flies_the_move_items_and_shoots_at_the_points() -> None:
     pts = [(0.0, 10.0, 20.0), (3.0, 10.0, 20.0), (6.0, 10.0, 21.0), (9.0, 10.0, 21.0), (12.0, 12.0, 21.0)]
     route = line_route(pts)

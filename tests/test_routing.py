@@ -268,6 +268,27 @@ def test_a_tower_with_nothing_to_inspect_is_crossed_at_the_higher_span_altitude(
     assert climb.position[2] == 70.0  # span T1-T2 (60 + 10), not only T2-T3 (40 + 10)
 
 
+def test_the_order_is_told_the_altitude_it_climbs_to_after_each_tower():
+    """T1's order prices the climb to the next crossing (span T1-T2 at 60 + 10 m: T2 has
+    nothing to inspect), T3's the climb to the return over span T2-T3 (40 + 10); a tour
+    ending in the low return over home climbs to none."""
+    seen: list = []
+
+    def order(entry, vps, path_of, exit, climb_z=None):
+        seen.append(climb_z)
+        return list(range(len(vps)))
+
+    empty = TowerStops("T2", (150.0, 0.0), 30.0, ())
+    towers = (TOWERS[0], empty, TowerStops("T3", (250.0, 0.0), 30.0, (_vp("T3", "a", (250, 5, 20.0)),)))
+    req = replace(_request(towers, (None, 60.0, 40.0)), order=order)
+    build_stops(req, transit_altitudes(req))
+    assert seen == [70.0, 50.0]
+    seen.clear()
+    req = replace(_request(TOWERS[:1], (None,)), order=order)
+    build_stops(req, transit_altitudes(req))
+    assert seen == [None]
+
+
 def test_return_stops_at_the_tower_nearest_home():
     # a batch slice: T1 is an obstacle-only neighbour, home is beside T2
     towers = (TowerStops("T1", (-350.0, 0.0), 30.0, ()), TowerStops("T2", (0.0, 0.0), 30.0, ()),

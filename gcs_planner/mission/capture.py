@@ -312,7 +312,8 @@ class TimeCosts:
 
 def time_costs(start: np.ndarray, viewpoints: Sequence[Viewpoint], path_of: "Callable | None",
                mode: CaptureMode | str, cruise: float, bound: SpeedBound | None = None,
-               exit: "Sequence[float] | None" = None, must_stop: StopRule | None = None) -> TimeCosts:
+               exit: "Sequence[float] | None" = None, must_stop: StopRule | None = None,
+               climb_z: float | None = None) -> TimeCosts:
     """The :class:`TimeCosts` of a tower's viewpoints entered from ``start``.
 
     ``path_of(a, b)`` (:data:`gcs_planner.routing.ordering.LegPath`) is the path a leg is
@@ -321,6 +322,12 @@ def time_costs(start: np.ndarray, viewpoints: Sequence[Viewpoint], path_of: "Cal
     leg needs a search around the steel) the leg is priced at 3 x its length + 10 m (the
     metres order's rule) and :data:`BLOCKED_TIME_FACTOR` times its seconds. None: every
     leg straight.
+
+    The way in is timed as the route flies it (:mod:`gcs_planner.routing.stitch`): level
+    from ``start`` (the transit altitude) to over the first viewpoint, then straight
+    down (or up) to it; priced as one slanted leg, a descent of 50 m at 1.5 m/s hid in a
+    400 m crossing and line-100's sorties entered their towers at the bottom. ``climb_z``
+    (the next crossing's transit altitude) prices the climb over the last viewpoint to it.
     """
     mode = CaptureMode(mode)
     moving = mode is not CaptureMode.STOP
@@ -335,6 +342,10 @@ def time_costs(start: np.ndarray, viewpoints: Sequence[Viewpoint], path_of: "Cal
     for a in range(n):
         for c in range(1, n):
             if a == c:
+                continue
+            if a == 0:
+                leg_s[0, c], ramp_s[0, c], lg_t = _entry_leg(pts[0], pts[c], path_of, v_in[c], cruise, moving)
+                slew[0, c] = moving and (always[c] or _must_stop(viewpoints[c - 1], None, lg_t, v_in[c]))
                 continue
             d = pts[c] - pts[a]
             path = path_of(pts[a], pts[c]) if path_of is not None else np.vstack([pts[a], pts[c]])
@@ -356,14 +367,37 @@ def time_costs(start: np.ndarray, viewpoints: Sequence[Viewpoint], path_of: "Cal
                 viewpoints[c - 1], viewpoints[a - 1] if a > 0 else None, lg.duration, speed))
     hold = np.array([0.0] + [(min(v.hold_s, MOVE_STOP_HOLD_S) if moving else v.hold_s) + STOP_EXTRA_S
                              for v in viewpoints])
-    return TimeCosts(leg_s, ramp_s, hold, slew, pts, moving, _exit_s(pts, exit, path_of, cruise))
+    return TimeCosts(leg_s, ramp_s, hold, slew, pts, moving, _exit_s(pts, exit, path_of, cruise, climb_z))
+
+
+def _entry_leg(start: np.ndarray, vp: np.ndarray, path_of: "Callable | None", speed: float,
+               cruise: float, moving: bool) -> tuple[float, float, float]:
+    """(seconds, ramp seconds of the last sub-leg, its seconds) of the way in to ``vp``:
+    level at ``start``'s height to over it at the cruise speed, then vertically to it at
+    the speed it is flown into (blocked: priced as a blocked leg)."""
+    over = np.array([vp[0], vp[1], start[2]])
+    level = _leg(over - start, cruise, 2.5, 1.5).duration if np.linalg.norm(over - start) > 1e-9 else 0.0
+    d = vp - over
+    if float(np.linalg.norm(d)) <= 1e-9:
+        return level, 0.0, 0.0
+    blocked = path_of is not None and path_of(over, vp) is None
+    if blocked:
+        d = d * BLOCKED_FACTOR + d / (np.linalg.norm(d) or 1.0) * BLOCKED_EXTRA_M
+    up, dn = (min(2.5, speed), min(1.5, speed)) if moving else (2.5, 1.5)
+    lg = _leg(d, speed, up, dn)
+    down = lg.duration * (BLOCKED_TIME_FACTOR if blocked else 1.0)
+    return level + down, 0.0 if blocked else lg.ramp.duration, lg.duration
 
 
 def _exit_s(pts: np.ndarray, exit: "Sequence[float] | None", path_of: "Callable | None",
-            cruise: float) -> np.ndarray | None:
-    """Seconds of the return from each point to over home and of the landing from there."""
-    if exit is None:
+            cruise: float, climb_z: float | None = None) -> np.ndarray | None:
+    """Seconds of the return from each point to over home and of the landing from there,
+    or (``climb_z``) of the climb over each point to the next crossing's altitude."""
+    if exit is None and climb_z is None:
         return None
+    if exit is None:
+        return np.array([_leg(np.array([0.0, 0.0, climb_z - p[2]]), cruise, 2.5, 1.5).duration
+                         if climb_z - p[2] > 1e-9 else 0.0 for p in pts])
     out = np.zeros(len(pts))
     for k, p in enumerate(pts):
         end = exit_point(p, exit)
@@ -451,9 +485,9 @@ def orderer(mode: CaptureMode | str, cruise: float, bound: SpeedBound | None = N
     move = CaptureMode(mode) is not CaptureMode.STOP
 
     def order(start: np.ndarray, viewpoints: Sequence[Viewpoint], path_of: "Callable | None",
-              exit: "Sequence[float] | None" = None) -> list[int]:
+              exit: "Sequence[float] | None" = None, climb_z: float | None = None) -> list[int]:
         costs = time_costs(start, viewpoints, path_of, CaptureMode.MOVE if move else CaptureMode.STOP,
-                           cruise, bound, exit, must_stop)
+                           cruise, bound, exit, must_stop, climb_z)
         metres = order_viewpoints(start, np.array([v.position for v in viewpoints], float).reshape(-1, 3),
                                   path_of=path_of, exit=exit)
         return order_by_time(costs, starts=[metres])

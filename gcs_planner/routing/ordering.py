@@ -34,11 +34,12 @@ FreeTest = Callable[[Vec3, Vec3], bool]
 #: (a, b) -> the path (K, 3) the leg a -> b is flown along when it needs no search (the
 #: straight segment, or a bent one), None when it needs the leg planner's search
 LegPath = Callable[[Vec3, Vec3], "Points | None"]
-#: (entry point, viewpoints of one tower, leg paths, exit) -> their visiting order
-#: (indexes); ``exit`` (None: the tour ends anywhere) is the lowest point over home the
-#: vehicle returns to from the last viewpoint (at that viewpoint's height, or the exit's
-#: if higher) before it lands
-OrderFn = Callable[[Vec3, Sequence[Any], "LegPath | None", "Vec3 | None"], list[int]]
+#: (entry point, viewpoints of one tower, leg paths, exit, climb_z=...) -> their visiting
+#: order (indexes); ``exit`` (None: the tour ends anywhere) is the lowest point over home
+#: the vehicle returns to from the last viewpoint (at that viewpoint's height, or the
+#: exit's if higher) before it lands; the keyword ``climb_z`` (None: none) the transit
+#: altitude it climbs to over the last viewpoint to cross to the next tower
+OrderFn = Callable[..., list[int]]
 
 
 def exit_point(last: Vec3, exit: Vec3) -> np.ndarray:

@@ -131,6 +131,7 @@ def build_stops(
     hx, hy, _ = req.home
     stops = [Stop("takeoff", (hx, hy, transit_z[0]))]
     done = -1  # last tower flown; skipped towers' spans are crossed in one go
+    flown = [k for k, t in enumerate(req.towers) if t.viewpoints]
     for k, tower in enumerate(req.towers):
         if not tower.viewpoints:
             continue
@@ -140,8 +141,8 @@ def build_stops(
         pts = np.array([v.position for v in tower.viewpoints])
         entry = np.array([prev[0], prev[1], z])
         exit = _low_return(req) if k == _last_flown(req) else None
-        order = (req.order(entry, tower.viewpoints, path_of, exit) if req.order is not None
-                 else order_viewpoints(entry, pts, path_of=path_of, exit=exit))
+        order = (req.order(entry, tower.viewpoints, path_of, exit, climb_z=_climb_out_z(req, transit_z, flown, k))
+                 if req.order is not None else order_viewpoints(entry, pts, path_of=path_of, exit=exit))
         first = tower.viewpoints[order[0]]
         _add(stops, Stop(f"climb to {tower.tower_id}", (prev[0], prev[1], z)))
         _add(stops, Stop(f"over {first.label}", (first.position[0], first.position[1], z)))
@@ -169,6 +170,18 @@ def _add_return(stops: list[Stop], req: RouteRequest, transit_z: Sequence[float]
         _add(stops, Stop(f"return over {req.towers[k - 1].tower_id}", (x, y, transit_z[k])))
         _add(stops, Stop(f"return over {req.towers[k - 1].tower_id}", (x, y, transit_z[k - 1])))
     _add(stops, Stop("return", (req.home[0], req.home[1], transit_z[0])))
+
+
+def _climb_out_z(req: RouteRequest, transit_z: Sequence[float], flown: Sequence[int], k: int) -> float | None:
+    """The transit altitude the vehicle climbs to over tower ``k``'s last viewpoint: the
+    next crossing's (to the next tower flown, or back towards home), None when the tour
+    ends in the low return over home."""
+    later = [j for j in flown if j > k]
+    if later:
+        return float(max(transit_z[k + 1 : later[0] + 1]))
+    if _low_return(req) is not None:
+        return None
+    return float(transit_z[k])
 
 
 def _last_flown(req: RouteRequest) -> int:
