@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+from dataclasses import replace
 import math
 
 import numpy as np
@@ -15,6 +16,7 @@ from gcs_planner.mission.capture import (
     BRAKE_M,
     MOVE_STOP_HOLD_S,
     SPEED_MARGIN,
+    TRANSIT_DN,
     CaptureMode,
     leg_speed_item,
     order_by_time,
@@ -126,7 +128,7 @@ def test_a_long_leg_is_flown_fast_to_a_brake_point() -> None:
     assert len(navs) == 3
     e, n, _ = FRAME.to_enu(navs[1].lat, navs[1].lon, HOME.alt)
     assert (e, n) == (pytest.approx(20.0 - BRAKE_M, abs=0.01), pytest.approx(0.0, abs=0.01))
-    speeds = [i.param2 for i in m.items if i.command == C.MAV_CMD_DO_CHANGE_SPEED]
+    speeds = [i.param2 for i in m.items if i.command == C.MAV_CMD_DO_CHANGE_SPEED and i.param1 in (0, 1)]
     assert speeds[:2] == [5.0, round(1.2 * SPEED_MARGIN, 2)]  # cruise, then slow after the brake point
 
 
@@ -173,22 +175,48 @@ def test_time_order_makes_one_descent_down_two_columns() -> None:
 def test_the_way_in_is_level_then_down_and_the_climb_out_is_priced() -> None:
     """The route enters a tower level at the transit altitude to over its first photo point,
     then straight down: after a 400 m crossing, a point 30 m lower costs the 30 m descent
-    at 1.5 m/s (priced as one slanted leg it cost 0.1 s more and sorties entered their towers
-    at the bottom). ``climb_z`` prices the climb over the last point to the next crossing."""
+    at the transit descent speed (priced as one slanted leg it cost 0.1 s more and sorties
+    entered their towers at the bottom). ``climb_z`` prices the climb over the last point to the next crossing."""
     start = np.array([400.0, 0.0, 40.0])
     pts = [(0.0, 0.0, 35.0), (0.0, 0.0, 5.0)]
     vps = [_vp(k, p, (p[0], p[1] + 5.0, p[2])) for k, p in enumerate(pts)]
     costs = time_costs(start, vps, None, "move", 5.0, constant(10.0))
     level = leg(400.0, 5.0, 2.5, 1.0, 0.15).duration
-    for k, drop in ((1, 5.0), (2, 35.0)):  # by hand: WPNav's vertical limits, 1.5 m/s, 1 m/s^2
-        assert costs.leg[0, k] == pytest.approx(level + leg(drop, 1.5, 1.0, 1.0, 0.15).duration, rel=1e-6)
-    assert costs.leg[0, 2] - costs.leg[0, 1] > 30.0 / 1.5 - 2.0
+    for k, drop in ((1, 5.0), (2, 35.0)):  # by hand: 2.5 m/s down, WPNav's 1 m/s^2 vertical
+        assert costs.leg[0, k] == pytest.approx(level + leg(drop, TRANSIT_DN, 1.0, 1.0, 0.15).duration, rel=1e-6)
+    assert costs.leg[0, 2] - costs.leg[0, 1] > 30.0 / TRANSIT_DN - 2.0
     assert costs.exit is None
     out = time_costs(start, vps, None, "move", 5.0, constant(10.0), climb_z=40.0)
     assert out.exit[1] == pytest.approx(leg(5.0, 2.5, 1.0, 1.0, 0.15).duration, rel=1e-6)
     assert out.exit[2] == pytest.approx(leg(35.0, 2.5, 1.0, 1.0, 0.15).duration, rel=1e-6)
     # ending low costs its climb: the order entering at the top and ending there is now cheaper
     assert out.sequence_s([1, 0]) - costs.sequence_s([1, 0]) == pytest.approx(out.exit[1], rel=1e-9)
+
+
+def test_transit_descents_at_the_transit_speed_and_down_over_home_before_the_rtl() -> None:
+    """Move missions descend at TRANSIT_DN on the way in and before the RTL (a route that
+    returns over home above RTL_ALT goes down the take-off's column to 15 m first); the
+    stop mission is unchanged."""
+    from gcs_planner.routing.stitch import RETURN_ALT
+
+    pts = [(0.0, 10.0, 20.0), (3.0, 10.0, 20.0), (6.0, 10.0, 17.0)]
+    route = line_route(pts)
+    back = RouteWaypoint((0.0, 0.0, 40.0), len(pts), None)  # the return over home, high
+    route = replace(route, waypoints=route.waypoints + (back,))
+    m = build_mission(route, capture=plan_capture(route, "move", constant(1.2)))
+    cmds = [(i.command, i.param1, i.param2) for i in m.items]
+    first_photo = m.photo_points[0].nav_seq
+    assert (C.MAV_CMD_DO_CHANGE_SPEED, 3.0, TRANSIT_DN) in cmds[:first_photo]
+    navs = [i for i in m.items if i.command == C.MAV_CMD_NAV_WAYPOINT and i.seq > 0]
+    assert navs[-1].z == pytest.approx(RETURN_ALT, abs=0.01) and navs[-2].z == pytest.approx(40.0, abs=0.01)
+    assert m.items[-1].command == C.MAV_CMD_NAV_RETURN_TO_LAUNCH
+    # the time model reads it: the 25 m down over home at 2.5 m/s, where the RTL descends at 1.5
+    p = WpNavParams()
+    down = estimate(m).item(navs[-1].seq).seconds  # less the overlap with the corner above it
+    fast, slow = (leg(25.0, v, p.accel_z, p.jerk, p.input_tc) for v in (TRANSIT_DN, p.speed_dn))
+    assert fast.duration - fast.ramp.duration <= down <= fast.duration + p.stop_extra_s < slow.duration - 4.0
+    stop = build_mission(route, capture=stop_plan(route))
+    assert not any(i.command == C.MAV_CMD_DO_CHANGE_SPEED and i.param1 == 3 for i in stop.items)
 
 
 def test_builtin_vehicle_flies_the_move_items_and_shoots_at_the_points() -> None:

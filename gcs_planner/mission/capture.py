@@ -54,6 +54,12 @@ from gcs_planner.routing.route import Route, Viewpoint
 if TYPE_CHECKING:
     from gcs_planner.config.model import CameraSpec
 
+#: m/s the vehicle descends at on the transit in the move mode (the way down to a tower's
+#: first photo point from the crossing altitude, the way down over home before the RTL:
+#: :mod:`gcs_planner.mission.move_items`): ArduCopter's own default for a pilot's descent
+#: (PILOT_SPEED_DN 0: PILOT_SPEED_UP, 2.5 m/s), in open air; WPNAV_SPEED_DN's 1.5 m/s is
+#: kept at the tower. Line-100's sorties descend 20-60 m per tower and 45 m over home
+TRANSIT_DN = 2.5
 MIN_MOVE_SPEED = 0.3  #: m/s: below this a viewpoint is stopped at (the pass would take longer)
 MAX_YAW_RATE_DPS = 30.0  #: deg/s a leg may ask of the vehicle's yaw (ArduCopter ATC_SLEW_YAW: 60)
 MAX_PITCH_RATE_DPS = 30.0  #: deg/s a leg may ask of the gimbal's tilt
@@ -383,7 +389,9 @@ def _entry_leg(start: np.ndarray, vp: np.ndarray, path_of: "Callable | None", sp
     blocked = path_of is not None and path_of(over, vp) is None
     if blocked:
         d = d * BLOCKED_FACTOR + d / (np.linalg.norm(d) or 1.0) * BLOCKED_EXTRA_M
-    up, dn = (min(2.5, speed), min(1.5, speed)) if moving else (2.5, 1.5)
+    # moving: the way down is flown at the transit descent (a first point stopped at) or the
+    # photo's own speed item (passed)
+    up, dn = (min(2.5, speed), min(TRANSIT_DN, speed)) if moving else (2.5, 1.5)
     lg = _leg(d, speed, up, dn)
     down = lg.duration * (BLOCKED_TIME_FACTOR if blocked else 1.0)
     return level + down, 0.0 if blocked else lg.ramp.duration, lg.duration

@@ -20,24 +20,27 @@ viewpoint stopped at keeps the ``stop`` mode's items
 (:mod:`gcs_planner.mission.flavours`), with a hold of at most
 :data:`~gcs_planner.mission.capture.MOVE_STOP_HOLD_S` (its ROI has turned the vehicle
 on the leg in). Before a transit (the next stop is not a
-viewpoint) the speeds are set back to the cruise speed and WPNav's defaults, and the
-ROI is ended, as in the ``stop`` mode.
+viewpoint) the speeds are set back to the cruise speed and WPNav's defaults, the descent
+at :data:`TRANSIT_DN`, and the ROI is ended, as in the ``stop`` mode; a route that
+returns over home above RTL_ALT descends to it there before the RTL.
 """
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 from gcs_planner.mission import builders as b
-from gcs_planner.mission.capture import MOVE_STOP_HOLD_S, CapturePlan, Shot, leg_speed_item
+from gcs_planner.mission.capture import MOVE_STOP_HOLD_S, TRANSIT_DN, CapturePlan, Shot, leg_speed_item
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import PhotoPoint
 from gcs_planner.routing.route import Route, RouteWaypoint
+from gcs_planner.routing.stitch import RETURN_ALT
 
 if TYPE_CHECKING:
     from gcs_planner.mission.encoders import ArduPilotEncoder, Placer
 
-#: WPNAV_SPEED_UP / _DN defaults (m/s), restored before a transit
+#: WPNAV_SPEED_UP / _DN defaults (m/s), restored before a detour at the tower
 DEFAULT_UP, DEFAULT_DN = 2.5, 1.5
 
 
@@ -55,10 +58,11 @@ class _Speeds:
         self.now[kind] = value
         return [b.do_change_speed(value, kind)]
 
-    def restore(self) -> list[MissionItem]:
+    def restore(self, transit: bool = False) -> list[MissionItem]:
+        """The cruise speed and WPNav's vertical defaults (``transit``: the transit descent)."""
         out = self.set(1, self.cruise)
         out += self.set(2, DEFAULT_UP)
-        return out + self.set(3, DEFAULT_DN)
+        return out + self.set(3, TRANSIT_DN if transit else DEFAULT_DN)
 
 
 def move_route_items(route: Route, enc: "ArduPilotEncoder", placer: "Placer", items: list[MissionItem],
@@ -67,6 +71,7 @@ def move_route_items(route: Route, enc: "ArduPilotEncoder", placer: "Placer", it
     shots = plan.by_label()
     wps = route.waypoints
     speeds = _Speeds(route.cruise_speed)
+    items.extend(speeds.set(3, TRANSIT_DN))  # the way in to the first tower
     points: list[PhotoPoint] = []
     roi_for: str | None = None  # the viewpoint whose ROI is in force
     for i, wp in enumerate(wps):
@@ -112,12 +117,28 @@ def move_route_items(route: Route, enc: "ArduPilotEncoder", placer: "Placer", it
             elif j == i + 1:
                 items.extend(speeds.set(1, speeds.cruise))
         else:
-            items.extend(speeds.restore())
+            items.extend(speeds.restore(transit=True))
             items.extend(enc.depart(False))
             roi_for = None
         points.append(PhotoPoint(vp.label, nav_seq, photo_seq, vp.heading_deg % 360.0,
                                  vp.gimbal_pitch_deg, hold))
+    items.extend(_down_over_home(wps, enc, placer, speeds))
     return points
+
+
+def _down_over_home(wps: tuple[RouteWaypoint, ...], enc: "ArduPilotEncoder", placer: "Placer",
+                    speeds: _Speeds) -> list[MissionItem]:
+    """A pass-through point over home at :data:`~gcs_planner.routing.stitch.RETURN_ALT`
+    when the route returns higher: the way down the take-off's own column at
+    :data:`TRANSIT_DN`, where the RTL that follows would descend at WPNAV_SPEED_DN (its
+    LAND_SPEED_HIGH 0); the RTL then starts at its RTL_ALT, over home."""
+    if not wps:
+        return []
+    x, y, z = wps[-1].position
+    if math.hypot(x, y) > 0.5 or z <= RETURN_ALT + 1.0:
+        return []
+    lat, lon, alt = placer.place((x, y, RETURN_ALT))
+    return speeds.set(3, TRANSIT_DN) + [enc.transit(lat, lon, alt, placer.item_frame)]
 
 
 def _next_viewpoint(wps: tuple[RouteWaypoint, ...], i: int) -> int | None:
