@@ -60,14 +60,17 @@ def _ceiling(plan: dict, summary: dict) -> None:
     plan["gcsPlanner"]["fenceMaxAltitude"] = 20.0  # the waypoints fly at ~41 m
 
 
-WP = r"mission item 3 \(NAV_WAYPOINT"  # the first waypoint: QGC item 3 (seq 3: home is 0)
+#: the first waypoint: its QGC item number is its index + 1 (home is seq 0; the move mission's
+#: speed items come before it)
+FIRST_WP = _first_waypoint(json.loads((SINGLE / "mission.plan").read_text()))
+WP = rf"mission item {FIRST_WP + 1} \(NAV_WAYPOINT"
 EDITS = [
     (_far, rf"{WP}.* is outside fence shape 1"),
     (_high, rf"{WP}.* is at 2000.0 m above home, over the fence ceiling \d+ m"),
     (_low, rf"{WP}.* is at -50.0 m above home, 50.0 m below the ground in scene.json"),
     (_fence_corner, r"fence vertex 1 \(shape 1\) .* is \d{4} m from the home and from every item"),
     (_powers, r"summary.json: uav_battery.(cruise|hover)_power_w: got 1.0, expected a value in \[10"),
-    (_nan_latitude, r"mission.items\[2\].params\[4:6\]: latitude of NAV_WAYPOINT is not a finite number"),
+    (_nan_latitude, rf"mission.items\[{FIRST_WP}\].params\[4:6\]: latitude of NAV_WAYPOINT is not a finite number"),
     (_ceiling, rf"mission item 1 \(NAV_TAKEOFF.* is at 41.3 m above home, over the fence ceiling 20 m"),
 ]
 
