@@ -58,7 +58,9 @@ if TYPE_CHECKING:
 #: first photo point from the crossing altitude, the way down over home before the RTL:
 #: :mod:`gcs_planner.mission.move_items`): ArduCopter's own default for a pilot's descent
 #: (PILOT_SPEED_DN 0: PILOT_SPEED_UP, 2.5 m/s), in open air; WPNAV_SPEED_DN's 1.5 m/s is
-#: kept at the tower. Line-100's sorties descend 20-60 m per tower and 45 m over home
+#: set again before a detour at the tower, and a photo leg that descends sets its own
+#: (the time model reads whichever is in force). Line-100's sorties descend 20-60 m per
+#: tower and 45 m over home
 TRANSIT_DN = 2.5
 MIN_MOVE_SPEED = 0.3  #: m/s: below this a viewpoint is stopped at (the pass would take longer)
 MAX_YAW_RATE_DPS = 30.0  #: deg/s a leg may ask of the vehicle's yaw (ArduCopter ATC_SLEW_YAW: 60)
