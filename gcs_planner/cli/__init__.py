@@ -100,11 +100,17 @@ class LazyGroup(click.Group):
                    "each; or $GCS_PLANNER_MAX_TOWERS).")
 def cli(max_input_mb: float | None, max_towers: int | None) -> None:
     """Plan, upload and fly UAV inspection missions around transmission towers."""
-    from gcs_planner.config.tower_limit import set_max_towers
     from gcs_planner.input_file import set_max_input_mb
 
     set_max_input_mb(max_input_mb)
-    set_max_towers(max_towers)
+    # importing tower_limit imports the whole config package (the site loader, the scene,
+    # scipy: about 1 s of CPU); a command that reads no site (``sim``, ``fly``, ``upload``)
+    # need not pay it. Not yet imported, the limit is at its default already; imported (an
+    # earlier command of this process), it is set or reset here, as before.
+    if max_towers is not None or "gcs_planner.config.tower_limit" in sys.modules:
+        from gcs_planner.config.tower_limit import set_max_towers
+
+        set_max_towers(max_towers)
 
 
 def main(argv: list[str] | None = None) -> None:
