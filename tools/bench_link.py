@@ -25,7 +25,6 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
-import os
 import statistics
 import subprocess
 import sys
@@ -46,6 +45,7 @@ from gcs_planner.link.connection import LinkOptions, connect  # noqa: E402
 from gcs_planner.link.transfer.client import MissionClient  # noqa: E402
 from gcs_planner.link.transfer.verify import upload_verified  # noqa: E402
 from gcs_planner.mission.items import MISSION_CAPACITY, MissionItem  # noqa: E402
+from gcs_planner.fileio import write_atomic  # noqa: E402
 
 VEHICLES = ("sitl", "sim")
 SITL_HOME = (28.2, 112.9, 86.0)
@@ -191,9 +191,7 @@ def main() -> None:
             "vehicles": {"sitl": "ArduCopter V4.7.0-dev SITL (../shared/sitl)",
                          "sim": "gcs-planner sim --personality ardupilot (own process)"}}
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = args.out.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps({"meta": meta, "summary": rows, "runs": runs}, indent=2) + "\n")
-    os.replace(tmp, args.out)
+    write_atomic(args.out, json.dumps({"meta": meta, "summary": rows, "runs": runs}, indent=2) + "\n")
     print(f"\nwrote {args.out}")
 
 

@@ -40,6 +40,7 @@ from gcs_planner.link.connection import LinkOptions, connect  # noqa: E402
 from gcs_planner.link.transfer.client import MissionClient  # noqa: E402
 from gcs_planner.link.transfer.verify import upload_verified  # noqa: E402
 from gcs_planner.mission.items import MissionItem  # noqa: E402
+from gcs_planner.fileio import write_atomic  # noqa: E402
 
 BACKENDS = ("native", "mavsdk")
 #: backends of earlier runs, still summarised from the JSON
@@ -203,9 +204,7 @@ def meta_for(seeds: int | str) -> dict:
 
 def write_json(path: Path, meta: dict, rows: list[dict], runs: list[dict]) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps({"meta": meta, "summary": rows, "runs": runs}, indent=2) + "\n")
-    os.replace(tmp, path)
+    write_atomic(path, json.dumps({"meta": meta, "summary": rows, "runs": runs}, indent=2) + "\n")
     print(f"\nwrote {path}")
 
 

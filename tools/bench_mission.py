@@ -31,6 +31,7 @@ sys.path.insert(0, str(REPO))
 from gcs_planner.app.plan import plan_site  # noqa: E402
 from gcs_planner.config import load_site  # noqa: E402
 from gcs_planner.errors import PlanningError  # noqa: E402
+from gcs_planner.fileio import write_atomic  # noqa: E402
 
 PLANNERS = ("rrt", "layered-connect", "layered")
 
@@ -150,9 +151,7 @@ def main(argv: list[str] | None = None) -> int:
            "baseline": baseline, "target_per_tower_s": 5.0, "planners": results}
     doc = _json_safe(doc)
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = args.out.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
-    tmp.replace(args.out)
+    write_atomic(args.out, json.dumps(doc, indent=2) + "\n")
     return 0
 
 

@@ -39,6 +39,7 @@ from gcs_planner.config import (  # noqa: E402
 from gcs_planner.geo import GeoPoint, LocalFrame  # noqa: E402
 from gcs_planner.scene import build_scene  # noqa: E402
 from gcs_planner.scene.build import scene_from_scenario  # noqa: E402
+from gcs_planner.fileio import write_atomic  # noqa: E402
 
 RADIUS = 0.3
 
@@ -132,9 +133,7 @@ def main(argv: list[str] | None = None) -> int:
     doc = {"bench": "scene", "runs": args.runs, "queries": args.queries, "radius": RADIUS,
            "line_build_s": build_s, "cpu_count": os.cpu_count(), "rows": rows}
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = args.out.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
-    os.replace(tmp, args.out)
+    write_atomic(args.out, json.dumps(doc, indent=2) + "\n")
     print(f"line scene build {build_s:.2f} s; wrote {args.out}")
     return 0
 

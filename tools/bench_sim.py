@@ -43,6 +43,7 @@ from pymavlink.dialects.v20 import ardupilotmega as C  # noqa: E402
 from sim_helpers import DEFAULT_HOME, MavClient, start_sim  # noqa: E402
 
 from gcs_planner.mission.items import MissionItem  # noqa: E402
+from gcs_planner.fileio import write_atomic  # noqa: E402
 
 HOME = DEFAULT_HOME
 WIND = 3.0  # m/s gust strength: exercises the seeded wind model
@@ -232,9 +233,7 @@ def main() -> None:
     }
     _print_table(result)
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = args.out.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(result, indent=2) + "\n")
-    os.replace(tmp, args.out)
+    write_atomic(args.out, json.dumps(result, indent=2) + "\n")
     print(f"wrote {args.out.relative_to(REPO) if args.out.is_relative_to(REPO) else args.out}")
 
 

@@ -29,6 +29,10 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from gcs_planner.fileio import write_atomic  # noqa: E402
+
 ARGS = ["-c", "from gcs_planner.cli import main; main()", "sim", "--listen", "udp:127.0.0.1:0"]
 
 
@@ -80,9 +84,7 @@ def main() -> None:
     if args.against:
         print(f"{'CPU ratio this / against':40s} {result['cpu_ratio_this_over_against']:7.2f}")
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = args.out.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(result, indent=2) + "\n")
-    os.replace(tmp, args.out)
+    write_atomic(args.out, json.dumps(result, indent=2) + "\n")
     print(f"wrote {args.out.relative_to(REPO) if args.out.is_relative_to(REPO) else args.out}")
 
 
