@@ -90,6 +90,31 @@ def test_the_velocity_at_the_shutter_is_between_the_samples_around_it(tmp_path: 
     assert shot.velocity == pytest.approx((2.0, 0.0, 0.0))
 
 
+def test_the_yaw_rate_at_the_shutter_is_between_the_attitudes_around_it(tmp_path: Path) -> None:
+    """Ending a slew at the shot: yaw 0 deg at 1.0 rad/s before it, 40 deg at 0 after it, the
+    shutter at 30 deg. By hand: three quarters of the turn, 1.0 + 0.75 (0 - 1.0) = 0.25 rad/s
+    (the latest ATTITUDE alone said 1.0)."""
+    frame = LocalFrame(HOME)
+    g = frame.to_geodetic((0.0, -5.0, 10.0))
+    lat, lon = int(round(g.lat * 1e7)), int(round(g.lon * 1e7))
+    gpi = mav2.MAVLink_global_position_int_message(1000, lat, lon, 110_000, 10_000, 0, 0, 0, 0)
+
+    def att(t_ms, yaw_deg, rate):
+        return mav2.MAVLink_attitude_message(t_ms, 0.0, 0.0, math.radians(yaw_deg), 0.0, 0.0, rate)
+
+    feedback = mav2.MAVLink_camera_feedback_message(0, 0, 0, 0, lat, lon, 110.0, 10.0, 0.0, 0.0,
+                                                    30.0, 0.0, 0, 1)
+    (shot,) = read_shots(_tlog(tmp_path / "y.tlog", [gpi, att(1000, 0.0, 1.0), feedback,
+                                                     att(1500, 40.0, 0.0)]), HOME)
+    assert shot.yaw_rate_rad_s == pytest.approx(0.25)
+    # across north: 350 -> 10 deg, the shutter at 0: half-way
+    feedback = mav2.MAVLink_camera_feedback_message(0, 0, 0, 0, lat, lon, 110.0, 10.0, 0.0, 0.0,
+                                                    0.0, 0.0, 0, 1)
+    (shot,) = read_shots(_tlog(tmp_path / "n.tlog", [gpi, att(1000, 350.0, 0.4), feedback,
+                                                     att(1500, 10.0, 0.2)]), HOME)
+    assert shot.yaw_rate_rad_s == pytest.approx(0.3)
+
+
 def _judge(tmp_path: Path, vx_cm_s: int, exposure_s: float):
     shots = read_shots(_feedback_flight(tmp_path, vx_cm_s), HOME)
     target = PhotoTarget("T1/x", "insulator", (0.0, 0.0, 10.0), 1.0)

@@ -19,7 +19,10 @@ between the sample before the photo message and the one after it, by where the s
 between the two samples' positions (clock-free: the photo and position messages carry
 different time bases, and a telemetry stream at 2-4 Hz is 0.25-0.5 s apart, in which a
 vehicle slowing into a shot changes its speed by up to ~1 m/s); the latest sample alone
-when none follows. The yaw rate is the latest ``ATTITUDE.yawspeed``, the gimbal's pitch rate
+when none follows. The yaw rate is ``ATTITUDE.yawspeed`` at the shutter the same way:
+between the ATTITUDE before the photo message and the one after it, by where the shot's
+yaw lies between theirs (a loaded built-in vehicle at 60x sends ATTITUDE a vehicle second or
+more apart, and the one before a passing shot could still be slewing to it at 60 deg/s), the gimbal's pitch rate
 the change between its last two reports (or ``GIMBAL_DEVICE_ATTITUDE_STATUS``'s own
 rate). Each photo is paired with the planned photo point nearest where it was taken
 (one to one, as :mod:`gcs_planner.analysis.tracking` pairs them) and judged against that
@@ -143,7 +146,9 @@ def read_shots(tlog: str | Path, home: GeoPoint) -> list[FlownShot]:
     log = mavutil.mavlink_connection(str(tlog), dialect="ardupilotmega")
     latest = _Latest(frame, home)
     streams: dict[str, dict[int, FlownShot]] = {}
-    waiting: list[tuple[FlownShot, tuple | None, tuple]] = []  # for the next position sample
+    # shots waiting for the next position sample (velocity) and the next ATTITUDE (yaw rate)
+    waiting_v: list[tuple[FlownShot, tuple | None, tuple]] = []
+    waiting_r: list[tuple[FlownShot, float, float, float]] = []
     wanted = ["GLOBAL_POSITION_INT", "ATTITUDE", *_MOUNTS, FEEDBACK, IMAGE_CAPTURED]
     try:
         while (msg := log.recv_match(type=wanted)) is not None:
@@ -154,21 +159,44 @@ def read_shots(tlog: str | Path, home: GeoPoint) -> list[FlownShot]:
                 shot = _shot(msg, latest, frame, home)
                 if shot is not None and shot.index not in streams.setdefault(kind, {}):
                     streams[kind][shot.index] = shot
-                    waiting.append((shot, latest.position, latest.velocity))
+                    waiting_v.append((shot, latest.position, latest.velocity))
+                    vehicle_yaw = float(msg.yaw) % 360.0 if kind == FEEDBACK else shot.heading_deg
+                    waiting_r.append((shot, vehicle_yaw, latest.yaw_deg, latest.yaw_rate))
             else:
                 latest.update(msg)
-                if kind == "GLOBAL_POSITION_INT" and waiting:
-                    for shot, p0, v0 in waiting:
+                if kind == "GLOBAL_POSITION_INT" and waiting_v:
+                    for shot, p0, v0 in waiting_v:
+                        now = streams[shot.source][shot.index]
                         streams[shot.source][shot.index] = replace(
-                            shot, velocity=_between(shot.position, p0, v0, latest.position,
-                                                    latest.velocity))
-                    waiting = []
+                            now, velocity=_between(shot.position, p0, v0, latest.position,
+                                                   latest.velocity))
+                    waiting_v = []
+                elif kind == "ATTITUDE" and waiting_r:
+                    for shot, yaw, y0, r0 in waiting_r:
+                        now = streams[shot.source][shot.index]
+                        streams[shot.source][shot.index] = replace(
+                            now, yaw_rate_rad_s=_rate_between(yaw, y0, r0, latest.yaw_deg,
+                                                              latest.yaw_rate))
+                    waiting_r = []
     finally:
         log.close()
     if not streams:
         return []
     best = max(streams, key=lambda s: (len(streams[s]), s == IMAGE_CAPTURED))
     return list(streams[best].values())
+
+
+def _rate_between(yaw: float, y0: float, r0: float, y1: float, r1: float) -> float:
+    """The yaw rate at a shot of yaw ``yaw`` (deg) between ATTITUDE samples (y0, r0) and
+    (y1, r1): linear in where ``yaw`` lies on the shorter turn y0 -> y1 (clamped); the mean
+    when they hardly differ (< 0.5 deg: not turning, both rates near zero anyway)."""
+    if not math.isfinite(y0):
+        return r1
+    turn = (y1 - y0 + 180.0) % 360.0 - 180.0
+    if abs(turn) < 0.5:
+        return 0.5 * (r0 + r1)
+    w = min(1.0, max(0.0, ((yaw - y0 + 180.0) % 360.0 - 180.0) / turn))
+    return r0 + w * (r1 - r0)
 
 
 def _between(at: tuple, p0: tuple | None, v0: tuple, p1: tuple | None, v1: tuple) -> tuple:
