@@ -80,7 +80,7 @@ class _Latest:
         self._frame, self._home = frame, home
         self.time_s = 0.0
         self.velocity = (0.0, 0.0, 0.0)
-        self.position: tuple[float, float, float] | None = None  #: of the latest sample, ENU
+        self._fix: tuple[float, float, float] | None = None  # the latest sample's lat, lon, alt
         self.yaw_rate = 0.0
         self.yaw_deg = math.nan
         self.mount: list[tuple[float, float, float, float]] = []  # (t, pitch, roll, rel yaw)
@@ -92,8 +92,7 @@ class _Latest:
             self.time_s = msg.time_boot_ms / 1e3
             # NED cm/s -> ENU m/s
             self.velocity = (msg.vy / 100.0, msg.vx / 100.0, -msg.vz / 100.0)
-            self.position = tuple(float(v) for v in self._frame.to_enu(
-                msg.lat / 1e7, msg.lon / 1e7, self._home.alt + msg.relative_alt / 1e3))
+            self._fix = (msg.lat / 1e7, msg.lon / 1e7, self._home.alt + msg.relative_alt / 1e3)
         elif kind == "ATTITUDE":
             self.yaw_rate = float(msg.yawspeed)
             self.yaw_deg = math.degrees(msg.yaw) % 360.0
@@ -103,6 +102,11 @@ class _Latest:
                 self.mount = (self.mount + [(self.time_s, *angles)])[-2:]
                 rate = getattr(msg, "angular_velocity_y", None) if kind == _MOUNTS[1] else None
                 self.mount_rate = float(rate) if rate is not None and math.isfinite(rate) else None
+
+    @property
+    def position(self) -> tuple[float, float, float] | None:
+        """The latest sample's position, ENU m (converted only where a shot needs it)."""
+        return None if self._fix is None else tuple(float(v) for v in self._frame.to_enu(*self._fix))
 
     def pitch_rate(self) -> float:
         """rad/s: the gimbal's own rate, or the change between its last two reports."""
