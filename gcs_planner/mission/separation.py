@@ -27,7 +27,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gcs_planner.config.fleet import FleetRules
 from gcs_planner.mission.trajectory import Trajectory
+
+_FLEET = FleetRules()  # fleet.yaml's defaults: the proof's, so the two cannot drift apart
 
 
 @dataclass(frozen=True)
@@ -54,11 +57,11 @@ class SeparationRules:
         distance both may close in half of it at their top speeds).
     """
 
-    separation_m: float = 30.0
-    vertical_m: float = 15.0
-    time_error: float = 0.03
-    start_error_s: float = 10.0
-    ground_s: float = 30.0
+    separation_m: float = _FLEET.separation_m
+    vertical_m: float = _FLEET.vertical_m
+    time_error: float = _FLEET.time_error
+    start_error_s: float = _FLEET.start_error_s
+    ground_s: float = _FLEET.ground_s
     dt: float = 0.5
 
 
