@@ -22,9 +22,9 @@ vehicle slowing into a shot changes its speed by up to ~1 m/s); the latest sampl
 when none follows. The yaw rate is ``ATTITUDE.yawspeed`` at the shutter the same way:
 between the ATTITUDE before the photo message and the one after it, by where the shot's
 yaw lies between theirs (a loaded built-in vehicle at 60x sends ATTITUDE a vehicle second or
-more apart, and the one before a passing shot could still be slewing to it at 60 deg/s), the gimbal's pitch rate
-the change between its last two reports (or ``GIMBAL_DEVICE_ATTITUDE_STATUS``'s own
-rate). Each photo is paired with the planned photo point nearest where it was taken
+more apart, and the one before a passing shot could still be slewing to it at 60 deg/s).
+The gimbal's pitch rate is the change between its last two reports (or
+``GIMBAL_DEVICE_ATTITUDE_STATUS``'s own rate). Each photo is paired with the planned photo point nearest where it was taken
 (one to one, as :mod:`gcs_planner.analysis.tracking` pairs them) and judged against that
 point's target with :func:`gcs_planner.routing.photo_check.judge_photo`, the same
 judgement as the plan's.
