@@ -2,14 +2,14 @@
 
 A sortie is a run of consecutive towers (a tower's photo set is never split), flown
 from a take-off point: of the site's ``launch_points`` near its first tower and a free
-spot beside that tower, the one that makes its transit shortest. Each candidate sortie is planned like any site (its
-transit from and back to the take-off point is planned and re-checked like every other
-leg; the towers just outside it stay in its scene as obstacles), and its cost is the
-planned mission's time and energy (:func:`gcs_planner.mission.sortie_energy.mission_cost`:
-the flight-time model's seconds, the ones ``plan`` prints, split by phase times the
-battery's powers). A
-sortie that does not fit is shrunk by the ratio it overshoots and planned again; one
-that fits with room is grown once. So every sortie written has been planned and costed.
+spot beside that tower, the one that makes its transit shortest. Each candidate sortie
+is planned like any site (its transit from and back to the take-off point is planned and
+re-checked like every other leg; the towers just outside it stay in its scene as
+obstacles), and its cost is the planned mission's time and energy
+(:func:`gcs_planner.mission.sortie_energy.mission_cost`: the flight-time model's seconds,
+the ones ``plan`` prints, split by phase times the battery's powers). A sortie that does
+not fit is shrunk by the ratio it overshoots and planned again; one that fits with room
+is grown once. So every sortie written has been planned and costed.
 """
 
 from __future__ import annotations
@@ -98,8 +98,13 @@ def transit_m(site: Site, home: GeoPoint, first: int, last: int) -> float:
     """Horizontal metres from ``home`` to tower ``first`` plus from tower ``last`` back
     (1-based): the part of a sortie's transit its take-off point decides."""
     frame = LocalFrame(home)
-    return sum(math.hypot(*frame.to_enu(t.lat, t.lon, t.ground_alt)[:2])
+    return sum(_ground_m(frame, t.lat, t.lon, t.ground_alt)
                for t in (site.towers[first - 1], site.towers[last - 1]))
+
+
+def _ground_m(frame: LocalFrame, lat: float, lon: float, alt: float) -> float:
+    """Horizontal metres from ``frame``'s origin to a place."""
+    return math.hypot(*frame.to_enu(lat, lon, alt)[:2])
 
 
 def launch_reach_m(site: Site) -> float:
@@ -119,7 +124,7 @@ def _nearest_launches(site: Site, first: int) -> tuple[list[tuple[int, float]], 
         return [], []
     tower = site.towers[first - 1]
     frame = LocalFrame(GeoPoint(tower.lat, tower.lon, tower.ground_alt))
-    dist = [math.hypot(*frame.to_enu(p.lat, p.lon, p.alt)[:2]) for p in site.launch_points]
+    dist = [_ground_m(frame, p.lat, p.lon, p.alt) for p in site.launch_points]
     nearest = sorted(range(len(dist)), key=dist.__getitem__)[:LAUNCH_CANDIDATES]
     reach = launch_reach_m(site)
     return ([(k, dist[k]) for k in nearest if dist[k] <= reach],
