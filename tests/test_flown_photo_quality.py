@@ -113,6 +113,13 @@ def test_the_yaw_rate_at_the_shutter_is_between_the_attitudes_around_it(tmp_path
     (shot,) = read_shots(_tlog(tmp_path / "n.tlog", [gpi, att(1000, 350.0, 0.4), feedback,
                                                      att(1500, 10.0, 0.2)]), HOME)
     assert shot.yaw_rate_rad_s == pytest.approx(0.3)
+    # a still shot, then the slew to the next target starts (from a built-in flight that a
+    # mean of the two rates judged 0.32 px): the shot's yaw is the one before it, so 0
+    feedback = mav2.MAVLink_camera_feedback_message(0, 0, 0, 0, lat, lon, 110.0, 10.0, 0.0, 0.0,
+                                                    60.0, 0.0, 0, 1)
+    (shot,) = read_shots(_tlog(tmp_path / "s.tlog", [gpi, att(1000, 60.0, 0.0), feedback,
+                                                     att(1100, 59.74, -0.18)]), HOME)
+    assert shot.yaw_rate_rad_s == pytest.approx(0.0, abs=1e-4)  # float32 yaws; the mean: -0.09
 
 
 def _judge(tmp_path: Path, vx_cm_s: int, exposure_s: float):

@@ -192,27 +192,31 @@ def read_shots(tlog: str | Path, home: GeoPoint) -> list[FlownShot]:
 
 def _rate_between(yaw: float, y0: float, r0: float, y1: float, r1: float) -> float:
     """The yaw rate at a shot of yaw ``yaw`` (deg) between ATTITUDE samples (y0, r0) and
-    (y1, r1): linear in where ``yaw`` lies on the shorter turn y0 -> y1 (clamped); the mean
-    when they hardly differ (< 0.5 deg: not turning, both rates near zero anyway)."""
+    (y1, r1): linear in where ``yaw`` lies on the shorter turn y0 -> y1 (clamped). Where the
+    two yaws are equal the smaller rate: a yaw that did not change agrees with it, and the
+    other is a turn starting or ending beside the shot (a stopped shot, then the slew to the
+    next target: a mean of the two judged 5 deg/s, 0.32 px, at a still shot)."""
     if not math.isfinite(y0):
         return r1
     turn = (y1 - y0 + 180.0) % 360.0 - 180.0
-    if abs(turn) < 0.5:
-        return 0.5 * (r0 + r1)
+    if abs(turn) < 1e-6:
+        return min(r0, r1, key=abs)
     w = min(1.0, max(0.0, ((yaw - y0 + 180.0) % 360.0 - 180.0) / turn))
     return r0 + w * (r1 - r0)
 
 
 def _between(at: tuple, p0: tuple | None, v0: tuple, p1: tuple | None, v1: tuple) -> tuple:
     """The velocity at ``at`` between samples (p0, v0) and (p1, v1): linear in where ``at``
-    projects onto the segment p0 -> p1 (clamped to it); the mean when the vehicle hardly
-    moved between them (< 1 cm: a hover, where both are near zero anyway)."""
+    projects onto the segment p0 -> p1 (clamped to it); where the two positions are equal
+    the slower sample (as for the yaw rate in :func:`_rate_between`)."""
     if p0 is None or p1 is None:
         return v0 if p0 is not None else v1
     a, b, x = np.asarray(p0), np.asarray(p1), np.asarray(at)
     d = b - a
     n2 = float(d @ d)
-    w = 0.5 if n2 < 1e-4 else min(1.0, max(0.0, float((x - a) @ d) / n2))
+    if n2 < 1e-12:
+        return min(v0, v1, key=lambda v: float(np.linalg.norm(v)))
+    w = min(1.0, max(0.0, float((x - a) @ d) / n2))
     return tuple(float(u + w * (v - u)) for u, v in zip(v0, v1))
 
 
