@@ -18,6 +18,7 @@ from gcs_planner.mission.capture import (
     SPEED_MARGIN,
     TRANSIT_DN,
     CaptureMode,
+    TimeCosts,
     leg_speed_item,
     order_by_time,
     plan_capture,
@@ -160,6 +161,47 @@ def test_time_order_is_the_brute_force_optimum_of_its_cost_on_a_small_case() -> 
     costs = time_costs(np.array([0.0, -5.0, 40.0]), vps, None, "move", 5.0, constant(1.2))
     best = min(costs.sequence_s(list(o)) for o in itertools.permutations(range(len(vps))))
     assert costs.sequence_s(order_by_time(costs)) == pytest.approx(best, rel=1e-9)
+
+
+def _one_by_one(costs: TimeCosts, order: list[int], max_rounds: int = 8) -> list[int]:
+    """The first-improvement 2-opt / or-opt search priced one candidate at a time (the
+    search order_by_time screened in batches must give the same order)."""
+    n, best = len(order), costs.sequence_s(order)
+    for _ in range(max_rounds):
+        improved = False
+        for i in range(n - 1):
+            for j in range(i + 1, n):
+                cand = order[:i] + order[i:j + 1][::-1] + order[j + 1:]
+                c = costs.sequence_s(cand)
+                if c < best - 1e-6:
+                    order, best, improved = cand, c, True
+        for i in range(n):
+            for j in range(n):
+                if i == j:
+                    continue
+                cand = order[:i] + order[i + 1:]
+                cand.insert(j, order[i])
+                c = costs.sequence_s(cand)
+                if c < best - 1e-6:
+                    order, best, improved = cand, c, True
+        if not improved:
+            break
+    return order
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_the_batched_time_order_search_equals_the_one_by_one_search(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 26))
+    pts = rng.uniform(-20.0, 20.0, (n + 1, 3))
+    leg_s = np.linalg.norm(pts[:, None] - pts[None], axis=2) / 3.0 + rng.uniform(0.0, 4.0, (n + 1, n + 1))
+    costs = TimeCosts(leg_s, rng.uniform(0.0, 2.0, (n + 1, n + 1)), rng.uniform(0.0, 3.0, n + 1),
+                      rng.random((n + 1, n + 1)) < 0.3, pts, bool(seed % 3),
+                      rng.uniform(0.0, 30.0, n + 1) if seed % 2 else None)
+    start = [int(k) for k in rng.permutation(n)]
+    assert order_by_time(costs, starts=[start]) == min(
+        (_one_by_one(costs, o) for o in [order_by_time(costs, max_rounds=0), start]),
+        key=lambda o: (costs.sequence_s(o), o))
 
 
 def test_time_order_makes_one_descent_down_two_columns() -> None:

@@ -317,6 +317,33 @@ class TimeCosts:
             total -= float(saved[passing].sum())
         return total + float(self.hold[c][stop].sum())
 
+    def sequences_s(self, orders: np.ndarray) -> np.ndarray:
+        """:meth:`sequence_s` of each row of ``orders`` (k, n) at once.
+
+        Equal to it up to rounding (the masked sums add zeros, which regroups numpy's
+        pairwise sums): a screen, not a price (:func:`_improve` prices what it keeps
+        with :meth:`sequence_s`)."""
+        orders = np.asarray(orders, int)
+        tour = np.concatenate([np.zeros((len(orders), 1), int), orders + 1], axis=1)
+        if tour.shape[1] < 2:
+            return np.zeros(len(orders))
+        a, c = tour[:, :-1], tour[:, 1:]
+        total = self.leg[a, c].sum(axis=1)
+        if self.exit is not None:
+            total = total + self.exit[tour[:, -1]]
+        if not self.moving:
+            return total + self.hold[c].sum(axis=1)
+        stop = self.slew_stop[a, c].copy()
+        if tour.shape[1] > 2:
+            p0, p1, p2 = self.pts[tour[:, :-2]], self.pts[tour[:, 1:-1]], self.pts[tour[:, 2:]]
+            u, w = p1 - p0, p2 - p1
+            nu, nw = np.linalg.norm(u, axis=2), np.linalg.norm(w, axis=2)
+            cos = np.einsum("kij,kij->ki", u, w) / np.maximum(nu * nw, 1e-12)
+            stop[:, :-1] |= cos < math.cos(math.radians(MAX_PASS_TURN_DEG))
+            saved = np.minimum(self.ramp[tour[:, :-2], tour[:, 1:-1]], self.ramp[tour[:, 1:-1], tour[:, 2:]])
+            total = total - np.where(~stop[:, :-1], saved, 0.0).sum(axis=1)
+        return total + np.where(stop, self.hold[c], 0.0).sum(axis=1)
+
 
 def time_costs(start: np.ndarray, viewpoints: Sequence[Viewpoint], path_of: "Callable | None",
                mode: CaptureMode | str, cruise: float, bound: SpeedBound | None = None,
@@ -437,29 +464,62 @@ def order_by_time(costs: TimeCosts, max_rounds: int = 8, starts: Sequence[Sequen
     return min(found, key=lambda o: (costs.sequence_s(o), o))
 
 
+#: s: the screen's candidates within this of an improvement are priced exactly (the
+#: batched sums differ from :meth:`TimeCosts.sequence_s` by ~1e-12 s)
+SCREEN_TOL_S = 1e-7
+
+
 def _improve(costs: TimeCosts, order: list[int], max_rounds: int) -> list[int]:
+    """First-improvement 2-opt and or-opt on :meth:`TimeCosts.sequence_s`.
+
+    Each sweep over the second index is screened in one batch (:meth:`TimeCosts.sequences_s`)
+    and only the candidates the screen passes are priced one by one, in order; the first
+    that improves is taken and the sweep goes on from the next index with the new order,
+    as a one-by-one search would: the same order comes out, ~10x sooner (tests/test_capture.py
+    checks it against the one-by-one search)."""
     n = len(order)
     best = costs.sequence_s(order)
+    pos = np.arange(n)[None, :]
     for _ in range(max_rounds):
         improved = False
         for i in range(n - 1):
-            for j in range(i + 1, n):
-                cand = order[:i] + order[i:j + 1][::-1] + order[j + 1:]
-                c = costs.sequence_s(cand)
-                if c < best - 1e-6:
-                    order, best, improved = cand, c, True
+            j0 = i + 1
+            while j0 < n:
+                js = np.arange(j0, n)[:, None]
+                flip = (pos >= i) & (pos <= js)  # 2-opt: reverse order[i..j]
+                j_hit, order, best = _first_better(costs, order, best, np.where(flip, i + js - pos, pos), js)
+                if j_hit is None:
+                    break
+                improved, j0 = True, j_hit + 1
         for i in range(n):  # or-opt: move one point elsewhere
-            for j in range(n):
-                if i == j:
-                    continue
-                cand = order[:i] + order[i + 1:]
-                cand.insert(j, order[i])
-                c = costs.sequence_s(cand)
-                if c < best - 1e-6:
-                    order, best, improved = cand, c, True
+            j0 = 0
+            while j0 < n:
+                js = np.array([j for j in range(j0, n) if j != i])[:, None]
+                if js.size == 0:
+                    break
+                q = np.where(pos < js, pos, pos - 1)  # order without i, then i put in at j
+                src = np.where(pos == js, i, np.where(q < i, q, q + 1))
+                j_hit, order, best = _first_better(costs, order, best, src, js)
+                if j_hit is None:
+                    break
+                improved, j0 = True, j_hit + 1
         if not improved:
             break
     return order
+
+
+def _first_better(costs: TimeCosts, order: list[int], best: float, index: np.ndarray,
+                  js: np.ndarray) -> tuple[int | None, list[int], float]:
+    """(its j, it, its seconds) of the first candidate ``order[index[k]]`` that beats ``best``
+    by 1e-6 s, else (None, order, best)."""
+    cands = np.asarray(order)[index]
+    screen = costs.sequences_s(cands)
+    for k in np.flatnonzero(screen < best - 1e-6 + SCREEN_TOL_S):
+        cand = cands[k].tolist()
+        c = costs.sequence_s(cand)
+        if c < best - 1e-6:
+            return int(js[k, 0]), cand, c
+    return None, order, best
 
 
 def _leg(d: np.ndarray, speed: float, up: float, dn: float):  # noqa: ANN202
