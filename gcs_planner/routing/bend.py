@@ -52,10 +52,8 @@ def bent_path(a: Vec3, b: Vec3, checker: CollisionChecker, radius: float, max_tu
         return None
     u = d / length
     tan_turn = math.tan(min(max_turn_rad, math.radians(89.0)))
-    dirs = _directions(a, b, u, checker)
-    cands = [(off, path) for off in OFFSETS for n in dirs
-             for path in _shapes(a, b, u, n, off, length, tan_turn)
-             if bounds is None or _inside(path[1:-1], bounds)]
+    dirs = np.array(_directions(a, b, u, checker))
+    cands = [(off, path) for off in OFFSETS for path in _shapes(a, b, u, dirs, off, length, tan_turn, bounds)]
     if not cands:
         return None
     # every candidate's segments in one call (the checker's batched sweep where it has one)
@@ -79,17 +77,24 @@ def _segments_free(checker: CollisionChecker, P: np.ndarray, Q: np.ndarray, radi
     return np.array([checker.segment_free(p, q, radius) for p, q in zip(P, Q)], bool)
 
 
-def _shapes(a: np.ndarray, b: np.ndarray, u: np.ndarray, n: np.ndarray, off: float, length: float,
-            tan_turn: float) -> list[np.ndarray]:
-    """One bend at the middle when its turn is within the limit, else a trapezoid."""
+def _shapes(a: np.ndarray, b: np.ndarray, u: np.ndarray, dirs: np.ndarray, off: float, length: float,
+            tan_turn: float, bounds: tuple[Vec3, Vec3] | None) -> list[np.ndarray]:
+    """The bent paths of offset ``off`` in each direction (rows of ``dirs``) whose bend
+    vertices stay in ``bounds``: one bend at the middle when its turn is within the
+    limit, else a trapezoid (all directions at once: the same numbers as one by one)."""
     # one bend at the middle turns 2 atan(off / (L / 2)) there
     if 2.0 * math.atan(off / (length / 2.0)) <= math.atan(tan_turn) + 1e-9:
-        return [np.vstack([a, (a + b) / 2.0 + off * n, b])]
-    # two bends at share s of the leg from each end turn atan(off / (s L)) each
-    share = max(MIN_SHARE, off / (length * tan_turn) * 1.001)
-    if share >= 0.5:
-        return []
-    return [np.vstack([a, a + share * length * u + off * n, b - share * length * u + off * n, b])]
+        bends = ((a + b) / 2.0 + off * dirs)[:, None, :]
+    else:
+        # two bends at share s of the leg from each end turn atan(off / (s L)) each
+        share = max(MIN_SHARE, off / (length * tan_turn) * 1.001)
+        if share >= 0.5:
+            return []
+        bends = np.stack([a + share * length * u + off * dirs, b - share * length * u + off * dirs], axis=1)
+    keep = np.ones(len(dirs), bool) if bounds is None else _inside(bends, bounds)
+    ends = np.broadcast_to(a, (len(dirs), 1, 3)), np.broadcast_to(b, (len(dirs), 1, 3))
+    paths = np.concatenate([ends[0], bends, ends[1]], axis=1)
+    return [paths[k] for k in np.flatnonzero(keep)]
 
 
 def _directions(a: np.ndarray, b: np.ndarray, u: np.ndarray, checker: CollisionChecker) -> list[np.ndarray]:
@@ -126,9 +131,10 @@ def _nearest_point(checker: CollisionChecker, p: np.ndarray) -> np.ndarray | Non
     return None if point is None else np.asarray(point, float)
 
 
-def _inside(points: np.ndarray, bounds: tuple[Vec3, Vec3]) -> bool:
+def _inside(points: np.ndarray, bounds: tuple[Vec3, Vec3]) -> np.ndarray:
+    """Per path (rows of ``points``, (k, m, 3)): every vertex inside ``bounds``."""
     lo, hi = np.asarray(bounds[0], float), np.asarray(bounds[1], float)
-    return bool(np.all((points >= lo - 1e-9) & (points <= hi + 1e-9)))
+    return np.all((points >= lo - 1e-9) & (points <= hi + 1e-9), axis=(1, 2))
 
 
 def _length(path: np.ndarray) -> float:
