@@ -137,8 +137,10 @@ def test_frustum_points_along_heading_and_pitch():
 def test_projection_and_profile_figures(data):
     proj = F.projections_figure(data.route, data.scene)
     assert len(proj.axes) == 3
-    for ax in proj.axes:
-        assert len(_gids(ax.lines, "leg")) == len(data.route.legs)
+    for ax, (i, j) in zip(proj.axes, ((0, 1), (0, 2), (1, 2))):
+        drawn = [p for c in _gids(ax.collections, "leg") for p in c.get_segments()]  # a polyline a leg
+        assert sorted(map(np.ndarray.tobytes, drawn)) == sorted(
+            np.asarray(leg.path)[:, [i, j]].tobytes() for leg in data.route.legs)
         (marks,) = _gids(ax.lines, "viewpoint")
         assert len(marks.get_xdata()) == len(data.route.viewpoints)
     prof = F.altitude_profile_figure(data.route, data.scene).axes[0]

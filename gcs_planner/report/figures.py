@@ -148,9 +148,12 @@ def _draw_projection(ax, route: Route, scene: SceneGeometry | None, i: int, j: i
             ax.add_collection(LineCollection(t.segments[:, :, [i, j]], colors="0.55", linewidths=0.4, gid="tower"))
         for w in scene.wires:
             ax.plot(w.points[:, i], w.points[:, j], color=WIRE_COLOURS.get(w.kind, "#ff7f0e"), lw=0.6, gid="wire")
-    for leg in route.legs:
-        p = np.asarray(leg.path)
-        ax.plot(p[:, i], p[:, j], color=leg_colour(leg), lw=1.4, gid="leg")
+    # one collection per kind, a polyline per leg: one Line2D per leg cost 40 % of the
+    # figure's drawing (1.28 -> 0.79 s for single-tower's 50 legs); above the towers, as lines are
+    for kind, colour in LEG_COLOURS.items():
+        paths = [np.asarray(leg.path)[:, [i, j]] for leg in route.legs if leg_kind(leg) == kind]
+        if paths:
+            ax.add_collection(LineCollection(paths, colors=colour, linewidths=1.4, zorder=2, gid="leg"))
     vps = np.array([vp.position for vp in route.viewpoints]).reshape(-1, 3)
     ax.plot(vps[:, i], vps[:, j], ls="none", marker="o", ms=3.5, color="tab:blue", gid="viewpoint")
     ax.set(xlabel=f"{_AXES[i]} (m)", ylabel=f"{_AXES[j]} (m)", title=f"{_AXES[i]}-{_AXES[j]} projection")
