@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 import re
 
 import numpy as np
@@ -283,3 +284,19 @@ def test_the_3d_legend_shows_the_colours_drawn(data):
         by_group.setdefault(tr.legendgroup, set()).add(tr.line.color)
     assert all(len(colours) == 1 for colours in by_group.values())  # one colour per legend entry
     assert sum(bool(tr.showlegend) for tr in legs) == len(by_group)
+
+
+@pytest.mark.parametrize("example", ["single-tower", "line-220kv", "line-220kv-px4"])
+def test_the_legs_come_back_with_their_planners_from_a_mission_flown_on_the_move(example):
+    # single-tower / line-220kv are ArduPilot move missions: braking points and the way
+    # down the take-off column are waypoints the route has not (they once made every
+    # leg 'unknown' in the report); line-220kv-px4 stops at every photo
+    folder = Path(__file__).resolve().parents[1] / "missions" / example
+    rows = json.loads((folder / "summary.json").read_text())["per_leg"]
+    route = load_report_data(folder, None, None).route
+    assert [(leg.start_label, leg.end_label, leg.planner) for leg in route.legs] == [
+        (r["from"], r["to"], r["planner"]) for r in rows]
+    assert [leg.min_clearance_m for leg in route.legs] == [r["min_clearance_m"] for r in rows]
+    waypoints = [w.position for w in route.waypoints]
+    assert [leg.path[0] for leg in route.legs] == waypoints[:1] + [leg.path[-1] for leg in route.legs][:-1]
+    assert route.legs[-1].path[-1] == waypoints[-1]

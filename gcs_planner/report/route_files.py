@@ -5,7 +5,11 @@ A mission folder holds ``mission.plan`` (items, fence, rally, photo points),
 ``summary.json`` (per-leg planner, length, vertex count). Every route vertex is one
 NAV_WAYPOINT of the mission (:mod:`gcs_planner.mission.flavours`), so the vertices come
 back from the items, and the legs from the summary's vertex counts (legs share their
-end vertices). Without a usable summary each piece between two viewpoints is one leg.
+end vertices). A mission flown on the move has waypoints the route has not (a braking
+point before a stop, the way down the take-off column before the RTL): a leg that ends
+at a viewpoint ends at that viewpoint's waypoint, so it takes the extra ones before it,
+and the last leg takes those after the last viewpoint. Without a usable summary each
+piece between two viewpoints is one leg.
 """
 
 from __future__ import annotations
@@ -88,13 +92,28 @@ def _viewpoint_from_plan(mission: Mission, frame: LocalFrame, seq: int, p: Any) 
                      math.nan, p.hold_s, p.photo_seq is not None)
 
 
-def _leg_sizes(summary: dict[str, Any] | None, n_vertices: int) -> list[int] | None:
-    """Vertex count of each leg from summary.json, if they add up to the route."""
+def _leg_sizes(summary: dict[str, Any] | None, labels: list[str]) -> list[int] | None:
+    """Vertex count of each leg from summary.json, aligned on the viewpoints (``labels``:
+    each mission waypoint's, the viewpoint's label or ``#seq``; see the module
+    docstring), or None where they do not fit the mission."""
     rows = (summary or {}).get("per_leg") or []
-    sizes = [int(r.get("vertices", 0)) for r in rows]
-    if sizes and all(s >= 2 for s in sizes) and 1 + sum(s - 1 for s in sizes) == n_vertices:
-        return sizes
-    return None
+    sizes = [int(r.get("vertices", 0)) if isinstance(r, dict) else 0 for r in rows]
+    if not sizes or any(s < 2 for s in sizes):
+        return None
+    at = {label: k for k, label in enumerate(labels)}
+    out, start = [], 0
+    for i, (row, size) in enumerate(zip(rows, sizes)):
+        end = start + size - 1
+        to = at.get(str(row.get("to")))
+        if to is not None and to >= end:
+            end = to  # extra waypoints before a viewpoint are its leg's
+        if i == len(rows) - 1:
+            end = max(end, len(labels) - 1)  # and those after the last one the last leg's
+        if end >= len(labels) or (to is not None and to != end):
+            return None
+        out.append(end - start + 1)
+        start = end
+    return out if start == len(labels) - 1 else None
 
 
 def _split_at_viewpoints(is_vp: list[bool]) -> list[int]:
@@ -142,7 +161,7 @@ def route_from_files(mission: Mission, summary: dict[str, Any] | None,
     points = np.array([item_enu(mission.items[s], frame) for s in seqs], float)
     vps = [by_seq.get(s) for s in seqs]
     labels = [vp.label if vp else f"#{s}" for s, vp in zip(seqs, vps)]
-    sizes = _leg_sizes(summary, len(seqs))
+    sizes = _leg_sizes(summary, labels)
     rows = list((summary or {}).get("per_leg") or []) if sizes else []
     sizes = sizes or _split_at_viewpoints([v is not None for v in vps])
     legs = _legs(points, labels, sizes, rows)
