@@ -17,6 +17,12 @@ import pymap3d
 from gcs_planner.types import Vec3
 
 
+def wrap_deg(angle: float) -> float:
+    """``angle`` (deg) wrapped into [-180, 180): the signed turn a heading difference is
+    (numpy arrays element by element)."""
+    return (angle + 180.0) % 360.0 - 180.0
+
+
 @dataclass(frozen=True)
 class GeoPoint:
     """A WGS-84 position: latitude and longitude in degrees, altitude in m AMSL."""

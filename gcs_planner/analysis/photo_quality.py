@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 
 from gcs_planner.config.model import CameraSpec, QualitySpec
-from gcs_planner.geo import GeoPoint, LocalFrame
+from gcs_planner.geo import GeoPoint, LocalFrame, wrap_deg
 from gcs_planner.routing.photo_check import (
     PhotoJudgement,
     PhotoTarget,
@@ -129,7 +129,7 @@ def _mount_angles(msg: Any, vehicle_yaw_deg: float) -> tuple[float, float, float
     flags = int(msg.flags)
     earth = bool(flags & 64) or (bool(flags & 16) and not flags & 32)  # GIMBAL_DEVICE_FLAGS
     yaw = heading - vehicle_yaw_deg if earth and math.isfinite(vehicle_yaw_deg) else heading
-    return pitch, roll, (yaw + 180.0) % 360.0 - 180.0
+    return pitch, roll, wrap_deg(yaw)
 
 
 def _quaternion_hpr(q: list[float]) -> tuple[float, float, float]:
@@ -198,10 +198,10 @@ def _rate_between(yaw: float, y0: float, r0: float, y1: float, r1: float) -> flo
     next target: a mean of the two judged 5 deg/s, 0.32 px, at a still shot)."""
     if not math.isfinite(y0):
         return r1
-    turn = (y1 - y0 + 180.0) % 360.0 - 180.0
+    turn = wrap_deg(y1 - y0)
     if abs(turn) < 1e-6:
         return min(r0, r1, key=abs)
-    w = min(1.0, max(0.0, ((yaw - y0 + 180.0) % 360.0 - 180.0) / turn))
+    w = min(1.0, max(0.0, wrap_deg(yaw - y0) / turn))
     return r0 + w * (r1 - r0)
 
 

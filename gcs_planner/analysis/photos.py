@@ -18,6 +18,8 @@ from typing import Any
 
 import numpy as np
 
+from gcs_planner.geo import wrap_deg
+
 FEEDBACK = "CAMERA_FEEDBACK"
 IMAGE_CAPTURED = "CAMERA_IMAGE_CAPTURED"
 PHOTO_TYPES = (FEEDBACK, IMAGE_CAPTURED)
@@ -146,7 +148,7 @@ def gimbal_angles(msg: Any, vehicle_heading_deg: float) -> tuple[float, float] |
     flags = int(msg.flags)
     earth = bool(flags & _YAW_IN_EARTH) or (bool(flags & _YAW_LOCK) and not flags & _YAW_IN_VEHICLE)
     yaw = heading - vehicle_heading_deg if earth and math.isfinite(vehicle_heading_deg) else heading
-    return pitch, (yaw + 180.0) % 360.0 - 180.0
+    return pitch, wrap_deg(yaw)
 
 
 def track_fields(photos: Sequence[PhotoRecord], enu: Callable[[PhotoRecord], Sequence[float]]) -> dict:

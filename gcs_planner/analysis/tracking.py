@@ -12,7 +12,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from gcs_planner.geo import LocalFrame
+from gcs_planner.geo import LocalFrame, wrap_deg
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.model import NAV_COMMANDS, Mission
 
@@ -119,7 +119,7 @@ class TrackReport:
 
 
 def _angle_diff(a: float, b: float) -> float:
-    return abs((a - b + 180.0) % 360.0 - 180.0)
+    return abs(wrap_deg(a - b))
 
 
 def _photo_errors(mission: Mission, track: FlownTrack) -> tuple[PhotoError, ...]:

@@ -35,7 +35,7 @@ from gcs_planner.analysis.photos import (
 )
 from gcs_planner.analysis.tracking import FlownTrack
 from gcs_planner.errors import LinkError
-from gcs_planner.geo import GeoPoint, LocalFrame
+from gcs_planner.geo import GeoPoint, LocalFrame, wrap_deg
 from gcs_planner.link.connection import NON_VEHICLE_TYPES, mavlink
 
 COLUMNS = (
@@ -110,7 +110,7 @@ class CsvRecorder:
         elif kind in PHOTO_TYPES:
             photo = photo_record(msg, s.time_s, s.yaw % 360.0, s.gimbal)
             if photo is not None:
-                rel_yaw = (photo.heading_deg - s.yaw + 180.0) % 360.0 - 180.0 if math.isfinite(s.yaw) else math.nan
+                rel_yaw = wrap_deg(photo.heading_deg - s.yaw) if math.isfinite(s.yaw) else math.nan
                 self._row(photo.time_s, photo.lat, photo.lon, photo.alt_msl, photo.rel_alt,
                           f"photo {photo.index} {photo.source}", (photo.pitch_deg, rel_yaw))
         else:

@@ -45,6 +45,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from gcs_planner.geo import wrap_deg
 from gcs_planner.mission.flight_time import WpNavParams, landing_s
 from gcs_planner.mission.scurve import axis_limit, leg
 from gcs_planner.routing.ordering import exit_point, order_viewpoints
@@ -207,7 +208,7 @@ def _shot(vp: Viewpoint, prev: Viewpoint | None, before: np.ndarray, after: np.n
             return Shot(vp.label, True, cruise, v_max, f"first after a transit: yaw slew up to "
                         f"{ENTRY_SLEW_DEG:.0f} deg in {t:.1f} s")
     else:
-        dyaw = abs((vp.heading_deg - prev.heading_deg + 180.0) % 360.0 - 180.0)
+        dyaw = abs(wrap_deg(vp.heading_deg - prev.heading_deg))
         dpitch = abs(vp.gimbal_pitch_deg - prev.gimbal_pitch_deg)
         if dyaw > MAX_YAW_RATE_DPS * t:
             return Shot(vp.label, True, cruise, v_max, f"yaw slew {dyaw:.0f} deg in {t:.1f} s")
@@ -535,7 +536,7 @@ def _must_stop(vp: Viewpoint, prev: Viewpoint | None, t: float, speed: float) ->
         return True
     if prev is None:
         return ENTRY_SLEW_DEG > MAX_YAW_RATE_DPS * t
-    dyaw = abs((vp.heading_deg - prev.heading_deg + 180.0) % 360.0 - 180.0)
+    dyaw = abs(wrap_deg(vp.heading_deg - prev.heading_deg))
     return dyaw > MAX_YAW_RATE_DPS * t or abs(vp.gimbal_pitch_deg - prev.gimbal_pitch_deg) > MAX_PITCH_RATE_DPS * t
 
 

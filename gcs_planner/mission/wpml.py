@@ -67,6 +67,7 @@ import numpy as np
 
 from gcs_planner.errors import MissionError
 from gcs_planner.fileio import write_atomic
+from gcs_planner.geo import wrap_deg
 from gcs_planner.geoid import ellipsoid_heights
 from gcs_planner.routing.route import Route
 
@@ -408,7 +409,7 @@ def _heading_angle(heading: float) -> int:
 
 def _signed(heading: float) -> float:
     """Heading in [0, 360) -> WPML's [-180, 180] (0 = north, clockwise positive)."""
-    h = ((heading + 180.0) % 360.0) - 180.0
+    h = wrap_deg(heading)
     return 180.0 if h == -180.0 else h
 
 

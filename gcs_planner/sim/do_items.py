@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 
-from gcs_planner.geo import yaw_to_heading
+from gcs_planner.geo import wrap_deg, yaw_to_heading
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.sim.body import Body
 from gcs_planner.sim.mission_exec import Cmd, MissionExecutor
@@ -84,7 +84,7 @@ def _gimbal_pitchyaw(body: Body, pl: Payload, item: MissionItem, ex: MissionExec
     pitch = gm.pitch_target if math.isnan(item.param1) else item.param1
     yaw = gm.yaw_target if math.isnan(item.param2) else item.param2
     if not math.isnan(item.param2) and int(item.x) & _YAW_LOCK:
-        yaw = (yaw - yaw_to_heading(body.yaw) + 180.0) % 360.0 - 180.0
+        yaw = wrap_deg(yaw - yaw_to_heading(body.yaw))
     gm.point(pitch, yaw, item.param3, item.param4)
 
 

@@ -21,6 +21,7 @@ import pymap3d
 from gcs_planner.config.ledger.table import Cell, Ledger, LedgerRow
 from gcs_planner.config.rules import RANGES, Range
 from gcs_planner.errors import ConfigError
+from gcs_planner.geo import wrap_deg
 from gcs_planner.scene.dem import read_dem
 
 #: A line whose voltage the ledger does not give gets the highest class of the default
@@ -250,7 +251,7 @@ def line_headings(towers: list[dict], origin: dict | None = None) -> list[float]
             out.append(spans[-1])  # one frame: the last span's direction, seen from either end
         else:
             before, after = spans[i - 1], spans[i]
-            turn = ((after - before + 180.0) % 360.0) - 180.0
+            turn = wrap_deg(after - before)
             out.append((before + turn / 2.0) % 360.0)
     return out
 
