@@ -20,6 +20,7 @@ from typing import Callable
 
 from gcs_planner.app.line_slice import slice_towers
 from gcs_planner.app.plan import plan_site
+from gcs_planner.autopilot import Autopilot
 from gcs_planner.config import Site
 from gcs_planner.errors import PlanningError
 from gcs_planner.geo import GeoPoint, LocalFrame
@@ -29,7 +30,7 @@ from gcs_planner.routing.photo_check import combined_line
 from gcs_planner.wording import towers_span
 
 #: Items an ArduCopter without an SD card stores (``MISSION_CAPACITY``: the real 4.7 SITL's)
-DEFAULT_MAX_ITEMS = MISSION_CAPACITY["ardupilot"]
+DEFAULT_MAX_ITEMS = MISSION_CAPACITY[Autopilot.ARDUPILOT]
 #: A first guess of one tower's share of a sortie (s), only to size the first try.
 GUESS_TOWER_S = 300.0
 #: Tries per sortie before taking the best that fitted.

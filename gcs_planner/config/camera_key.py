@@ -17,7 +17,7 @@ import dataclasses
 from typing import Any
 
 from gcs_planner.config.cameras import PRESETS
-from gcs_planner.config.schema import Where, _Map
+from gcs_planner.config.schema import Where, YamlMap
 
 
 def expand_camera(data: Any, root: Where) -> Any:
@@ -48,7 +48,7 @@ def expand_camera(data: Any, root: Where) -> Any:
     return out
 
 
-def _with_overrides(raw: dict, where: Where) -> _Map:
+def _with_overrides(raw: dict, where: Where) -> YamlMap:
     name = raw["preset"]
     if not isinstance(name, str):
         raise where.key("preset", raw).error(
@@ -64,18 +64,18 @@ def _with_overrides(raw: dict, where: Where) -> _Map:
     return fields
 
 
-def _preset_fields(name: str, where: Where, line: int | None) -> _Map:
+def _preset_fields(name: str, where: Where, line: int | None) -> YamlMap:
     """The preset's fields as a YAML-like mapping whose keys all sit on ``line``."""
     camera = PRESETS.get(name)
     if camera is None:
         raise where.error(f"unknown camera preset {name!r}, expected one of: "
                           f"{', '.join(PRESETS)} (or a mapping of the camera's fields)")
-    out = _Map(dataclasses.asdict(camera))
+    out = YamlMap(dataclasses.asdict(camera))
     out.lines = {k: line for k in out}
     return out
 
 
-def _copy(mapping: dict) -> _Map:
-    out = _Map(mapping)
+def _copy(mapping: dict) -> YamlMap:
+    out = YamlMap(mapping)
     out.lines = dict(getattr(mapping, "lines", {}))
     return out

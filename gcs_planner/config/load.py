@@ -39,7 +39,7 @@ from gcs_planner.config.profile import check_power_curve, merge_site_profile, pa
 from gcs_planner.config.rules import MAX_SCENARIO_CELLS, MAX_SCENARIO_EXTENT_M
 from gcs_planner.config.schema import (
     Where,
-    _Map,
+    YamlMap,
     expect_mapping,
     parse_fields,
     read_yaml,
@@ -436,7 +436,7 @@ def _expand_bounds(data: dict, root: Where) -> dict:
         raise where.error("expected {min: [x, y, z], max: [x, y, z]} or [[x, y, z], [x, y, z]]")
     if "bounds_min" in data or "bounds_max" in data:
         raise where.error("bounds given twice, expected bounds or bounds_min/bounds_max")
-    out = _Map((k, v) for k, v in data.items() if k != "bounds")
+    out = YamlMap((k, v) for k, v in data.items() if k != "bounds")
     line = getattr(data, "lines", {}).get("bounds")
     out.lines = {**getattr(data, "lines", {}), "bounds_min": line, "bounds_max": line}
     out["bounds_min"], out["bounds_max"] = lo, hi

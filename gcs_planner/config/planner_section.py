@@ -20,7 +20,7 @@ from typing import Any
 
 from gcs_planner.config.schema import (
     Where,
-    _Map,
+    YamlMap,
     expect_mapping,
     parse_fields,
     parse_value,
@@ -75,9 +75,9 @@ def choose_planner(name: str, params: PlannerParams | None, where: Where) -> Pla
         raise where.error(str(exc)) from None
 
 
-def _only(data: dict, keys: tuple[str, ...]) -> _Map:
+def _only(data: dict, keys: tuple[str, ...]) -> YamlMap:
     """The entries of ``data`` whose key is in ``keys``, their lines kept."""
-    out = _Map({k: v for k, v in data.items() if k in keys})
+    out = YamlMap({k: v for k, v in data.items() if k in keys})
     out.lines = {k: line for k, line in getattr(data, "lines", {}).items() if k in keys}
     return out
 

@@ -33,7 +33,7 @@ from typing import Any
 
 from gcs_planner.config.model import BatterySpec, Site, UavSpec, WindSpec
 from gcs_planner.config.rules import RANGES
-from gcs_planner.config.schema import Where, _Map, expect_mapping, parse_value, read_yaml, reject_unknown
+from gcs_planner.config.schema import Where, YamlMap, expect_mapping, parse_value, read_yaml, reject_unknown
 from gcs_planner.errors import ConfigError
 
 #: the top-level keys of a profile
@@ -60,7 +60,7 @@ def read_profile(path: str | Path) -> Profile:
     root = Where(str(path))
     data = expect_mapping(read_yaml(path), root, list(SECTIONS))
     reject_unknown(data, list(SECTIONS), root)
-    battery = data.get("battery") or _Map()
+    battery = data.get("battery") or YamlMap()
     where_b = root.key("battery", data)
     expect_mapping(battery, where_b, [f.name for f in dataclasses.fields(BatterySpec)])
     hints = typing.get_type_hints(BatterySpec)
@@ -70,7 +70,7 @@ def read_profile(path: str | Path) -> Profile:
         parsed[key] = parse_value(hints[key], value, where_b.key(key, battery), f"BatterySpec.{key}")
     if "power_curve" in parsed:
         check_power_curve(parsed["power_curve"], where_b.key("power_curve", battery))
-    params = data.get("vehicle_params") or _Map()
+    params = data.get("vehicle_params") or YamlMap()
     pairs = parse_params(params, root.key("vehicle_params", data))
     return Profile(str(Path(path).resolve()), dict(battery), dict(params), parsed, pairs)
 
@@ -174,8 +174,8 @@ def parse_wind(text: str, option: str = "--wind") -> WindSpec:
     return WindSpec(speed, direction % 360.0)
 
 
-def _copy(mapping: dict) -> _Map:
-    out = _Map(mapping)
+def _copy(mapping: dict) -> YamlMap:
+    out = YamlMap(mapping)
     out.lines = dict(getattr(mapping, "lines", {}))
     return out
 

@@ -41,7 +41,7 @@ from gcs_planner.input_file import load_yaml_text, one_line, read_input_text
 _NUMBER_WITH_UNIT = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(\S.*?)?\s*$")
 
 
-class _Map(dict):
+class YamlMap(dict):
     """A YAML mapping that remembers the line of each key (1-based)."""
 
     lines: dict[Any, int]
@@ -81,9 +81,9 @@ class _MarkedLoader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # libyaml: 
         return tag
 
 
-def _construct_map(loader: _MarkedLoader, node: yaml.MappingNode) -> _Map:
+def _construct_map(loader: _MarkedLoader, node: yaml.MappingNode) -> YamlMap:
     loader.flatten_mapping(node)
-    out = _Map()
+    out = YamlMap()
     out.lines = {}
     for key_node, value_node in node.value:
         key = loader.construct_object(key_node, deep=True)
@@ -242,7 +242,7 @@ def resolve_aliases(cls: type, data: dict, where: Where) -> dict:
     aliases = ALIASES.get(cls.__name__, {})
     if not any(k in aliases for k in data):
         return data
-    out = _Map()
+    out = YamlMap()
     out.lines = dict(getattr(data, "lines", {}))
     for key, value in data.items():
         name = aliases.get(key, key)

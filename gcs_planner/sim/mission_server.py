@@ -175,7 +175,7 @@ class MissionServer:
         if self._upload is not None and self._upload.peer != peer:
             self._ack(peer, mission_type, mavlink.MAV_MISSION_DENIED)
             return
-        capacity = (MISSION_CAPACITY["px4" if self._px4 else "ardupilot"]
+        capacity = (MISSION_CAPACITY[Autopilot.PX4 if self._px4 else Autopilot.ARDUPILOT]
                     if mission_type == MissionType.MISSION else CAPACITY[mission_type])
         if msg.count > capacity:
             self._ack(peer, mission_type, mavlink.MAV_MISSION_NO_SPACE)
