@@ -6,6 +6,8 @@ message must say what was wrong and what was expected.
 
 from __future__ import annotations
 
+import enum
+
 
 class GcsPlannerError(Exception):
     """Base class of every error this package raises on purpose."""
@@ -26,10 +28,30 @@ class ConfigError(GcsPlannerError):
         super().__init__(f"{where}: {message}" if where else message)
 
 
+class PlanFailure(str, enum.Enum):
+    """Why a plan failed (:attr:`PlanningError.reason`): what the user or a caller acts on."""
+
+    NO_VIEWPOINT = "no-viewpoint"  #: no viewpoint left to inspect (on a tower, or at all)
+    START_BLOCKED = "start-blocked"  #: home is in an obstacle or its climb is blocked
+    TRANSIT_TOO_HIGH = "transit-too-high"  #: the crossing altitude is above safety.max_altitude_agl
+    NO_PATH = "no-path"  #: the leg planner found no path within its budget
+    RECHECK_FAILED = "recheck-failed"  #: a path failed the independent re-check
+    PLANNER_SETTINGS = "planner-settings"  #: the planner refused its settings
+    BATTERY = "battery"  #: no sortie fits one battery (or no take-off point is left to try)
+    SEPARATION = "separation"  #: the fleet's separation is not proven
+    JOBS_FAILED = "jobs-failed"  #: jobs of a batch failed
+
+
 class PlanningError(GcsPlannerError):
-    """A route or path could not be planned or failed its re-check (exit 3)."""
+    """A route or path could not be planned or failed its re-check (exit 3).
+
+    ``reason`` says which (:class:`PlanFailure`; None where the raiser did not say)."""
 
     exit_code = 3
+
+    def __init__(self, message: str, reason: PlanFailure | None = None) -> None:
+        self.reason = reason
+        super().__init__(message)
 
 
 class MissionError(GcsPlannerError):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import pickle
 from dataclasses import replace
 
 import numpy as np
@@ -10,7 +11,7 @@ import pytest
 
 from gcs_planner.app.plan import plan_site, write_plan_outputs
 from gcs_planner.config import load_site
-from gcs_planner.errors import PlanningError
+from gcs_planner.errors import PlanFailure, PlanningError
 from gcs_planner.geo import GeoPoint
 from gcs_planner.routing.check import check_path
 from gcs_planner.scene import build_scene
@@ -96,26 +97,36 @@ def test_all_viewpoints_of_a_tower_unreachable(site):
     # (a head would stand back to fit the frame; the 0.5 m plate fits from 0.59 m with the
     # placing slack: 3 x 0.59 = 1.8 m; stop and shoot: a photo on the move stands back more)
     site = _with(site, capture="stop")
-    with pytest.raises(PlanningError, match=r"^T1: every viewpoint is unreachable \(T1/plate: no free point within 1\.8 m"):
+    with pytest.raises(PlanningError, match=r"^T1: every viewpoint is unreachable \(T1/plate: no free point within 1\.8 m") as exc:
         plan_site(_with(site, standoff=0.5, targets=("plate",)))
+    assert exc.value.reason is PlanFailure.NO_VIEWPOINT
 
 
 def test_start_inside_an_obstacle(site):
     t = site.towers[0]  # an explicit home 1 m from the base is inside the steel (not moved)
     at_tower = replace(site, home=GeoPoint(t.lat + 9e-6, t.lon, t.ground_alt))
-    with pytest.raises(PlanningError, match="^takeoff: start at home"):
+    with pytest.raises(PlanningError, match="^takeoff: start at home") as exc:
         plan_site(at_tower)
+    assert exc.value.reason is PlanFailure.START_BLOCKED
 
 
 def test_leg_the_planner_cannot_solve_names_it(site, monkeypatch):
     # no bend: every blocked leg goes to the (starved) search
     monkeypatch.setattr("gcs_planner.routing.legs.bent_path", lambda *a, **k: None)
     starved = replace(site, planner=replace(site.planner, time_budget=0.01, max_iterations=5))
-    with pytest.raises(PlanningError, match=r"^leg \d+ .*T1/.* found no path within its budget"):
+    with pytest.raises(PlanningError, match=r"^leg \d+ .*T1/.* found no path within its budget") as exc:
         plan_site(starved, planner="layered")
+    assert exc.value.reason is PlanFailure.NO_PATH
 
 
 def test_mission_above_the_altitude_limit(site):
     low = replace(site, safety=replace(site.safety, max_altitude_agl=30.0))
-    with pytest.raises(PlanningError, match=r"^T1: transit altitude .* above the limit"):
+    with pytest.raises(PlanningError, match=r"^T1: transit altitude .* above the limit") as exc:
         plan_site(low)
+    assert exc.value.reason is PlanFailure.TRANSIT_TOO_HIGH
+
+
+def test_a_planning_error_keeps_its_reason_across_a_process_pool():
+    # A batch job's error is pickled back from its worker: the reason is what the batch reports.
+    back = pickle.loads(pickle.dumps(PlanningError("T1: no path", PlanFailure.NO_PATH)))
+    assert (str(back), back.reason) == ("T1: no path", PlanFailure.NO_PATH)

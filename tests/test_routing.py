@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from gcs_planner.config import PlannerParams
-from gcs_planner.errors import PlanningError
+from gcs_planner.errors import PlanFailure, PlanningError
 from gcs_planner.geo import GeoPoint, LocalFrame
 from gcs_planner.planning.base import PlanResult, PlanStats, PlanStatus
 from gcs_planner.planning.boxworld import BoxWorld
@@ -158,8 +158,9 @@ def test_local_box_is_clipped_to_the_scene():
 
 def test_unsolvable_leg_raises_naming_the_leg_after_a_retry():
     planner = DetourPlanner(succeed=False)
-    with pytest.raises(PlanningError, match=r"T2/head -> T2/base: planner 'detour' found no path"):
+    with pytest.raises(PlanningError, match=r"T2/head -> T2/base: planner 'detour' found no path") as exc:
         plan_leg(np.array([0, 0, 5.0]), np.array([20, 0, 5.0]), 0, _space(WALL, planner), "T2/head -> T2/base")
+    assert exc.value.reason is PlanFailure.NO_PATH
     assert len(planner.problems) == ATTEMPTS
     for wider, narrower in zip(planner.problems[1:], planner.problems):  # each retry in a wider box
         assert np.all(wider.bounds_max >= narrower.bounds_max)
@@ -179,14 +180,14 @@ def test_samples_are_dense_and_keep_the_vertices():
 def test_recheck_reports_clearance_and_rejects_collisions_altitude_and_turns():
     ok = recheck(np.array([[0, -5, 25.0], [20, -5, 25.0]]), WALL, 0.3, LIMITS, "L1")
     assert ok.min_clearance == pytest.approx(5.0, abs=0.05)
-    with pytest.raises(PlanningError, match="L2: re-check failed: segment 0 -> 1 is not free"):
-        recheck(np.array([[0, 0, 5.0], [20, 0, 5.0]]), WALL, 0.3, LIMITS, "L2")
-    with pytest.raises(PlanningError, match="max_altitude_agl"):
-        recheck(np.array([[0, 30, 5.0], [0, 30, 130.0]]), WALL, 0.3, LIMITS, "L3")
-    with pytest.raises(PlanningError, match="ground_clearance"):
-        recheck(np.array([[0, 30, 5.0], [0, 30, 1.0]]), WALL, 0.3, LIMITS, "L4")
-    with pytest.raises(PlanningError, match="L5: re-check failed: waypoint 1 turns 90.00 deg"):
-        recheck(np.array([[0, 30, 5.0], [5, 30, 5.0], [5, 35, 5.0]]), WALL, 0.3, LIMITS, "L5")
+    for path, label, words in [([[0, 0, 5.0], [20, 0, 5.0]], "L2", "L2: re-check failed: segment 0 -> 1 is not free"),
+                               ([[0, 30, 5.0], [0, 30, 130.0]], "L3", "max_altitude_agl"),
+                               ([[0, 30, 5.0], [0, 30, 1.0]], "L4", "ground_clearance"),
+                               ([[0, 30, 5.0], [5, 30, 5.0], [5, 35, 5.0]], "L5",
+                                "L5: re-check failed: waypoint 1 turns 90.00 deg")]:
+        with pytest.raises(PlanningError, match=words) as exc:
+            recheck(np.array(path), WALL, 0.3, LIMITS, label)
+        assert exc.value.reason is PlanFailure.RECHECK_FAILED
     assert max_turn_deg(np.array([[0, 0, 0], [1, 0, 0], [2, 1, 0]], float)) == pytest.approx(45.0)
 
 
@@ -324,14 +325,16 @@ def test_route_is_stitched_rechecked_and_fenced():
 
 def test_start_inside_an_obstacle_is_a_planning_error():
     block = BoxWorld([(np.array([-5.0, -5.0, 0.0]), np.array([5.0, 5.0, 10.0]))])  # below 35 m
-    with pytest.raises(PlanningError, match=r"takeoff: start at home \(0.0, 0.0\) is inside an obstacle"):
+    with pytest.raises(PlanningError, match=r"takeoff: start at home \(0.0, 0.0\) is inside an obstacle") as exc:
         plan_route(_request(TOWERS), _space(block, DetourPlanner()), seed=0)
+    assert exc.value.reason is PlanFailure.START_BLOCKED
 
 
 def test_transit_above_the_altitude_limit_names_the_tower():
     req = _request(TOWERS, (None, 200.0))
-    with pytest.raises(PlanningError, match=r"T2: transit altitude 210\.0 m AGL above the limit"):
+    with pytest.raises(PlanningError, match=r"T2: transit altitude 210\.0 m AGL above the limit") as exc:
         plan_route(req, _space(FreeSpace(), DetourPlanner()), seed=0)
+    assert exc.value.reason is PlanFailure.TRANSIT_TOO_HIGH
 
 
 def test_limited_checker_keeps_planners_inside_the_altitude_band():

@@ -25,7 +25,7 @@ from gcs_planner.app.fleet_schedule import (
     make_schedule,
 )
 from gcs_planner.config.fleet import FleetRules
-from gcs_planner.errors import FlightError, LinkError, PlanningError
+from gcs_planner.errors import FlightError, LinkError, PlanFailure, PlanningError
 from gcs_planner.fileio import json_text, write_text_atomic
 from gcs_planner.link.flight import FlightInterrupted, FlightOptions
 from gcs_planner.link.position_log import read_positions
@@ -96,7 +96,8 @@ def run_fleet(request: FleetRequest, echo: Echo = print) -> FleetOutcome:
             return FleetOutcome(schedule)
         if not schedule.proven:  # nothing flies on a plan that is not proven apart (nothing written)
             raise PlanningError(f"separation NOT proven: {'; '.join(schedule.notes)}; nothing flown "
-                                "(--plan-only writes schedule.json with every pair's proof)")
+                                "(--plan-only writes schedule.json with every pair's proof)",
+                                PlanFailure.SEPARATION)
         flown = fly_fleet(schedule, sorties, request.sources, out, request.speedup, request.flight,
                           request.report, echo)
         flights = _flown_flights(out, flown, sorties, echo)

@@ -31,7 +31,7 @@ from gcs_planner.autopilot import Autopilot
 from gcs_planner.mission.capture import CaptureMode
 from gcs_planner.app.crew_warnings import crew_warnings
 from gcs_planner.config import Site
-from gcs_planner.errors import PlanningError
+from gcs_planner.errors import PlanFailure, PlanningError
 from gcs_planner.fileio import json_text
 from gcs_planner.mission import write_mission_files
 from gcs_planner.mission.energy_plan import SUMMARY_KEY as ENERGY_KEY
@@ -171,7 +171,8 @@ def all_viewpoints(site: Site, view: SiteView, progress: bool) -> list[TowerView
                               site.inspection, rules)
         if not tv.viewpoints and tv.dropped:
             raise PlanningError(
-                f"{tower.id}: every viewpoint is unreachable ({'; '.join(tv.dropped)})"
+                f"{tower.id}: every viewpoint is unreachable ({'; '.join(tv.dropped)})",
+                PlanFailure.NO_VIEWPOINT,
             )
         out.append(tv)
     return out
@@ -206,7 +207,7 @@ def _space(site: Site, view: SiteView, planner_name: str) -> LegSpace:
     try:
         planner = planner_for(planner_name, site.planner)
     except ValueError as exc:
-        raise PlanningError(f"planner {planner_name}: {exc}") from None
+        raise PlanningError(f"planner {planner_name}: {exc}", PlanFailure.PLANNER_SETTINGS) from None
     limited = LimitedChecker(view.checker, view.ground_z, site.safety.ground_clearance,
                              site.safety.max_altitude_agl)
     return LegSpace(

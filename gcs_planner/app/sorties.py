@@ -22,7 +22,7 @@ from gcs_planner.app.line_slice import slice_towers
 from gcs_planner.app.plan import plan_site
 from gcs_planner.autopilot import Autopilot
 from gcs_planner.config import Site
-from gcs_planner.errors import PlanningError
+from gcs_planner.errors import PlanFailure, PlanningError
 from gcs_planner.geo import GeoPoint, LocalFrame
 from gcs_planner.mission.items import MISSION_CAPACITY
 from gcs_planner.mission.sortie_energy import LegCost, mission_cost
@@ -205,12 +205,12 @@ def _one_sortie(site: Site, order: list[int], pos: int, size: int, index: int, a
                     f"tower {site.towers[first - 1].id} alone needs {cost.energy_wh:.0f} Wh and"
                     f" {items} items from its nearest take-off point; one battery gives"
                     f" {budget:.0f} Wh usable and the vehicle holds {max_items} items: split its"
-                    " photo set (inspection.targets)")
+                    " photo set (inspection.targets)", PlanFailure.BATTERY)
             fail = size
             size = min(size - 1, int(size * ratio))
     if best is None:
         raise PlanningError(f"no sortie from tower {site.towers[order[pos] - 1].id} fitted one"
-                            f" battery in {MAX_TRIES} tries")
+                            f" battery in {MAX_TRIES} tries", PlanFailure.BATTERY)
     return best
 
 
@@ -253,7 +253,7 @@ def _plan_from_best_launch(candidates: list[tuple[Site, str]], first: int, last:
             if k + 1 == len(candidates):
                 raise
             echo(f"sortie {index}: from {launch}: {exc}; trying {candidates[k + 1][1]}")
-    raise PlanningError(f"no take-off point left to try for towers {first}-{last}")
+    raise PlanningError(f"no take-off point left to try for towers {first}-{last}", PlanFailure.BATTERY)
 
 
 def _inspected(site: Site) -> list[int]:

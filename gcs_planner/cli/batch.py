@@ -9,7 +9,7 @@ from pathlib import Path
 import click
 
 from gcs_planner.cli.energy_options import energy_options
-from gcs_planner.errors import PlanningError
+from gcs_planner.errors import PlanFailure, PlanningError
 from gcs_planner.outdir import OutputError
 from gcs_planner.wording import count
 
@@ -92,7 +92,8 @@ def batch(batch_file: Path, output: Path | None, workers: int, scheduler: str | 
         if r.status == "failed":
             click.echo(f"  failed: {r.name}: {r.error}", err=True)
     if t["failed"]:
-        raise PlanningError(f"{t['failed']} of {t['jobs']} jobs failed (see {out / 'summary.csv'})")
+        raise PlanningError(f"{t['failed']} of {t['jobs']} jobs failed (see {out / 'summary.csv'})",
+                            PlanFailure.JOBS_FAILED)
 
 
 _SCHEME = re.compile(r"^(tcp|tls|ws|wss)://(\[[0-9a-fA-F:]+\]|[A-Za-z0-9._-]+):(\d{1,5})$")

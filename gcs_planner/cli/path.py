@@ -12,7 +12,7 @@ import numpy as np
 from gcs_planner.cli.choices import SEED, Number, PlannerChoice
 from gcs_planner.cli.outputs import parent_folder
 from gcs_planner.config.rules import MAX_TIME_BUDGET_S
-from gcs_planner.errors import PlanningError
+from gcs_planner.errors import PlanFailure, PlanningError
 
 #: the JSON keys, in order; other tools read them: keep this stable
 KEYS = (
@@ -70,7 +70,7 @@ def path(scenario: str, planner_name: str | None, seed: int | None, do_simplify:
     click.echo(json.dumps(record, allow_nan=False))
     if not record["success"]:  # the record is printed either way; the code says it failed
         raise PlanningError(f"{scenario}: {name} seed {seed}: {record['status']}, no path "
-                            f"(planning failed: exit 3)")
+                            f"(planning failed: exit 3)", PlanFailure.NO_PATH)
 
 
 def _final_path(result: Any, problem: Any, seed: int, do_simplify: bool) -> np.ndarray:

@@ -19,7 +19,7 @@ from typing import Callable
 
 import numpy as np
 
-from gcs_planner.errors import PlanningError
+from gcs_planner.errors import PlanFailure, PlanningError
 from gcs_planner.planning.heading import (
     flight_problems,
     turn_angles,
@@ -103,16 +103,18 @@ def recheck(
     low, high = int(np.argmin(agl)), int(np.argmax(agl))
     if agl[low] < limits.min_agl - 1e-6:
         raise PlanningError(_at(name, pts[low], f"{agl[low]:.2f} m above ground, "
-                                f"below safety.ground_clearance = {limits.min_agl:g} m"))
+                                f"below safety.ground_clearance = {limits.min_agl:g} m"),
+                            PlanFailure.RECHECK_FAILED)
     if agl[high] > limits.max_agl + 1e-6:
         raise PlanningError(_at(name, pts[high], f"{agl[high]:.1f} m AGL, above "
-                                f"safety.max_altitude_agl = {limits.max_agl:g} m"))
+                                f"safety.max_altitude_agl = {limits.max_agl:g} m"),
+                            PlanFailure.RECHECK_FAILED)
     turn = max_turn_deg(path)
     problems = check_path(path, checker, radius, limits.max_turn_rad)
     if step > 0 and not problems:
         problems = flight_problems(path, step, limits.max_turn_rad, goal_tolerance)
     if problems:
-        raise PlanningError(f"{name}: re-check failed: {problems[0]}")
+        raise PlanningError(f"{name}: re-check failed: {problems[0]}", PlanFailure.RECHECK_FAILED)
     probes = np.vstack([pts[::CLEARANCE_STRIDE], pts[-1:]])
     clears = [float(checker.clearance(p)) for p in probes]
     worst = int(np.argmin(clears))

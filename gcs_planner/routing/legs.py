@@ -34,7 +34,7 @@ from typing import Callable
 import numpy as np
 
 from gcs_planner.config import PlannerParams
-from gcs_planner.errors import PlanningError
+from gcs_planner.errors import PlanFailure, PlanningError
 from gcs_planner.routing.bend import bent_path
 from gcs_planner.planning.base import (
     Budget,
@@ -135,7 +135,7 @@ def plan_leg(a: Vec3, b: Vec3, seed: int, space: LegSpace, label: str) -> Planne
     raise PlanningError(
         f"{label}: planner {space.planner.name!r} found no path within its budget "
         f"({status} after {ATTEMPTS} attempts of {min(space.params.max_iterations, LEG_ITERATIONS)} "
-        f"iterations and up to {ATTEMPTS} times as many)"
+        f"iterations and up to {ATTEMPTS} times as many)", PlanFailure.NO_PATH
     )
 
 
@@ -173,7 +173,7 @@ def _finish(path: Points, a: Vec3, b: Vec3, space: LegSpace, step: float) -> Poi
         if space.checker.segment_free(pts[-1], b, space.uav_radius):
             pts = np.vstack([pts, b])
         else:  # goal reached only within tolerance and the last bit is blocked
-            raise PlanningError("planned path ends short of its goal and cannot connect")
+            raise PlanningError("planned path ends short of its goal and cannot connect", PlanFailure.NO_PATH)
     if space.simplify is not None:
         pts = np.asarray(
             space.simplify(pts, space.checker, space.uav_radius, space.params.max_turn_rad,

@@ -33,7 +33,7 @@ from typing import Callable, Iterator, Sequence
 
 import numpy as np
 
-from gcs_planner.errors import PlanningError
+from gcs_planner.errors import PlanFailure, PlanningError
 from gcs_planner.geo import LocalFrame
 from gcs_planner.routing.check import LegCheck, LimitSpec, recheck
 from gcs_planner.routing.corridor import fence_polygon, rally_points
@@ -217,7 +217,7 @@ def plan_route(
 ) -> RoutePlan:
     """Plan, stitch and re-check every leg; the :class:`RoutePlan` or PlanningError."""
     if not any(t.viewpoints for t in req.towers):
-        raise PlanningError("no viewpoint left to inspect on any tower")
+        raise PlanningError("no viewpoint left to inspect on any tower", PlanFailure.NO_VIEWPOINT)
     transit_z = transit_altitudes(req)
     _check_transit(req, transit_z)
     lo = np.asarray(space.bounds_min, float).copy()
@@ -250,7 +250,7 @@ def _check_transit(req: RouteRequest, transit_z: Sequence[float]) -> None:
             where = req.towers[i].tower_id
             raise PlanningError(
                 f"{where}: transit altitude {agl:.1f} m AGL above the limit "
-                f"safety.max_altitude_agl = {req.limits.max_agl:g} m"
+                f"safety.max_altitude_agl = {req.limits.max_agl:g} m", PlanFailure.TRANSIT_TOO_HIGH
             )
 
 
@@ -284,7 +284,8 @@ def _check_start(req: RouteRequest, start: Stop, space: LegSpace) -> None:
     if low is None or not space.checker.segment_free(low, top, space.uav_radius):
         raise PlanningError(
             f"takeoff: start at home ({hx:.1f}, {hy:.1f}) is inside an obstacle or its "
-            f"vertical climb to {top[2]:.1f} m is blocked; move site.home away from the towers"
+            f"vertical climb to {top[2]:.1f} m is blocked; move site.home away from the towers",
+            PlanFailure.START_BLOCKED,
         )
 
 
