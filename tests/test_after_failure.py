@@ -47,7 +47,7 @@ def test_a_spliced_list_is_described_and_cleared_by_default():
     t = ScriptedTransport(_spliced(6), denied=2)
     msg = after_failure(t, NEW, Autopilot.ARDUPILOT, 0, "upload: the vehicle stopped asking after item 5 "
                         "(5 retries); the vehicle now holds a PARTIAL mission (5 of 20 items: ...)", None,
-                        read_tries=4)
+                        read_tries=4, read_wait_s=0.0)  # the wait itself: test_read_back_retries_denied_...
     assert "PARTIAL" not in msg  # the guess is gone, the fact replaces it
     assert "read back: the vehicle holds 30 mission items: the first 6 of the new 20, then 24 that are not ours" in msg
     assert msg.endswith("the mission list has been cleared") and t.cleared == 1 and t.downloads == 3
@@ -62,7 +62,7 @@ def test_an_empty_or_whole_list_is_left_alone():
 
 def test_when_nothing_can_be_read_back_it_says_so_and_clears():
     t = ScriptedTransport(_spliced(3), denied=99)
-    msg = after_failure(t, NEW, Autopilot.ARDUPILOT, 0, "upload failed", None, read_tries=2)
+    msg = after_failure(t, NEW, Autopilot.ARDUPILOT, 0, "upload failed", None, read_tries=2, read_wait_s=0.0)
     assert "could not read back what the vehicle holds" in msg and t.cleared == 1
 
 

@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 from blackout import VehicleTimeBlackout, the_cut_outage
+from preflight_waits import FAKE_NO_BATTERY
 from sim_helpers import start_sim
 
 from gcs_planner.analysis.tracking import track_report
@@ -171,7 +172,8 @@ def test_arming_is_retried_and_prearm_reasons_shown() -> None:
 
     lines: list[str] = []
     with fake_vehicle(VehicleConfig(arm_refusals=3)) as vehicle, connect(vehicle.url) as link:
-        flight = MissionFlight(link, sample_mission("ardupilot"), FlightOptions(ready_timeout=10), lines.append)
+        flight = MissionFlight(link, sample_mission("ardupilot"),
+                               FlightOptions(ready_timeout=10, preflight=FAKE_NO_BATTERY), lines.append)
         flight.wait_ready()
     assert vehicle.arm_refused == 3 and lines[-1] == "armed"
     assert "vehicle CRITICAL: Arm: Need Position Estimate" in lines  # the firmware's words, by severity
@@ -184,6 +186,7 @@ def test_never_ready_reports_the_vehicles_reasons() -> None:
     from gcs_planner.errors import FlightError
 
     with fake_vehicle(VehicleConfig(arm_refusals=1000)) as vehicle, connect(vehicle.url) as link:
-        flight = MissionFlight(link, sample_mission("ardupilot"), FlightOptions(ready_timeout=1.5), lambda _: None)
+        flight = MissionFlight(link, sample_mission("ardupilot"),
+                               FlightOptions(ready_timeout=1.5, preflight=FAKE_NO_BATTERY), lambda _: None)
         with pytest.raises(FlightError, match="arming refused \\(FAILED\\) for 1.5 s: .*Arm: Need Position Estimate"):
             flight.wait_ready()

@@ -165,4 +165,5 @@ def test_verify_after_upload_fails_when_read_back_fails() -> None:
     with fake_vehicle(VehicleConfig(fault=Fault.READ_ITEM1_NO_RESPONSE)) as vehicle:
         with transport("native", vehicle.url) as client:
             with pytest.raises(LinkError, match="read-back failed.*NOT verified"):
-                upload_verified(client, sample_items(), client.autopilot)
+                # the fake never answers DENIED: the 2 s between read-back tries would be idle
+                upload_verified(client, sample_items(), client.autopilot, read_wait_s=0.05)

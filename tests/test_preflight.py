@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 from fake_vehicle import VehicleConfig, fake_vehicle
+from preflight_waits import FAKE
 
 from gcs_planner.errors import FlightError
 from gcs_planner.link import preflight
@@ -20,7 +21,8 @@ REPO = Path(__file__).resolve().parents[1]
 def test_a_vehicle_at_0_percent_is_never_armed():
     lines: list[str] = []
     with fake_vehicle(VehicleConfig(battery_pct=0)) as vehicle, connect(vehicle.url) as link:
-        flight = MissionFlight(link, sample_mission("ardupilot"), FlightOptions(ready_timeout=10), lines.append)
+        flight = MissionFlight(link, sample_mission("ardupilot"), FlightOptions(ready_timeout=10, preflight=FAKE),
+                               lines.append)
         with pytest.raises(FlightError, match="battery at 0 %, below the 25 % reserve: not arming"):
             flight.wait_ready()
     assert "armed" not in lines and vehicle.arm_refused == 0
@@ -29,7 +31,8 @@ def test_a_vehicle_at_0_percent_is_never_armed():
 def test_a_charged_vehicle_arms_and_the_battery_is_shown():
     lines: list[str] = []
     with fake_vehicle(VehicleConfig(battery_pct=87)) as vehicle, connect(vehicle.url) as link:
-        MissionFlight(link, sample_mission("ardupilot"), FlightOptions(ready_timeout=10), lines.append).wait_ready()
+        MissionFlight(link, sample_mission("ardupilot"), FlightOptions(ready_timeout=10, preflight=FAKE),
+                      lines.append).wait_ready()
     # the fake gives no BATT_CAPACITY: the pack is the plan's (the defaults': 222 Wh)
     line = next(x for x in lines if x.startswith("battery:"))
     assert "the vehicle has 193.1 Wh (87 % of the planned pack 222.0 Wh (the vehicle gives no capacity))" in line
@@ -297,7 +300,7 @@ def test_a_sortie_sized_to_its_reserve_is_not_refused_by_a_larger_default():
     for reserve, arms in ((None, True), (0.30, False)):
         lines: list[str] = []
         with fake_vehicle(VehicleConfig(battery_pct=100)) as vehicle, connect(vehicle.url) as link:
-            flight = MissionFlight(link, mission, FlightOptions(ready_timeout=10, energy=plan,
+            flight = MissionFlight(link, mission, FlightOptions(ready_timeout=10, preflight=FAKE, energy=plan,
                                                                 battery_reserve=reserve), lines.append)
             if arms:
                 flight.wait_ready()

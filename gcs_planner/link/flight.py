@@ -51,6 +51,7 @@ from gcs_planner.link.flight_types import (  # noqa: F401  (the flight's API, im
     FlightOptions,
     FlightOutcome,
     FlightResult,
+    PreflightWaits,
 )
 from gcs_planner.link.launch import Launch
 from gcs_planner.link.others import OtherStations

@@ -27,6 +27,21 @@ class FlightOutcome(str, enum.Enum):
 
 
 @dataclass(frozen=True)
+class PreflightWaits:
+    """How long the pre-arm checks wait for answers a vehicle may never give (wall s).
+
+    A vehicle without a battery monitor sends no SYS_STATUS, ArduPilot stays silent about
+    a parameter it does not have and about CAMERA_CAPTURE_STATUS without a camera, so
+    each of these waits runs out on such a vehicle before it is armed.
+    """
+
+    battery_s: float = 3.0  #: SYS_STATUS (the remaining charge)
+    param_s: float = 1.0  #: each parameter read (BATT_CAPACITY, the battery failsafe's, FS_GCS_ENABLE)
+    image_count_s: float = 3.0  #: CAMERA_CAPTURE_STATUS (the photo count before the flight)
+    arm_retry_s: float = 0.5  #: between arm commands the vehicle refused
+
+
+@dataclass(frozen=True)
 class FlightOptions:
     """Flight behaviour; times in wall seconds."""
 
@@ -49,6 +64,8 @@ class FlightOptions:
     #: COMMAND_LONG re-sends (mode, arm, start, RTL): at 30 % loss each way a command and
     #: its ACK get through with p = 0.49, so 3 re-sends failed one flight in 15
     command_retries: int = 8
+    #: the pre-arm checks' waits for answers (:class:`PreflightWaits`)
+    preflight: PreflightWaits = PreflightWaits()
 
 
 @dataclass(frozen=True)

@@ -93,9 +93,10 @@ class Launch:
                            self.link.latest("GLOBAL_POSITION_INT"), self.options.max_home_offset,
                            require_position=True)
         self._check_energy()
-        self.state.fs_gcs = preflight.read_param(self.link, "FS_GCS_ENABLE", 1.0)
+        waits = self.options.preflight
+        self.state.fs_gcs = preflight.read_param(self.link, "FS_GCS_ENABLE", waits.param_s)
         self.log.event(preflight.gcs_failsafe_line(self.state.fs_gcs))
-        image_count(self.link)  # photos so far: the tlog keeps the answer for the photo count
+        image_count(self.link, waits.image_count_s)  # photos so far: the tlog keeps the answer for the photo count
         self._deadline = deadline
         self.arm(deadline)
 
@@ -107,7 +108,7 @@ class Launch:
                 reasons = [t for t in self.log.texts if t.startswith(("PreArm:", "Arm:"))][-3:]
                 raise FlightError(f"arming refused ({result.name}) for {self.options.ready_timeout:g} s: "
                                   f"{'; '.join(reasons) or 'no reason given'}{loss_note(self.link)}")
-            time.sleep(0.5)
+            time.sleep(self.options.preflight.arm_retry_s)
         self.state.armed_by_us = True
         self.log.event("armed")
 
@@ -128,11 +129,13 @@ class Launch:
     def _check_energy(self) -> None:
         """Refuse to arm unless the mission's planned energy and the reserve fit the battery;
         say whether the vehicle's own battery failsafe acts before the reserve is crossed."""
-        reading = preflight.read_battery(self.link)
+        waits = self.options.preflight
+        reading = preflight.read_battery(self.link, waits.battery_s, waits.param_s)
         plan, reserve = self.energy()
         preflight.check_battery(reading.remaining_pct, reserve)  # below the reserve alone: refuse
         self.log.event(preflight.check_battery_energy(reading, plan, reserve))
-        for line in preflight.battery_failsafe_lines(preflight.read_battery_failsafe(self.link, 1.0), reserve):
+        failsafe = preflight.read_battery_failsafe(self.link, waits.param_s)
+        for line in preflight.battery_failsafe_lines(failsafe, reserve):
             self.log.event(line)
 
     def set_mode(self, name: str) -> None:

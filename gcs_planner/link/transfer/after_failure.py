@@ -88,16 +88,17 @@ def read_back(download: Callable[[], list[MissionItem]], tries: int = 4, wait_s:
 
 
 def after_failure(transport, sent: Sequence[MissionItem], autopilot: Autopilot, mission_type: int,
-                  message: str, clear: bool | None, read_tries: int = 4) -> str:
+                  message: str, clear: bool | None, read_tries: int = 4, read_wait_s: float = 2.0) -> str:
     """The one-line message for a failed upload: what the vehicle holds, and the clear.
 
     ``clear``: True always clears, False never (the message says how to), None clears
-    only a list that is neither empty nor the new one whole.
+    only a list that is neither empty nor the new one whole. The read-back is tried
+    ``read_tries`` times, ``read_wait_s`` apart (:func:`read_back`).
     """
     name = MissionType(mission_type).name.lower()
     message = drop_guess(message)
     try:
-        held = read_back(lambda: transport.download(mission_type)[0], read_tries)
+        held = read_back(lambda: transport.download(mission_type)[0], read_tries, read_wait_s)
     except LinkError as exc:
         state = None
         said = f"could not read back what the vehicle holds ({exc})"

@@ -71,6 +71,7 @@ def upload_verified(
     mission_type: int = MissionType.MISSION,
     clear_on_failure: bool | None = None,
     attempts: int = 2,
+    read_wait_s: float = 2.0,
 ) -> TransferReport:
     """Upload, read back and compare; return the report with ``verified=True`` or raise.
 
@@ -79,7 +80,8 @@ def upload_verified(
     a read-back that differs is not retried. After a failure, or Ctrl-C, the list is
     read back and described (:mod:`gcs_planner.link.transfer.after_failure`); ``clear_on_failure``
     True clears it, False never, None (default) clears a list that is neither empty nor
-    the new one whole.
+    the new one whole; that read-back is retried ``read_wait_s`` apart (ArduPilot answers
+    DENIED for ~5 s while the broken transfer times out).
 
     Raises
     ------
@@ -95,7 +97,8 @@ def upload_verified(
         # retry: the attempt before may have stored items (a link that went away mid-upload)
         if earlier:
             message = f"{'; '.join(earlier)}; then, tried again from MISSION_COUNT: {message}"
-        return after_failure(transport, items, autopilot, mission_type, message, clear_on_failure)
+        return after_failure(transport, items, autopilot, mission_type, message, clear_on_failure,
+                             read_wait_s=read_wait_s)
 
     for attempt in range(1, attempts + 1):
         try:
