@@ -19,3 +19,7 @@ from gcs_planner.link.flight import PreflightWaits
 FAKE = PreflightWaits(param_s=0.1, image_count_s=0.1, arm_retry_s=0.1)
 #: against a fake without a battery (``battery_pct=None``): no SYS_STATUS will come
 FAKE_NO_BATTERY = PreflightWaits(battery_s=0.1, param_s=0.1, image_count_s=0.1, arm_retry_s=0.1)
+#: flights of the built-in vehicle that are not about the pre-arm checks: what the
+#: vehicle knows comes back within milliseconds; only the battery failsafe's names it
+#: does not have use up the wait (twice: two rounds of ``param_s / 2``)
+SIM = PreflightWaits(param_s=0.4)

@@ -19,6 +19,7 @@ import threading
 from pathlib import Path
 
 import pytest
+from preflight_waits import SIM
 from sim_helpers import start_sim
 
 from gcs_planner.analysis.coverage import position_coverage
@@ -64,11 +65,11 @@ def test_the_position_stream_is_asked_for_again_until_it_arrives() -> None:
             return True
         return False
 
-    with start_sim("ardupilot", speedup=20) as sim, \
+    with start_sim("ardupilot", speedup=40) as sim, \
             LossyRelay(("127.0.0.1", sim.port), drop_if=drop_if) as relay, connect(relay.url) as link:
         link.send(link.mav.command_long_encode(1, 1, 511, 0, POSITION, -1, 0, 0, 0, 0, 0))  # stop it
         upload_mission(MissionClient(link), mission, lambda _: None)
-        flight = MissionFlight(link, mission, FlightOptions(), lambda _: None)
+        flight = MissionFlight(link, mission, FlightOptions(preflight=SIM), lambda _: None)
         result = flight.fly()
     assert lost["n"] == 3  # the wait_ready request and the keeper's first two
     assert result.outcome is FlightOutcome.COMPLETED, result.events
@@ -103,7 +104,7 @@ def test_a_flight_that_never_sees_its_position_ends_blind_not_completed() -> Non
     def drop_if(direction: str, data: bytes) -> bool:
         return flying.is_set() and direction == "up" and _interval_request_for(data, POSITION)
 
-    with start_sim("ardupilot", speedup=20) as sim, \
+    with start_sim("ardupilot", speedup=40) as sim, \
             LossyRelay(("127.0.0.1", sim.port), drop_if=drop_if) as relay, connect(relay.url) as link:
         def echo(line: str) -> None:
             if line == "armed":  # from now on the vehicle sends no position, asked or not
@@ -111,7 +112,7 @@ def test_a_flight_that_never_sees_its_position_ends_blind_not_completed() -> Non
                 _stop_position(link)
 
         upload_mission(MissionClient(link), mission, lambda _: None)
-        result = MissionFlight(link, mission, FlightOptions(), echo).fly()
+        result = MissionFlight(link, mission, FlightOptions(preflight=SIM), echo).fly()
     assert result.outcome is FlightOutcome.BLIND, result.events
     assert result.coverage is not None and result.coverage.blind
     assert "NO POSITION DATA" in result.coverage.line()
@@ -147,7 +148,7 @@ def test_another_ground_station_is_named_refused_a_busy_vehicle_and_its_upload_r
 
         with connect(ours.url) as link:
             upload_mission(MissionClient(link), mission, lambda _: None)
-            result = MissionFlight(link, mission, FlightOptions(), echo).fly()
+            result = MissionFlight(link, mission, FlightOptions(preflight=SIM), echo).fly()
     assert "armed in AUTO" in second["refused"] and "ground station 255/190" in second["refused"], second
     assert any("--take-over" in s for s in second["said"]), second
     assert any("OTHER GCS: another ground station 255/190 is on the link" in e for e in result.events), lines
@@ -164,7 +165,7 @@ def test_fly_interrupted_records_the_landing_and_exits_128_plus_the_signal(tmp_p
     write_mission_files(sample_mission("ardupilot"), tmp_path / "m")
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-c", "from gcs_planner.cli import main; main()", "fly",
-                             str(tmp_path / "m"), "--sim", "--speedup", "20", "-o", str(out), "--no-report"],
+                             str(tmp_path / "m"), "--sim", "--speedup", "40", "-o", str(out), "--no-report"],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     lines = []
     assert proc.stdout is not None

@@ -5,12 +5,13 @@ from __future__ import annotations
 import json
 import signal
 import threading
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
 from blackout import VehicleTimeBlackout, the_cut_outage
-from preflight_waits import FAKE_NO_BATTERY
+from preflight_waits import FAKE_NO_BATTERY, SIM
 from sim_helpers import start_sim
 
 from gcs_planner.analysis.tracking import track_report
@@ -31,21 +32,24 @@ def test_signed_flight_survives_a_link_blackout(tmp_path: Path) -> None:
     mission = sample_mission("ardupilot")
     lines: list[str] = []
     tlog = tmp_path / "flight.tlog"
-    # 30 s of the vehicle's time, 16 s of it after the start, and 3 s of wall time at least
-    # (> the 1.5 s link timeout; 0.5 s saw 0.6 s gaps of a loaded machine as outages)
-    cut = VehicleTimeBlackout(30.0, min_wall_s=3.0)
-    with start_sim("ardupilot", speedup=10, signing_key=KEY) as sim, \
+    # 30 s of the vehicle's time, 10 s of it after the start, and 2 s of wall time at least
+    # (> the 1 s link timeout; 0.5 s saw 0.6 s gaps of a loaded machine as outages). At
+    # speed-up 20 that is 30-40 s of the vehicle's time (40 s when it keeps up): the
+    # first two photos (25 and 35 s after the start) are taken in the dark, the last two
+    # (57 and 66 s) after it
+    cut = VehicleTimeBlackout(30.0, min_wall_s=2.0)
+    with start_sim("ardupilot", speedup=20, signing_key=KEY) as sim, \
             LossyRelay(("127.0.0.1", sim.port), drop_if=cut) as relay:
 
         def echo(line: str) -> None:
             lines.append(line)
             if line == "mission started":
-                cut.start(after_s=16.0)
+                cut.start(after_s=10.0)
 
         with connect(relay.url, LinkOptions(signing_key=KEY, tlog=tlog)) as link:
             upload_mission(MissionClient(link), mission, echo)
             recorder = CsvRecorder(link, tmp_path / "telemetry.csv", mission.home)
-            result = MissionFlight(link, mission, FlightOptions(link_timeout=1.5), echo).fly()
+            result = MissionFlight(link, mission, FlightOptions(link_timeout=1.0, preflight=SIM), echo).fly()
             recorder.close()
     assert result.outcome is FlightOutcome.COMPLETED, lines
     assert any(e.startswith("link lost") for e in result.events)
@@ -73,7 +77,7 @@ def test_cli_fly_sim_px4_writes_logs_and_track(tmp_path: Path) -> None:
     write_mission_files(sample_mission("px4"), tmp_path / "m")
     out = tmp_path / "out"
     result = CliRunner().invoke(cli, ["fly", str(tmp_path / "m"), "--sim", "--autopilot", "px4",
-                                      "--speedup", "30", "-o", str(out)])
+                                      "--speedup", "60", "-o", str(out)])
     assert result.exit_code == 0, result.output
     assert "verified by read-back" in result.output and "flight completed" in result.output
     track = json.loads((out / "track.json").read_text())
@@ -99,14 +103,14 @@ def _fly_with(tmp_path: Path, during_flight, options: FlightOptions, again_on: s
     """Fly the sample mission on the sim; ``during_flight(link)`` 0.5 s after the start
     (and again 0.5 s after a line starting with ``again_on``)."""
     mission = sample_mission("ardupilot")
-    with start_sim("ardupilot", speedup=20) as sim, connect(sim.url) as link:
+    with start_sim("ardupilot", speedup=40) as sim, connect(sim.url) as link:
         upload_mission(MissionClient(link), mission, lambda _: None)
 
         def echo(line: str) -> None:
             if line == "mission started" or (again_on is not None and line.startswith(again_on)):
                 threading.Timer(0.5, during_flight, args=(link,)).start()
 
-        result = MissionFlight(link, mission, options, echo).fly()
+        result = MissionFlight(link, mission, replace(options, preflight=SIM), echo).fly()
         modes = []
         with link.subscribe(("HEARTBEAT",)) as sub:
             for _ in range(5):

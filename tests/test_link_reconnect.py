@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 from blackout import the_cut_outage
+from preflight_waits import SIM
 from sim_helpers import start_sim
 from stream_peers import PtyVehicle, TcpUdpBridge, TcpVehicle
 
@@ -125,7 +126,7 @@ def test_a_flight_through_a_tcp_bridge_that_drops_is_followed_to_the_end(tmp_pat
     the flight goes on, the gap is one outage, the streams are asked for again."""
     mission = sample_mission("ardupilot")
     lines: list[str] = []
-    with start_sim("ardupilot", speedup=20) as sim:
+    with start_sim("ardupilot", speedup=40) as sim:
         bridge = TcpUdpBridge(vehicle=("127.0.0.1", sim.port))
         cut_at: list[float] = []  # when the bridge was cut, when it listened again
         try:
@@ -147,7 +148,7 @@ def test_a_flight_through_a_tcp_bridge_that_drops_is_followed_to_the_end(tmp_pat
 
                 # the cut closes the connection (seen at once); a 0.5 s heartbeat timeout
                 # also reported a loaded machine's 0.6 s gaps as outages
-                flight = MissionFlight(link, mission, FlightOptions(link_timeout=1.5), echo)
+                flight = MissionFlight(link, mission, FlightOptions(link_timeout=1.5, preflight=SIM), echo)
                 orig = flight.cmd.request_streams
 
                 def counted(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
@@ -180,7 +181,7 @@ def test_fly_over_tcp_logs_a_dropped_bridge_as_an_outage_in_every_output(tmp_pat
 
     write_mission_files(sample_mission("ardupilot"), tmp_path / "m")
     out = tmp_path / "out"
-    with start_sim("ardupilot", speedup=10) as sim:
+    with start_sim("ardupilot", speedup=20) as sim:
         bridge = TcpUdpBridge(vehicle=("127.0.0.1", sim.port))
         done = threading.Event()
         cut_at: list[float] = []
