@@ -181,7 +181,7 @@ def test_fly_over_tcp_logs_a_dropped_bridge_as_an_outage_in_every_output(tmp_pat
 
     write_mission_files(sample_mission("ardupilot"), tmp_path / "m")
     out = tmp_path / "out"
-    with start_sim("ardupilot", speedup=20) as sim:
+    with start_sim("ardupilot", speedup=40) as sim:
         bridge = TcpUdpBridge(vehicle=("127.0.0.1", sim.port))
         done = threading.Event()
         cut_at: list[float] = []

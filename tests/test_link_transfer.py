@@ -59,6 +59,11 @@ LOSSY = [
 ]
 
 
+#: the spec's 250 ms per item; 0.5 s instead of 1.5 s for the first answer (to MISSION_COUNT,
+#: MISSION_REQUEST_LIST), which a lost message or answer makes us wait out: that loss is what
+#: makes a retry, not the wait (loopback answers in milliseconds, 0.5 s under load too)
+LOSSY_TIMEOUTS = TransferTimeouts(first=0.5)
+
 # MAVSDK at 30 % loss spends ~15 s in its own timeouts: measured in tools/bench_mavsdk.py instead
 CASES = [(b, *p.values) for b in BACKENDS for p in LOSSY if not (b == "mavsdk" and p.id == "loss30")]
 IDS = [f"{b}-{p.id}" for b in BACKENDS for p in LOSSY if not (b == "mavsdk" and p.id == "loss30")]
@@ -72,9 +77,9 @@ def test_lossy_upload_verifies_or_fails_clearly(backend: str, up: Impairment, do
     for seed in seeds:
         with fake_vehicle(VehicleConfig()) as vehicle, LossyRelay(("127.0.0.1", vehicle.port), up, down, seed) as relay:
             try:
-                # the protocol's own timeouts: FAST's 50 ms per item ran out of its five
-                # retries once on a loaded machine during the full suite
-                with transport(backend, relay.url, timeouts=TransferTimeouts()) as tr:
+                # the protocol's own per-item timeouts: FAST's 50 ms per item ran out of
+                # its five retries once on a loaded machine during the full suite
+                with transport(backend, relay.url, timeouts=LOSSY_TIMEOUTS) as tr:
                     report = upload_verified(tr, items, tr.autopilot)
             except LinkError as exc:
                 assert str(exc)  # a message the user can read
