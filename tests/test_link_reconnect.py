@@ -181,7 +181,10 @@ def test_fly_over_tcp_logs_a_dropped_bridge_as_an_outage_in_every_output(tmp_pat
 
     write_mission_files(sample_mission("ardupilot"), tmp_path / "m")
     out = tmp_path / "out"
-    with start_sim("ardupilot", speedup=40) as sim:
+    # x20: fly's own re-open back-off (0.2 s doubling to 2 s) reaches the bridge about 1 s
+    # after it listens again, 20 s of the vehicle's time; at x40 the vehicle had nearly
+    # landed unseen by then
+    with start_sim("ardupilot", speedup=20) as sim:
         bridge = TcpUdpBridge(vehicle=("127.0.0.1", sim.port))
         done = threading.Event()
         cut_at: list[float] = []
