@@ -76,15 +76,19 @@ def _mavsdk_fly(url: str, personality: str) -> dict:
             ack = MavlinkDirect(system).send_command(
                 MavlinkMessage("COMMAND_LONG", 0, 0, 1, 1, json.dumps(fields)))
             assert json.loads(ack.fields_json)["result"] == C.MAV_RESULT_ACCEPTED
-        flown = _watch_mission(mission, telemetry, len(items), downloaded)
+        # only ArduCopter is asked to call its mission finished (the test asserts it for
+        # that personality alone): waiting for PX4's ran out the 10 s every time
+        flown = _watch_mission(mission, telemetry, len(items), downloaded,
+                               wait_finished=personality == "ardupilot")
         return {**flown, "radius": radius_value}
     finally:
         sdk.destroy()
 
 
-def _watch_mission(mission, telemetry, total: int, downloaded) -> dict:
+def _watch_mission(mission, telemetry, total: int, downloaded, wait_finished: bool = True) -> dict:
     """Progress until the vehicle is disarmed on the ground again (or 60 s: a deadline
-    for a loaded machine; a normal run ends in a few seconds)."""
+    for a loaded machine; a normal run ends in a few seconds); with ``wait_finished``,
+    then until MAVSDK calls the mission finished (10 s at most)."""
     best, flew, deadline = -1, False, time.monotonic() + 60.0
     while time.monotonic() < deadline:
         best = max(best, mission.mission_progress().current)
@@ -94,7 +98,7 @@ def _watch_mission(mission, telemetry, total: int, downloaded) -> dict:
         time.sleep(0.05)
     # the real ArduCopter makes MAVSDK call its mission finished within a second of the
     # landing (MISSION_CURRENT seq 0, COMPLETE); 10 s wall allows for a loaded machine
-    finished, until = mission.is_mission_finished(), time.monotonic() + 10.0
+    finished, until = mission.is_mission_finished(), time.monotonic() + (10.0 if wait_finished else 0.0)
     while not finished and time.monotonic() < until:
         time.sleep(0.05)
         finished = mission.is_mission_finished()
@@ -242,10 +246,9 @@ def test_mavproxy_wp_load_and_save_headless(tmp_path):
             proc.stdin.flush()
             lines.wait_for(f"Saved 5 waypoints to {back}")
         finally:
-            proc.terminate()  # MAVProxy's own "exit" takes >15 s unloading its modules
-            try:
-                proc.wait(timeout=5)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
+            # MAVProxy's own "exit" takes >15 s unloading its modules, and it does not end
+            # on SIGTERM either (a terminate() then waited out its 5 s every run): the file
+            # is saved (waited for above), so kill it
+            proc.kill()
+            proc.wait()
     assert back.read_text() == original.read_text()
