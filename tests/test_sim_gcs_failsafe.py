@@ -103,13 +103,14 @@ def test_the_sim_answers_what_fly_reads_by_name() -> None:
     assert asdict(nav) == pytest.approx(asdict(expected), rel=1e-6)  # float32 on the wire
 
 
-def _fly_through_a_blackout(fs_gcs_enable: int):  # noqa: ANN202
+def _fly_through_a_blackout(fs_gcs_enable: int, speedup: float = 10.0):  # noqa: ANN202
     mission = sample_mission("ardupilot")
     lines: list[str] = []
     # 30 s of the vehicle's time (> FS_GCS_TIMEOUT, 5 s) however loaded, and 3 s of wall
-    # time at least (> the 1.5 s link timeout; 0.5 s saw 0.6 s gaps of a loaded machine)
+    # time at least (> the 1.5 s link timeout; 0.5 s saw 0.6 s gaps of a loaded machine).
+    # The wall minimum makes the cut ``3 * speedup`` vehicle seconds at least: 30 at 10x
     cut = VehicleTimeBlackout(30.0, min_wall_s=3.0)
-    with start_sim("ardupilot", speedup=10) as sim, LossyRelay(("127.0.0.1", sim.port), drop_if=cut) as relay:
+    with start_sim("ardupilot", speedup=speedup) as sim, LossyRelay(("127.0.0.1", sim.port), drop_if=cut) as relay:
         def echo(line: str) -> None:
             lines.append(line)
             if line == "mission started":
@@ -134,7 +135,10 @@ def test_fs_gcs_enable_1_makes_the_sim_return_when_it_stops_hearing_us() -> None
 
 
 def test_fs_gcs_enable_0_flies_the_mission_on() -> None:
-    result, lines, texts, cut = _fly_through_a_blackout(0)
+    # 20x: the whole 133 s mission is flown (15 s of wall at 10x, 9 s at 20x); the cut is
+    # 30 to 60 s of it (60 when the vehicle keeps up), from 10 s on. enable_1 stays at 10x:
+    # at 30x its 90 s cut outlasted the vehicle's RTL and landing ("completed", not "failsafe")
+    result, lines, texts, cut = _fly_through_a_blackout(0, speedup=20.0)
     assert any(e.startswith("FS_GCS_ENABLE=0") for e in result.events), lines
     assert result.outcome is FlightOutcome.COMPLETED, lines
     the_cut_outage(result.outages, cut.wall_s)
