@@ -49,7 +49,7 @@ def arm_and_take_off(link: VehicleLink, alt_m: float, run: BreachRun, timeout: f
             break
         if time.monotonic() > deadline:
             raise AssertionError(f"not armed within {timeout} s: {run.texts[-5:]}")
-        time.sleep(1.0)
+        time.sleep(0.25)  # try again soon (1 s here was mostly waited after the built-in vehicle was ready)
     result = cmd.command(mavlink.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, alt_m)
     assert result.accepted, (result.name, run.texts[-5:])
     while (pos := link.latest("GLOBAL_POSITION_INT")) is None or pos.relative_alt < (alt_m - 1.5) * 1000:

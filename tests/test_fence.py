@@ -83,10 +83,11 @@ def test_sim_refuses_a_destination_outside_then_breaches_and_returns(tmp_path: P
 
     mission = sample_mission("ardupilot")
     frame = LocalFrame(mission.home)
-    with start_sim("ardupilot", speedup=10) as sim, connect(sim.url, LinkOptions(heartbeat_timeout=10)) as link:
+    # 20x, watched 1.5 s: the 30 s of vehicle time 10x and 3 s watched (when it keeps up)
+    with start_sim("ardupilot", speedup=20) as sim, connect(sim.url, LinkOptions(heartbeat_timeout=10)) as link:
         upload_mission(MissionClient(link), mission, lambda _: None)
         configure_fence(link, mission, lambda _: None)
-        refused = push_outside(link, mission, (0.0, -60.0, 10.0), timeout=3.0)  # 50 m beyond the south edge
+        refused = push_outside(link, mission, (0.0, -60.0, 10.0), timeout=1.5)  # 50 m beyond the south edge
         assert refused.reposition == "MAV_RESULT_FAILED" and refused.farthest_m < 3.0, refused
         params = ParamClient(link)
         params.set("FENCE_ENABLE", 0)
@@ -113,10 +114,13 @@ def test_sim_without_fence_enable_flies_out(tmp_path: Path) -> None:
     from sim_helpers import start_sim
 
     mission = sample_mission("ardupilot")
-    with start_sim("ardupilot", speedup=10) as sim, connect(sim.url, LinkOptions(heartbeat_timeout=10)) as link:
+    # 20x, watched 4 s: the 80 s of vehicle time 10x and 8 s watched (when it keeps up); it
+    # is 60 m out after ~8 s of them
+    with start_sim("ardupilot", speedup=20) as sim, connect(sim.url, LinkOptions(heartbeat_timeout=10)) as link:
         upload_mission(MissionClient(link), mission, lambda _: None)
-        run = push_outside(link, mission, (0.0, -60.0, 10.0), timeout=8.0)
+        run = push_outside(link, mission, (0.0, -60.0, 10.0), timeout=4.0)
     assert not any("fence breached" in t for t in run.texts) and run.modes[-1] == "GUIDED", (run.modes, run.texts)
+    assert run.farthest_m > 20.0, run  # it did fly out (the south edge is 10 m from home)
 
 
 def test_sim_fence_ignores_px4_and_disarmed() -> None:
