@@ -9,6 +9,7 @@ rates and time, signing.
 from __future__ import annotations
 
 import math
+import time
 
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
@@ -185,8 +186,18 @@ def test_out_of_order_item_is_flagged_and_re_requested(make_sim):
     assert client.wait("MISSION_REQUEST", 3.0).seq == 1
 
 
+def fast_protocol_clock(handle, factor: float) -> None:
+    """Run the mission server's wall clock (its ``wall``, injectable for tests) ``factor``
+    times faster: its re-requests and give-up come ``factor`` times sooner, in the same
+    order and number."""
+    t0 = time.monotonic()
+    handle.runner.vehicle.missions.wall = lambda: t0 + (time.monotonic() - t0) * factor
+
+
 def test_silent_client_is_re_requested_then_cancelled(make_sim):
-    _, client, _ = make_sim("ardupilot")
+    handle, client, _ = make_sim("ardupilot")
+    # 8 re-requests 0.5 s apart took 4.5 s; here 0.05 s apart (no reply to race with)
+    fast_protocol_clock(handle, 10.0)
     client.mav.mission_count_send(1, 1, 2, 0)
     first = client.wait("MISSION_REQUEST", 3.0)
     again = client.wait("MISSION_REQUEST", 3.0)
@@ -196,7 +207,7 @@ def test_silent_client_is_re_requested_then_cancelled(make_sim):
 
 
 def test_arm_refused_with_reason_until_ready(make_sim):
-    _, client, pilot = make_sim("ardupilot", speedup=1.0, ready_after_s=30.0)
+    _, client, pilot = make_sim("ardupilot", speedup=10.0, ready_after_s=300.0)  # not ready for 30 s of wall (was 1x, 30 s)
     ack = client.command(C.MAV_CMD_COMPONENT_ARM_DISARM, 1)
     assert ack.result == C.MAV_RESULT_FAILED
     text = client.wait("STATUSTEXT", 3.0, lambda m: m.text.startswith("Arm:"))
@@ -209,7 +220,7 @@ def test_arm_refused_with_reason_until_ready(make_sim):
 
 
 def test_mode_refusal_and_unknown_command(make_sim):
-    _, client, _ = make_sim("ardupilot", speedup=1.0, ready_after_s=30.0)
+    _, client, _ = make_sim("ardupilot", speedup=10.0, ready_after_s=300.0)  # not ready for 30 s of wall
     ack = client.command(C.MAV_CMD_DO_SET_MODE, C.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 3)
     assert ack.result == C.MAV_RESULT_FAILED
     text = client.wait("STATUSTEXT", 3.0, lambda m: m.text.startswith("Mode change"))
