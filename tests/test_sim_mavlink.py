@@ -207,7 +207,7 @@ def test_silent_client_is_re_requested_then_cancelled(make_sim):
 
 
 def test_arm_refused_with_reason_until_ready(make_sim):
-    _, client, pilot = make_sim("ardupilot", speedup=10.0, ready_after_s=300.0)  # not ready for 30 s of wall (was 1x, 30 s)
+    _, client, pilot = make_sim("ardupilot", speedup=10.0, ready_after_s=300.0)  # 30 s of wall
     ack = client.command(C.MAV_CMD_COMPONENT_ARM_DISARM, 1)
     assert ack.result == C.MAV_RESULT_FAILED
     text = client.wait("STATUSTEXT", 3.0, lambda m: m.text.startswith("Arm:"))
@@ -220,7 +220,7 @@ def test_arm_refused_with_reason_until_ready(make_sim):
 
 
 def test_mode_refusal_and_unknown_command(make_sim):
-    _, client, _ = make_sim("ardupilot", speedup=10.0, ready_after_s=300.0)  # not ready for 30 s of wall
+    _, client, _ = make_sim("ardupilot", speedup=10.0, ready_after_s=300.0)  # 30 s of wall
     ack = client.command(C.MAV_CMD_DO_SET_MODE, C.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 3)
     assert ack.result == C.MAV_RESULT_FAILED
     text = client.wait("STATUSTEXT", 3.0, lambda m: m.text.startswith("Mode change"))
