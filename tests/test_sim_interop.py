@@ -63,10 +63,15 @@ def _mavsdk_fly(url: str, personality: str) -> dict:
         # wall at speedup 20): a loaded machine can spend that between MAVSDK's arm and its
         # mission start (CI, 2026-12-22: PX4 "never left the ground"). 0 turns the idle
         # disarm off; the RTL landing still disarms, on the firmware as here.
+        # The RTL's landing as a user would shorten it (the 5 s loiter over home off, the
+        # last 10 m at 1.5 m/s, not 0.5): 18 s of the vehicle's 60 in the air, 0.9 s of wall.
         if personality == "ardupilot":
             Param(system).set_param_int("DISARM_DELAY", 0)
+            Param(system).set_param_int("RTL_LOIT_TIME", 0)
+            Param(system).set_param_int("LAND_SPEED", 150)
         else:
             Param(system).set_param_float("COM_DISARM_LAND", 0.0)
+            Param(system).set_param_float("MPC_LAND_SPEED", 1.5)
         _wait(lambda: telemetry.health().is_home_position_ok, 10.0, "home position")
         _retry(action.arm, 10.0)  # refused until the position estimate exists
         mission.start_mission()  # sets AUTO (ArduPilot) / AUTO.MISSION (PX4: takes off)
