@@ -89,6 +89,13 @@ def _fly_photo_mission(client: MavClient) -> list:
     while (msg := client.wait(["MISSION_REQUEST", "MISSION_ACK"], 5.0)).get_type() != "MISSION_ACK":
         client.mav.mission_item_int_send(1, 1, *items[msg.seq])
     assert msg.type == C.MAV_MISSION_ACCEPTED
+    # the RTL's landing as a user would shorten it (no 5 s loiter over home, the last 10 m
+    # at 1.5 m/s, not 0.5): 18 s less of the vehicle's time before "Mission complete"
+    for name, value, kind in ((b"RTL_LOIT_TIME", 0.0, C.MAV_PARAM_TYPE_INT32),
+                              (b"LAND_SPEED", 150.0, C.MAV_PARAM_TYPE_INT16)):
+        client.mav.param_set_send(1, 1, name, value, kind)
+        echo = client.wait("PARAM_VALUE", 5.0, lambda m, n=name.decode(): m.param_id == n)
+        assert echo is not None and echo.param_value == value
     assert client.wait("GPS_RAW_INT", 10.0, lambda m: m.fix_type >= 3) is not None
     assert client.command(C.MAV_CMD_DO_SET_MODE, 1, 4).result == C.MAV_RESULT_ACCEPTED
     assert client.command(C.MAV_CMD_COMPONENT_ARM_DISARM, 1).result == C.MAV_RESULT_ACCEPTED
