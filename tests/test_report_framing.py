@@ -32,14 +32,21 @@ FRAME = "new Promise(r => requestAnimationFrame(() => requestAnimationFrame(() =
 
 
 @pytest.fixture(scope="module")
-def page(tmp_path_factory):
-    binary = chromium_path()
-    if binary is None:
-        pytest.fail(INSTALL_HINT)
+def moved(tmp_path_factory) -> Path:
+    """The example's copy with its report written in place, then the whole folder moved:
+    ``moved / "T1"`` (written once for the module: the browser's tests read it, and
+    test_one_plotly_copy_per_folder adds a second report with shared assets to it)."""
     root = tmp_path_factory.mktemp("framing")
     folder = shutil.copytree(REPO / "missions" / "single-tower", root / "planned" / "T1")
     write_report(folder, folder / "report.html")
-    moved = shutil.move(str(root / "planned"), str(root / "moved"))
+    return Path(shutil.move(str(root / "planned"), str(root / "moved")))
+
+
+@pytest.fixture(scope="module")
+def page(moved):
+    binary = chromium_path()
+    if binary is None:
+        pytest.fail(INSTALL_HINT)
     chrome = HeadlessChromium(binary, *VIEWPORT)
     cdp = None
     try:
@@ -50,7 +57,7 @@ def page(tmp_path_factory):
                  uploadThroughput=-1)
         cdp.send("Emulation.setDeviceMetricsOverride", width=VIEWPORT[0], height=VIEWPORT[1],
                  deviceScaleFactor=1, mobile=False)
-        cdp.send("Page.navigate", url=(Path(moved) / "T1" / "report.html").as_uri())
+        cdp.send("Page.navigate", url=(moved / "T1" / "report.html").as_uri())
         assert cdp.wait_for("window.reportReady === true", LOAD_TIMEOUT), \
             "the moved report never became ready (plotly.min.js not loaded?)"
         cdp.evaluate(f"{CANVAS}.scrollIntoView({{block: 'start'}})")
@@ -111,9 +118,8 @@ def test_the_old_framing_fails_the_check(page):
     assert _inspected_tower_height(page) < MIN_TOWER_HEIGHT
 
 
-def test_one_plotly_copy_per_folder(tmp_path):
-    folder = shutil.copytree(REPO / "missions" / "single-tower", tmp_path / "T1")
-    write_report(folder, folder / "report.html")
+def test_one_plotly_copy_per_folder(moved):
+    folder = moved / "T1"  # its report.html written in place (the fixture)
     write_report(folder, folder / "flight" / "report.html", assets=folder)
     page = (folder / "flight" / "report.html").read_text()
     assert f'src="../{PLOTLY_JS}"' in page
