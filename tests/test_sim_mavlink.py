@@ -82,6 +82,18 @@ def download(client, mission_type=0, legacy=False):
     return items
 
 
+def none_during(client, msg_type: str, vehicle_s: int) -> bool:
+    """True when no ``msg_type`` comes in ``vehicle_s`` s of the vehicle's own time (its
+    HEARTBEATs, 1 Hz of vehicle time, count them): a window that does not shrink when a
+    loaded machine slows the vehicle down, as a wall-clock one does."""
+    for _ in range(vehicle_s):
+        msg = client.wait([msg_type, "HEARTBEAT"], 3.0)
+        assert msg is not None, "the vehicle stopped sending heartbeats"
+        if msg.get_type() == msg_type:
+            return False
+    return True
+
+
 def test_heartbeat_identifies_arducopter(make_sim):
     _, client, _ = make_sim("ardupilot")
     hb = client.wait("HEARTBEAT", 3.0)
@@ -245,11 +257,11 @@ def test_mission_start_flies_and_reports_progress(make_sim):
 
 
 def test_message_interval_and_sim_time(make_sim):
-    _, client, _ = make_sim("ardupilot", speedup=20.0)
+    _, client, _ = make_sim("ardupilot", speedup=40.0)
     ack = client.command(C.MAV_CMD_SET_MESSAGE_INTERVAL, C.MAVLINK_MSG_ID_ATTITUDE, -1)
     assert ack.result == C.MAV_RESULT_ACCEPTED
     client.wait("HEARTBEAT", 1.0)
-    assert client.wait("ATTITUDE", 1.0) is None
+    assert none_during(client, "ATTITUDE", 20)  # 1 s of wall at 20x was 20 s of it
     ack = client.command(C.MAV_CMD_SET_MESSAGE_INTERVAL, C.MAVLINK_MSG_ID_ATTITUDE, 50_000)
     first = client.wait("ATTITUDE", 2.0)
     count, last = 0, first
@@ -262,14 +274,14 @@ def test_message_interval_and_sim_time(make_sim):
 
 
 def test_request_message_and_data_stream(make_sim):
-    _, client, _ = make_sim("ardupilot")
+    _, client, _ = make_sim("ardupilot", speedup=40.0)
     ack = client.command(C.MAV_CMD_REQUEST_MESSAGE, C.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
     assert ack.result == C.MAV_RESULT_ACCEPTED
     version = client.wait("AUTOPILOT_VERSION", 3.0)
     assert version.capabilities & C.MAV_PROTOCOL_CAPABILITY_MISSION_INT
     client.mav.request_data_stream_send(1, 1, C.MAV_DATA_STREAM_ALL, 0, 0)
     client.wait("HEARTBEAT", 1.0)
-    assert client.wait("GLOBAL_POSITION_INT", 1.0) is None
+    assert none_during(client, "GLOBAL_POSITION_INT", 10)  # 1 s of wall at 10x was 10 s of it
     assert client.wait("HEARTBEAT", 1.0) is not None  # heartbeat never stops
 
 
@@ -374,9 +386,9 @@ def test_set_current_by_message_and_by_command(make_sim):
 
 
 def test_gimbal_status_streams_on_request(make_sim):
-    _, client, pilot = make_sim("ardupilot")
+    _, client, pilot = make_sim("ardupilot", speedup=40.0)
     pilot.state.gimbal_pitch_deg = -45.0
-    assert client.wait("GIMBAL_DEVICE_ATTITUDE_STATUS", 0.5) is None  # off by default
+    assert none_during(client, "GIMBAL_DEVICE_ATTITUDE_STATUS", 5)  # off by default (0.5 s at 10x)
     mount = client.wait("MOUNT_STATUS", 3.0)
     assert mount.pointing_a == -4500  # centidegrees
     ack = client.command(C.MAV_CMD_SET_MESSAGE_INTERVAL,
