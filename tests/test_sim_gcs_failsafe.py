@@ -103,7 +103,8 @@ def test_the_sim_answers_what_fly_reads_by_name() -> None:
     assert asdict(nav) == pytest.approx(asdict(expected), rel=1e-6)  # float32 on the wire
 
 
-def _fly_through_a_blackout(fs_gcs_enable: int, speedup: float = 10.0):  # noqa: ANN202
+def _fly_through_a_blackout(fs_gcs_enable: int, speedup: float = 10.0,  # noqa: ANN202
+                            params: tuple[tuple[str, float], ...] = ()):
     mission = sample_mission("ardupilot")
     lines: list[str] = []
     # 30 s of the vehicle's time (> FS_GCS_TIMEOUT, 5 s) however loaded, and 3 s of wall
@@ -117,7 +118,8 @@ def _fly_through_a_blackout(fs_gcs_enable: int, speedup: float = 10.0):  # noqa:
                 cut.start(after_s=10.0)
 
         with connect(relay.url) as link:
-            ParamClient(link).set("FS_GCS_ENABLE", fs_gcs_enable)
+            for name, value in (("FS_GCS_ENABLE", fs_gcs_enable), *params):
+                ParamClient(link).set(name, value)
             upload_mission(MissionClient(link), mission, echo)
             flight = MissionFlight(link, mission, FlightOptions(link_timeout=1.5), echo)
             result = flight.fly()
@@ -135,10 +137,13 @@ def test_fs_gcs_enable_1_makes_the_sim_return_when_it_stops_hearing_us() -> None
 
 
 def test_fs_gcs_enable_0_flies_the_mission_on() -> None:
-    # 20x: the whole 133 s mission is flown (15 s of wall at 10x, 9 s at 20x); the cut is
-    # 30 to 60 s of it (60 when the vehicle keeps up), from 10 s on. enable_1 stays at 10x:
-    # at 30x its 90 s cut outlasted the vehicle's RTL and landing ("completed", not "failsafe")
-    result, lines, texts, cut = _fly_through_a_blackout(0, speedup=20.0)
+    # 20x, and the closing RTL landed as a user would shorten it (no 5 s loiter over home,
+    # the last 10 m at 1.5 m/s): the whole mission is flown, 133 s of vehicle time -> ~110
+    # (15 s of wall at 10x, 8 s here); the cut is 30 to 60 s of it (60 when the vehicle
+    # keeps up), from 10 s on. enable_1 stays at 10x with the default landing: at 30x its
+    # 90 s cut outlasted the vehicle's RTL and landing ("completed", not "failsafe")
+    result, lines, texts, cut = _fly_through_a_blackout(
+        0, speedup=20.0, params=(("RTL_LOIT_TIME", 0), ("LAND_SPEED", 150)))
     assert any(e.startswith("FS_GCS_ENABLE=0") for e in result.events), lines
     assert result.outcome is FlightOutcome.COMPLETED, lines
     the_cut_outage(result.outages, cut.wall_s)
