@@ -19,6 +19,7 @@ from sim_helpers import DEFAULT_HOME, start_sim
 
 from gcs_planner.link.connection import LinkOptions, connect
 from gcs_planner.link.flight import FlightOptions, FlightOutcome, MissionFlight
+from gcs_planner.link.params import ParamClient
 from gcs_planner.link.transfer.client import MissionClient
 from gcs_planner.link.transport import upload_mission
 from gcs_planner.mission.samples import sample_mission
@@ -29,6 +30,10 @@ def _fly(tmp_path: Path, personality: str):  # noqa: ANN202
     mission = sample_mission(personality)
     tlog = tmp_path / "flight.tlog"
     with start_sim(personality, speedup=30) as sim, connect(sim.url, LinkOptions(tlog=tlog)) as link:
+        # the closing RTL landed as a user would shorten it (no 5 s loiter over home, the
+        # last 10 m at 1.5 m/s): 133 s of vehicle time -> 115; no message here depends on it
+        for name, value in (("RTL_LOIT_TIME", 0), ("LAND_SPEED", 150)) if personality == "ardupilot" else ():
+            ParamClient(link).set(name, value)
         upload_mission(MissionClient(link), mission, lambda _: None)
         result = MissionFlight(link, mission, FlightOptions(), lambda _: None).fly()
         # the vehicle goes on reporting after it disarmed: keep listening a little
