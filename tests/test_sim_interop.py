@@ -63,10 +63,15 @@ def _mavsdk_fly(url: str, personality: str) -> dict:
         # wall at speedup 20): a loaded machine can spend that between MAVSDK's arm and its
         # mission start (CI, 2026-12-22: PX4 "never left the ground"). 0 turns the idle
         # disarm off; the RTL landing still disarms, on the firmware as here.
+        # The RTL's landing as a user would shorten it (the 5 s loiter over home off, the
+        # last 10 m at 1.5 m/s, not 0.5): 18 s of the vehicle's 60 in the air, 0.9 s of wall.
         if personality == "ardupilot":
             Param(system).set_param_int("DISARM_DELAY", 0)
+            Param(system).set_param_int("RTL_LOIT_TIME", 0)
+            Param(system).set_param_int("LAND_SPEED", 150)
         else:
             Param(system).set_param_float("COM_DISARM_LAND", 0.0)
+            Param(system).set_param_float("MPC_LAND_SPEED", 1.5)
         _wait(lambda: telemetry.health().is_home_position_ok, 10.0, "home position")
         _retry(action.arm, 10.0)  # refused until the position estimate exists
         mission.start_mission()  # sets AUTO (ArduPilot) / AUTO.MISSION (PX4: takes off)
@@ -76,15 +81,19 @@ def _mavsdk_fly(url: str, personality: str) -> dict:
             ack = MavlinkDirect(system).send_command(
                 MavlinkMessage("COMMAND_LONG", 0, 0, 1, 1, json.dumps(fields)))
             assert json.loads(ack.fields_json)["result"] == C.MAV_RESULT_ACCEPTED
-        flown = _watch_mission(mission, telemetry, len(items), downloaded)
+        # only ArduCopter is asked to call its mission finished (the test asserts it for
+        # that personality alone): waiting for PX4's ran out the 10 s every time
+        flown = _watch_mission(mission, telemetry, len(items), downloaded,
+                               wait_finished=personality == "ardupilot")
         return {**flown, "radius": radius_value}
     finally:
         sdk.destroy()
 
 
-def _watch_mission(mission, telemetry, total: int, downloaded) -> dict:
+def _watch_mission(mission, telemetry, total: int, downloaded, wait_finished: bool = True) -> dict:
     """Progress until the vehicle is disarmed on the ground again (or 60 s: a deadline
-    for a loaded machine; a normal run ends in a few seconds)."""
+    for a loaded machine; a normal run ends in a few seconds); with ``wait_finished``,
+    then until MAVSDK calls the mission finished (10 s at most)."""
     best, flew, deadline = -1, False, time.monotonic() + 60.0
     while time.monotonic() < deadline:
         best = max(best, mission.mission_progress().current)
@@ -94,7 +103,7 @@ def _watch_mission(mission, telemetry, total: int, downloaded) -> dict:
         time.sleep(0.05)
     # the real ArduCopter makes MAVSDK call its mission finished within a second of the
     # landing (MISSION_CURRENT seq 0, COMPLETE); 10 s wall allows for a loaded machine
-    finished, until = mission.is_mission_finished(), time.monotonic() + 10.0
+    finished, until = mission.is_mission_finished(), time.monotonic() + (10.0 if wait_finished else 0.0)
     while not finished and time.monotonic() < until:
         time.sleep(0.05)
         finished = mission.is_mission_finished()
@@ -242,10 +251,9 @@ def test_mavproxy_wp_load_and_save_headless(tmp_path):
             proc.stdin.flush()
             lines.wait_for(f"Saved 5 waypoints to {back}")
         finally:
-            proc.terminate()  # MAVProxy's own "exit" takes >15 s unloading its modules
-            try:
-                proc.wait(timeout=5)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
+            # MAVProxy's own "exit" takes >15 s unloading its modules, and it does not end
+            # on SIGTERM either (a terminate() then waited out its 5 s every run): the file
+            # is saved (waited for above), so kill it
+            proc.kill()
+            proc.wait()
     assert back.read_text() == original.read_text()

@@ -9,6 +9,7 @@ rates and time, signing.
 from __future__ import annotations
 
 import math
+import time
 
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
@@ -79,6 +80,18 @@ def download(client, mission_type=0, legacy=False):
             items.append(client.wait("MISSION_ITEM_INT", 3.0, lambda m, s=seq: m.seq == s))
     client.mav.mission_ack_send(1, 1, C.MAV_MISSION_ACCEPTED, mission_type)
     return items
+
+
+def none_during(client, msg_type: str, vehicle_s: int) -> bool:
+    """True when no ``msg_type`` comes in ``vehicle_s`` s of the vehicle's own time (its
+    HEARTBEATs, 1 Hz of vehicle time, count them): a window that does not shrink when a
+    loaded machine slows the vehicle down, as a wall-clock one does."""
+    for _ in range(vehicle_s):
+        msg = client.wait([msg_type, "HEARTBEAT"], 3.0)
+        assert msg is not None, "the vehicle stopped sending heartbeats"
+        if msg.get_type() == msg_type:
+            return False
+    return True
 
 
 def test_heartbeat_identifies_arducopter(make_sim):
@@ -185,8 +198,18 @@ def test_out_of_order_item_is_flagged_and_re_requested(make_sim):
     assert client.wait("MISSION_REQUEST", 3.0).seq == 1
 
 
+def fast_protocol_clock(handle, factor: float) -> None:
+    """Run the mission server's wall clock (its ``wall``, injectable for tests) ``factor``
+    times faster: its re-requests and give-up come ``factor`` times sooner, in the same
+    order and number."""
+    t0 = time.monotonic()
+    handle.runner.vehicle.missions.wall = lambda: t0 + (time.monotonic() - t0) * factor
+
+
 def test_silent_client_is_re_requested_then_cancelled(make_sim):
-    _, client, _ = make_sim("ardupilot")
+    handle, client, _ = make_sim("ardupilot")
+    # 8 re-requests 0.5 s apart took 4.5 s; here 0.05 s apart (no reply to race with)
+    fast_protocol_clock(handle, 10.0)
     client.mav.mission_count_send(1, 1, 2, 0)
     first = client.wait("MISSION_REQUEST", 3.0)
     again = client.wait("MISSION_REQUEST", 3.0)
@@ -196,7 +219,7 @@ def test_silent_client_is_re_requested_then_cancelled(make_sim):
 
 
 def test_arm_refused_with_reason_until_ready(make_sim):
-    _, client, pilot = make_sim("ardupilot", speedup=1.0, ready_after_s=30.0)
+    _, client, pilot = make_sim("ardupilot", speedup=10.0, ready_after_s=300.0)  # 30 s of wall
     ack = client.command(C.MAV_CMD_COMPONENT_ARM_DISARM, 1)
     assert ack.result == C.MAV_RESULT_FAILED
     text = client.wait("STATUSTEXT", 3.0, lambda m: m.text.startswith("Arm:"))
@@ -209,7 +232,7 @@ def test_arm_refused_with_reason_until_ready(make_sim):
 
 
 def test_mode_refusal_and_unknown_command(make_sim):
-    _, client, _ = make_sim("ardupilot", speedup=1.0, ready_after_s=30.0)
+    _, client, _ = make_sim("ardupilot", speedup=10.0, ready_after_s=300.0)  # 30 s of wall
     ack = client.command(C.MAV_CMD_DO_SET_MODE, C.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 3)
     assert ack.result == C.MAV_RESULT_FAILED
     text = client.wait("STATUSTEXT", 3.0, lambda m: m.text.startswith("Mode change"))
@@ -234,11 +257,11 @@ def test_mission_start_flies_and_reports_progress(make_sim):
 
 
 def test_message_interval_and_sim_time(make_sim):
-    _, client, _ = make_sim("ardupilot", speedup=20.0)
+    _, client, _ = make_sim("ardupilot", speedup=40.0)
     ack = client.command(C.MAV_CMD_SET_MESSAGE_INTERVAL, C.MAVLINK_MSG_ID_ATTITUDE, -1)
     assert ack.result == C.MAV_RESULT_ACCEPTED
     client.wait("HEARTBEAT", 1.0)
-    assert client.wait("ATTITUDE", 1.0) is None
+    assert none_during(client, "ATTITUDE", 20)  # 1 s of wall at 20x was 20 s of it
     ack = client.command(C.MAV_CMD_SET_MESSAGE_INTERVAL, C.MAVLINK_MSG_ID_ATTITUDE, 50_000)
     first = client.wait("ATTITUDE", 2.0)
     count, last = 0, first
@@ -251,14 +274,14 @@ def test_message_interval_and_sim_time(make_sim):
 
 
 def test_request_message_and_data_stream(make_sim):
-    _, client, _ = make_sim("ardupilot")
+    _, client, _ = make_sim("ardupilot", speedup=40.0)
     ack = client.command(C.MAV_CMD_REQUEST_MESSAGE, C.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
     assert ack.result == C.MAV_RESULT_ACCEPTED
     version = client.wait("AUTOPILOT_VERSION", 3.0)
     assert version.capabilities & C.MAV_PROTOCOL_CAPABILITY_MISSION_INT
     client.mav.request_data_stream_send(1, 1, C.MAV_DATA_STREAM_ALL, 0, 0)
     client.wait("HEARTBEAT", 1.0)
-    assert client.wait("GLOBAL_POSITION_INT", 1.0) is None
+    assert none_during(client, "GLOBAL_POSITION_INT", 10)  # 1 s of wall at 10x was 10 s of it
     assert client.wait("HEARTBEAT", 1.0) is not None  # heartbeat never stops
 
 
@@ -363,9 +386,9 @@ def test_set_current_by_message_and_by_command(make_sim):
 
 
 def test_gimbal_status_streams_on_request(make_sim):
-    _, client, pilot = make_sim("ardupilot")
+    _, client, pilot = make_sim("ardupilot", speedup=40.0)
     pilot.state.gimbal_pitch_deg = -45.0
-    assert client.wait("GIMBAL_DEVICE_ATTITUDE_STATUS", 0.5) is None  # off by default
+    assert none_during(client, "GIMBAL_DEVICE_ATTITUDE_STATUS", 5)  # off by default (0.5 s at 10x)
     mount = client.wait("MOUNT_STATUS", 3.0)
     assert mount.pointing_a == -4500  # centidegrees
     ack = client.command(C.MAV_CMD_SET_MESSAGE_INTERVAL,
