@@ -20,6 +20,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+from small_site import small_site
 
 from gcs_planner.cli import main
 from gcs_planner.input_file import set_max_input_mb
@@ -353,14 +354,14 @@ def test_a_killed_runs_staging_folders_are_removed_by_the_next_run(tmp_path):
     assert (out / "a.txt").read_text() == "2"
 
 
-def test_a_plan_killed_with_sigkill_leaves_nothing_the_next_run_keeps(tmp_path):
+def test_a_plan_killed_with_sigkill_leaves_nothing_the_next_run_keeps(tmp_path, tmp_path_factory):
     """SIGKILL during plan left 4.9 MB staging folders (4/8) and locks (7/8) for good."""
     import subprocess
     import sys
     import time
 
     gcs = str(Path(sys.executable).parent / "gcs-planner")
-    site = REPO / "configs" / "sites" / "single-tower.yaml"
+    site = small_site(tmp_path_factory.mktemp("site"))  # not in tmp_path: its listing is asserted
     out = tmp_path / "out"
     argv = [gcs, "plan", str(site), "-o", str(out), "--no-progress"]
     proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -480,7 +481,7 @@ def test_a_full_disk_is_one_line(tmp_path, capsys, monkeypatch, command):
 
         monkeypatch.setattr(summary, "write_atomic", full)
         batch = tmp_path / "b.yaml"
-        site = _site(tmp_path)
+        site = _site(tmp_path, TWO + "inspection: {targets: [hanger_tower]}\n")  # a quarter of the CPU
         batch.write_text(f"jobs:\n  - {{site: {site}, towers: 1-1, report: false}}\n")
         code, _, err = _run(["batch", batch, "-o", tmp_path / "out", "--no-progress"], capsys)
         last = err.rstrip().splitlines()[-1]  # after "batch: 1 job on ...": the run had started

@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 
 import pytest
+from small_site import small_site
 
 from gcs_planner import interrupts
 from gcs_planner.config import load_scenario
@@ -61,15 +62,19 @@ def _wait_for(predicate, timeout=300.0):
         time.sleep(0.005)
 
 
-SINGLE_TOWER = REPO / "configs" / "sites" / "single-tower.yaml"
+@pytest.fixture(scope="module")
+def site(tmp_path_factory):
+    """The single tower with fewer targets (tests/small_site.py): the signals land in the
+    report's gap whatever the mission, and each re-plan costs a quarter of the CPU."""
+    return small_site(tmp_path_factory.mktemp("site"))
 
 
 @pytest.fixture(scope="module")
-def planned(tmp_path_factory):
-    """One finished plan of the single tower (the folder an interrupted re-plan must keep),
-    planned once for both signals."""
+def planned(tmp_path_factory, site):
+    """One finished plan of the site (the folder an interrupted re-plan must keep), with its
+    report, planned once for both signals."""
     out = tmp_path_factory.mktemp("planned") / "out"
-    first = subprocess.run([GCS, "plan", str(SINGLE_TOWER), "-o", str(out), "--no-progress"],
+    first = subprocess.run([GCS, "plan", str(site), "-o", str(out), "--no-progress"],
                            capture_output=True, text=True, timeout=600)
     assert first.returncode == 0, first.stderr
     return out
@@ -80,7 +85,7 @@ def _frozen_in_the_gap(site: Path, out: Path, tmp_path: Path) -> tuple[subproces
 
     Returns the process (stopped, or ended) and whether it is frozen before publishing:
     its staging folder there without the marker that publishing writes first. A test
-    process starved of the CPU on a loaded machine can look only after the ~7 s gap (the
+    process starved of the CPU on a loaded machine can look only after the ~2 s gap (the
     report), when the run is publishing or exiting: then it is not in the gap, and a signal
     sent now would land after the new folder is in place (or during the interpreter's exit,
     killing it with the default action), which is not what this test is about.
@@ -100,13 +105,13 @@ def _frozen_in_the_gap(site: Path, out: Path, tmp_path: Path) -> tuple[subproces
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
-def test_plan_interrupted_while_writing_keeps_the_previous_folder_whole(tmp_path, sig, planned):
+def test_plan_interrupted_while_writing_keeps_the_previous_folder_whole(tmp_path, sig, planned, site):
     import shutil
 
     out = Path(shutil.copytree(planned, tmp_path / "out"))
     before = {p.name: p.read_bytes() for p in out.iterdir()}
     for _attempt in range(3):  # a frozen look that came too late says so; it asserts nothing
-        proc, in_gap = _frozen_in_the_gap(SINGLE_TOWER, out, tmp_path)
+        proc, in_gap = _frozen_in_the_gap(site, out, tmp_path)
         try:
             if in_gap:
                 proc.send_signal(sig)  # pending while stopped: taken first thing on SIGCONT

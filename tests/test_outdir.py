@@ -10,6 +10,8 @@ from pathlib import Path
 
 import pytest
 
+from small_site import small_site
+
 from gcs_planner import outdir
 from gcs_planner.batch.spec import load_batch
 from gcs_planner.errors import ConfigError, LinkError
@@ -247,8 +249,8 @@ CONCURRENT = 2
 
 
 @pytest.mark.slow
-def test_concurrent_plans_equal_a_single_run(tmp_path, repo_root):
-    site = str(repo_root / "configs" / "sites" / "single-tower.yaml")
+def test_concurrent_plans_equal_a_single_run(tmp_path):
+    site = str(small_site(tmp_path))  # the RRT runs (8 of its 14 legs), in a quarter of the CPU
     gcs = str(Path(sys.executable).parent / "gcs-planner")
 
     def plan(out):
