@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import json
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
+from gcs_planner.cli import main
 from gcs_planner.cli.path import KEYS
 
 SCENARIO = """\
@@ -23,9 +23,19 @@ planner: {planner: layered-connect, seed: 3}
 """
 
 
-def _run(*args: str) -> subprocess.CompletedProcess:
-    code = "from gcs_planner.cli import main; main()"
-    return subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, timeout=120)
+@pytest.fixture
+def run(capsys):
+    """``gcs-planner ARGS`` through the console entry point, in this process (the command's
+    own work is a fraction of a new interpreter's imports): its exit code, stdout, stderr."""
+
+    def run(*args: str) -> subprocess.CompletedProcess:
+        capsys.readouterr()
+        with pytest.raises(SystemExit) as exc:
+            main(list(args))
+        out = capsys.readouterr()
+        return subprocess.CompletedProcess(args, exc.value.code or 0, out.out, out.err)
+
+    return run
 
 
 @pytest.fixture
@@ -35,9 +45,9 @@ def scenario(tmp_path: Path) -> Path:
     return path
 
 
-def test_json_object_has_the_stable_keys_and_a_valid_path(scenario: Path, tmp_path: Path) -> None:
+def test_json_object_has_the_stable_keys_and_a_valid_path(run, scenario: Path, tmp_path: Path) -> None:
     png = tmp_path / "fig.png"
-    out = _run("path", str(scenario), "--planner", "layered-batch", "--seed", "5", "--simplify",
+    out = run("path", str(scenario), "--planner", "layered-batch", "--seed", "5", "--simplify",
                "--json", "--plot", str(png))
     assert out.returncode == 0, out.stderr
     record = json.loads(out.stdout)
@@ -50,23 +60,23 @@ def test_json_object_has_the_stable_keys_and_a_valid_path(scenario: Path, tmp_pa
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_defaults_come_from_the_scenario(scenario: Path) -> None:
-    record = json.loads(_run("path", str(scenario), "--json").stdout)
+def test_defaults_come_from_the_scenario(run, scenario: Path) -> None:
+    record = json.loads(run("path", str(scenario), "--json").stdout)
     assert (record["planner"], record["seed"], record["status"]) == ("layered-connect", 3, "exact_solution")
 
 
-def test_unknown_planner_is_bad_input(scenario: Path) -> None:
+def test_unknown_planner_is_bad_input(run, scenario: Path) -> None:
     """Exit 2 like `plan --planner nope` (issue 17: it was 3), one line naming the choices."""
-    out = _run("path", str(scenario), "--planner", "nope")
+    out = run("path", str(scenario), "--planner", "nope")
     assert out.returncode == 2
     assert out.stderr.startswith("error: gcs-planner path: Invalid value for '--planner': 'nope'")
     assert "layered-connect" in out.stderr and out.stderr.count("\n") == 1
     assert "Traceback" not in out.stderr
 
 
-def test_bad_scenario_is_a_config_error(tmp_path: Path) -> None:
+def test_bad_scenario_is_a_config_error(run, tmp_path: Path) -> None:
     bad = tmp_path / "bad.yaml"
     bad.write_text(SCENARIO.replace("start: [0.5, 0.5, 0.2]", "start: [9, 9, 9]"))
-    out = _run("path", str(bad))
+    out = run("path", str(bad))
     assert out.returncode == 2
     assert "start" in out.stderr and "Traceback" not in out.stderr

@@ -4,9 +4,6 @@ site under the input cap used to parse for ~50 s and then plan for hours."""
 from __future__ import annotations
 
 import math
-import os
-import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -17,8 +14,6 @@ from gcs_planner.cli import main
 from gcs_planner.config import tower_limit
 from gcs_planner.config.load import load_site
 from gcs_planner.errors import ConfigError
-
-REPO = Path(__file__).resolve().parents[1]
 
 
 def _tower(i: int, side: int, indent: str = "") -> str:
@@ -140,7 +135,7 @@ def _main(argv: list[str], capsys) -> tuple[int, str]:
     return exc.value.code, capsys.readouterr().err
 
 
-def test_the_limit_is_raised_by_the_option_and_the_environment(tmp_path: Path, capsys) -> None:
+def test_the_limit_is_raised_by_the_option_and_the_environment(tmp_path: Path, capsys, monkeypatch) -> None:
     site = tmp_path / "four.yaml"
     site.write_text(grid_site(4))
     try:
@@ -151,13 +146,12 @@ def test_the_limit_is_raised_by_the_option_and_the_environment(tmp_path: Path, c
     finally:
         tower_limit.set_max_towers(None)  # the option sets a process-wide limit
     assert tower_limit.max_towers() == tower_limit.DEFAULT_MAX_TOWERS
+    # in this process: the variable is read at each check, as a new process reads it
     for bad in ("abc", "0", "-5", "2.5"):  # the default, 1, 1 and the default before, silently
-        env = dict(os.environ, GCS_PLANNER_MAX_TOWERS=bad)
-        proc = subprocess.run([sys.executable, "-c", "from gcs_planner.cli import main; main()", "validate",
-                               "--no-scene", str(site)], env=env, capture_output=True, text=True, timeout=120, cwd=REPO)
-        assert proc.returncode == 2 and proc.stderr == (f"error: $GCS_PLANNER_MAX_TOWERS: expected a whole "
-                                                        f"number >= 1, got {bad!r}\n"), proc
-    env = dict(os.environ, GCS_PLANNER_MAX_TOWERS="3")
-    proc = subprocess.run([sys.executable, "-c", "from gcs_planner.cli import main; main()", "validate",
-                           "--no-scene", str(site)], env=env, capture_output=True, text=True, timeout=120, cwd=REPO)
-    assert proc.returncode == 2 and "over the limit of 3 towers" in proc.stderr, proc
+        monkeypatch.setenv("GCS_PLANNER_MAX_TOWERS", bad)
+        code, err = _main(["validate", "--no-scene", str(site)], capsys)
+        assert code == 2 and err == (f"error: $GCS_PLANNER_MAX_TOWERS: expected a whole "
+                                     f"number >= 1, got {bad!r}\n"), err
+    monkeypatch.setenv("GCS_PLANNER_MAX_TOWERS", "3")
+    code, err = _main(["validate", "--no-scene", str(site)], capsys)
+    assert code == 2 and "over the limit of 3 towers" in err, err
