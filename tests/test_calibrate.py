@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 import yaml
 from click.testing import CliRunner
+from small_site import small_site
 
 from gcs_planner.app.calibrate import calibrate, profile_document
 from gcs_planner.cli import cli
@@ -75,7 +76,8 @@ def test_the_profile_file_reads_back_and_plan_uses_it(profile_file, tmp_path):
     profile = read_profile(profile_file)
     assert 350 < profile.parsed_battery["hover_power_w"] < 358
     out = tmp_path / "plan"
-    result = CliRunner().invoke(cli, ["plan", str(SITE), "--vehicle", str(profile_file), "-o", str(out),
+    site = small_site(tmp_path)  # the single tower, one target kind: the profile is the subject
+    result = CliRunner().invoke(cli, ["plan", str(site), "--vehicle", str(profile_file), "-o", str(out),
                                       "--no-report", "--no-progress"])
     assert result.exit_code == 0, result.output
     energy = json.loads((out / "summary.json").read_text())["energy"]

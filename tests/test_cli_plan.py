@@ -63,7 +63,8 @@ def test_unknown_planner_exits_2(repo_root, tmp_path, capsys):
 
 
 def test_planning_failure_exits_3_and_writes_nothing(repo_root, tmp_path, capsys):
-    site = _site_file(repo_root, tmp_path, safety={"max_altitude_agl": 30.0})
+    # one target kind: the transit check fails the same, after a fraction of the ordering work
+    site = _site_file(repo_root, tmp_path, safety={"max_altitude_agl": 30.0}, inspection={"targets": ["base"]})
     code, _, err = _run(["plan", str(site), "-o", str(tmp_path / "out"), "--no-progress"], capsys)
     assert code == 3
     assert err.startswith("error: T1: transit altitude") and err.count("\n") == 1
