@@ -220,7 +220,8 @@ def test_a_launch_point_the_planner_refuses_falls_back_to_the_next(monkeypatch) 
 
     site = load_site(REPO / "configs" / "ledgers" / "line-100.csv")
     k14 = [t.id for t in site.towers].index("T14") + 1
-    site = replace(site, inspection=replace(site.inspection, towers=("T14",)))
+    # head photos only: the launch candidates are the subject, not T14's 48 viewpoints
+    site = replace(site, inspection=replace(site.inspection, towers=("T14",), targets=("head",)))
     monkeypatch.setattr(sorties_mod, "LAUNCH_PREFERENCE_M", 1e9)  # the launch points first
     homes: list = []
     real = sorties_mod.plan_site
