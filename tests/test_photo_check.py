@@ -201,8 +201,8 @@ def test_every_planned_photo_is_judged_and_usable(single_tower_plan) -> None:
 def test_an_unreachable_gsd_drops_the_viewpoint_with_a_line(single_tower_plan) -> None:
     site = load_site(SITES / "single-tower.yaml")
     strict = QualitySpec(max_gsd_mm=(("default", 5.0), ("plate", 1.0)))
-    out = plan_site(dataclasses.replace(site, inspection=dataclasses.replace(
-        site.inspection, quality=strict)))
+    out = plan_site(dataclasses.replace(site, inspection=dataclasses.replace(  # the plate and a kept kind
+        site.inspection, quality=strict, targets=("plate", "head"))))
     dropped = out.summary["photo_quality"]["viewpoints_dropped"]
     # 1 mm/px needs <= 3.65 m, 3.54 m with the 3 % slack; the plate's nearest free
     # point is ~7 m out
@@ -215,8 +215,8 @@ def test_an_unreachable_gsd_drops_the_viewpoint_with_a_line(single_tower_plan) -
 def test_a_target_too_big_for_the_gsd_is_dropped_with_why() -> None:
     site = load_site(SITES / "single-tower.yaml")
     strict = QualitySpec(max_gsd_mm=(("default", 5.0), ("whole", 5.0)))
-    out = plan_site(dataclasses.replace(site, inspection=dataclasses.replace(
-        site.inspection, quality=strict)))
+    out = plan_site(dataclasses.replace(site, inspection=dataclasses.replace(  # whole and a kept kind
+        site.inspection, quality=strict, targets=("whole", "plate"))))
     dropped = out.summary["photo_quality"]["viewpoints_dropped"]
     # 42.35 m to fit (above); 5 mm/px: 18.24 m, less the 3 % slack 17.7 m
     assert any(d.startswith("T1/whole#1: its 36 m fit the frame of one-inch-20mp from 42.4 m, "
