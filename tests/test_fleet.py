@@ -300,18 +300,23 @@ def test_a_lost_link_does_not_stop_the_others(tmp_path):
 
 
 @pytest.mark.slow  # two built-in vehicles flying: 15-40 s each, loaded
-def test_the_cli_plans_and_flies_and_ctrl_c_brings_all_home(tmp_path):
+def test_the_cli_plans_and_flies_and_ctrl_c_brings_all_home(tmp_path, capsys):
+    from gcs_planner.cli import main
+
     crossing_pair(tmp_path / "sorties", visit_hold_s=30.0)
     fleet_yaml = tmp_path / "fleet.yaml"
     fleet_yaml.write_text("fleet: {start_error_s: 2, turnaround_s: 30}\nvehicles: [{name: A}, {name: B}]\n")
-    base = [sys.executable, "-c", "from gcs_planner.cli import main; main()", "fleet", str(tmp_path / "sorties"),
-            "--fleet", str(fleet_yaml)]
-    plan = subprocess.run([*base, "--plan-only", "-o", str(tmp_path / "plan")], capture_output=True, text=True,
-                          timeout=120)
-    assert plan.returncode == 0, plan.stderr
+    args = ["fleet", str(tmp_path / "sorties"), "--fleet", str(fleet_yaml)]
+    # --plan-only through the entry point in this process (a new interpreter's imports cost
+    # more than the schedule); the flight below is its own process, for the Ctrl-C
+    with pytest.raises(SystemExit) as plan:
+        main([*args, "--plan-only", "-o", str(tmp_path / "plan")])
+    said = capsys.readouterr()
+    assert plan.value.code in (0, None), said.err
     doc = json.loads((tmp_path / "plan" / "schedule.json").read_text())
     assert doc["proven"] and doc["assignments"][1]["note"].startswith("delayed")
-    assert "separation proven" in plan.stdout
+    assert "separation proven" in said.out
+    base = [sys.executable, "-c", "from gcs_planner.cli import main; main()", *args]
     # fly, and Ctrl-C once both are in the air: RTL asked of all, recorded to the landing, 130
     proc = subprocess.Popen([*base, "--sim", "2", "--speedup", f"{SPEEDUP:g}", "--no-report", "-o", str(tmp_path / "fly")],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
