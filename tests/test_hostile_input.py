@@ -498,13 +498,16 @@ def _fleet_file(draw):
 
 @pytest.fixture(scope="module")
 def small_mission(tmp_path_factory):
-    """A one-tower mission folder (plan's own files: mission.plan, summary.json, ...)."""
+    """A one-tower mission folder (plan's own files: mission.plan, summary.json, ...), of
+    the single tower with one target kind (tests/small_site.py: the files, not the 48
+    viewpoints, are what is fuzzed)."""
     import gcs_planner.cli
+    from small_site import small_site
 
-    folder = tmp_path_factory.mktemp("mission") / "m"
+    root = tmp_path_factory.mktemp("mission")
+    folder = root / "m"
     with pytest.raises(SystemExit) as exc:
-        gcs_planner.cli.main(["plan", str(REPO / "configs" / "sites" / "single-tower.yaml"), "-o",
-                              str(folder), "--no-progress", "--no-report"])
+        gcs_planner.cli.main(["plan", str(small_site(root)), "-o", str(folder), "--no-progress", "--no-report"])
     assert exc.value.code == 0
     return folder
 
