@@ -38,16 +38,32 @@ def planned() -> dict:
             for name in EXAMPLES}
 
 
+def _plan_kmz_options(output, drone: str, created_ms: int | None = None) -> WpmlOptions:
+    """The options ``write_plan_outputs`` writes ``mission.kmz`` with for ``plan --dji DRONE``:
+    the capture plan's passes (the moving shots; none in stop mode)."""
+    capture = output.capture
+    passes = () if capture is None or capture.mode.value == "stop" else tuple(
+        (s.label, s.speed) for s in capture.shots if not s.stop)
+    return WpmlOptions(drone=drone, created_ms=created_ms, passes=passes)
+
+
 @pytest.fixture(scope="module")
-def kmz_files(planned: dict, tmp_path_factory: pytest.TempPathFactory) -> dict:
-    """(example, drone) -> the mission.kmz bytes ``plan --dji DRONE`` writes."""
-    out = {}
-    for name, output in planned.items():
-        for drone in DRONES:  # with the capture plan's passes, as plan --dji writes them
-            folder = tmp_path_factory.mktemp(f"{name}-{drone}") / "out"
-            write_plan_outputs(output, folder, dji_kmz=WpmlOptions(drone=drone), force=True)
-            out[name, drone] = (folder / "mission.kmz").read_bytes()
-    return out
+def kmz_files(planned: dict) -> dict:
+    """(example, drone) -> the mission.kmz bytes ``plan --dji DRONE`` writes: its own
+    ``route_wpml_kmz`` with its options, without the rest of the folder (the scene file of
+    the line is most of a write; test_the_kmz_is_the_one_plan_writes checks the bytes)."""
+    return {(name, drone): route_wpml_kmz(output.route, _plan_kmz_options(output, drone))
+            for name, output in planned.items() for drone in DRONES}
+
+
+@pytest.mark.parametrize("example", EXAMPLES)
+def test_the_kmz_is_the_one_plan_writes(planned: dict, example: str, tmp_path: Path) -> None:
+    """The fixture's bytes are the folder's mission.kmz (at one creation time: the file
+    carries it; the single tower's plan has moving passes)."""
+    output, created = planned[example], 1_766_000_000_000
+    folder = write_plan_outputs(output, tmp_path / "out", dji_kmz=WpmlOptions(drone="m350", created_ms=created))
+    assert (folder / "mission.kmz").read_bytes() == route_wpml_kmz(
+        output.route, _plan_kmz_options(output, "m350", created_ms=created))
 
 
 @pytest.mark.parametrize("drone", sorted(DRONES))
