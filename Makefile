@@ -58,11 +58,11 @@ setup:
 # (ArduCopter SITL from ../shared/sitl; each skips, saying why, where there is none). The
 # second runs even when the first failed; both must pass. make test-sitl runs every `sitl`
 # test (the smoke set and the `sitl_full` ones): run it before merging a change to link/,
-# sim/ or mission/.
+# sim/ or mission/. The first run lists its 20 slowest tests (over 3 s): where the time goes.
 SITL_SMOKE := -m 'sitl and not sitl_full'
 test: setup
 	@rc=0; echo "== make test: the suite without the real firmware (-m 'not sitl')"; \
-	$(PYTEST) -m 'not sitl' || rc=1; \
+	$(PYTEST) -m 'not sitl' --durations=20 --durations-min=3 || rc=1; \
 	echo "== make test: the real-firmware smoke set ($(SITL_SMOKE); make test-sitl runs them all)"; \
 	$(PYTEST) $(SITL_SMOKE) || rc=1; exit $$rc
 
