@@ -145,3 +145,27 @@ def test_own_code_is_imported_at_the_top() -> None:
         late += [f"{path.relative_to(PKG.parent)}:{line} imports {t} inside a function"
                  for t, line, in_func in _imports(path) if in_func]
     assert not late, "\n".join(late)
+
+
+def _private_imports(path: Path) -> list[tuple[str, int]]:
+    """(module.name, line) for each ``_name`` a file imports from another of our modules."""
+    found = []
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("gcs_planner"):
+            found += [(f"{node.module}.{a.name}", node.lineno) for a in node.names
+                      if a.name.startswith("_") and not a.name.startswith("__")]
+    return found
+
+
+def test_no_module_imports_a_private_name_of_another() -> None:
+    # a leading underscore is the module's promise that it may change the name alone
+    crossed = [f"{path.relative_to(PKG.parent)}:{line} imports {name}"
+               for path in MODULES.values() for name, line in _private_imports(path)]
+    assert not crossed, "\n".join(crossed)
+
+
+def test_the_private_name_check_sees_one(tmp_path: Path) -> None:
+    f = tmp_path / "m.py"
+    f.write_text("from gcs_planner.config.ledger.site import _TOWER_KEYS, ledger_site_data\n"
+                 "from gcs_planner.geo import __doc__\n")
+    assert _private_imports(f) == [("gcs_planner.config.ledger.site._TOWER_KEYS", 1)]

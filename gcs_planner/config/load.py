@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from gcs_planner import towers
-from gcs_planner.config.ledger.site import _at_row, ledger_site_data
+from gcs_planner.config.ledger.site import error_at_row, ledger_site_data
 from gcs_planner.config.ledger.table import (
     is_ledger,
     read_ledger,
@@ -542,4 +542,4 @@ def load_ledger_site(path: str | Path, columns: dict[str, str] | None = None,
     try:
         return site_from_mapping(data, path)
     except ConfigError as exc:
-        raise _at_row(exc, ledger) from None
+        raise error_at_row(exc, ledger) from None

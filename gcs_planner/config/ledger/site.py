@@ -256,7 +256,7 @@ def line_headings(towers: list[dict], origin: dict | None = None) -> list[float]
     return out
 
 
-def _at_row(exc: ConfigError, ledger: Ledger) -> ConfigError:
+def error_at_row(exc: ConfigError, ledger: Ledger) -> ConfigError:
     """A validator error at ``towers[i].key`` -> the same error at the ledger's row/column."""
     match = re.match(r"^towers\[(\d+)\](?:\.(\w+))?", exc.key or "")
     rows = [r for r in ledger.rows if not _is_launch(r)]  # towers[i] is the i-th tower row
@@ -284,5 +284,5 @@ def site_yaml_text(data: dict[str, Any], source: str) -> str:
     return head + yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
 
 
-__all__ = ["DEFAULT_SAG_M", "UNKNOWN_VOLTAGE_KV", "ledger_site_data", "line_headings",
+__all__ = ["DEFAULT_SAG_M", "UNKNOWN_VOLTAGE_KV", "error_at_row", "ledger_site_data", "line_headings",
            "site_yaml_text", "span_bearing"]
