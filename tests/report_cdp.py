@@ -9,6 +9,7 @@ every event it receives, and answers commands by id.
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import subprocess
 import tempfile
@@ -49,7 +50,10 @@ class HeadlessChromium:
     def __init__(self, binary: str, width: int = 1280, height: int = 900, timeout: float = 20.0) -> None:
         self.profile = Path(tempfile.mkdtemp(prefix="report-chromium-"))
         args = [binary, *FLAGS, f"--user-data-dir={self.profile}", f"--window-size={width},{height}", "about:blank"]
-        self.proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        # chromium puts its singleton socket in $TMPDIR (org.chromium.Chromium.*); a kill
+        # leaves it there: inside the profile it goes with the profile (8 left per run)
+        env = {**os.environ, "TMPDIR": str(self.profile)}
+        self.proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
         self.port = self._wait_port(timeout)
 
     def _wait_port(self, timeout: float) -> int:

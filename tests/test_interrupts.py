@@ -155,8 +155,10 @@ def test_batch_workers_die_with_their_parent(tmp_path, sig):
     site = REPO / "configs" / "sites" / "line-220kv.yaml"
     batch.write_text(f"jobs:\n  - {{site: {site}, towers: 1-1, name: A}}\n"
                      f"  - {{site: {site}, towers: 2-2, name: B}}\n")
+    # a SIGKILLed batch cannot remove its gcs-batch-progress-* folder: in tmp_path, not /tmp
+    env = {**os.environ, "TMPDIR": str(tmp_path)}
     proc = subprocess.Popen([GCS, "batch", str(batch), "-o", str(tmp_path / "out"), "--workers", "2"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
     try:
         _wait_for(lambda: len(_children(proc.pid)) >= 2 or proc.poll() is not None, 120)
         workers = _children(proc.pid)
