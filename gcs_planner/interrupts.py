@@ -8,6 +8,14 @@ compares the count before and after every FCL call: if it moved and we are still
 running, the interrupt was swallowed inside the call, and :func:`check` raises it again.
 SIGTERM and SIGHUP are turned into the same interrupt, so ``finally`` blocks (staging
 folders, the lock file, the vehicle's RTL) run for them too.
+
+:class:`held` defers them over a few system calls that must not be cut (a staging folder
+made and remembered, two renames). Blocking them with ``pthread_sigmask`` alone did not:
+the mask is the main thread's, the kernel hands a process-directed SIGTERM to any thread
+that does not block it (numpy's OpenBLAS threads), and CPython then runs the handler in
+the main thread at its next bytecode, inside the block. A SIGTERM landing in
+``tempfile.mkdtemp`` left the empty staging folder behind, 1 in 25 re-plans on a loaded
+machine. The handler itself now waits while a hold is on.
 """
 
 from __future__ import annotations
@@ -15,12 +23,15 @@ from __future__ import annotations
 import ctypes
 import os
 import signal
+from types import TracebackType
 from typing import Any
 
 #: signals received so far (read before and after every FCL call)
 received = 0
 _last = 0  #: the number of the last one
 _HANDLED = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+_holds = 0  #: :class:`held` blocks open (nested)
+_deferred: int | None = None  #: a signal that came during a hold, raised when it ends
 
 
 class Interrupted(KeyboardInterrupt):
@@ -32,10 +43,55 @@ class Interrupted(KeyboardInterrupt):
 
 
 def _handler(signum: int, frame: Any) -> None:
-    global received, _last
+    global received, _last, _deferred
     received += 1
     _last = signum
+    if _holds:
+        _deferred = signum
+        return
     raise Interrupted(signum)
+
+
+class held:
+    """Defer SIGINT, SIGTERM and SIGHUP for the few statements of a ``with`` block.
+
+    A signal that comes meanwhile is raised as :class:`Interrupted` when the outermost
+    hold ends (after the block's own exception, if any, which it then replaces), or, with
+    ``reraise=False``, only recorded in :attr:`signum`. Without :func:`install`'s handler
+    (a library caller), the main thread's ``pthread_sigmask`` is all there is.
+
+    Parameters
+    ----------
+    reraise
+        Raise the deferred signal at the end (default), or leave it in :attr:`signum`.
+    """
+
+    def __init__(self, reraise: bool = True) -> None:
+        self.reraise = reraise
+        self.signum: int | None = None  #: the signal deferred by this (outermost) hold
+        self._mask: set[signal.Signals] | None = None
+
+    def __enter__(self) -> held:
+        global _holds
+        _holds += 1
+        try:
+            self._mask = signal.pthread_sigmask(signal.SIG_BLOCK, _HANDLED)
+        except (AttributeError, ValueError, OSError):  # no pthread_sigmask here
+            self._mask = None
+        return self
+
+    def __exit__(self, typ: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        global _holds, _deferred
+        try:
+            if self._mask is not None:  # one pending in this thread runs _handler now
+                signal.pthread_sigmask(signal.SIG_SETMASK, self._mask)
+        finally:
+            _holds -= 1
+        if _holds == 0 and _deferred is not None:
+            self.signum, _deferred = _deferred, None
+            if self.reraise:
+                raise Interrupted(self.signum)
 
 
 def install() -> None:

@@ -32,13 +32,13 @@ import json
 import os
 import re
 import shutil
-import signal
 import stat
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterator
 
+from gcs_planner import interrupts
 from gcs_planner.errors import ConfigError, GcsPlannerError
 from gcs_planner.fileio import make_temp_dir, write_atomic
 from gcs_planner.input_file import read_input_bytes, read_input_json
@@ -221,21 +221,6 @@ def _can_rename(folder: Path) -> bool:
     return not (full.exists() and os.path.ismount(full))
 
 
-@contextlib.contextmanager
-def _signals_held() -> Iterator[None]:
-    """Defer SIGINT/SIGTERM/SIGHUP for the few system calls of a swap (main thread only)."""
-    held = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}
-    try:
-        old = signal.pthread_sigmask(signal.SIG_BLOCK, held)
-    except (ValueError, OSError):  # not available: swap unprotected
-        yield
-        return
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
-
-
 def _exchange(a: Path, b: Path) -> bool:
     """Atomically exchange two paths (Linux renameat2); False when unsupported."""
     try:
@@ -282,7 +267,7 @@ def _publish_swap(stage: Path, final: Path, kind: str, state: FolderState) -> No
     write_marker(stage, kind, _listing(stage), True)
     if state.exists:
         _carry_user_files(final, state.files, stage)
-    with _signals_held():
+    with interrupts.held():
         if state.exists and _exchange(stage, final):
             pass  # stage now holds the old folder
         elif state.exists:
@@ -298,7 +283,7 @@ def _publish_swap(stage: Path, final: Path, kind: str, state: FolderState) -> No
 
 def _publish_in_place(stage: Path, final: Path, kind: str, state: FolderState) -> None:
     new_files = _listing(stage)
-    with _signals_held():
+    with interrupts.held():
         write_marker(final, kind, sorted(set(new_files) | set(state.files)), False)
     root = os.path.realpath(final)
     for rel in new_files:
@@ -334,7 +319,7 @@ def output_folder(folder: str | os.PathLike[str], kind: str, *, force: bool = Fa
         try:
             # a signal between creating the folder and the try would leak it: hold them
             # until the finally below is armed (they are delivered right after)
-            with _signals_held():
+            with interrupts.held():
                 try:
                     stage = (Path(tempfile.mkdtemp(prefix=".gcs-stage-", dir=final)) if in_place
                              else make_temp_dir(final))
@@ -350,7 +335,7 @@ def output_folder(folder: str | os.PathLike[str], kind: str, *, force: bool = Fa
             raise OutputError(f"{final}: cannot write: {exc.strerror or exc}") from None
         finally:
             if stage is not None:
-                with _signals_held():  # a second Ctrl-C must not stop the clean-up
+                with interrupts.held():  # a second Ctrl-C must not stop the clean-up
                     shutil.rmtree(stage, ignore_errors=True)
 
 

@@ -10,6 +10,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -131,6 +132,80 @@ def test_plan_interrupted_while_writing_keeps_the_previous_folder_whole(tmp_path
     assert len(lines) == 1 and lines[0].startswith(f"interrupted by {signal.Signals(sig).name}"), err
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]  # no staging, no lock left
+
+
+class _OtherThread:
+    """A thread started before any hold, so it does not inherit the hold's signal mask
+    (numpy's OpenBLAS threads start at import); :meth:`kill` has it take a signal, as the
+    kernel has a thread that does not block it take one sent to the process."""
+
+    def __init__(self) -> None:
+        import queue
+
+        self.todo: queue.Queue = queue.Queue()
+        self.done = threading.Event()
+        self.thread = threading.Thread(target=self._run, daemon=True)
+        self.thread.start()
+
+    def _run(self) -> None:
+        while (sig := self.todo.get()) is not None:
+            # to itself: on its way back from the call, before done is set (an os.kill to
+            # the process may go to a sleeping OpenBLAS thread and be taken later)
+            signal.pthread_kill(threading.get_ident(), sig)
+            self.done.set()
+
+    def kill(self, sig: int) -> None:
+        self.done.clear()
+        self.todo.put(sig)
+        assert self.done.wait(10), "the other thread did not send the signal"
+
+    def stop(self) -> None:
+        self.todo.put(None)
+        self.thread.join(10)
+
+
+@pytest.fixture
+def other_thread():
+    t = _OtherThread()
+    yield t
+    t.stop()
+
+
+@pytest.mark.usefixtures("our_handlers")
+def test_a_hold_defers_a_signal_that_another_thread_takes(other_thread) -> None:
+    reached = []
+    with pytest.raises(interrupts.Interrupted) as caught:
+        with interrupts.held():
+            other_thread.kill(signal.SIGTERM)
+            for i in range(10_000):  # bytecodes: the handler ran at the first of them
+                reached.append(i)
+    assert len(reached) == 10_000  # the block ran to its end before the interrupt
+    assert caught.value.signum == signal.SIGTERM
+    with interrupts.held(reraise=False) as hold:
+        other_thread.kill(signal.SIGINT)
+    assert hold.signum == signal.SIGINT  # recorded, not raised
+
+
+@pytest.mark.usefixtures("our_handlers")
+def test_a_signal_while_the_staging_folder_is_made_leaves_nothing(tmp_path, monkeypatch, other_thread) -> None:
+    """1 in 25 re-plans on a loaded machine: SIGTERM inside mkdtemp, taken by another
+    thread, left the empty ``.out.tmp-*`` folder (the main thread's mask held nothing)."""
+    from gcs_planner import outdir
+
+    real = outdir.make_temp_dir
+
+    def made_then_signalled(final: Path) -> Path:
+        stage = real(final)
+        other_thread.kill(signal.SIGTERM)
+        for _ in range(1000):  # the rest of mkdtemp: bytecodes, where CPython runs the handler
+            pass
+        return stage
+
+    monkeypatch.setattr(outdir, "make_temp_dir", made_then_signalled)
+    with pytest.raises(interrupts.Interrupted):
+        with outdir.output_folder(tmp_path / "out", "plan"):
+            pytest.fail("the block ran after the signal")
+    assert sorted(p.name for p in tmp_path.iterdir()) == []  # no staging, no lock
 
 
 def _children(pid):

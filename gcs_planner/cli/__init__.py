@@ -144,19 +144,19 @@ def _say_interrupted(signum: int) -> int:
 
 def _finish(code: int | str | None) -> int | str | None:
     """Hold the signals, and report one that came while we were ending (it is consumed)."""
-    held = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}
-    try:
-        old = signal.pthread_sigmask(signal.SIG_BLOCK, held)
-    except (ValueError, OSError):
-        return code
-    try:
-        pending = signal.sigpending() & held
-        if pending:
-            signum = signal.sigwait(pending)
-            if not (isinstance(code, int) and code >= 128):  # not said yet
-                code = _say_interrupted(signum)
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+    from gcs_planner import interrupts
+
+    signum = None
+    with interrupts.held(reraise=False) as hold:
+        try:
+            pending = signal.sigpending() & {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}
+            if pending:  # blocked in this thread, not yet delivered
+                signum = signal.sigwait(pending)
+        except (AttributeError, ValueError, OSError):
+            pass
+    signum = signum or hold.signum  # or delivered to another thread and deferred
+    if signum and not (isinstance(code, int) and code >= 128):  # not said yet
+        code = _say_interrupted(signum)
     return code
 
 
