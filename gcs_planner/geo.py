@@ -67,7 +67,10 @@ def heading_to_yaw(heading_deg: float) -> float:
 
 def yaw_to_heading(yaw_rad: float) -> float:
     """ENU yaw (rad) to heading in degrees clockwise from north, in [0, 360)."""
-    return (90.0 - math.degrees(yaw_rad)) % 360.0
+    heading = (90.0 - math.degrees(yaw_rad)) % 360.0
+    # a tiny negative angle comes back as 360.0 (-1.3e-14 % 360.0 rounds up), found by
+    # the round-trip property test on a fresh clone (make test under load, 2026-12-22)
+    return heading if heading < 360.0 else 0.0
 
 
 def heading_vector(heading_deg: float) -> Vec3:

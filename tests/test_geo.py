@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from gcs_planner.geo import (
@@ -75,6 +75,8 @@ def test_heading_vector_north_is_plus_y_east_is_plus_x(heading: float, vector: t
 
 @settings(max_examples=100, deadline=None)
 @given(st.floats(-720.0, 720.0, allow_nan=False))
+@example(-1.3291138448674499e-14)  # came back as 360.0 (x % 360.0 rounds up)
+@example(-0.0)
 def test_yaw_heading_round_trip(heading: float) -> None:
     back = yaw_to_heading(heading_to_yaw(heading))
     assert 0.0 <= back < 360.0
