@@ -23,6 +23,14 @@ def wrap_deg(angle: float) -> float:
     return (angle + 180.0) % 360.0 - 180.0
 
 
+def wrap_360(angle: float) -> float:
+    """``angle`` (deg) as a heading in [0, 360). ``angle % 360.0`` alone gives 360.0 for a
+    tiny negative angle (-1.3e-14 % 360.0 rounds up; found by the yaw round-trip property
+    test on a loaded fresh-clone make test, 2026-12-22)."""
+    heading = angle % 360.0
+    return heading if heading < 360.0 else 0.0
+
+
 @dataclass(frozen=True)
 class GeoPoint:
     """A WGS-84 position: latitude and longitude in degrees, altitude in m AMSL."""
@@ -67,10 +75,7 @@ def heading_to_yaw(heading_deg: float) -> float:
 
 def yaw_to_heading(yaw_rad: float) -> float:
     """ENU yaw (rad) to heading in degrees clockwise from north, in [0, 360)."""
-    heading = (90.0 - math.degrees(yaw_rad)) % 360.0
-    # a tiny negative angle comes back as 360.0 (-1.3e-14 % 360.0 rounds up), found by
-    # the round-trip property test on a fresh clone (make test under load, 2026-12-22)
-    return heading if heading < 360.0 else 0.0
+    return wrap_360(90.0 - math.degrees(yaw_rad))
 
 
 def heading_vector(heading_deg: float) -> Vec3:
@@ -82,4 +87,4 @@ def heading_vector(heading_deg: float) -> Vec3:
 def bearing_deg(from_enu: Vec3, to_enu: Vec3) -> float:
     """Heading (deg clockwise from north) from one ENU point to another."""
     d = np.asarray(to_enu, float) - np.asarray(from_enu, float)
-    return math.degrees(math.atan2(d[0], d[1])) % 360.0
+    return wrap_360(math.degrees(math.atan2(d[0], d[1])))

@@ -103,3 +103,9 @@ def test_bearing_between_towers_matches_pymap3d_azimuth() -> None:
     p = frame.to_enu(*other, HOME.alt)
     az, _, _ = pymap3d.geodetic2aer(*other, HOME.alt, HOME.lat, HOME.lon, HOME.alt)
     assert bearing_deg(np.zeros(3), p) == pytest.approx(az, abs=1e-6)
+
+
+def test_a_bearing_a_hair_west_of_north_is_0_not_360() -> None:
+    # atan2 of a tiny negative east gives a tiny negative angle, which % 360.0 rounds to 360.0
+    b = bearing_deg((0.0, 0.0, 0.0), (-1e-300, 1.0, 0.0))
+    assert 0.0 <= b < 360.0 and b == 0.0
