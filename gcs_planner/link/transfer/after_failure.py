@@ -74,7 +74,12 @@ def matching_prefix(sent: Sequence[MissionItem], held: Sequence[MissionItem], au
     return lo
 
 
-def read_back(download: Callable[[], list[MissionItem]], tries: int = 4, wait_s: float = 2.0,
+#: seconds between read-back tries after a failed upload (ArduPilot answers DENIED for
+#: ~5 s while the broken transfer times out); tests pass less to a fake vehicle
+READ_WAIT_S = 2.0
+
+
+def read_back(download: Callable[[], list[MissionItem]], tries: int = 4, wait_s: float = READ_WAIT_S,
               sleep: Callable[[float], None] = time.sleep) -> list[MissionItem]:
     """Download, retrying a refusal (DENIED) or timeout; LinkError after ``tries``."""
     for attempt in range(1, tries + 1):
@@ -88,7 +93,7 @@ def read_back(download: Callable[[], list[MissionItem]], tries: int = 4, wait_s:
 
 
 def after_failure(transport, sent: Sequence[MissionItem], autopilot: Autopilot, mission_type: int,
-                  message: str, clear: bool | None, read_tries: int = 4, read_wait_s: float = 2.0) -> str:
+                  message: str, clear: bool | None, read_tries: int = 4, read_wait_s: float = READ_WAIT_S) -> str:
     """The one-line message for a failed upload: what the vehicle holds, and the clear.
 
     ``clear``: True always clears, False never (the message says how to), None clears

@@ -30,7 +30,7 @@ from typing import Protocol
 
 from gcs_planner.errors import LinkError
 from gcs_planner.autopilot import Autopilot
-from gcs_planner.link.transfer.after_failure import after_failure
+from gcs_planner.link.transfer.after_failure import READ_WAIT_S, after_failure
 from gcs_planner.link.transfer.capacity import ask_capacity, no_space_line
 from gcs_planner.link.transfer.compare import compare_missions
 from gcs_planner.link.transfer.results import MissionResult, TransferRefused, TransferReport, TransferTimeout
@@ -71,7 +71,7 @@ def upload_verified(
     mission_type: int = MissionType.MISSION,
     clear_on_failure: bool | None = None,
     attempts: int = 2,
-    read_wait_s: float = 2.0,
+    read_wait_s: float = READ_WAIT_S,
 ) -> TransferReport:
     """Upload, read back and compare; return the report with ``verified=True`` or raise.
 
