@@ -169,3 +169,25 @@ def test_the_private_name_check_sees_one(tmp_path: Path) -> None:
     f.write_text("from gcs_planner.config.ledger.site import _TOWER_KEYS, ledger_site_data\n"
                  "from gcs_planner.geo import __doc__\n")
     assert _private_imports(f) == [("gcs_planner.config.ledger.site._TOWER_KEYS", 1)]
+
+
+def _float_wraps(path: Path) -> list[int]:
+    """Lines where a file wraps an angle with ``x % 360.0``: 360.0 for a tiny negative x."""
+    return [node.lineno for node in ast.walk(ast.parse(path.read_text(encoding="utf-8")))
+            if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Mod)
+            and isinstance(node.right, ast.Constant) and node.right.value == 360.0
+            and isinstance(node.right.value, float)]
+
+
+def test_headings_are_wrapped_by_geo_wrap_360_only() -> None:
+    # -1.3e-14 % 360.0 == 360.0: a heading outside [0, 360) (make test L9, 2026-12-22)
+    wraps = [f"{path.relative_to(PKG.parent)}:{line} wraps with % 360.0, use geo.wrap_360"
+             for module, path in MODULES.items() if module != "gcs_planner.geo"
+             for line in _float_wraps(path)]
+    assert not wraps, "\n".join(wraps)
+
+
+def test_the_wrap_check_sees_one(tmp_path: Path) -> None:
+    f = tmp_path / "m.py"
+    f.write_text("a = (yaw + 1.0) % 360.0\nb = int(h * 100) % 36000\nc = n % 360\n")
+    assert _float_wraps(f) == [1]

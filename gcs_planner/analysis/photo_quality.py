@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 
 from gcs_planner.config.model import CameraSpec, QualitySpec
-from gcs_planner.geo import GeoPoint, LocalFrame, wrap_deg
+from gcs_planner.geo import GeoPoint, LocalFrame, wrap_360, wrap_deg
 from gcs_planner.routing.photo_check import (
     PhotoJudgement,
     PhotoTarget,
@@ -95,7 +95,7 @@ class _Latest:
             self._fix = (msg.lat / 1e7, msg.lon / 1e7, self._home.alt + msg.relative_alt / 1e3)
         elif kind == "ATTITUDE":
             self.yaw_rate = float(msg.yawspeed)
-            self.yaw_deg = math.degrees(msg.yaw) % 360.0
+            self.yaw_deg = wrap_360(math.degrees(msg.yaw))
         elif kind in _MOUNTS:
             angles = _mount_angles(msg, self.yaw_deg)
             if angles is not None:
@@ -138,7 +138,7 @@ def _quaternion_hpr(q: list[float]) -> tuple[float, float, float]:
     yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
     pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
     roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-    return math.degrees(yaw) % 360.0, math.degrees(pitch), math.degrees(roll)
+    return wrap_360(math.degrees(yaw)), math.degrees(pitch), math.degrees(roll)
 
 
 def read_shots(tlog: str | Path, home: GeoPoint) -> list[FlownShot]:
@@ -164,7 +164,7 @@ def read_shots(tlog: str | Path, home: GeoPoint) -> list[FlownShot]:
                 if shot is not None and shot.index not in streams.setdefault(kind, {}):
                     streams[kind][shot.index] = shot
                     waiting_v.append((shot, latest.position, latest.velocity))
-                    vehicle_yaw = float(msg.yaw) % 360.0 if kind == FEEDBACK else shot.heading_deg
+                    vehicle_yaw = wrap_360(float(msg.yaw)) if kind == FEEDBACK else shot.heading_deg
                     waiting_r.append((shot, vehicle_yaw, latest.yaw_deg, latest.yaw_rate))
             else:
                 latest.update(msg)
@@ -225,10 +225,10 @@ def _shot(msg: Any, latest: _Latest, frame: LocalFrame, home: GeoPoint) -> Flown
         if msg.flags != 0:  # not a photo (CAMERA_FEEDBACK_PHOTO = 0)
             return None
         pos = frame.to_enu(msg.lat / 1e7, msg.lng / 1e7, home.alt + float(msg.alt_rel))
-        heading, pitch, roll, attitude = float(msg.yaw) % 360.0, math.nan, float(msg.roll), "vehicle"
+        heading, pitch, roll, attitude = wrap_360(float(msg.yaw)), math.nan, float(msg.roll), "vehicle"
         if latest.mount:
             _, m_pitch, _, m_yaw = latest.mount[-1]
-            heading, pitch, attitude = (float(msg.yaw) + m_yaw) % 360.0, m_pitch, "vehicle+mount"
+            heading, pitch, attitude = wrap_360(float(msg.yaw) + m_yaw), m_pitch, "vehicle+mount"
         index = int(msg.img_idx)
     else:
         pos = frame.to_enu(msg.lat / 1e7, msg.lon / 1e7, home.alt + msg.relative_alt / 1e3)

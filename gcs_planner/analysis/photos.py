@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from gcs_planner.geo import wrap_deg
+from gcs_planner.geo import wrap_360, wrap_deg
 
 FEEDBACK = "CAMERA_FEEDBACK"
 IMAGE_CAPTURED = "CAMERA_IMAGE_CAPTURED"
@@ -71,7 +71,7 @@ def quaternion_heading_pitch(q: Iterable[float]) -> tuple[float, float] | None:
         return None
     yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
     pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
-    return math.degrees(yaw) % 360.0, math.degrees(pitch)
+    return wrap_360(math.degrees(yaw)), math.degrees(pitch)
 
 
 def photo_record(msg: Any, time_s: float, yaw_deg: float,
@@ -96,9 +96,9 @@ def photo_record(msg: Any, time_s: float, yaw_deg: float,
     if kind == FEEDBACK:
         if msg.flags != 0:
             return None
-        heading, pitch = msg.yaw % 360.0, math.nan
+        heading, pitch = wrap_360(msg.yaw), math.nan
         if gimbal is not None:
-            pitch, heading = gimbal[0], (msg.yaw + gimbal[1]) % 360.0
+            pitch, heading = gimbal[0], wrap_360(msg.yaw + gimbal[1])
         return PhotoRecord(FEEDBACK, int(msg.img_idx), time_s, msg.lat / 1e7, msg.lng / 1e7,
                            float(msg.alt_rel), float(msg.alt_msl), heading, pitch)
     if kind == IMAGE_CAPTURED:

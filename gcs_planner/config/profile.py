@@ -35,6 +35,7 @@ from gcs_planner.config.model import BatterySpec, Site, UavSpec, WindSpec
 from gcs_planner.config.rules import RANGES
 from gcs_planner.config.schema import Where, YamlMap, expect_mapping, parse_value, read_yaml, reject_unknown
 from gcs_planner.errors import ConfigError
+from gcs_planner.geo import wrap_360
 
 #: the top-level keys of a profile
 SECTIONS = ("battery", "vehicle_params", "calibration")
@@ -171,7 +172,7 @@ def parse_wind(text: str, option: str = "--wind") -> WindSpec:
     if not (math.isfinite(speed) and math.isfinite(direction) and rule.contains(speed)):
         raise ConfigError(None, option, f"got {text!r}, expected SPEED,FROM: m/s {rule.describe()} "
                                         "and the degrees clockwise from north it blows from, e.g. 6,90")
-    return WindSpec(speed, direction % 360.0)
+    return WindSpec(speed, wrap_360(direction))
 
 
 def _copy(mapping: dict) -> YamlMap:

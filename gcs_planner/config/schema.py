@@ -36,6 +36,7 @@ from gcs_planner.config.rules import (
 )
 from gcs_planner.errors import ConfigError
 from gcs_planner.escape import has_unsafe
+from gcs_planner.geo import wrap_360
 from gcs_planner.input_file import load_yaml_text, one_line, read_input_text
 
 _NUMBER_WITH_UNIT = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(\S.*?)?\s*$")
@@ -311,7 +312,7 @@ def _parse_float(value: Any, where: Where, rule: str) -> float:
     if not math.isfinite(number):
         return _fail(where, f"expected a finite number, got {show(value)}")
     if rule in HEADINGS:
-        return number % 360.0
+        return wrap_360(number)
     return float(_check_range(number, where, rule))
 
 

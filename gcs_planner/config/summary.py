@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from gcs_planner.config.model import Scenario, Site
-from gcs_planner.geo import LocalFrame, bearing_deg
+from gcs_planner.geo import LocalFrame, bearing_deg, wrap_360
 from gcs_planner.planning.presets import algorithm_of, resolve
 
 #: A tower heading further than this from its line direction is flagged (deg).
@@ -78,7 +78,7 @@ class SiteSummary:
 
 def signed_turn(bearing_in: float, bearing_out: float) -> float:
     """The turn from one bearing to the next in (-180, 180] deg, positive to the right."""
-    d = (bearing_out - bearing_in) % 360.0
+    d = wrap_360(bearing_out - bearing_in)
     return d - 360.0 if d > 180.0 else d
 
 
@@ -86,7 +86,7 @@ def mean_heading(bearings: list[float]) -> float:
     """The circular mean of headings in degrees, in [0, 360)."""
     s = sum(math.sin(math.radians(b)) for b in bearings)
     c = sum(math.cos(math.radians(b)) for b in bearings)
-    return math.degrees(math.atan2(s, c)) % 360.0
+    return wrap_360(math.degrees(math.atan2(s, c)))
 
 
 def summarize_site(site: Site, scene: Any | None = None) -> SiteSummary:

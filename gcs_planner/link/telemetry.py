@@ -35,7 +35,7 @@ from gcs_planner.analysis.photos import (
 )
 from gcs_planner.analysis.tracking import FlownTrack
 from gcs_planner.errors import LinkError
-from gcs_planner.geo import GeoPoint, LocalFrame, wrap_deg
+from gcs_planner.geo import GeoPoint, LocalFrame, wrap_360, wrap_deg
 from gcs_planner.link.connection import NON_VEHICLE_TYPES, mavlink
 
 COLUMNS = (
@@ -72,7 +72,7 @@ class _State:
             self.speed = msg.groundspeed
         elif kind == "MISSION_CURRENT":
             self.seq = msg.seq
-        elif (angles := gimbal_angles(msg, self.yaw % 360.0)) is not None:
+        elif (angles := gimbal_angles(msg, wrap_360(self.yaw))) is not None:
             self.gimbal_pitch, self.gimbal_yaw = angles
 
 
@@ -108,7 +108,7 @@ class CsvRecorder:
                 self._row(s.time_s, msg.lat / 1e7, msg.lon / 1e7, msg.alt / 1e3, msg.relative_alt / 1e3, "",
                           (s.gimbal_pitch, s.gimbal_yaw))
         elif kind in PHOTO_TYPES:
-            photo = photo_record(msg, s.time_s, s.yaw % 360.0, s.gimbal)
+            photo = photo_record(msg, s.time_s, wrap_360(s.yaw), s.gimbal)
             if photo is not None:
                 rel_yaw = wrap_deg(photo.heading_deg - s.yaw) if math.isfinite(s.yaw) else math.nan
                 self._row(photo.time_s, photo.lat, photo.lon, photo.alt_msl, photo.rel_alt,
@@ -251,10 +251,10 @@ def read_flight_log(tlog: Path, home: GeoPoint) -> FlightLog:
             state.time_s = msg.time_boot_ms / 1e3
             t.append(state.time_s)
             enu.append(frame.to_enu(msg.lat / 1e7, msg.lon / 1e7, home.alt + msg.relative_alt / 1e3))
-            heading.append(msg.hdg / 100.0 if msg.hdg != 65535 else state.yaw % 360.0)
+            heading.append(msg.hdg / 100.0 if msg.hdg != 65535 else wrap_360(state.yaw))
             seqs.append(state.seq)
         elif kind in PHOTO_TYPES:
-            photo = photo_record(msg, state.time_s, state.yaw % 360.0, state.gimbal)
+            photo = photo_record(msg, state.time_s, wrap_360(state.yaw), state.gimbal)
             if photo is not None:
                 records.append(photo)
         elif kind != "SYSTEM_TIME":

@@ -15,6 +15,7 @@ import math
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from gcs_planner.geo import wrap_360
 from gcs_planner.mission.items import MissionItem, MissionType
 
 RELATIVE_FRAME = mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
@@ -80,7 +81,7 @@ def condition_yaw(heading_deg: float, rate_dps: float = 0.0, direction: int = 0,
     param3 direction (-1 ccw, 0 shortest, 1 cw), param4 0 absolute / 1 relative."""
     if direction not in (-1, 0, 1):
         raise ValueError(f"direction in (-1, 0, 1), got {direction}")
-    angle = heading_deg if relative else heading_deg % 360.0
+    angle = heading_deg if relative else wrap_360(heading_deg)
     return _command(mavlink.MAV_CMD_CONDITION_YAW, float(angle), float(rate_dps),
                     float(direction), 1.0 if relative else 0.0)
 

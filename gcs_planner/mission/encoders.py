@@ -10,7 +10,7 @@ import enum
 import math
 from dataclasses import dataclass
 
-from gcs_planner.geo import LocalFrame
+from gcs_planner.geo import LocalFrame, wrap_360
 from gcs_planner.mission import builders as b
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.autopilot import Autopilot
@@ -109,7 +109,7 @@ class Px4Encoder:
     def arrive(self, vp: Viewpoint, lat: float, lon: float, alt: float,
                frame: int) -> MissionItem:
         """NAV_WAYPOINT with the camera heading as yaw (param4)."""
-        return b.nav_waypoint(lat, lon, alt, vp.hold_s, vp.heading_deg % 360.0, frame)
+        return b.nav_waypoint(lat, lon, alt, vp.hold_s, wrap_360(vp.heading_deg), frame)
 
     def transit(self, lat: float, lon: float, alt: float, frame: int) -> MissionItem:
         """NAV_WAYPOINT with yaw NaN: PX4 keeps facing the next waypoint."""

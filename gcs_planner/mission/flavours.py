@@ -41,6 +41,7 @@ import math
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from gcs_planner.errors import MissionError
+from gcs_planner.geo import wrap_360
 from gcs_planner.mission import builders as b
 from gcs_planner.mission.editor_order import editor_order
 from gcs_planner.mission.encoders import ArduPilotEncoder, HeadingMode, Placer, Px4Encoder
@@ -109,7 +110,7 @@ def _route_items(route: Route, enc: ArduPilotEncoder | Px4Encoder, placer: Place
             items.append(enc.photo())
         next_is_vp = i + 1 < len(waypoints) and waypoints[i + 1].viewpoint is not None
         items.extend(enc.depart(next_is_vp))
-        points.append(PhotoPoint(vp.label, nav_seq, photo_seq, vp.heading_deg % 360.0,
+        points.append(PhotoPoint(vp.label, nav_seq, photo_seq, wrap_360(vp.heading_deg),
                                  vp.gimbal_pitch_deg, vp.hold_s))
     return points
 

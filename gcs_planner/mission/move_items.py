@@ -30,6 +30,7 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING
 
+from gcs_planner.geo import wrap_360
 from gcs_planner.mission import builders as b
 from gcs_planner.mission.capture import MOVE_STOP_HOLD_S, TRANSIT_DN, CapturePlan, Shot, leg_speed_item
 from gcs_planner.mission.items import MissionItem
@@ -120,7 +121,7 @@ def move_route_items(route: Route, enc: "ArduPilotEncoder", placer: "Placer", it
             items.extend(speeds.restore(transit=True))
             items.extend(enc.depart(False))
             roi_for = None
-        points.append(PhotoPoint(vp.label, nav_seq, photo_seq, vp.heading_deg % 360.0,
+        points.append(PhotoPoint(vp.label, nav_seq, photo_seq, wrap_360(vp.heading_deg),
                                  vp.gimbal_pitch_deg, hold))
     items.extend(_down_over_home(wps, enc, placer, speeds))
     return points

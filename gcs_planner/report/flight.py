@@ -29,6 +29,7 @@ from gcs_planner.analysis.tracking import (
     track_report,
 )
 from gcs_planner.errors import LinkError
+from gcs_planner.geo import wrap_360
 from gcs_planner.link.telemetry import read_track
 from gcs_planner.mission.model import Mission
 
@@ -71,7 +72,7 @@ def read_csv_track(path: Path) -> FlownTrack:
         return np.array([[_float(r[k]) for k in ("east", "north", "up")] for r in rs]).reshape(-1, 3)
 
     def heading(rs):
-        return np.array([_float(r["yaw_deg"]) % 360.0 for r in rs])
+        return np.array([wrap_360(_float(r["yaw_deg"])) for r in rs])
 
     chosen = choose_photos(p for p, _ in photos)
     return FlownTrack(
@@ -87,7 +88,7 @@ def _csv_photo(row: dict) -> PhotoRecord:
     index = int(words[1]) if len(words) > 1 and words[1].isdigit() else -1
     source = words[2] if len(words) > 2 else IMAGE_CAPTURED
     yaw, rel = _float(row["yaw_deg"]), _float(row.get("gimbal_yaw_deg", "nan"))
-    heading = (yaw + (rel if math.isfinite(rel) else 0.0)) % 360.0
+    heading = wrap_360(yaw + (rel if math.isfinite(rel) else 0.0))
     return PhotoRecord(source, index, _float(row["time_s"]), _float(row.get("lat", "nan")),
                        _float(row.get("lon", "nan")), _float(row.get("rel_alt", "nan")),
                        _float(row.get("alt_amsl", "nan")), heading,

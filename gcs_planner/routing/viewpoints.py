@@ -49,7 +49,7 @@ from typing import Callable, Iterable, Sequence
 import numpy as np
 
 from gcs_planner.config import CameraSpec, InspectionParams, QualitySpec
-from gcs_planner.geo import bearing_deg
+from gcs_planner.geo import bearing_deg, wrap_360
 from gcs_planner.routing import photo_quality as pq
 from gcs_planner.routing.photo_check import PhotoTarget, Sight, judge_photo, stop_pose
 from gcs_planner.routing.route import Viewpoint
@@ -198,7 +198,7 @@ def camera_angles(camera: Vec3, target: Vec3, fallback_heading: float) -> tuple[
     horizontal = math.hypot(d[0], d[1])
     heading = fallback_heading if horizontal < 1e-6 else bearing_deg(camera, target)
     pitch = math.degrees(math.atan2(d[2], horizontal))
-    return round(heading, 6) % 360.0, round(pitch, 6)
+    return wrap_360(round(heading, 6)), round(pitch, 6)
 
 
 Accept = Callable[[Vec3], "str | None"]

@@ -13,6 +13,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from gcs_planner.geo import wrap_360
+
 Point = tuple[float, float, float]
 
 
@@ -130,7 +132,7 @@ class PlacedTower:
     @property
     def heading(self) -> float:
         """Heading of the tower's x axis, degrees clockwise from north."""
-        return (90.0 - math.degrees(self.yaw)) % 360.0
+        return wrap_360(90.0 - math.degrees(self.yaw))
 
     def to_world(self, points) -> np.ndarray:
         """Tower-frame points (N, 3) or (3,) -> local ENU."""

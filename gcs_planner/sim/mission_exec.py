@@ -20,7 +20,7 @@ import math
 from collections.abc import Callable
 from typing import Sequence
 
-from gcs_planner.geo import heading_to_yaw, yaw_to_heading
+from gcs_planner.geo import heading_to_yaw, wrap_360, yaw_to_heading
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.mission.scurve import axis_limit, leg
 from gcs_planner.sim.body import Body
@@ -373,10 +373,10 @@ class MissionExecutor:
             cw = -1.0 if item.param3 < 0 else 1.0
             start = g.yaw_goal if g.yaw_mode is YawMode.FIXED else self.v.yaw
             heading = yaw_to_heading(start) + cw * item.param1
-            g.set_yaw_fixed(heading_to_yaw(heading % 360.0), rate,
+            g.set_yaw_fixed(heading_to_yaw(wrap_360(heading)), rate,
                             turn=-cw * math.radians(item.param1))
         else:
-            g.set_yaw_fixed(heading_to_yaw(item.param1 % 360.0), rate)
+            g.set_yaw_fixed(heading_to_yaw(wrap_360(item.param1)), rate)
 
 
 def _unit(a: Vec, b: Vec) -> Vec | None:

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from gcs_planner.geo import wrap_360
 from gcs_planner.sim.personality import Personality
 
 _SENSORS = 0
@@ -204,7 +205,7 @@ def camera_feedback(ctx: TelemetryContext, photo, s):
     roll, pitch = (math.degrees(v) for v in frd_attitude(s))
     return ctx.mav.camera_feedback_encode(
         int((ctx.utc0_s + photo.time_s) * 1e6), 0, 0, photo.index + 1, lat, lon, float(p.alt),
-        float(p.alt - s.home.alt), roll, pitch, photo.heading_deg % 360.0, 0.0,
+        float(p.alt - s.home.alt), roll, pitch, wrap_360(photo.heading_deg), 0.0,
         mavlink.CAMERA_FEEDBACK_PHOTO, 0)
 
 

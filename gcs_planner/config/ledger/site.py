@@ -21,7 +21,7 @@ import pymap3d
 from gcs_planner.config.ledger.table import Cell, Ledger, LedgerRow
 from gcs_planner.config.rules import RANGES, Range
 from gcs_planner.errors import ConfigError
-from gcs_planner.geo import wrap_deg
+from gcs_planner.geo import wrap_360, wrap_deg
 from gcs_planner.scene.dem import read_dem
 
 #: A line whose voltage the ledger does not give gets the highest class of the default
@@ -230,7 +230,7 @@ def span_bearing(a: dict, b: dict, origin: dict | None = None) -> float:
     e, n = eb - ea, nb - na
     if math.hypot(e, n) < 1e-6:
         return 0.0
-    return math.degrees(math.atan2(e, n)) % 360.0
+    return wrap_360(math.degrees(math.atan2(e, n)))
 
 
 def line_headings(towers: list[dict], origin: dict | None = None) -> list[float]:
@@ -252,7 +252,7 @@ def line_headings(towers: list[dict], origin: dict | None = None) -> list[float]
         else:
             before, after = spans[i - 1], spans[i]
             turn = wrap_deg(after - before)
-            out.append((before + turn / 2.0) % 360.0)
+            out.append(wrap_360(before + turn / 2.0))
     return out
 
 
