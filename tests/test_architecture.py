@@ -20,7 +20,7 @@ PKG = Path(__file__).resolve().parents[1] / "gcs_planner"
 #: lowest first; a package may import those of its own and of every earlier layer
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("errors", "types", "geo", "geoid", "fileio", "signing_key", "input_file", "outdir", "interrupts",
-     "wording", "progress", "escape", "autopilot"),
+     "wording", "progress", "escape", "autopilot", "tlog"),
     ("towers",),
     ("scene",),
     ("planning",),

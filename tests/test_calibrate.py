@@ -20,7 +20,7 @@ from gcs_planner.cli import cli
 from gcs_planner.config import load_site
 from gcs_planner.config.profile import apply_profile, parse_wind, read_profile
 from gcs_planner.errors import ConfigError
-from gcs_planner.link.flight_log import read_flight_log
+from gcs_planner.link.battery_log import read_battery_log
 
 REPO = Path(__file__).resolve().parents[1]
 DATA = REPO / "tests" / "data" / "flights"
@@ -38,7 +38,7 @@ def profile_file(tmp_path_factory) -> Path:
 
 
 def test_both_log_kinds_give_the_same_flight():
-    tlog, binary = read_flight_log(TLOG), read_flight_log(BIN)
+    tlog, binary = read_battery_log(TLOG), read_battery_log(BIN)
     spans = [log.armed_span() for log in (tlog, binary)]
     # the same 607 s armed and ~59.4 Wh, counted from SYS_STATUS (1 Hz) and from BAT records
     seconds = [log.t[b] - log.t[a] for log, (a, b) in zip((tlog, binary), spans)]

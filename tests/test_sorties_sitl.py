@@ -76,9 +76,9 @@ def _fly(arducopter, folder: Path, out: Path, params: dict[str, float]) -> tuple
 
 def _counted(flight: Path) -> tuple[float, float]:
     """(Wh, s) the firmware's battery monitor counted, arm to disarm (tlog SYS_STATUS)."""
-    from gcs_planner.link.flight_log import read_flight_log
+    from gcs_planner.link.battery_log import read_battery_log
 
-    log = read_flight_log(flight / "flight.tlog")
+    log = read_battery_log(flight / "flight.tlog")
     a, b = log.armed_span()
     return log.energy_wh(a, b), float(log.t[b] - log.t[a])
 

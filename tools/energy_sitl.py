@@ -76,9 +76,9 @@ def fly_sitl(target: Path, out: Path, speedup: float, extra: dict[str, float]) -
 
 def measured(folder: Path) -> dict[str, Any]:
     """What the firmware counted, arm to disarm: tlog SYS_STATUS V x A, and BAT.EnrgTot."""
-    from gcs_planner.link.flight_log import read_flight_log
+    from gcs_planner.link.battery_log import read_battery_log
 
-    log = read_flight_log(folder / "flight.tlog")
+    log = read_battery_log(folder / "flight.tlog")
     span = log.armed_span()
     assert span is not None, folder
     a, b = span

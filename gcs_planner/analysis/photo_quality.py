@@ -48,6 +48,7 @@ from gcs_planner.routing.photo_check import (
     Sight,
     judge_photo,
 )
+from gcs_planner.tlog import vehicle_messages
 
 FEEDBACK = "CAMERA_FEEDBACK"
 IMAGE_CAPTURED = "CAMERA_IMAGE_CAPTURED"
@@ -144,46 +145,38 @@ def _quaternion_hpr(q: list[float]) -> tuple[float, float, float]:
 def read_shots(tlog: str | Path, home: GeoPoint) -> list[FlownShot]:
     """Every photo of a ``.tlog`` with the pose and motion at its shutter (see the module
     docstring), one stream (the one with more image indices), each index once."""
-    from pymavlink import mavutil
-
     frame = LocalFrame(home)
-    log = mavutil.mavlink_connection(str(tlog), dialect="ardupilotmega")
     latest = _Latest(frame, home)
     streams: dict[str, dict[int, FlownShot]] = {}
     # shots waiting for the next position sample (velocity) and the next ATTITUDE (yaw rate)
     waiting_v: list[tuple[FlownShot, tuple | None, tuple]] = []
     waiting_r: list[tuple[FlownShot, float, float, float]] = []
     wanted = ["GLOBAL_POSITION_INT", "ATTITUDE", *_MOUNTS, FEEDBACK, IMAGE_CAPTURED]
-    try:
-        while (msg := log.recv_match(type=wanted)) is not None:
-            if msg.get_srcSystem() == 255:
-                continue  # our own messages
-            kind = msg.get_type()
-            if kind in (FEEDBACK, IMAGE_CAPTURED):
-                shot = _shot(msg, latest, frame, home)
-                if shot is not None and shot.index not in streams.setdefault(kind, {}):
-                    streams[kind][shot.index] = shot
-                    waiting_v.append((shot, latest.position, latest.velocity))
-                    vehicle_yaw = wrap_360(float(msg.yaw)) if kind == FEEDBACK else shot.heading_deg
-                    waiting_r.append((shot, vehicle_yaw, latest.yaw_deg, latest.yaw_rate))
-            else:
-                latest.update(msg)
-                if kind == "GLOBAL_POSITION_INT" and waiting_v:
-                    for shot, p0, v0 in waiting_v:
-                        now = streams[shot.source][shot.index]
-                        streams[shot.source][shot.index] = replace(
-                            now, velocity=_between(shot.position, p0, v0, latest.position,
-                                                   latest.velocity))
-                    waiting_v = []
-                elif kind == "ATTITUDE" and waiting_r:
-                    for shot, yaw, y0, r0 in waiting_r:
-                        now = streams[shot.source][shot.index]
-                        streams[shot.source][shot.index] = replace(
-                            now, yaw_rate_rad_s=_rate_between(yaw, y0, r0, latest.yaw_deg,
-                                                              latest.yaw_rate))
-                    waiting_r = []
-    finally:
-        log.close()
+    for msg in vehicle_messages(Path(tlog), wanted):
+        kind = msg.get_type()
+        if kind in (FEEDBACK, IMAGE_CAPTURED):
+            shot = _shot(msg, latest, frame, home)
+            if shot is not None and shot.index not in streams.setdefault(kind, {}):
+                streams[kind][shot.index] = shot
+                waiting_v.append((shot, latest.position, latest.velocity))
+                vehicle_yaw = wrap_360(float(msg.yaw)) if kind == FEEDBACK else shot.heading_deg
+                waiting_r.append((shot, vehicle_yaw, latest.yaw_deg, latest.yaw_rate))
+        else:
+            latest.update(msg)
+            if kind == "GLOBAL_POSITION_INT" and waiting_v:
+                for shot, p0, v0 in waiting_v:
+                    now = streams[shot.source][shot.index]
+                    streams[shot.source][shot.index] = replace(
+                        now, velocity=_between(shot.position, p0, v0, latest.position,
+                                               latest.velocity))
+                waiting_v = []
+            elif kind == "ATTITUDE" and waiting_r:
+                for shot, yaw, y0, r0 in waiting_r:
+                    now = streams[shot.source][shot.index]
+                    streams[shot.source][shot.index] = replace(
+                        now, yaw_rate_rad_s=_rate_between(yaw, y0, r0, latest.yaw_deg,
+                                                          latest.yaw_rate))
+                waiting_r = []
     if not streams:
         return []
     best = max(streams, key=lambda s: (len(streams[s]), s == IMAGE_CAPTURED))

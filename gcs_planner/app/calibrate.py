@@ -1,7 +1,7 @@
 """``calibrate``: a vehicle profile (its powers, its WPNav parameters) from its own flights.
 
 For every flight (a ``fly`` folder, a .tlog or a dataflash .BIN:
-:func:`gcs_planner.link.flight_log.read_flight_log`) the armed samples are fitted phase by
+:func:`gcs_planner.link.battery_log.read_battery_log`) the armed samples are fitted phase by
 phase (:func:`gcs_planner.analysis.power_fit.fit_powers`); several flights are pooled
 (:func:`~gcs_planner.analysis.power_fit.combine`) and the spread of each phase's power
 between them is reported. The profile (:func:`profile_document`) carries:
@@ -30,7 +30,7 @@ import yaml
 from gcs_planner.analysis.power_fit import PowerFit, combine, fit_powers
 from gcs_planner.errors import ConfigError
 from gcs_planner.fileio import write_text_atomic
-from gcs_planner.link.flight_log import FlightLog, read_flight_log
+from gcs_planner.link.battery_log import BatteryLog, read_battery_log
 from gcs_planner.mission.flight_time import VEHICLE_PARAMS
 
 #: the phases a profile's battery keys come from, in the order the table shows them
@@ -54,7 +54,7 @@ def calibrate(flights: Sequence[str | Path]) -> Calibration:
         raise ConfigError(None, "FLIGHT", "no flight given, expected a fly folder, .tlog or .BIN")
     fits, logs = [], []
     for flight in flights:
-        log = read_flight_log(flight)
+        log = read_battery_log(flight)
         span = log.armed_span()
         if span is None:
             raise ConfigError(log.source, None, "the vehicle is never armed in this log, expected a flight")
@@ -71,7 +71,7 @@ def calibrate(flights: Sequence[str | Path]) -> Calibration:
     return Calibration(combine(fits), *_vehicle(logs))
 
 
-def _vehicle(logs: list[tuple[FlightLog, int, int]]) -> tuple[dict, float | None, float, tuple[str, ...]]:
+def _vehicle(logs: list[tuple[BatteryLog, int, int]]) -> tuple[dict, float | None, float, tuple[str, ...]]:
     """The model's parameters (the last log's), the capacity and the flight voltage."""
     notes = []
     params: dict = {}

@@ -21,6 +21,9 @@ moves MAVLink and nothing else (planning, reports and tracks are :mod:`gcs_plann
 - :mod:`.streams`      ``StreamKeeper``: telemetry asked for until it arrives; the link's loss
 - :mod:`.others`       other ground stations on the link, ``check_not_busy`` (--take-over)
 - :mod:`.telemetry`    ``CsvRecorder`` and ``read_flight_log(tlog, home)`` / ``read_track``
+- the tlog's readers, all through :mod:`.tlog` (the vehicle's messages, the autopilot's
+  armed state): :mod:`.telemetry` (track, photos), :mod:`.position_log` (wall clock, fleet),
+  :mod:`.battery_log` (battery and motion, also from a dataflash .BIN: ``calibrate``)
 - pre-flight: :mod:`.home_check`, :mod:`.fence`, :mod:`.camera_check`,
   :mod:`.mount_check`, :mod:`.preflight` (battery, GCS failsafe)
 - :mod:`.relay`        ``LossyRelay``: seeded lossy UDP relay for tests and benchmarks;

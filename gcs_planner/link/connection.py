@@ -37,19 +37,9 @@ from gcs_planner.errors import LinkError
 from gcs_planner.link.dialect import mavlink, mavutil
 from gcs_planner.link import reconnect
 from gcs_planner.signing_key import read_signing_key
+from gcs_planner.tlog import GCS_SYSTEM_ID, is_vehicle_heartbeat
 
-GCS_SYSTEM_ID = 255
 GCS_COMPONENT_ID = mavlink.MAV_COMP_ID_MISSIONPLANNER
-#: heartbeat types that are not vehicles (ignored when looking for the vehicle)
-NON_VEHICLE_TYPES = frozenset(
-    {
-        mavlink.MAV_TYPE_GCS,
-        mavlink.MAV_TYPE_GIMBAL,
-        mavlink.MAV_TYPE_ADSB,
-        mavlink.MAV_TYPE_ONBOARD_CONTROLLER,
-        mavlink.MAV_TYPE_CAMERA,
-    }
-)
 
 
 NETWORK_SCHEMES = ("udpin", "udpout", "tcp", "tcpin")
@@ -414,7 +404,7 @@ class VehicleLink:
         return self.seq_received, self.seq_lost
 
     def _on_heartbeat(self, msg: Any) -> None:
-        if msg.type in NON_VEHICLE_TYPES or msg.autopilot == mavlink.MAV_AUTOPILOT_INVALID:
+        if not is_vehicle_heartbeat(msg):
             return
         if not self.target_system:
             self.target_system = msg.get_srcSystem()

@@ -14,10 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gcs_planner.errors import LinkError
-
-_ARMED_FLAG = 128  # MAV_MODE_FLAG_SAFETY_ARMED
-_GCS_SYSTEM = 255  # our own messages are in the tlog too
+from gcs_planner.tlog import AutopilotArmed, vehicle_messages
 
 
 @dataclass(frozen=True)
@@ -48,27 +45,15 @@ class PositionLog:
 
 def read_positions(tlog: Path) -> PositionLog:
     """GLOBAL_POSITION_INT (with a fix) and the armed state of ``tlog``, by arrival time."""
-    from pymavlink import mavutil  # imported on use: the tlog reader
-
     path = Path(tlog)
-    if not path.is_file():
-        raise LinkError(f"{path}: no such telemetry log")
-    log = mavutil.mavlink_connection(str(path), dialect="ardupilotmega")
     rows: list[tuple[float, float, float, float, bool]] = []
-    armed = False
-    try:
-        while (msg := log.recv_match(type=["GLOBAL_POSITION_INT", "HEARTBEAT"])) is not None:
-            if msg.get_srcSystem() == _GCS_SYSTEM:
-                continue
-            if msg.get_type() == "HEARTBEAT":
-                if msg.get_srcComponent() == 1:
-                    armed = bool(msg.base_mode & _ARMED_FLAG)
-                continue
-            if msg.lat == 0 and msg.lon == 0:
-                continue
-            rows.append((float(msg._timestamp), msg.lat / 1e7, msg.lon / 1e7, msg.relative_alt / 1e3, armed))
-    finally:
-        log.close()
+    autopilot = AutopilotArmed()
+    for msg in vehicle_messages(path, ["GLOBAL_POSITION_INT", "HEARTBEAT"]):
+        if msg.get_type() == "HEARTBEAT":
+            autopilot.heartbeat(msg)
+        elif msg.lat != 0 or msg.lon != 0:
+            rows.append((float(msg._timestamp), msg.lat / 1e7, msg.lon / 1e7, msg.relative_alt / 1e3,
+                         autopilot.armed))
     data = np.array(rows, dtype=float).reshape(-1, 5)
     order = np.argsort(data[:, 0], kind="stable")
     data = data[order]

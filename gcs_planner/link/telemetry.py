@@ -34,9 +34,8 @@ from gcs_planner.analysis.photos import (
     track_fields,
 )
 from gcs_planner.analysis.tracking import FlownTrack
-from gcs_planner.errors import LinkError
 from gcs_planner.geo import GeoPoint, LocalFrame, wrap_360, wrap_deg
-from gcs_planner.link.connection import NON_VEHICLE_TYPES, mavlink
+from gcs_planner.tlog import AutopilotArmed, vehicle_messages
 
 COLUMNS = (
     "time_s", "lat", "lon", "alt_amsl", "rel_alt", "east", "north", "up", "roll_deg",
@@ -173,7 +172,7 @@ class _ArmedSpan:
         self.armed = False
         self.ever_armed = False
         self._start_pending = False
-        self.vehicle: tuple[int, int] | None = None
+        self._autopilot = AutopilotArmed()
 
     def stamp(self, t: float) -> None:
         if self.clock is not None and t + 5.0 < self.clock:  # a reboot: its clock restarts
@@ -187,13 +186,9 @@ class _ArmedSpan:
             self.end = t
 
     def heartbeat(self, msg: Any) -> None:
-        if msg.type in NON_VEHICLE_TYPES or msg.autopilot == mavlink.MAV_AUTOPILOT_INVALID:
+        if not self._autopilot.heartbeat(msg):
             return
-        key = (msg.get_srcSystem(), msg.get_srcComponent())
-        self.vehicle = self.vehicle or key
-        if key != self.vehicle:
-            return
-        armed = bool(msg.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+        armed = self._autopilot.armed
         if armed and not self.ever_armed:
             self.ever_armed = True
             if self.clock is None:
@@ -219,13 +214,7 @@ def read_flight_log(tlog: Path, home: GeoPoint) -> FlightLog:
     vehicle sent (see :func:`gcs_planner.analysis.photos.choose_photos`); the coverage
     counts GLOBAL_POSITION_INT samples between arming and disarming.
     """
-    from pymavlink import mavutil
-
-    path = Path(tlog)
-    if not path.is_file():
-        raise LinkError(f"{path}: no such telemetry log")
     frame = LocalFrame(home)
-    log = mavutil.mavlink_connection(str(path), dialect="ardupilotmega")
     t, enu, heading, seqs = [], [], [], []
     records: list[PhotoRecord] = []
     state = _State()
@@ -233,9 +222,7 @@ def read_flight_log(tlog: Path, home: GeoPoint) -> FlightLog:
     counts: list[tuple[str, int]] = []  #: ("before" / "during" / "after" the flight, image_count)
     wanted = ["GLOBAL_POSITION_INT", "ATTITUDE", "MISSION_CURRENT", "MOUNT_STATUS", "HEARTBEAT",
               "SYSTEM_TIME", "CAMERA_CAPTURE_STATUS", "GIMBAL_DEVICE_ATTITUDE_STATUS", *PHOTO_TYPES]
-    while (msg := log.recv_match(type=wanted)) is not None:
-        if msg.get_srcSystem() == 255:
-            continue  # our own messages (and another ground station's)
+    for msg in vehicle_messages(tlog, wanted):
         kind = msg.get_type()
         if kind == "HEARTBEAT":
             span.heartbeat(msg)
@@ -259,7 +246,6 @@ def read_flight_log(tlog: Path, home: GeoPoint) -> FlightLog:
                 records.append(photo)
         elif kind != "SYSTEM_TIME":
             state.update(msg)
-    log.close()
     photos = choose_photos(records)
     track = FlownTrack(
         t=np.array(t), enu=np.array(enu).reshape(-1, 3), heading_deg=np.array(heading),

@@ -95,7 +95,7 @@ def _csv_photo(row: dict) -> PhotoRecord:
                        _float(row.get("gimbal_pitch_deg", "nan")))
 
 
-def read_flight_log(path: Path, mission: Mission) -> FlownTrack:
+def read_flown_track(path: Path, mission: Mission) -> FlownTrack:
     """The track in a ``.csv`` (link CSV) or ``.tlog`` file, in the mission's frame."""
     path = Path(path)
     if not path.is_file():
@@ -154,7 +154,7 @@ def mission_part(mission: Mission, track: FlownTrack) -> np.ndarray:
 
 def flight_data(path: Path, mission: Mission) -> FlightData:
     """Read ``path`` and compare it with ``mission``."""
-    track = read_flight_log(path, mission)
+    track = read_flown_track(path, mission)
     if len(track.t) == 0:
         raise LinkError(f"{path}: no position samples in the log")
     _, route = reference_route(mission)

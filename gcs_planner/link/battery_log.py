@@ -1,7 +1,7 @@
 """A flight's battery and motion, read from a telemetry log (.tlog) or a dataflash log (.BIN).
 
-:func:`read_flight_log` turns either kind of log (pymavlink's ``mavutil`` reads both) into
-one :class:`FlightLog`: at every battery sample, the vehicle's own clock, the battery's
+:func:`read_battery_log` turns either kind of log (pymavlink's ``mavutil`` reads both) into
+one :class:`BatteryLog`: at every battery sample, the vehicle's own clock, the battery's
 volts and amps, and the motion at that moment (height above home, horizontal and
 vertical speed, north/east velocity), whether it was armed, plus the parameters the log
 carries (PARAM_VALUE in a tlog, PARM in a dataflash log). It is what ``calibrate`` fits
@@ -32,18 +32,17 @@ from pathlib import Path
 import numpy as np
 
 from gcs_planner.errors import ConfigError
+from gcs_planner.tlog import AutopilotArmed, vehicle_messages
 
 #: what a log file of each kind is called
 TLOG_SUFFIXES = (".tlog",)
 BIN_SUFFIXES = (".bin",)
 #: a dataflash log's events (ArduPilot AP_Logger LogEvent)
 _EV_ARMED, _EV_DISARMED = 10, 11
-_ARMED_FLAG = 128  # MAV_MODE_FLAG_SAFETY_ARMED
-_GCS_TYPE = 6  # MAV_TYPE_GCS: our own heartbeats are in a tlog too
 
 
 @dataclass(frozen=True)
-class FlightLog:
+class BatteryLog:
     """Battery samples of one flight with the motion at each (arrays of equal length).
 
     Attributes
@@ -122,8 +121,8 @@ def log_file(path: str | Path) -> Path:
     return p
 
 
-def read_flight_log(path: str | Path) -> FlightLog:
-    """Read a flight folder, a .tlog or a dataflash .BIN into a :class:`FlightLog`.
+def read_battery_log(path: str | Path) -> BatteryLog:
+    """Read a flight folder, a .tlog or a dataflash .BIN into a :class:`BatteryLog`.
 
     Raises
     ------
@@ -141,7 +140,7 @@ def read_flight_log(path: str | Path) -> FlightLog:
     a = np.array(rows, dtype=float)
     order = np.argsort(a[:, 0], kind="stable")
     a = a[order]
-    return FlightLog(str(p), a[:, 0], a[:, 1], a[:, 2], a[:, 3], a[:, 4], a[:, 5], a[:, 6],
+    return BatteryLog(str(p), a[:, 0], a[:, 1], a[:, 2], a[:, 3], a[:, 4], a[:, 5], a[:, 6],
                      a[:, 7] > 0.5, params)
 
 
@@ -152,21 +151,19 @@ def _connection(path: Path):  # noqa: ANN202 - pymavlink's reader classes
 
 
 def _read_tlog(path: Path) -> tuple[list[tuple[float, ...]], dict]:
-    log = _connection(path)
     params: dict[str, float] = {}
     rows: list[tuple[float, ...]] = []
     clock = alt = vn = ve = vz = None
-    armed = False
+    autopilot = AutopilotArmed()
     types = ["SYS_STATUS", "BATTERY_STATUS", "GLOBAL_POSITION_INT", "HEARTBEAT", "PARAM_VALUE"]
     use_status: bool | None = None  # SYS_STATUS when it carries the battery, else BATTERY_STATUS
-    while (m := log.recv_match(type=types)) is not None:
+    for m in vehicle_messages(path, types, robust=True):
         kind = m.get_type()
         if kind == "GLOBAL_POSITION_INT":
             clock, alt = m.time_boot_ms / 1000.0, m.relative_alt / 1000.0
             vn, ve, vz = m.vx / 100.0, m.vy / 100.0, -m.vz / 100.0
         elif kind == "HEARTBEAT":
-            if m.type != _GCS_TYPE and m.get_srcComponent() == 1:
-                armed = bool(m.base_mode & _ARMED_FLAG)
+            autopilot.heartbeat(m)
         elif kind == "PARAM_VALUE":
             name = m.param_id.rstrip("\x00") if isinstance(m.param_id, str) else str(m.param_id)
             if math.isfinite(m.param_value):
@@ -176,7 +173,7 @@ def _read_tlog(path: Path) -> tuple[list[tuple[float, ...]], dict]:
             if sample is None:
                 continue
             use_status = kind == "SYS_STATUS"
-            rows.append((clock, *sample, alt, vn, ve, vz, float(armed)))
+            rows.append((clock, *sample, alt, vn, ve, vz, float(autopilot.armed)))
     return rows, params
 
 
@@ -234,4 +231,4 @@ def _set_armed(rows: list, pending: list[int], state: bool, default: bool | None
     return state
 
 
-__all__ = ["FlightLog", "log_file", "read_flight_log"]
+__all__ = ["BatteryLog", "log_file", "read_battery_log"]
