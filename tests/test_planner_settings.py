@@ -11,7 +11,7 @@ import pytest
 
 from gcs_planner.app.scenario import budget_from_scenario, problem_from_scenario
 from gcs_planner.config import PlannerParams, load_scenario
-from gcs_planner.errors import ConfigError, PlanningError
+from gcs_planner.errors import ConfigError, PlanFailure, PlanningError
 from gcs_planner.planning import layers
 from gcs_planner.planning.base import Budget, PlanResult, PlanStats, PlanStatus
 from gcs_planner.planning.boxworld import BoxWorld
@@ -175,8 +175,9 @@ def test_site_step_is_the_legs_finest_step_and_connect_goal_is_kept(params, step
     wall = BoxWorld([(np.array([9.0, -20.0, 0.0]), np.array([11.0, 20.0, 20.0]))])
     spy = _Spy()
     space = LegSpace(wall, 0.3, np.array([-500.0, -500, 0]), np.array([500.0, 500, 200]), 2.0, spy, params)
-    with pytest.raises(PlanningError):
+    with pytest.raises(PlanningError) as exc:
         plan_leg(np.array([0, 0, 5.0]), np.array([20, 0, 5.0]), 0, space, "L")
+    assert exc.value.reason is PlanFailure.NO_PATH
     assert len(spy.problems) == ATTEMPTS  # every attempt, none skipped
     for problem in spy.problems:
         assert problem.params.step >= step and problem.params.dh == problem.params.step

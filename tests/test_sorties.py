@@ -14,7 +14,7 @@ import yaml
 
 from gcs_planner.app.sorties import plan_sorties, sortie_site, sortie_summary
 from gcs_planner.config import BatterySpec, UavSpec, load_site
-from gcs_planner.errors import ConfigError, PlanningError
+from gcs_planner.errors import ConfigError, PlanFailure, PlanningError
 from gcs_planner.geo import GeoPoint, LocalFrame
 from gcs_planner.mission.samples import sample_route
 from gcs_planner.mission.sortie_energy import LegCost, mission_cost
@@ -166,8 +166,9 @@ def test_item_capacity_and_a_tower_larger_than_a_battery(monkeypatch) -> None:
     big = {t.id: 1.0 for t in site.towers}
     big[ids[2]] = 500.0  # more than the 166.5 Wh a default battery gives
     _fake_planner(monkeypatch, big)
-    with pytest.raises(PlanningError, match=rf"tower {ids[2]} alone needs 500 Wh .* 166 Wh usable"):
+    with pytest.raises(PlanningError, match=rf"tower {ids[2]} alone needs 500 Wh .* 166 Wh usable") as exc:
         plan_sorties(site)
+    assert exc.value.reason is PlanFailure.BATTERY
 
 
 def test_launch_point_nearest_the_first_tower() -> None:
