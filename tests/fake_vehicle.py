@@ -39,7 +39,7 @@ class Fault(enum.Enum):
     REQUEST0_ERROR_ACK = "request0_error_ack"  # error ACK instead of asking for item 0
     REQUEST1_ERROR_ACK = "request1_error_ack"
     FINAL_ACK_NO_RESPONSE = "final_ack_no_response"  # never sends the final ACK
-    FINAL_ACK_ERROR = "final_ack_error"
+    FINAL_ACK_ERROR = "final_ack_error"  # refuses the last item: ERROR, the item not stored
     FINAL_ACK_EARLY = "final_ack_early"  # ACCEPTED before asking for every item
     OUT_OF_ORDER = "out_of_order"  # asks 0, 2, 1, 1, 3, ... (shuffled, duplicates)
     # download (vehicle sends)
@@ -282,7 +282,13 @@ class FakeVehicle:
         t = self.transfer
         assert t is not None
         self.transfer = None
-        if not (self.config.commit_on_ack and self.config.fault is Fault.FINAL_ACK_NO_RESPONSE):
+        fault = self.config.fault
+        if fault is Fault.FINAL_ACK_ERROR:
+            # the last item refused: ArduPilot keeps the ones stored before it (it stores
+            # as they arrive), PX4 (commit on ACK) its old list
+            if not self.config.commit_on_ack:
+                self.lists[t.mission_type] = [t.items[i] for i in sorted(t.items)][:-1]
+        elif not (self.config.commit_on_ack and fault is Fault.FINAL_ACK_NO_RESPONSE):
             self.lists[t.mission_type] = [t.items[i] for i in sorted(t.items)]
         self._final_ack(t.mission_type)
 

@@ -6,9 +6,6 @@ LinkError whose message says what went wrong and what the vehicle now holds.
 
 from __future__ import annotations
 
-import re
-from collections.abc import Callable
-
 import pytest
 from fake_vehicle import Fault, VehicleConfig, fake_vehicle, mavlink
 from link_helpers import sample_items, transport
@@ -16,8 +13,6 @@ from link_helpers import sample_items, transport
 from gcs_planner.errors import LinkError
 from gcs_planner.link.relay import LossyRelay
 from gcs_planner.link.transfer.verify import upload_verified
-
-ITEM_INT = mavlink.MAVLINK_MSG_ID_MISSION_ITEM_INT
 
 UPLOAD_FAILURES = [
     (Fault.COUNT_NO_RESPONSE, "no answer to MISSION_COUNT"),
@@ -42,35 +37,50 @@ def test_upload_fault_raises_with_clear_message(fault: Fault, message: str) -> N
             upload_verified(client, sample_items(), client.autopilot)
 
 
-def _items_sent(seq: int) -> tuple[list[int], Callable[[str, bytes], bool]]:
-    """A relay filter that drops nothing and counts the MISSION_ITEM_INT datagrams for
-    ``seq`` we send (unsigned MAVLink 2: msgid in bytes 7-9, seq at payload offset 28)."""
-    count = [0]
+def _mission_acks(data: bytes) -> list[int]:
+    """The MISSION_ACK results in one datagram."""
+    return [m.type for m in mavlink.MAVLink(None).parse_buffer(data) or [] if m.get_type() == "MISSION_ACK"]
 
-    def watch(way: str, data: bytes) -> bool:
-        if way == "up" and data[0] == 0xFD and data[7] | data[8] << 8 == ITEM_INT:
-            body = data[10 + 28:10 + 30] + bytes(2)
-            count[0] += body[0] | body[1] << 8 == seq
+
+def _item_seqs(data: bytes) -> list[int]:
+    """The seq of each MISSION_ITEM_INT in one datagram."""
+    return [m.seq for m in mavlink.MAVLink(None).parse_buffer(data) or [] if m.get_type() == "MISSION_ITEM_INT"]
+
+
+@pytest.mark.parametrize("autopilot, commit_on_ack, held", [
+    ("ardupilot", False, r"never answered ACCEPTED\), the vehicle holds a different list: the vehicle holds 7 items, 8"),
+    ("px4", True, r"never answered ACCEPTED\), the vehicle holds a different list: the vehicle holds 0 items, 8")],
+                         ids=["ardupilot", "px4"])
+def test_an_error_to_the_last_item_that_the_vehicle_did_not_store_is_a_failure(
+        autopilot: str, commit_on_ack: bool, held: str) -> None:
+    # ArduPilot stores items as they arrive: a refused last item leaves 7 of 8; PX4 keeps its
+    # old list. The ERROR alone cannot say refused from a lost ACCEPTED: the read-back does
+    config = VehicleConfig(autopilot=autopilot, fault=Fault.FINAL_ACK_ERROR, commit_on_ack=commit_on_ack)
+    with fake_vehicle(config) as vehicle, transport("native", vehicle.url) as client:
+        with pytest.raises(LinkError, match=held):
+            upload_verified(client, sample_items(), client.autopilot)
+
+
+def test_a_link_that_repeats_the_last_item_and_loses_the_accepted_still_verifies() -> None:
+    # make test, loaded fresh clone (2026-12-22): at 10 % loss the relay duplicated the last
+    # item and dropped the ACCEPTED; ArduPilot answered the copy with ERROR ("not receiving")
+    # and the upload, whole on the vehicle, was reported refused: we had sent the item once
+    lost = []
+
+    def drop_the_first_accepted(way: str, data: bytes) -> bool:
+        if way == "down" and mavlink.MAV_MISSION_ACCEPTED in _mission_acks(data) and not lost:
+            lost.append(data)
+            return True
         return False
 
-    return count, watch
-
-
-def test_an_error_to_the_last_item_is_a_refusal_unless_we_had_sent_it_twice() -> None:
-    # ArduPilot answers an item that comes after its transfer ended with ERROR, so an
-    # ERROR to a re-sent last item means our ACCEPTED was lost (read back, then accepted);
-    # to the first one it is a refusal. Which one happens depends on whether a loaded
-    # machine made us re-send early, so the relay counts what we sent.
-    sent, watch = _items_sent(7)
-    with fake_vehicle(VehicleConfig(fault=Fault.FINAL_ACK_ERROR)) as vehicle, \
-            LossyRelay(("127.0.0.1", vehicle.port), drop_if=watch) as relay, \
+    with fake_vehicle(VehicleConfig()) as vehicle, \
+            LossyRelay(("127.0.0.1", vehicle.port), drop_if=drop_the_first_accepted,
+                       duplicate_if=lambda way, data: way == "up" and 7 in _item_seqs(data)) as relay, \
             transport("native", relay.url) as client:
-        try:
-            report = upload_verified(client, sample_items(), client.autopilot)
-        except LinkError as exc:
-            assert sent[0] == 1 and re.search("refused after item 7: ERROR", str(exc)), (sent, exc)
-        else:
-            assert sent[0] > 1 and report.verified and report.final_ack_missing, (sent, report)
+        report = upload_verified(client, sample_items(), client.autopilot)
+    assert lost and report.verified and report.final_ack_missing
+    assert any(n.startswith("final MISSION_ACK lost or refused (ERROR to the last item)") for n in report.notes)
+    assert [m.seq for m in vehicle.lists[0]] == list(range(8))
 
 
 def test_partial_upload_is_cleared_on_request() -> None:
@@ -106,7 +116,7 @@ def test_out_of_order_and_duplicate_requests_are_answered() -> None:
 FINAL_ACK_ENDS = [
     # ArduPilot answers the re-sent last item with ERROR (not receiving any more): one
     # retry tells; the PX4-like fake, told to stay silent, needs all of them
-    ("ardupilot", 1, "final MISSION_ACK lost (ERROR to the re-sent last item)"),
+    ("ardupilot", 1, "final MISSION_ACK lost or refused (ERROR to the last item)"),
     ("px4", 5, "no final MISSION_ACK; accepted only after the read-back matched"),
 ]
 

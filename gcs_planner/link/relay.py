@@ -60,9 +60,11 @@ class LossyRelay:
         port: int = 0,
         drop_if: Callable[[str, bytes], bool] | None = None,
         vehicle_port: int = 0,
+        duplicate_if: Callable[[str, bytes], bool] | None = None,
     ) -> None:
         """``drop_if(direction, datagram)`` ("up" or "down") drops chosen datagrams
-        on top of the random faults (tests: lose exactly one request).
+        on top of the random faults (tests: lose exactly one request);
+        ``duplicate_if`` delivers chosen datagrams twice (a link that repeats one item).
 
         ``vehicle_port`` binds the vehicle side to that port, for a vehicle that sends
         first (ArduPilot SITL's ``--serial0 udpclient:127.0.0.1:PORT``): the relay then
@@ -70,7 +72,7 @@ class LossyRelay:
         """
         self.vehicle = vehicle
         self._learn_vehicle = vehicle_port != 0
-        self.drop_if = drop_if
+        self.drop_if, self.duplicate_if = drop_if, duplicate_if
         self.up, self.down = up, down
         self.rng = random.Random(seed)
         self.stats = RelayStats()
@@ -103,6 +105,8 @@ class LossyRelay:
         if self.drop_if is not None and self.drop_if(direction, data):
             return False
         copies = 2 if self.rng.random() < imp.duplicate else 1
+        if self.duplicate_if is not None and self.duplicate_if(direction, data):
+            copies = 2
         for _ in range(copies):
             when = now + imp.delay + self.rng.random() * imp.jitter
             if self.rng.random() < imp.reorder:

@@ -143,5 +143,7 @@ def _upload_and_compare(
     diffs = compare_missions(items, got, autopilot, mission_type)
     if diffs:
         shown = "; ".join(diffs[:3]) + (f"; and {len(diffs) - 3} more" if len(diffs) > 3 else "")
-        raise LinkError(f"verification failed, the vehicle holds a different list: {shown}")
+        # without an ACCEPTED (none came, or ERROR to the last item) the read-back was the test
+        why = " (the vehicle never answered ACCEPTED)" if report.final_ack_missing else ""
+        raise LinkError(f"verification failed{why}, the vehicle holds a different list: {shown}")
     return report
