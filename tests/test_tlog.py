@@ -32,6 +32,12 @@ def _write(path: Path, records: list[tuple[int, int, object]]) -> Path:
     return path
 
 
+def _sent_by(system: int, component: int, msg):  # noqa: ANN001, ANN202 - pymavlink messages
+    """``msg`` as sent by (system, component): packing stamps its header."""
+    msg.pack(mav2.MAVLink(None, srcSystem=system, srcComponent=component))
+    return msg
+
+
 def _heartbeat(kind: int, autopilot: int, armed: bool) -> mav2.MAVLink_heartbeat_message:
     return mav2.MAVLink_heartbeat_message(kind, autopilot, ARMED if armed else 0, 0, 4, 3)
 
@@ -77,10 +83,7 @@ def test_the_first_vehicle_heartbeat_names_the_autopilot() -> None:
     gimbal = mav2.MAVLink_heartbeat_message(GIMBAL, INVALID, ARMED, 0, 4, 3)
     assert not is_vehicle_heartbeat(gimbal)
     assert not a.heartbeat(gimbal) and a.vehicle is None and not a.armed
-    mine = _heartbeat(QUAD, APM, True)
-    mine._header = mav2.MAVLink_header(0, srcSystem=1, srcComponent=1)
-    other = _heartbeat(QUAD, APM, False)
-    other._header = mav2.MAVLink_header(0, srcSystem=2, srcComponent=1)
+    mine, other = _sent_by(1, 1, _heartbeat(QUAD, APM, True)), _sent_by(2, 1, _heartbeat(QUAD, APM, False))
     assert a.heartbeat(mine) and a.vehicle == (1, 1) and a.armed
     assert not a.heartbeat(other) and a.armed
 
