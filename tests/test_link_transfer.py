@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 import pytest
 from fake_vehicle import VehicleConfig, fake_vehicle
 from link_helpers import BACKENDS, fence_items, sample_items, transport
@@ -102,3 +104,38 @@ def test_set_current_waits_for_mission_current() -> None:
         client.set_current(3)
         assert vehicle.current == 3
         assert client.link.latest("MISSION_CURRENT").seq == 3
+
+
+class _MissedDiscovery:
+    """A Mavsdk whose first call misses the autopilot, as MAVSDK 4.1's first_autopilot does
+    when the system is discovered between its check and its subscription."""
+
+    def __init__(self) -> None:
+        self.waits: list[float] = []
+
+    def first_autopilot(self, timeout: float) -> object | None:
+        self.waits.append(timeout)
+        return None if len(self.waits) == 1 else "the autopilot"
+
+
+def test_an_autopilot_missed_by_mavsdks_first_wait_is_found_by_the_next() -> None:
+    # make test, loaded fresh clone (2026-12-22): "MAVSDK found no autopilot within 5 s"
+    # from a fake vehicle MAVSDK finds in 20-60 ms otherwise
+    from gcs_planner.link.mavsdk_backend import AUTOPILOT_POLL_S, first_autopilot
+
+    sdk = _MissedDiscovery()
+    assert first_autopilot(sdk, 5.0) == "the autopilot"
+    assert len(sdk.waits) == 2 and max(sdk.waits) <= AUTOPILOT_POLL_S
+
+
+def test_no_autopilot_is_none_after_the_timeout_with_a_last_check() -> None:
+    from gcs_planner.link.mavsdk_backend import first_autopilot
+
+    class _Nothing(_MissedDiscovery):
+        def first_autopilot(self, timeout: float) -> None:
+            self.waits.append(timeout)
+            time.sleep(timeout)
+
+    sdk = _Nothing()
+    assert first_autopilot(sdk, 0.3) is None
+    assert sdk.waits[-1] == 0.0 and all(w <= 0.25 for w in sdk.waits)

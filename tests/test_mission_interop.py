@@ -20,6 +20,7 @@ from pymavlink import mavwp
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from gcs_planner.errors import MissionError
+from gcs_planner.link.mavsdk_backend import first_autopilot
 from gcs_planner.mission.file_frames import to_file
 from gcs_planner.mission.flavours import build_mission
 from gcs_planner.mission.formats import read_plan, write_mission_files
@@ -46,7 +47,7 @@ def mission_raw():
         heartbeat = encoder.heartbeat_encode(mavlink.MAV_TYPE_QUADROTOR, autopilot, 0, 0,
                                              mavlink.MAV_STATE_STANDBY)
         sdk.pass_received_raw_bytes(heartbeat.pack(encoder))
-        system = sdk.first_autopilot(5.0)
+        system = first_autopilot(sdk, 5.0)
         if system is None:
             pytest.fail(f"MAVSDK did not create a {name} system from a HEARTBEAT")
         plugins[name] = MissionRaw(system)

@@ -21,6 +21,8 @@ from pymavlink import mavwp
 from pymavlink.dialects.v20 import ardupilotmega as C
 from sim_helpers import DEFAULT_HOME, MavClient, start_sim
 
+from gcs_planner.link.mavsdk_backend import first_autopilot
+
 HOME = DEFAULT_HOME
 LAT7, LON7 = int(round(HOME.lat * 1e7)), int(round(HOME.lon * 1e7))
 
@@ -51,7 +53,7 @@ def _mavsdk_fly(url: str, personality: str) -> dict:
     sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
     try:
         sdk.add_any_connection(url)
-        system = sdk.first_autopilot(10.0)
+        system = first_autopilot(sdk, 10.0)
         assert system is not None, "MAVSDK found no autopilot"
         mission, action, telemetry = MissionRaw(system), Action(system), Telemetry(system)
         radius = "WPNAV_RADIUS" if personality == "ardupilot" else "NAV_ACC_RAD"

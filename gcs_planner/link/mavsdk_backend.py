@@ -20,6 +20,27 @@ from gcs_planner.link.transfer.results import Backend, TransferReport, TransferT
 from gcs_planner.mission.items import MissionItem, MissionType
 
 
+#: the longest single wait of :func:`first_autopilot`: how late a missed discovery is seen
+AUTOPILOT_POLL_S = 0.25
+
+
+def first_autopilot(mavsdk: object, timeout: float) -> object | None:
+    """MAVSDK's first autopilot within ``timeout`` s, None if none came.
+
+    ``Mavsdk.first_autopilot`` checks the systems it knows, then waits for a *new*
+    system (MavsdkImpl::first_autopilot, MAVSDK 4.1): an autopilot discovered between
+    the two, or whose autopilot component is known only after the new-system event, is
+    never returned by that call, which then runs to its timeout (5 s, once in a loaded
+    make test). Short calls in a row each check again.
+    """
+    deadline = time.monotonic() + timeout
+    while True:
+        remaining = deadline - time.monotonic()
+        system = mavsdk.first_autopilot(min(AUTOPILOT_POLL_S, remaining) if remaining > 0 else 0.0)  # type: ignore[attr-defined]
+        if system is not None or remaining <= 0:
+            return system
+
+
 def mavsdk_url(url: str) -> str:
     """Our connection URL (pymavlink's meaning: udp: = udpin: listens) in MAVSDK's syntax."""
 
@@ -74,7 +95,7 @@ class MavsdkMissionTransport:
         if result != ConnectionResult.SUCCESS:
             self.close()
             raise LinkError(f"MAVSDK cannot open {url}: {result.name}")
-        system = self._mavsdk.first_autopilot(timeout)
+        system = first_autopilot(self._mavsdk, timeout)
         if system is None:
             self.close()
             raise LinkError(f"{url}: MAVSDK found no autopilot within {timeout:g} s")
