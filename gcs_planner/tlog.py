@@ -2,7 +2,7 @@
 
 A tlog holds every message as it arrived: the vehicle's, and also the ground station's
 own (system 255) and the heartbeats of a gimbal, a camera or a companion computer. The
-three readers of a flight take their messages through here, so they agree on what the
+four readers of a flight take their messages through here, so they agree on what the
 vehicle said and on when it was armed:
 
 - :func:`gcs_planner.link.telemetry.read_flight_log`: the track, photos and coverage;
