@@ -9,6 +9,14 @@ DEMO_OUT  ?= out/demo
 # pytest-xdist workers; one test file per worker at a time (--dist loadfile) so a file's
 # module fixtures are built once. TEST_WORKERS=0 runs in one process.
 TEST_WORKERS ?= 2
+
+# Python caches each module's bytecode (__pycache__) on its first import, unless
+# PYTHONDONTWRITEBYTECODE is set, as it is in some sandboxes and CI images. The suite starts
+# some hundred Python processes (vehicles, CLI runs, batch and Dask workers); without the
+# cache each one compiles pymavlink's dialect, SciPy, plotly... from source again: a
+# vehicle's start-up took 2.5 s CPU instead of 0.5 s, and two test files 224 s instead of
+# 97 s (tools/bench_startup.py --bytecode). Every recipe here lets Python write its cache.
+unexport PYTHONDONTWRITEBYTECODE
 PYTEST := $(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile
 
 .PHONY: venv setup sysdeps browser geoid test test-fast test-sitl check-deps fuzz demo missions bench clean
