@@ -83,6 +83,40 @@ def test_a_link_that_repeats_the_last_item_and_loses_the_accepted_still_verifies
     assert [m.seq for m in vehicle.lists[0]] == list(range(8))
 
 
+def _requested_seqs(data: bytes) -> list[int]:
+    """The seq of each MISSION_REQUEST(_INT) in one datagram."""
+    return [m.seq for m in mavlink.MAVLink(None).parse_buffer(data) or []
+            if m.get_type() in ("MISSION_REQUEST", "MISSION_REQUEST_INT")]
+
+
+def test_a_pushed_last_item_whose_request_and_accepted_were_lost_still_verifies() -> None:
+    # make test, loaded fresh clone (2026-12-22, c030d04), 30 % loss: the request for the
+    # last item and the ACCEPTED were lost; our push after the silence had sent the last
+    # item anyway, the vehicle stored it, and answered the next round's copies with ERROR
+    # ("not receiving"). The vehicle had never been seen asking for the last item, so the
+    # ERROR was taken for a refusal of a mission the vehicle held whole
+    lost: list[str] = []
+
+    def drop_the_last_request_and_the_accepted(way: str, data: bytes) -> bool:
+        if way != "down":
+            return False
+        if 7 in _requested_seqs(data) and "request" not in lost:
+            lost.append("request")
+            return True
+        if mavlink.MAV_MISSION_ACCEPTED in _mission_acks(data) and "accepted" not in lost:
+            lost.append("accepted")
+            return True
+        return False
+
+    with fake_vehicle(VehicleConfig()) as vehicle, \
+            LossyRelay(("127.0.0.1", vehicle.port), drop_if=drop_the_last_request_and_the_accepted) as relay, \
+            transport("native", relay.url) as client:
+        report = upload_verified(client, sample_items(), client.autopilot)
+    assert lost == ["request", "accepted"]
+    assert report.verified and report.final_ack_missing
+    assert [m.seq for m in vehicle.lists[0]] == list(range(8))
+
+
 def test_partial_upload_is_cleared_on_request() -> None:
     items = sample_items()
     with fake_vehicle(VehicleConfig(fault=Fault.REQUEST1_NO_RESPONSE)) as vehicle:

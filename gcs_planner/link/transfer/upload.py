@@ -219,11 +219,13 @@ class Upload:
                 self.notes.append(note)
             return False
         last = len(self.items) - 1
-        if msg.type == MissionResult.ERROR and self.highest == last:
+        if msg.type == MissionResult.ERROR and self.highest_sent == last:
             # ArduPilot answers an item that arrives after the transfer completed with
             # ERROR (GCS_MAVLINK::handle_mission_item, "not receiving"): a second copy of
-            # the last item (re-sent by us, or repeated by the link: a relay, a hub)
-            # met a finished upload whose ACCEPTED was lost. A real refusal of the last
+            # an item (re-sent or pushed by us, or repeated by the link: a relay, a hub)
+            # met a finished upload whose ACCEPTED was lost. Once the last item went out,
+            # asked for or pushed after a silence (the vehicle's request for it may be
+            # what was lost), the upload may have completed. A real refusal of the last
             # item leaves the list short (ArduPilot) or the old one in place (PX4): the
             # read-back, which upload_verified always does, tells the two apart.
             self.notes.append("final MISSION_ACK lost or refused (ERROR to the last item); "
