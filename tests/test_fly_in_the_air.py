@@ -213,6 +213,16 @@ def test_coverage_counts_the_holes() -> None:
     assert position_coverage([], 0.0, 50.0).blind
 
 
+def test_a_sample_or_two_of_a_long_flight_is_blind_not_coverage() -> None:
+    # loaded make test (724814d): one sample slipped out after arming before the stream
+    # stopped, and a 134 s flight seen for 1 s was called completed
+    few = position_coverage([10.0], 0.0, 134.2)
+    assert few.samples == 1 and few.blind
+    assert "NO POSITION DATA: 1 position sample covered 0.7 % of the flight in 134 s" in few.line()
+    seen = position_coverage([x / 10 for x in range(0, 100)], 0.0, 134.2)  # 10 of 134 s
+    assert not seen.blind and "position coverage 8.1 % of 134 s" in seen.line()
+
+
 def test_items_are_named_as_the_crew_numbers_them() -> None:
     ardupilot, px4 = sample_mission("ardupilot"), sample_mission("px4")
     assert item_title(ardupilot, 1) == "item 1 of 22 (NAV_TAKEOFF)"

@@ -19,6 +19,10 @@ import numpy as np
 MAX_GAP_S = 1.0
 #: below this share a summary lists the holes (the issue's target: >= 95 % or say so)
 GOOD_COVERAGE = 0.95
+#: below this share the flight was not seen: ``blind``, never ``completed``. A loaded
+#: make test (2026-12-22, 724814d) had one sample slip out after arming before the
+#: stream stopped: 1 s of a 134 s flight, and the flight was called completed
+MIN_SEEN = 0.05
 
 
 @dataclass(frozen=True)
@@ -47,13 +51,20 @@ class Coverage:
 
     @property
     def blind(self) -> bool:
-        """No position sample at all during the flight."""
-        return self.samples == 0
+        """No position sample during the flight, or too few to stand for it (under
+        :data:`MIN_SEEN` of a known span)."""
+        if self.samples == 0:
+            return True
+        return math.isfinite(self.span_s) and self.span_s > 0 and self.fraction < MIN_SEEN
 
     def line(self) -> str:
         """``position coverage 97.1 % of 577 s (2 gaps, longest 12.0 s at 210 s)``."""
         if self.blind:
             span = f" in {self.span_s:.0f} s" if math.isfinite(self.span_s) else ""
+            if self.samples:
+                return (f"NO POSITION DATA: {self.samples} position sample"
+                        f"{'s' if self.samples != 1 else ''} covered {100.0 * self.fraction:.1f} % "
+                        f"of the flight{span} (under {100 * MIN_SEEN:.0f} %)")
             return f"NO POSITION DATA: not one position sample arrived during the flight{span}"
         text = f"position coverage {100.0 * self.fraction:.1f} % of {self.span_s:.0f} s"
         if self.gaps:

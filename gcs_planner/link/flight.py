@@ -9,7 +9,7 @@ What the crew is told is what the link showed (issue 29):
 
 - the telemetry streams are asked for until they arrive and again after any gap
   (:class:`~gcs_planner.link.streams.StreamKeeper`); arming needs the vehicle's
-  position, and a flight without a single position sample ends ``blind``, never
+  position, and a flight with no position sample (or under 5 % covered) ends ``blind``, never
   ``completed``; the result carries its position coverage;
 - the firmware's STATUSTEXT is shown by severity (WARNING and above, and every fence,
   EKF, failsafe and mission text) in the vehicle's own words;

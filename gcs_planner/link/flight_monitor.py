@@ -1,7 +1,7 @@
 """In the air: follow the flight until the vehicle disarms, and say what the link showed.
 
 The telemetry streams are kept asked for (:class:`~gcs_planner.link.streams.StreamKeeper`);
-a flight without a single position sample ends ``blind``, never ``completed``; a mode
+a flight with no position sample (or under 5 % covered) ends ``blind``, never ``completed``; a mode
 change we did not ask for is named (another ground station, or the vehicle itself: a
 failsafe); a mission changed under us ends the flight ``taken_over``; a lost link is
 said once, with its return.

@@ -23,7 +23,7 @@ class FlightOutcome(str, enum.Enum):
     LINK_LOST = "link_lost"  #: no heartbeat for longer than reconnect_timeout
     TIMEOUT = "timeout"  #: the flight took longer than max_duration
     TAKEN_OVER = "taken_over"  #: another ground station changed the mode or the mission
-    BLIND = "blind"  #: landed and disarmed, but not one position sample arrived
+    BLIND = "blind"  #: landed and disarmed, seen for under 5 % of the flight (analysis.coverage.MIN_SEEN)
 
 
 @dataclass(frozen=True)
