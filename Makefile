@@ -14,7 +14,7 @@ TEST_WORKERS ?= 2
 # PYTHONDONTWRITEBYTECODE is set, as it is in some sandboxes and CI images. The suite starts
 # some hundred Python processes (vehicles, CLI runs, batch and Dask workers); without the
 # cache each one compiles pymavlink's dialect, SciPy, plotly... from source again: a
-# vehicle's start-up took 2.5 s CPU instead of 0.5 s, and two test files 224 s instead of
+# vehicle's start-up took 2.3 s CPU instead of 0.54 s, and two test files 224 s instead of
 # 97 s (tools/bench_startup.py --bytecode). Every recipe here lets Python write its cache.
 unexport PYTHONDONTWRITEBYTECODE
 PYTEST := $(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile

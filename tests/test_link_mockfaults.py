@@ -37,14 +37,20 @@ def test_upload_fault_raises_with_clear_message(fault: Fault, message: str) -> N
             upload_verified(client, sample_items(), client.autopilot)
 
 
+def _field_of(data: bytes, types: tuple[str, ...], field: str) -> list[int]:
+    """``field`` of each message of one of ``types`` in one datagram."""
+    return [getattr(m, field) for m in mavlink.MAVLink(None).parse_buffer(data) or []
+            if m.get_type() in types]
+
+
 def _mission_acks(data: bytes) -> list[int]:
     """The MISSION_ACK results in one datagram."""
-    return [m.type for m in mavlink.MAVLink(None).parse_buffer(data) or [] if m.get_type() == "MISSION_ACK"]
+    return _field_of(data, ("MISSION_ACK",), "type")
 
 
 def _item_seqs(data: bytes) -> list[int]:
     """The seq of each MISSION_ITEM_INT in one datagram."""
-    return [m.seq for m in mavlink.MAVLink(None).parse_buffer(data) or [] if m.get_type() == "MISSION_ITEM_INT"]
+    return _field_of(data, ("MISSION_ITEM_INT",), "seq")
 
 
 @pytest.mark.parametrize("autopilot, commit_on_ack, held", [
@@ -85,8 +91,7 @@ def test_a_link_that_repeats_the_last_item_and_loses_the_accepted_still_verifies
 
 def _requested_seqs(data: bytes) -> list[int]:
     """The seq of each MISSION_REQUEST(_INT) in one datagram."""
-    return [m.seq for m in mavlink.MAVLink(None).parse_buffer(data) or []
-            if m.get_type() in ("MISSION_REQUEST", "MISSION_REQUEST_INT")]
+    return _field_of(data, ("MISSION_REQUEST", "MISSION_REQUEST_INT"), "seq")
 
 
 def test_a_pushed_last_item_whose_request_and_accepted_were_lost_still_verifies() -> None:
